@@ -1,0 +1,33 @@
+//! revolve: surfaces of revolution from 2D profile curves.
+//!
+//! Data flows one way:
+//!
+//! ```text
+//! text ──parse──▶ Profile ──tangent──▶ in-plane normals ──revolve──▶ Mesh ──┬──▶ export::{gltf, obj}
+//!                                                                          └──▶ raster (+ shade, scene) ──▶ Image ──▶ PNG
+//! ```
+//!
+//! - [`profile`]: the profile curve, its text format, validation, merging and orientation.
+//! - [`tangent`]: tangent estimators (forward, central, weighted, analytic) and in-plane normals.
+//! - [`revolve`](mod@revolve): sweeping the profile about +y into a [`Mesh`], with poles, seams, creases, caps and cut faces.
+//! - [`mesh`]: the plain output buffer and its structural checks.
+//! - [`export`]: glTF 2.0 (`.gltf`/`.glb`) and OBJ writers that take `&Mesh` and any `Write`.
+//! - [`camera`], [`shade`], [`raster`], [`scene`], [`image`], [`compare`]: the software renderer.
+//!
+//! Conventions (y up, right-handed, CCW seen from outside, outside to the right of the profile's direction of
+//! travel) are those of the project's SPEC and are restated where they matter.
+
+pub mod camera;
+pub mod compare;
+pub mod export;
+pub mod image;
+pub mod mesh;
+pub mod output;
+pub mod profile;
+pub mod raster;
+pub mod revolve;
+pub mod scene;
+pub mod shade;
+pub mod tangent;
+
+pub use mesh::Mesh;

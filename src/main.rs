@@ -1,0 +1,2 @@
+//! The `revolve` command line: a thin layer over the library.
+fn main() {}

@@ -1,0 +1,1 @@
+//! TODO: raster (being written).

@@ -1,0 +1,1 @@
+//! TODO: revolve (being written).
