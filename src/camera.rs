@@ -74,7 +74,11 @@ impl Camera {
     /// A camera that frames a bounding sphere (`center`, `radius`) from a slightly raised front-right
     /// viewpoint, with near and far planes hugging the sphere.
     pub fn framing(center: Vec3, radius: f32, projection: Projection) -> Camera {
-        let radius = if radius.is_finite() && radius > 0.0 { radius } else { 1.0 };
+        let radius = if radius.is_finite() && radius > 0.0 {
+            radius
+        } else {
+            1.0
+        };
         let dir = Vec3::new(0.45, 0.55, 1.0).normalize();
         let dist = match projection {
             Projection::Perspective { fov_y_deg } => {

@@ -17,7 +17,11 @@ pub struct Image {
 impl Image {
     /// An image filled with one linear colour.
     pub fn filled(width: u32, height: u32, color: [f32; 3]) -> Image {
-        Image { width, height, pixels: vec![color; width as usize * height as usize] }
+        Image {
+            width,
+            height,
+            pixels: vec![color; width as usize * height as usize],
+        }
     }
 
     /// The pixel at column `x`, row `y`.
@@ -70,7 +74,9 @@ impl Image {
             enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         }
         let mut writer = enc.write_header().map_err(io::Error::other)?;
-        writer.write_image_data(&self.to_rgb8(linear)).map_err(io::Error::other)?;
+        writer
+            .write_image_data(&self.to_rgb8(linear))
+            .map_err(io::Error::other)?;
         writer.finish().map_err(io::Error::other)
     }
 
@@ -82,10 +88,18 @@ impl Image {
 
 /// The sRGB transfer function (IEC 61966-2-1) from linear `c` in [0, 1].
 pub fn srgb_encode(c: f32) -> f32 {
-    if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// Inverse of [`srgb_encode`]: sRGB-encoded `e` in [0, 1] to linear.
 pub fn srgb_decode(e: f32) -> f32 {
-    if e <= 0.040_45 { e / 12.92 } else { ((e + 0.055) / 1.055).powf(2.4) }
+    if e <= 0.040_45 {
+        e / 12.92
+    } else {
+        ((e + 0.055) / 1.055).powf(2.4)
+    }
 }

@@ -42,7 +42,11 @@ impl Mesh {
 
     /// The triangle `t` as three vertex indices.
     pub fn triangle(&self, t: usize) -> [u32; 3] {
-        [self.indices[3 * t], self.indices[3 * t + 1], self.indices[3 * t + 2]]
+        [
+            self.indices[3 * t],
+            self.indices[3 * t + 1],
+            self.indices[3 * t + 2],
+        ]
     }
 
     /// Axis-aligned bounds `(min, max)` of the positions, or `None` for an empty mesh.
@@ -62,7 +66,9 @@ impl Mesh {
     /// Unnormalised geometric normal of triangle `t` (twice its area in length), computed in f64 from the
     /// stored f32 positions so that "zero area" means zero in the file.
     pub fn face_cross(&self, t: usize) -> [f64; 3] {
-        let [a, b, c] = self.triangle(t).map(|i| self.positions[i as usize].map(f64::from));
+        let [a, b, c] = self
+            .triangle(t)
+            .map(|i| self.positions[i as usize].map(f64::from));
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
         [
@@ -80,14 +86,21 @@ impl Mesh {
         let mut out = Vec::new();
         let n = self.positions.len();
         if self.normals.len() != n {
-            out.push(format!("{} normals for {} positions", self.normals.len(), n));
+            out.push(format!(
+                "{} normals for {} positions",
+                self.normals.len(),
+                n
+            ));
             return out;
         }
         if !self.uvs.is_empty() && self.uvs.len() != n {
             out.push(format!("{} uvs for {} positions", self.uvs.len(), n));
         }
         if self.indices.len() % 3 != 0 {
-            out.push(format!("index count {} is not a multiple of 3", self.indices.len()));
+            out.push(format!(
+                "index count {} is not a multiple of 3",
+                self.indices.len()
+            ));
             return out;
         }
         if let Some(&i) = self.indices.iter().find(|&&i| i as usize >= n) {
@@ -166,7 +179,9 @@ impl Mesh {
                 ));
             }
             if !edges.contains_key(&(q, p)) {
-                return Err(format!("edge {p}-{q} has only one triangle: the surface has a hole"));
+                return Err(format!(
+                    "edge {p}-{q} has only one triangle: the surface has a hole"
+                ));
             }
         }
         Ok(())
@@ -178,7 +193,11 @@ impl Mesh {
         self.positions
             .iter()
             .enumerate()
-            .map(|(i, p)| *first.entry(p.map(|c| (c + 0.0).to_bits())).or_insert(i as u32))
+            .map(|(i, p)| {
+                *first
+                    .entry(p.map(|c| (c + 0.0).to_bits()))
+                    .or_insert(i as u32)
+            })
             .collect()
     }
 
@@ -187,7 +206,9 @@ impl Mesh {
     pub fn signed_volume(&self) -> f64 {
         let mut v = 0.0;
         for t in 0..self.triangle_count() {
-            let [a, b, c] = self.triangle(t).map(|i| self.positions[i as usize].map(f64::from));
+            let [a, b, c] = self
+                .triangle(t)
+                .map(|i| self.positions[i as usize].map(f64::from));
             v += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
                 + a[2] * (b[0] * c[1] - b[1] * c[0]);
         }

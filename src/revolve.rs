@@ -1,1 +1,888 @@
-//! TODO: revolve (being written).
+//! Revolution: sweeping a prepared profile about +y into a [`Mesh`] (SPEC §1–4).
+//!
+//! Stages: [`Profile::prepare`] (merge, snap, orient) → [`tangent::tangents`] (one tangent per point, two at
+//! creases) → **columns** (one per profile vertex: a ring off the axis, wedge copies or a single vertex on
+//! it) → **strips** between consecutive columns → caps and cut faces → a final check that drops any
+//! triangle whose f32 corners have zero area.
+//!
+//! Rules, each from the SPEC:
+//! - A point at angle θ is `R_y(θ)·(x, y, 0) = (x cos θ, y, −x sin θ)`; its normal is `R_y(θ)·N_z`.
+//! - A full sweep's last column is a *copy* of the first (bitwise-identical position and normal); without
+//!   UVs it is the first column itself, so the surface is watertight.
+//! - A point on the axis never makes a ring of zero-area triangles: each strip next to it is one triangle
+//!   per segment. A **smooth pole** (end segment within the crease angle of perpendicular to the axis) has
+//!   the exact normal `(0, ±1, 0)`; any other point on the axis (an **apex**, or a pinch inside the
+//!   profile) gets one vertex per wedge carrying its segment's normal rotated to the wedge's middle angle.
+//! - Triangles wind counter-clockwise seen from outside.
+//!
+//! Accuracy: with `S` segments the chord error of a ring of radius r is `r·(1 − cos(π·sweep/(360°·S)))`,
+//! about `r·π²/(2S²)` for a full sweep — halving it costs twice the segments.
+
+use std::fmt;
+
+use glam::DVec2;
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use crate::mesh::Mesh;
+use crate::profile::{Prepared, Profile, ProfileError, signed_area};
+use crate::tangent::{self, Estimator, PointTangent};
+
+/// Settings of a revolution. Every knob that changes the output is here, with a documented default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RevolveOptions {
+    /// Number of segments around the axis, `>= 3`. Default [`RevolveOptions::DEFAULT_SEGMENTS`].
+    pub segments: u32,
+    /// Sweep angle in degrees, `0 < sweep <= 360`. Default 360 (a full revolution).
+    pub sweep_deg: f64,
+    /// Start angle θ0 in degrees. Default 0.
+    pub start_deg: f64,
+    /// Tangent estimator. Default [`Estimator::Central`], the lecture's.
+    pub estimator: Estimator,
+    /// Crease angle in degrees, `[0, 180]`: a profile turn sharper than this splits the vertex; 180 never
+    /// splits. Default [`RevolveOptions::DEFAULT_CREASE_DEG`].
+    pub crease_deg: f64,
+    /// Emit `TEXCOORD_0` (and duplicate the seam). Default true.
+    pub uvs: bool,
+    /// Close an open profile's off-axis ends with flat disks. Default false.
+    pub caps: bool,
+    /// Reverse an open, non-solid profile (turns the surface inside out). Default false.
+    pub flip: bool,
+    /// Points closer than this fraction of the profile's bounding-box diagonal are merged (and points
+    /// that close to the axis snapped onto it). Default [`RevolveOptions::DEFAULT_MERGE_TOLERANCE`].
+    pub merge_tolerance: f64,
+}
+
+impl RevolveOptions {
+    /// Default segment count: a chord error of about 0.12% of the radius.
+    pub const DEFAULT_SEGMENTS: u32 = 64;
+    /// Default sweep: a full revolution.
+    pub const DEFAULT_SWEEP_DEG: f64 = 360.0;
+    /// Default start angle.
+    pub const DEFAULT_START_DEG: f64 = 0.0;
+    /// Default crease angle (SPEC §3).
+    pub const DEFAULT_CREASE_DEG: f64 = 30.0;
+    /// Default merge tolerance, relative to the profile's size: about the resolution of f32, so points
+    /// that would coincide in the output file are merged first.
+    pub const DEFAULT_MERGE_TOLERANCE: f64 = 1e-7;
+    /// The largest segment count accepted.
+    pub const MAX_SEGMENTS: u32 = 10_000_000;
+
+    /// Sets the segment count.
+    pub fn with_segments(mut self, segments: u32) -> Self {
+        self.segments = segments;
+        self
+    }
+    /// Sets the sweep angle (degrees).
+    pub fn with_sweep(mut self, deg: f64) -> Self {
+        self.sweep_deg = deg;
+        self
+    }
+    /// Sets the start angle (degrees).
+    pub fn with_start(mut self, deg: f64) -> Self {
+        self.start_deg = deg;
+        self
+    }
+    /// Sets the tangent estimator.
+    pub fn with_estimator(mut self, e: Estimator) -> Self {
+        self.estimator = e;
+        self
+    }
+    /// Sets the crease angle (degrees).
+    pub fn with_crease(mut self, deg: f64) -> Self {
+        self.crease_deg = deg;
+        self
+    }
+    /// Turns UVs on or off.
+    pub fn with_uvs(mut self, uvs: bool) -> Self {
+        self.uvs = uvs;
+        self
+    }
+    /// Turns end caps on or off.
+    pub fn with_caps(mut self, caps: bool) -> Self {
+        self.caps = caps;
+        self
+    }
+    /// Turns flipping on or off.
+    pub fn with_flip(mut self, flip: bool) -> Self {
+        self.flip = flip;
+        self
+    }
+    /// Sets the relative merge tolerance.
+    pub fn with_merge_tolerance(mut self, tol: f64) -> Self {
+        self.merge_tolerance = tol;
+        self
+    }
+
+    fn validate(&self) -> Result<(), RevolveError> {
+        let bad = |name: &'static str, value: String, rule: &'static str| {
+            Err(RevolveError::BadOption { name, value, rule })
+        };
+        if !(3..=Self::MAX_SEGMENTS).contains(&self.segments) {
+            return bad(
+                "segments",
+                self.segments.to_string(),
+                "an integer from 3 to 10000000",
+            );
+        }
+        if !(self.sweep_deg.is_finite() && self.sweep_deg > 0.0 && self.sweep_deg <= 360.0) {
+            return bad(
+                "sweep",
+                self.sweep_deg.to_string(),
+                "degrees, 0 < sweep <= 360",
+            );
+        }
+        if !(self.start_deg.is_finite() && self.start_deg.abs() <= 1e6) {
+            return bad(
+                "start",
+                self.start_deg.to_string(),
+                "a finite angle in degrees",
+            );
+        }
+        if !(self.crease_deg.is_finite() && (0.0..=180.0).contains(&self.crease_deg)) {
+            return bad(
+                "crease",
+                self.crease_deg.to_string(),
+                "degrees from 0 to 180",
+            );
+        }
+        if !(self.merge_tolerance.is_finite() && (0.0..=0.01).contains(&self.merge_tolerance)) {
+            return bad(
+                "merge tolerance",
+                self.merge_tolerance.to_string(),
+                "from 0 to 0.01",
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Default for RevolveOptions {
+    fn default() -> Self {
+        RevolveOptions {
+            segments: Self::DEFAULT_SEGMENTS,
+            sweep_deg: Self::DEFAULT_SWEEP_DEG,
+            start_deg: Self::DEFAULT_START_DEG,
+            estimator: Estimator::default(),
+            crease_deg: Self::DEFAULT_CREASE_DEG,
+            uvs: true,
+            caps: false,
+            flip: false,
+            merge_tolerance: Self::DEFAULT_MERGE_TOLERANCE,
+        }
+    }
+}
+
+/// Why a revolution failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RevolveError {
+    /// The profile is invalid.
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+    /// An option is out of range.
+    #[error("{name} = {value} is out of range: expected {rule}")]
+    BadOption {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: String,
+        /// What is allowed.
+        rule: &'static str,
+    },
+    /// `analytic` was asked for a profile that has only points.
+    #[error(
+        "{0}: the analytic estimator needs a profile with exact derivatives (a built-in shape such as @sphere); this one has only points"
+    )]
+    AnalyticNeedsDerivatives(String),
+    /// The mesh would not fit 32-bit indices.
+    #[error("{vertices} vertices would not fit 32-bit indices: use fewer segments or points")]
+    TooManyVertices {
+        /// How many vertices it would take.
+        vertices: u64,
+    },
+    /// A cut face could not be triangulated (the profile intersects or touches itself).
+    #[error("{source_name}: cannot triangulate the cut face: {why}")]
+    CutFace {
+        /// The profile's source.
+        source_name: String,
+        /// What went wrong.
+        why: String,
+    },
+}
+
+/// What a revolution did, for the one-line summary.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Report {
+    /// Output vertex count.
+    pub vertices: usize,
+    /// Output triangle count.
+    pub triangles: usize,
+    /// Points merged into a neighbour.
+    pub merged: usize,
+    /// Points snapped onto the axis.
+    pub snapped: usize,
+    /// Points split into two vertices at a crease.
+    pub creases: usize,
+    /// Smooth poles (normal `(0, ±1, 0)`).
+    pub poles: usize,
+    /// Apexes and pinches on the axis (one vertex per wedge).
+    pub apexes: usize,
+    /// A clockwise solid was reversed.
+    pub reversed: bool,
+    /// `--flip` reversed an open profile.
+    pub flipped: bool,
+    /// `--flip` was ignored because the profile is a solid.
+    pub flip_ignored: bool,
+    /// A closed profile running along the axis was opened there.
+    pub opened: bool,
+    /// End caps added.
+    pub caps: usize,
+    /// Whether cut faces closed a partial sweep.
+    pub cut_faces: bool,
+    /// Triangles dropped because their f32 corners had zero area.
+    pub degenerate_dropped: usize,
+    /// Whether the mesh bounds a solid.
+    pub closed: bool,
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} vertices, {} triangles, {}",
+            self.vertices,
+            self.triangles,
+            if self.closed {
+                "closed solid"
+            } else {
+                "open surface"
+            }
+        )?;
+        let mut notes = Vec::new();
+        if self.merged > 0 {
+            notes.push(format!("merged {} near-duplicate point(s)", self.merged));
+        }
+        if self.snapped > 0 {
+            notes.push(format!("snapped {} point(s) onto the axis", self.snapped));
+        }
+        if self.creases > 0 {
+            notes.push(format!("split {} crease(s)", self.creases));
+        }
+        if self.poles > 0 {
+            notes.push(format!("{} smooth pole(s)", self.poles));
+        }
+        if self.apexes > 0 {
+            notes.push(format!("{} apex(es)", self.apexes));
+        }
+        if self.reversed {
+            notes.push("reversed a clockwise profile".into());
+        }
+        if self.flipped {
+            notes.push("flipped".into());
+        }
+        if self.flip_ignored {
+            notes.push("--flip ignored: solids are oriented automatically".into());
+        }
+        if self.opened {
+            notes.push("opened a closed profile along the axis".into());
+        }
+        if self.caps > 0 {
+            notes.push(format!("{} cap(s)", self.caps));
+        }
+        if self.cut_faces {
+            notes.push("2 cut faces".into());
+        }
+        if self.degenerate_dropped > 0 {
+            notes.push(format!(
+                "dropped {} triangle(s) of zero area in f32",
+                self.degenerate_dropped
+            ));
+        }
+        for n in notes {
+            write!(f, "; {n}")?;
+        }
+        Ok(())
+    }
+}
+
+/// How a column of vertices sits around the axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    /// Off the axis: one vertex per angle θ_j.
+    Ring,
+    /// On the axis: one vertex per wedge, at the wedge's middle angle.
+    Wedge,
+    /// On the axis, one shared vertex (smooth pole without UVs).
+    Single,
+}
+
+/// One profile vertex (after crease splitting) and the vertex column it becomes.
+#[derive(Debug, Clone, Copy)]
+struct Column {
+    p: DVec2,
+    n: DVec2,
+    v: f64,
+    kind: Kind,
+    /// Whether a strip joins this column to the previous one (false for the second half of a split).
+    joins: bool,
+    /// Use the vertices of this earlier column instead of new ones (closing a closed profile without UVs).
+    alias: Option<usize>,
+}
+
+/// Revolves `profile` with `opts` into a mesh, and reports what was merged, split or reversed.
+pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report), RevolveError> {
+    opts.validate()?;
+    let mut prep = profile.prepare(opts.merge_tolerance, opts.flip)?;
+    if opts.estimator == Estimator::Analytic && prep.derivatives.is_none() {
+        return Err(RevolveError::AnalyticNeedsDerivatives(
+            profile.source().to_string(),
+        ));
+    }
+    let capped = opts.caps && !prep.closed && !prep.solid;
+    if capped && signed_area(&capped_polygon(&prep.points)) < 0.0 {
+        // With caps an open profile becomes a solid: orient it like one.
+        reverse_open(&mut prep);
+        prep.reversed = true;
+    }
+    let crease = opts.crease_deg.to_radians();
+    let tangents = tangent::tangents(
+        &prep.points,
+        prep.closed,
+        prep.derivatives.as_deref(),
+        opts.estimator,
+        crease,
+    );
+    let mut report = Report {
+        merged: prep.merged,
+        snapped: prep.snapped,
+        reversed: prep.reversed,
+        flipped: prep.flipped,
+        flip_ignored: prep.flip_ignored,
+        opened: prep.opened,
+        ..Report::default()
+    };
+    let columns = columns(&prep, &tangents, crease, opts.uvs, &mut report);
+
+    let s = opts.segments as usize;
+    let full = opts.sweep_deg == 360.0;
+    let wrap = full && !opts.uvs;
+    let theta0 = opts.start_deg.to_radians();
+    let step = opts.sweep_deg.to_radians() / s as f64;
+    // cos/sin at every column angle; a full sweep's last angle is the first's, bit for bit.
+    let mut cs: Vec<(f64, f64)> = (0..=s)
+        .map(|j| {
+            let t = theta0 + j as f64 * step;
+            (t.cos(), t.sin())
+        })
+        .collect();
+    if full {
+        cs[s] = cs[0];
+    }
+    let mid: Vec<(f64, f64)> = (0..s)
+        .map(|j| {
+            let t = theta0 + (j as f64 + 0.5) * step;
+            (t.cos(), t.sin())
+        })
+        .collect();
+    let ring_len = if wrap { s } else { s + 1 };
+
+    let cut = !full && (prep.solid || capped);
+    let polygon = if cut {
+        if capped {
+            capped_polygon(&prep.points)
+        } else {
+            prep.points.clone()
+        }
+    } else {
+        Vec::new()
+    };
+    let cut_tris = if cut {
+        triangulate(&polygon, profile.source())?
+    } else {
+        Vec::new()
+    };
+
+    // Count first, so a mesh too large for u32 indices fails before allocating.
+    let mut nv: u64 = 0;
+    let mut nt: u64 = 0;
+    let mut prev: Option<Kind> = None;
+    for c in &columns {
+        if c.alias.is_none() {
+            nv += match c.kind {
+                Kind::Ring => ring_len as u64,
+                Kind::Wedge => s as u64,
+                Kind::Single => 1,
+            };
+        }
+        if let (true, Some(pk)) = (c.joins, prev) {
+            nt += match (pk, c.kind) {
+                (Kind::Ring, Kind::Ring) => 2 * s as u64,
+                (Kind::Ring, _) | (_, Kind::Ring) => s as u64,
+                _ => 0,
+            };
+        }
+        prev = Some(c.kind);
+    }
+    let cap_ends: Vec<(DVec2, f64)> = if capped {
+        let (first, last) = (prep.points[0], prep.points[prep.points.len() - 1]);
+        [(first, -1.0), (last, 1.0)]
+            .into_iter()
+            .filter(|(p, _)| p.x > 0.0)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    nv += cap_ends.len() as u64 * (ring_len as u64 + 1);
+    nt += cap_ends.len() as u64 * s as u64;
+    nv += 2 * polygon.len() as u64;
+    nt += 2 * cut_tris.len() as u64;
+    if nv > u32::MAX as u64 || 3 * nt > isize::MAX as u64 / 4 {
+        return Err(RevolveError::TooManyVertices { vertices: nv });
+    }
+
+    let mut mesh = Mesh {
+        positions: Vec::with_capacity(nv as usize),
+        normals: Vec::with_capacity(nv as usize),
+        uvs: Vec::with_capacity(if opts.uvs { nv as usize } else { 0 }),
+        indices: Vec::with_capacity(3 * nt as usize),
+        closed: prep.solid || capped,
+    };
+    let inv_s = 1.0 / s as f64;
+
+    // Vertices of every column, recording where each starts.
+    let mut base = vec![0u32; columns.len()];
+    for (k, c) in columns.iter().enumerate() {
+        if let Some(a) = c.alias {
+            base[k] = base[a];
+            continue;
+        }
+        base[k] = mesh.positions.len() as u32;
+        let v = c.v as f32;
+        match c.kind {
+            Kind::Ring => {
+                for (j, &(co, si)) in cs[..ring_len].iter().enumerate() {
+                    mesh.positions.push(rot(c.p, co, si));
+                    mesh.normals.push(rot_n(c.n, co, si));
+                    if opts.uvs {
+                        mesh.uvs.push([(j as f64 * inv_s) as f32, v]);
+                    }
+                }
+            }
+            Kind::Wedge => {
+                for (j, &(co, si)) in mid.iter().enumerate() {
+                    mesh.positions.push(rot(c.p, co, si));
+                    mesh.normals.push(rot_n(c.n, co, si));
+                    if opts.uvs {
+                        mesh.uvs.push([((j as f64 + 0.5) * inv_s) as f32, v]);
+                    }
+                }
+            }
+            Kind::Single => {
+                mesh.positions.push(rot(c.p, 1.0, 0.0));
+                mesh.normals.push(rot_n(c.n, 1.0, 0.0));
+                if opts.uvs {
+                    mesh.uvs.push([0.5, v]);
+                }
+            }
+        }
+    }
+    // Index of column k's vertex at angle index j (ring) or wedge j (axis).
+    let at = |k: usize, j: usize| -> u32 {
+        match columns[k].kind {
+            Kind::Ring => base[k] + if wrap { (j % s) as u32 } else { j as u32 },
+            Kind::Wedge => base[k] + j as u32,
+            Kind::Single => base[k],
+        }
+    };
+    for k in 1..columns.len() {
+        if !columns[k].joins {
+            continue;
+        }
+        let (a, b) = (k - 1, k);
+        match (columns[a].kind, columns[b].kind) {
+            (Kind::Ring, Kind::Ring) => {
+                for j in 0..s {
+                    let (a0, a1, b0, b1) = (at(a, j), at(a, j + 1), at(b, j), at(b, j + 1));
+                    mesh.indices.extend_from_slice(&[a0, a1, b1, a0, b1, b0]);
+                }
+            }
+            (_, Kind::Ring) => {
+                for j in 0..s {
+                    mesh.indices
+                        .extend_from_slice(&[at(a, j), at(b, j + 1), at(b, j)]);
+                }
+            }
+            (Kind::Ring, _) => {
+                for j in 0..s {
+                    mesh.indices
+                        .extend_from_slice(&[at(a, j), at(a, j + 1), at(b, j)]);
+                }
+            }
+            _ => {} // both on the axis: the segment runs along it and sweeps no area
+        }
+    }
+
+    // Caps: a fan from the centre on the axis, flat normal −y at the start, +y at the end.
+    for &(p, ny) in &cap_ends {
+        let centre = mesh.positions.len() as u32;
+        let n = DVec2::new(0.0, ny);
+        mesh.positions.push(rot(DVec2::new(0.0, p.y), 1.0, 0.0));
+        mesh.normals.push(rot_n(n, 1.0, 0.0));
+        if opts.uvs {
+            mesh.uvs.push([0.5, 0.5]);
+        }
+        let ring = mesh.positions.len() as u32;
+        for &(co, si) in &cs[..ring_len] {
+            mesh.positions.push(rot(p, co, si));
+            mesh.normals.push(rot_n(n, co, si));
+            if opts.uvs {
+                mesh.uvs
+                    .push([(0.5 + 0.5 * co) as f32, (0.5 - 0.5 * si) as f32]);
+            }
+        }
+        let r = |j: usize| ring + if wrap { (j % s) as u32 } else { j as u32 };
+        for j in 0..s {
+            if ny > 0.0 {
+                mesh.indices.extend_from_slice(&[centre, r(j), r(j + 1)]);
+            } else {
+                mesh.indices.extend_from_slice(&[centre, r(j + 1), r(j)]);
+            }
+        }
+        report.caps += 1;
+    }
+
+    // Cut faces of a partial sweep: the start face looks toward decreasing θ, the end face toward
+    // increasing θ; both are the same planar triangulation, wound oppositely.
+    if cut {
+        let (lo, hi) = bounds2(&polygon);
+        let ext = (hi - lo).max(DVec2::splat(f64::MIN_POSITIVE));
+        for (face, &(co, si)) in [cs[0], cs[s]].iter().enumerate() {
+            let first = mesh.positions.len() as u32;
+            // Outward normal: −dp/dθ direction at the start, +dp/dθ at the end.
+            let n = if face == 0 {
+                [si, 0.0, co]
+            } else {
+                [-si, 0.0, -co]
+            };
+            for q in &polygon {
+                mesh.positions.push(rot(*q, co, si));
+                mesh.normals.push(n.map(|c| (c + 0.0) as f32));
+                if opts.uvs {
+                    let t = (*q - lo) / ext;
+                    mesh.uvs.push([t.x as f32, (1.0 - t.y) as f32]);
+                }
+            }
+            for &[i0, i1, i2] in &cut_tris {
+                let [i0, i1, i2] = [i0, i1, i2].map(|i| first + i as u32);
+                if face == 0 {
+                    mesh.indices.extend_from_slice(&[i0, i1, i2]);
+                } else {
+                    mesh.indices.extend_from_slice(&[i0, i2, i1]);
+                }
+            }
+        }
+        report.cut_faces = true;
+    }
+
+    report.degenerate_dropped = drop_degenerate(&mut mesh);
+    report.vertices = mesh.vertex_count();
+    report.triangles = mesh.triangle_count();
+    report.closed = mesh.closed;
+    Ok((mesh, report))
+}
+
+/// `R_y(θ)·(x, y, 0)` as f32, with `-0.0` normalised to `0.0` so positions on the axis weld bitwise.
+#[inline]
+fn rot(p: DVec2, co: f64, si: f64) -> [f32; 3] {
+    [
+        (p.x * co) as f32 + 0.0,
+        p.y as f32 + 0.0,
+        (-p.x * si) as f32 + 0.0,
+    ]
+}
+
+/// `R_y(θ)·(nx, ny, 0)` as f32 (length is preserved by the rotation).
+#[inline]
+fn rot_n(n: DVec2, co: f64, si: f64) -> [f32; 3] {
+    [
+        (n.x * co) as f32 + 0.0,
+        n.y as f32 + 0.0,
+        (-n.x * si) as f32 + 0.0,
+    ]
+}
+
+/// The profile vertices: one column per smooth point, two per crease, poles and apexes on the axis.
+fn columns(
+    prep: &Prepared,
+    tangents: &[PointTangent],
+    crease: f64,
+    uvs: bool,
+    report: &mut Report,
+) -> Vec<Column> {
+    let pts = &prep.points;
+    let n = pts.len();
+    // Arc length parameter v in [0, 1].
+    let mut arc = vec![0.0; n];
+    for i in 1..n {
+        arc[i] = arc[i - 1] + (pts[i] - pts[i - 1]).length();
+    }
+    let total = arc[n - 1]
+        + if prep.closed {
+            (pts[0] - pts[n - 1]).length()
+        } else {
+            0.0
+        };
+    let v_of = |i: usize| if total > 0.0 { arc[i] / total } else { 0.0 };
+    let chord = |from: usize, to: usize| (pts[to] - pts[from]).normalize();
+    let ring = |p: DVec2, t: DVec2, v: f64, joins: bool| Column {
+        p,
+        n: tangent::normal_of(t),
+        v,
+        kind: Kind::Ring,
+        joins,
+        alias: None,
+    };
+    let wedge = |p: DVec2, nrm: DVec2, v: f64, joins: bool| Column {
+        p,
+        n: nrm,
+        v,
+        kind: Kind::Wedge,
+        joins,
+        alias: None,
+    };
+
+    let mut cols: Vec<Column> = Vec::with_capacity(n + 8);
+    // For a closed profile, the column that the closing strip arrives at (point 0's incoming side).
+    let mut closing: Option<Column> = None;
+    for i in 0..n {
+        let p = pts[i];
+        let v = v_of(i);
+        let first_of_closed = prep.closed && i == 0;
+        let end = !prep.closed && (i == 0 || i == n - 1);
+        if p.x == 0.0 && end {
+            let t = match tangents[i] {
+                PointTangent::Smooth(t) => t,
+                PointTangent::Crease { outgoing, incoming } => {
+                    if i == 0 {
+                        outgoing
+                    } else {
+                        incoming
+                    }
+                }
+            };
+            // The end segment's angle with the horizontal (a right angle to the axis).
+            let seg = if i == 0 {
+                chord(0, 1)
+            } else {
+                chord(n - 1, n - 2)
+            };
+            let from_horizontal = seg.y.abs().atan2(seg.x.abs());
+            let nrm = tangent::normal_of(t);
+            if from_horizontal <= crease {
+                let sign = if nrm.y != 0.0 {
+                    nrm.y.signum()
+                } else if i == 0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                let kind = if uvs { Kind::Wedge } else { Kind::Single };
+                cols.push(Column {
+                    p,
+                    n: DVec2::new(0.0, sign),
+                    v,
+                    kind,
+                    joins: i > 0,
+                    alias: None,
+                });
+                report.poles += 1;
+            } else {
+                cols.push(wedge(p, nrm, v, i > 0));
+                report.apexes += 1;
+            }
+            continue;
+        }
+        if p.x == 0.0 {
+            // A point on the axis inside the profile: a pinch. Each side keeps its own segment's normal.
+            let prev = (i + n - 1) % n;
+            let next = (i + 1) % n;
+            let (tin, tout) = match tangents[i] {
+                PointTangent::Crease { incoming, outgoing } => (incoming, outgoing),
+                PointTangent::Smooth(_) => (chord(prev, i), chord(i, next)),
+            };
+            let cin = wedge(p, tangent::normal_of(tin), v, i > 0);
+            let cout = wedge(p, tangent::normal_of(tout), v, false);
+            if first_of_closed {
+                closing = Some(cin);
+                if !uvs {
+                    cols.push(cin);
+                }
+            } else {
+                cols.push(cin);
+            }
+            cols.push(cout);
+            report.apexes += 1;
+            continue;
+        }
+        match tangents[i] {
+            PointTangent::Smooth(t) => {
+                let c = ring(p, t, v, i > 0);
+                if first_of_closed {
+                    closing = Some(c);
+                }
+                cols.push(c);
+            }
+            PointTangent::Crease { incoming, outgoing } => {
+                let cin = ring(p, incoming, v, i > 0);
+                if first_of_closed {
+                    closing = Some(cin);
+                    if !uvs {
+                        cols.push(cin);
+                    }
+                } else {
+                    cols.push(cin);
+                }
+                cols.push(ring(p, outgoing, v, false));
+                report.creases += 1;
+            }
+        }
+    }
+    if let Some(mut c) = closing {
+        c.joins = true;
+        c.v = 1.0;
+        if !uvs {
+            c.alias = Some(0);
+        }
+        cols.push(c);
+    }
+    cols
+}
+
+/// Reverses an open prepared profile in place (derivatives swap sides and change sign).
+fn reverse_open(prep: &mut Prepared) {
+    prep.points.reverse();
+    if let Some(d) = &mut prep.derivatives {
+        d.reverse();
+        for pair in d.iter_mut() {
+            *pair = [-pair[1], -pair[0]];
+        }
+    }
+}
+
+/// The region a capped open profile bounds: the profile plus the cap centres on the axis.
+fn capped_polygon(pts: &[DVec2]) -> Vec<DVec2> {
+    let mut poly = Vec::with_capacity(pts.len() + 2);
+    if pts[0].x > 0.0 {
+        poly.push(DVec2::new(0.0, pts[0].y));
+    }
+    poly.extend_from_slice(pts);
+    let last = pts[pts.len() - 1];
+    if last.x > 0.0 {
+        poly.push(DVec2::new(0.0, last.y));
+    }
+    poly
+}
+
+fn bounds2(pts: &[DVec2]) -> (DVec2, DVec2) {
+    pts.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
+/// Triangulates a simple counter-clockwise polygon with spade's constrained Delaunay triangulation,
+/// keeping only triangles inside it; each triangle is counter-clockwise, as indices into `poly`.
+fn triangulate(poly: &[DVec2], source: &str) -> Result<Vec<[usize; 3]>, RevolveError> {
+    let err = |why: String| RevolveError::CutFace {
+        source_name: source.to_string(),
+        why,
+    };
+    let (lo, hi) = bounds2(poly);
+    let size = (hi - lo).length();
+    // spade rejects coordinates below ~1e-292 in magnitude unless exactly 0: flush values that are
+    // negligible against the polygon's size (far below the merge tolerance, so no points collide).
+    let flush = |c: f64| if c.abs() < size * 1e-15 { 0.0 } else { c };
+    let verts: Vec<Point2<f64>> = poly
+        .iter()
+        .map(|p| Point2::new(flush(p.x), flush(p.y)))
+        .collect();
+    let n = verts.len();
+    let edges: Vec<[usize; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
+    let mut conflicts = 0usize;
+    let cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(
+        verts.clone(),
+        edges,
+        |_| conflicts += 1,
+    )
+    .map_err(|e| err(format!("{e:?}")))?;
+    if cdt.num_vertices() != n {
+        return Err(err("the profile passes through the same point twice".into()));
+    }
+    if conflicts > 0 {
+        return Err(err(format!(
+            "the profile crosses itself ({conflicts} crossing segment(s))"
+        )));
+    }
+    let mut tris = Vec::new();
+    for face in cdt.inner_faces() {
+        let idx = face.vertices().map(|v| v.index());
+        let [a, b, c] = idx.map(|i| poly[i]);
+        let centroid = (a + b + c) / 3.0;
+        if !inside(poly, centroid) {
+            continue;
+        }
+        let area = (b - a).perp_dot(c - a);
+        if area > 0.0 {
+            tris.push(idx);
+        } else if area < 0.0 {
+            tris.push([idx[0], idx[2], idx[1]]);
+        }
+    }
+    Ok(tris)
+}
+
+/// Even-odd point-in-polygon test.
+fn inside(poly: &[DVec2], p: DVec2) -> bool {
+    let mut inside = false;
+    let n = poly.len();
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        if (a.y > p.y) != (b.y > p.y) {
+            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if p.x < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+/// Removes triangles whose stored f32 corners span zero area (possible only when neighbouring ring
+/// vertices round to the same f32, e.g. extreme segment counts on tiny sweeps); returns how many.
+fn drop_degenerate(mesh: &mut Mesh) -> usize {
+    let before = mesh.indices.len() / 3;
+    let pos = &mesh.positions;
+    let mut w = 0;
+    for t in 0..before {
+        let tri = [
+            mesh.indices[3 * t],
+            mesh.indices[3 * t + 1],
+            mesh.indices[3 * t + 2],
+        ];
+        let [a, b, c] = tri.map(|i| pos[i as usize]);
+        if a == b || b == c || a == c || zero_area(a, b, c) {
+            continue;
+        }
+        mesh.indices[3 * w..3 * w + 3].copy_from_slice(&tri);
+        w += 1;
+    }
+    mesh.indices.truncate(3 * w);
+    before - w
+}
+
+fn zero_area(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> bool {
+    let d = |p: [f32; 3], q: [f32; 3]| [0, 1, 2].map(|k| f64::from(q[k]) - f64::from(p[k]));
+    let (u, v) = (d(a, b), d(a, c));
+    u[1] * v[2] - u[2] * v[1] == 0.0
+        && u[2] * v[0] - u[0] * v[2] == 0.0
+        && u[0] * v[1] - u[1] * v[0] == 0.0
+}

@@ -127,7 +127,10 @@ impl Lighting {
         for light in &self.lights {
             let (l, a) = match light.kind {
                 LightKind::Directional { direction } => (direction, 1.0),
-                LightKind::Point { position, attenuation: [a0, a1, a2] } => {
+                LightKind::Point {
+                    position,
+                    attenuation: [a0, a1, a2],
+                } => {
                     let to = position - p;
                     let d = to.length();
                     let denom = a0 + a1 * d + a2 * d * d;
