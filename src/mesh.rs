@@ -96,7 +96,7 @@ impl Mesh {
         if !self.uvs.is_empty() && self.uvs.len() != n {
             out.push(format!("{} uvs for {} positions", self.uvs.len(), n));
         }
-        if self.indices.len() % 3 != 0 {
+        if !self.indices.len().is_multiple_of(3) {
             out.push(format!(
                 "index count {} is not a multiple of 3",
                 self.indices.len()

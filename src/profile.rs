@@ -193,13 +193,13 @@ impl Profile {
             p.x += 0.0;
             p.y += 0.0;
         }
-        if let Some(d) = &derivatives {
-            if let Some(i) = d.iter().position(|[a, b]| !a.is_finite() || !b.is_finite()) {
-                return Err(ProfileError::NotFinite {
-                    at: at(i),
-                    text: format!("derivative {:?}", d[i]),
-                });
-            }
+        if let Some(d) = &derivatives
+            && let Some(i) = d.iter().position(|[a, b]| !a.is_finite() || !b.is_finite())
+        {
+            return Err(ProfileError::NotFinite {
+                at: at(i),
+                text: format!("derivative {:?}", d[i]),
+            });
         }
         let mut distinct = 0;
         for (i, p) in points.iter().enumerate() {
@@ -284,18 +284,18 @@ impl Profile {
         let mut out_d: Vec<[DVec2; 2]> = Vec::new();
         let mut merged = 0;
         for (i, &p) in pts.iter().enumerate() {
-            if let Some(last) = out_p.last_mut() {
-                if (p - *last).length() <= eps {
-                    merged += 1;
-                    // Keep a point on the axis (a pole) rather than its off-axis neighbour.
-                    if p.x == 0.0 && last.x != 0.0 {
-                        *last = p;
-                    }
-                    if let (Some(d), Some(od)) = (&der, out_d.last_mut()) {
-                        od[1] = d[i][1];
-                    }
-                    continue;
+            if let Some(last) = out_p.last_mut()
+                && (p - *last).length() <= eps
+            {
+                merged += 1;
+                // Keep a point on the axis (a pole) rather than its off-axis neighbour.
+                if p.x == 0.0 && last.x != 0.0 {
+                    *last = p;
                 }
+                if let (Some(d), Some(od)) = (&der, out_d.last_mut()) {
+                    od[1] = d[i][1];
+                }
+                continue;
             }
             out_p.push(p);
             if let Some(d) = &der {
@@ -613,10 +613,10 @@ impl Shape {
         if let Some(k) = get.keys().next() {
             return Err(format!("`{k}` is not a parameter of {name}"));
         }
-        if let Shape::Torus { major, minor } = shape {
-            if minor >= major {
-                return Err(format!("torus needs r < R (got R={major}, r={minor})"));
-            }
+        if let Shape::Torus { major, minor } = shape
+            && minor >= major
+        {
+            return Err(format!("torus needs r < R (got R={major}, r={minor})"));
         }
         Ok(shape)
     }

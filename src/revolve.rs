@@ -21,7 +21,9 @@
 use std::fmt;
 
 use glam::DVec2;
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use spade::{
+    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+};
 
 use crate::mesh::Mesh;
 use crate::profile::{Prepared, Profile, ProfileError, signed_area};
@@ -808,12 +810,11 @@ fn triangulate(poly: &[DVec2], source: &str) -> Result<Vec<[usize; 3]>, RevolveE
     let n = verts.len();
     let edges: Vec<[usize; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
     let mut conflicts = 0usize;
-    let cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(
-        verts.clone(),
-        edges,
-        |_| conflicts += 1,
-    )
-    .map_err(|e| err(format!("{e:?}")))?;
+    let mut cdt =
+        ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(verts, edges, |_| {
+            conflicts += 1
+        })
+        .map_err(|e| err(format!("{e:?}")))?;
     if cdt.num_vertices() != n {
         return Err(err("the profile passes through the same point twice".into()));
     }
@@ -822,14 +823,26 @@ fn triangulate(poly: &[DVec2], source: &str) -> Result<Vec<[usize; 3]>, RevolveE
             "the profile crosses itself ({conflicts} crossing segment(s))"
         )));
     }
+    // Inside/outside by topology, not geometry: spade floods from the hull and toggles at constraint
+    // edges. (A centroid test misjudges the slivers that near-collinear boundary points produce.) No
+    // refinement is done: angle limit 0 and no extra vertices.
+    let params = RefinementParameters::<f64>::new()
+        .exclude_outer_faces(true)
+        .keep_constraint_edges()
+        .with_angle_limit(AngleLimit::from_deg(0.0))
+        .with_max_additional_vertices(0);
+    let result = cdt.refine(params);
+    if cdt.num_vertices() != n {
+        return Err(err("internal: the triangulation added vertices".into()));
+    }
+    let excluded: std::collections::HashSet<_> = result.excluded_faces.into_iter().collect();
     let mut tris = Vec::new();
     for face in cdt.inner_faces() {
-        let idx = face.vertices().map(|v| v.index());
-        let [a, b, c] = idx.map(|i| poly[i]);
-        let centroid = (a + b + c) / 3.0;
-        if !inside(poly, centroid) {
+        if excluded.contains(&face.fix()) {
             continue;
         }
+        let idx = face.vertices().map(|v| v.index());
+        let [a, b, c] = idx.map(|i| poly[i]);
         let area = (b - a).perp_dot(c - a);
         if area > 0.0 {
             tris.push(idx);
@@ -837,23 +850,78 @@ fn triangulate(poly: &[DVec2], source: &str) -> Result<Vec<[usize; 3]>, RevolveE
             tris.push([idx[0], idx[2], idx[1]]);
         }
     }
+    flip_slivers(poly, &mut tris, size);
     Ok(tris)
 }
 
-/// Even-odd point-in-polygon test.
-fn inside(poly: &[DVec2], p: DVec2) -> bool {
-    let mut inside = false;
-    let n = poly.len();
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        if (a.y > p.y) != (b.y > p.y) {
-            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
-            if p.x < x {
-                inside = !inside;
-            }
+/// Relative height below which a cut-face triangle counts as a sliver: well above the f32 rounding of the
+/// stored corners (≈ 6e-8 of the coordinates), so no sliver can change orientation or collapse in the file.
+const SLIVER_HEIGHT: f64 = 1e-6;
+
+/// Flips away slivers of the cut-face triangulation. Collinear points along a straight stretch of the
+/// profile (a cylinder's side, a flat base) make the CDT emit near-zero-area triangles whose orientation
+/// f32 rounding could reverse; each such triangle's longest edge is flipped with its neighbour across it
+/// (a Lawson flip), which keeps every boundary edge and so the welded mesh closed. Bounded: at most a few
+/// passes over the triangles.
+fn flip_slivers(pts: &[DVec2], tris: &mut [[usize; 3]], size: f64) {
+    use std::collections::HashMap;
+    let area2 = |t: [usize; 3]| (pts[t[1]] - pts[t[0]]).perp_dot(pts[t[2]] - pts[t[0]]);
+    let sliver = |t: [usize; 3]| {
+        let longest = (0..3)
+            .map(|k| (pts[t[(k + 1) % 3]] - pts[t[k]]).length())
+            .fold(0.0, f64::max);
+        area2(t) <= SLIVER_HEIGHT * size * longest
+    };
+    let mut owner: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * tris.len());
+    for (i, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            owner.insert((t[k], t[(k + 1) % 3]), i);
         }
     }
-    inside
+    for _pass in 0..8 {
+        let mut changed = false;
+        for i in 0..tris.len() {
+            let t = tris[i];
+            if !sliver(t) {
+                continue;
+            }
+            // Rotate so that (a, b) is the longest edge and c the opposite corner.
+            let k = (0..3)
+                .max_by(|&p, &q| {
+                    let lp = (pts[t[(p + 1) % 3]] - pts[t[p]]).length();
+                    let lq = (pts[t[(q + 1) % 3]] - pts[t[q]]).length();
+                    lp.total_cmp(&lq)
+                })
+                .unwrap();
+            let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            let Some(&j) = owner.get(&(b, a)) else {
+                continue;
+            };
+            let u = tris[j];
+            let m = (0..3).find(|&m| u[m] != a && u[m] != b).unwrap();
+            let d = u[m];
+            let (t1, t2) = ([c, a, d], [c, d, b]);
+            if area2(t1) <= 0.0 || area2(t2) <= 0.0 || (sliver(t1) && sliver(t2)) {
+                continue;
+            }
+            for tri in [t, u] {
+                for e in 0..3 {
+                    owner.remove(&(tri[e], tri[(e + 1) % 3]));
+                }
+            }
+            tris[i] = t1;
+            tris[j] = t2;
+            for (idx, tri) in [(i, t1), (j, t2)] {
+                for e in 0..3 {
+                    owner.insert((tri[e], tri[(e + 1) % 3]), idx);
+                }
+            }
+            changed = true;
+        }
+        if !changed {
+            break;
+        }
+    }
 }
 
 /// Removes triangles whose stored f32 corners span zero area (possible only when neighbouring ring
