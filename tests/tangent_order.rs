@@ -67,11 +67,12 @@ fn max_error(shape: Shape, a: f64, b: f64, n: usize, ratio: f64, est: Estimator)
         std::f64::consts::PI,
     );
     let mut worst: f64 = 0.0;
-    for i in 1..prep.points.len() - 1 {
-        let PointTangent::Smooth(t) = ts[i] else {
+    let interior = ts.iter().zip(&prep.points).enumerate().take(ts.len() - 1).skip(1);
+    for (i, (&pt, &p)) in interior {
+        let PointTangent::Smooth(t) = pt else {
             panic!("no crease expected at {i}")
         };
-        let exact = ellipse_normal(prep.points[i], a, b);
+        let exact = ellipse_normal(p, a, b);
         let got = normal_of(t);
         worst = worst.max(got.perp_dot(exact).atan2(got.dot(exact)).abs());
     }
