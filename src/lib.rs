@@ -21,6 +21,7 @@ pub mod camera;
 pub mod compare;
 pub mod export;
 pub mod image;
+pub mod import;
 pub mod mesh;
 pub mod output;
 pub mod profile;

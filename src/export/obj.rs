@@ -1,1 +1,57 @@
-//! TODO
+//! Wavefront OBJ writer.
+//!
+//! Output: a header comment, one object `o revolve`, then `v x y z` for every position, `vt u v'` for every
+//! texture coordinate (only when the mesh has uvs), `vn x y z` for every normal, and one `f` line per
+//! triangle, 1-based: `f a/a/a b/b/b c/c/c`, or `f a//a b//b c//c` without uvs (position, uv and normal share
+//! one index because the mesh is single-indexed).
+//!
+//! OBJ's texture origin is bottom-left and glTF's (the mesh's) top-left, so `v' = 1 − v` (computed in f32;
+//! [`crate::import::read_obj`] undoes it). Numbers use Rust's `Display` for f32: the shortest decimal that
+//! parses back to the same f32, never an exponent, never NaN (the mesh is checked first).
+
+use std::io::{BufWriter, Write};
+
+use super::{ExportError, check_exportable};
+use crate::Mesh;
+
+/// Writes `mesh` as OBJ text to `w`.
+///
+/// Fails with [`ExportError::EmptyMesh`] or [`ExportError::InvalidMesh`] before writing anything, or with
+/// the writer's I/O error. Normals are written as given (OBJ does not require unit length).
+pub fn write_obj(mesh: &Mesh, w: &mut dyn Write) -> Result<(), ExportError> {
+    check_exportable(mesh, false)?;
+    let mut w = BufWriter::with_capacity(1 << 20, w);
+    writeln!(w, "# revolve {}", env!("CARGO_PKG_VERSION"))?;
+    writeln!(
+        w,
+        "# {} vertices, {} triangles, normals{}",
+        mesh.vertex_count(),
+        mesh.triangle_count(),
+        if mesh.has_uvs() {
+            ", texture coordinates (v flipped: OBJ's origin is bottom-left)"
+        } else {
+            ""
+        }
+    )?;
+    writeln!(w, "o revolve")?;
+    for [x, y, z] in &mesh.positions {
+        writeln!(w, "v {x} {y} {z}")?;
+    }
+    for [u, v] in &mesh.uvs {
+        writeln!(w, "vt {u} {}", 1.0 - v)?;
+    }
+    for [x, y, z] in &mesh.normals {
+        writeln!(w, "vn {x} {y} {z}")?;
+    }
+    let uvs = mesh.has_uvs();
+    for tri in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [0, 1, 2].map(|k| u64::from(tri[k]) + 1);
+        if uvs {
+            writeln!(w, "f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}")?;
+        } else {
+            writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
+        }
+    }
+    w.flush()?;
+    Ok(())
+}
