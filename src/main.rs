@@ -99,7 +99,10 @@ impl ProfileArgs {
         if let Some(spec) = self.profile.strip_prefix('@') {
             let shape = Shape::parse(spec).map_err(anyhow::Error::msg)?;
             if self.points < 3 {
-                bail!("--points {} is too few: a shape needs at least 3", self.points);
+                bail!(
+                    "--points {} is too few: a shape needs at least 3",
+                    self.points
+                );
             }
             return Ok(shape.profile(self.points).with_source(self.profile.clone()));
         }
@@ -130,7 +133,10 @@ fn refuse_overwriting_input(input: Option<&Path>, output: &Path) -> Result<()> {
     if let Some(input) = input
         && revolve::output::same_file(input, output)
     {
-        bail!("{}: output would replace the input profile; choose another -o", output.display());
+        bail!(
+            "{}: output would replace the input profile; choose another -o",
+            output.display()
+        );
     }
     Ok(())
 }
@@ -142,7 +148,11 @@ fn run_mesh(cmd: &MeshCmd) -> Result<()> {
     let (mesh, report) = cmd.profile.revolve()?;
     revolve::export::save(&mesh, &cmd.output)?;
     if !cmd.quiet {
-        println!("{} -> {}: {report}", cmd.profile.profile, cmd.output.display());
+        println!(
+            "{} -> {}: {report}",
+            cmd.profile.profile,
+            cmd.output.display()
+        );
     }
     Ok(())
 }

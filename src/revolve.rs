@@ -21,6 +21,7 @@
 use std::fmt;
 
 use glam::DVec2;
+use rayon::prelude::*;
 use spade::{
     AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
 };
@@ -441,51 +442,63 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         return Err(RevolveError::TooManyVertices { vertices: nv });
     }
 
-    let mut mesh = Mesh {
-        positions: Vec::with_capacity(nv as usize),
-        normals: Vec::with_capacity(nv as usize),
-        uvs: Vec::with_capacity(if opts.uvs { nv as usize } else { 0 }),
-        indices: Vec::with_capacity(3 * nt as usize),
-        closed: prep.solid || capped,
-    };
-    let inv_s = 1.0 / s as f64;
-
-    // Vertices of every column, recording where each starts.
+    // The body (every column and strip) is generated in parallel into zero-initialised buffers, one
+    // disjoint slice per column or strip. Zeroed allocations come from the OS untouched, so each page is
+    // written once, by the thread that fills it; caps and cut faces are appended afterwards.
     let mut base = vec![0u32; columns.len()];
+    let mut body_nv = 0usize;
     for (k, c) in columns.iter().enumerate() {
-        if let Some(a) = c.alias {
-            base[k] = base[a];
-            continue;
+        base[k] = match c.alias {
+            Some(a) => base[a],
+            None => {
+                let b = body_nv as u32;
+                body_nv += match c.kind {
+                    Kind::Ring => ring_len,
+                    Kind::Wedge => s,
+                    Kind::Single => 1,
+                };
+                b
+            }
+        };
+    }
+    let mut positions = vec![[0f32; 3]; body_nv];
+    let mut normals = vec![[0f32; 3]; body_nv];
+    let mut uvs = vec![[0f32; 2]; if opts.uvs { body_nv } else { 0 }];
+    {
+        let mut jobs = Vec::with_capacity(columns.len());
+        let (mut p, mut n, mut t) = (&mut positions[..], &mut normals[..], &mut uvs[..]);
+        for c in columns.iter().filter(|c| c.alias.is_none()) {
+            let len = match c.kind {
+                Kind::Ring => ring_len,
+                Kind::Wedge => s,
+                Kind::Single => 1,
+            };
+            let (p0, p1) = std::mem::take(&mut p).split_at_mut(len);
+            let (n0, n1) = std::mem::take(&mut n).split_at_mut(len);
+            let (t0, t1) = std::mem::take(&mut t).split_at_mut(if opts.uvs { len } else { 0 });
+            (p, n, t) = (p1, n1, t1);
+            jobs.push((c, p0, n0, t0));
         }
-        base[k] = mesh.positions.len() as u32;
-        let v = c.v as f32;
-        match c.kind {
-            Kind::Ring => {
-                for (j, &(co, si)) in cs[..ring_len].iter().enumerate() {
-                    mesh.positions.push(rot(c.p, co, si));
-                    mesh.normals.push(rot_n(c.n, co, si));
-                    if opts.uvs {
-                        mesh.uvs.push([(j as f64 * inv_s) as f32, v]);
-                    }
+        let inv_s = 1.0 / s as f64;
+        jobs.into_par_iter().for_each(|(c, p, n, t)| {
+            let v = c.v as f32;
+            let (angles, offset) = match c.kind {
+                Kind::Ring => (&cs[..ring_len], 0.0),
+                Kind::Wedge => (&mid[..], 0.5),
+                Kind::Single => (&cs[..1], 0.0),
+            };
+            for (j, &(co, si)) in angles.iter().enumerate() {
+                p[j] = rot(c.p, co, si);
+                n[j] = rot_n(c.n, co, si);
+            }
+            if c.kind == Kind::Single {
+                t.iter_mut().for_each(|uv| *uv = [0.5, v]);
+            } else {
+                for (j, uv) in t.iter_mut().enumerate() {
+                    *uv = [((j as f64 + offset) * inv_s) as f32, v];
                 }
             }
-            Kind::Wedge => {
-                for (j, &(co, si)) in mid.iter().enumerate() {
-                    mesh.positions.push(rot(c.p, co, si));
-                    mesh.normals.push(rot_n(c.n, co, si));
-                    if opts.uvs {
-                        mesh.uvs.push([((j as f64 + 0.5) * inv_s) as f32, v]);
-                    }
-                }
-            }
-            Kind::Single => {
-                mesh.positions.push(rot(c.p, 1.0, 0.0));
-                mesh.normals.push(rot_n(c.n, 1.0, 0.0));
-                if opts.uvs {
-                    mesh.uvs.push([0.5, v]);
-                }
-            }
-        }
+        });
     }
     // Index of column k's vertex at angle index j (ring) or wedge j (axis).
     let at = |k: usize, j: usize| -> u32 {
@@ -495,33 +508,58 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
             Kind::Single => base[k],
         }
     };
-    for k in 1..columns.len() {
-        if !columns[k].joins {
-            continue;
+    let strip_len = |k: usize| -> usize {
+        if k == 0 || !columns[k].joins {
+            return 0;
         }
-        let (a, b) = (k - 1, k);
-        match (columns[a].kind, columns[b].kind) {
-            (Kind::Ring, Kind::Ring) => {
-                for j in 0..s {
-                    let (a0, a1, b0, b1) = (at(a, j), at(a, j + 1), at(b, j), at(b, j + 1));
-                    mesh.indices.extend_from_slice(&[a0, a1, b1, a0, b1, b0]);
-                }
-            }
-            (_, Kind::Ring) => {
-                for j in 0..s {
-                    mesh.indices
-                        .extend_from_slice(&[at(a, j), at(b, j + 1), at(b, j)]);
-                }
-            }
-            (Kind::Ring, _) => {
-                for j in 0..s {
-                    mesh.indices
-                        .extend_from_slice(&[at(a, j), at(a, j + 1), at(b, j)]);
-                }
-            }
-            _ => {} // both on the axis: the segment runs along it and sweeps no area
+        match (columns[k - 1].kind, columns[k].kind) {
+            (Kind::Ring, Kind::Ring) => 6 * s,
+            (Kind::Ring, _) | (_, Kind::Ring) => 3 * s,
+            _ => 0, // both on the axis: the segment runs along it and sweeps no area
         }
+    };
+    let body_ni: usize = (0..columns.len()).map(strip_len).sum();
+    let mut indices = vec![0u32; body_ni];
+    {
+        let mut jobs = Vec::with_capacity(columns.len());
+        let mut rest = &mut indices[..];
+        for k in 0..columns.len() {
+            let len = strip_len(k);
+            if len > 0 {
+                let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+                rest = tail;
+                jobs.push((k, head));
+            }
+        }
+        jobs.into_par_iter().for_each(|(b, out)| {
+            let a = b - 1;
+            match (columns[a].kind, columns[b].kind) {
+                (Kind::Ring, Kind::Ring) => {
+                    for (j, q) in out.chunks_exact_mut(6).enumerate() {
+                        let (a0, a1, b0, b1) = (at(a, j), at(a, j + 1), at(b, j), at(b, j + 1));
+                        q.copy_from_slice(&[a0, a1, b1, a0, b1, b0]);
+                    }
+                }
+                (_, Kind::Ring) => {
+                    for (j, q) in out.chunks_exact_mut(3).enumerate() {
+                        q.copy_from_slice(&[at(a, j), at(b, j + 1), at(b, j)]);
+                    }
+                }
+                _ => {
+                    for (j, q) in out.chunks_exact_mut(3).enumerate() {
+                        q.copy_from_slice(&[at(a, j), at(a, j + 1), at(b, j)]);
+                    }
+                }
+            }
+        });
     }
+    let mut mesh = Mesh {
+        positions,
+        normals,
+        uvs,
+        indices,
+        closed: prep.solid || capped,
+    };
 
     // Caps: a fan from the centre on the axis, flat normal −y at the start, +y at the end.
     for &(p, ny) in &cap_ends {
@@ -927,8 +965,16 @@ fn flip_slivers(pts: &[DVec2], tris: &mut [[usize; 3]], size: f64) {
 /// Removes triangles whose stored f32 corners span zero area (possible only when neighbouring ring
 /// vertices round to the same f32, e.g. extreme segment counts on tiny sweeps); returns how many.
 fn drop_degenerate(mesh: &mut Mesh) -> usize {
-    let before = mesh.indices.len() / 3;
     let pos = &mesh.positions;
+    let degenerate = |tri: &[u32]| {
+        let [a, b, c] = [0, 1, 2].map(|k| pos[tri[k] as usize]);
+        a == b || b == c || a == c || zero_area(a, b, c)
+    };
+    // Almost always there is nothing to drop: look in parallel first, compact only if needed.
+    if !mesh.indices.par_chunks_exact(3).any(degenerate) {
+        return 0;
+    }
+    let before = mesh.indices.len() / 3;
     let mut w = 0;
     for t in 0..before {
         let tri = [
@@ -936,8 +982,7 @@ fn drop_degenerate(mesh: &mut Mesh) -> usize {
             mesh.indices[3 * t + 1],
             mesh.indices[3 * t + 2],
         ];
-        let [a, b, c] = tri.map(|i| pos[i as usize]);
-        if a == b || b == c || a == c || zero_area(a, b, c) {
+        if degenerate(&tri) {
             continue;
         }
         mesh.indices[3 * w..3 * w + 3].copy_from_slice(&tri);

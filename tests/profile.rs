@@ -7,10 +7,21 @@ use revolve::profile::{Profile, ProfileError, Shape, load, parse, parse_named};
 #[test]
 fn parses_spaces_tabs_commas_comments_and_closed() {
     let p = parse("# vase\n\n0 0\n1\t0.5  # trailing\n 2, 1\n3,2\nclosed\n").unwrap();
-    assert_eq!(p.points(), &[DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.5), DVec2::new(2.0, 1.0), DVec2::new(3.0, 2.0)]);
+    assert_eq!(
+        p.points(),
+        &[
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.5),
+            DVec2::new(2.0, 1.0),
+            DVec2::new(3.0, 2.0)
+        ]
+    );
     assert!(p.is_closed());
     assert!(!parse("0 0\n1 1\n").unwrap().is_closed());
-    assert_eq!(parse("1e-3 -2.5E2\n1 1").unwrap().points()[0], DVec2::new(1e-3, -250.0));
+    assert_eq!(
+        parse("1e-3 -2.5E2\n1 1").unwrap().points()[0],
+        DVec2::new(1e-3, -250.0)
+    );
 }
 
 fn err(text: &str) -> String {
@@ -20,24 +31,54 @@ fn err(text: &str) -> String {
 #[test]
 fn errors_name_file_line_and_text() {
     assert_eq!(err("0 0\n1 abc\n"), "f.txt:2: `abc` is not a number");
-    assert_eq!(err("0 0\n\n1 2 3\n"), "f.txt:3: expected `x y` (two numbers) or `closed`, found `1 2 3`");
-    assert_eq!(err("0 0\n1,\n"), "f.txt:2: expected `x y` (two numbers) or `closed`, found `1,`");
-    assert_eq!(err("0 0\n1, 2, 3\n"), "f.txt:2: expected `x y` (two numbers) or `closed`, found `1, 2, 3`");
+    assert_eq!(
+        err("0 0\n\n1 2 3\n"),
+        "f.txt:3: expected `x y` (two numbers) or `closed`, found `1 2 3`"
+    );
+    assert_eq!(
+        err("0 0\n1,\n"),
+        "f.txt:2: expected `x y` (two numbers) or `closed`, found `1,`"
+    );
+    assert_eq!(
+        err("0 0\n1, 2, 3\n"),
+        "f.txt:2: expected `x y` (two numbers) or `closed`, found `1, 2, 3`"
+    );
     assert_eq!(err("0 0\nNaN 1\n"), "f.txt:2: NaN is not a finite number");
     assert_eq!(err("0 0\n1 inf\n"), "f.txt:2: inf is not a finite number");
-    assert!(err("0 0\n# c\n-0.5 1\n").starts_with("f.txt:3: x = -0.5 is negative: the profile crosses the axis"));
-    assert_eq!(err("closed\n0 0\nclosed\n"), "f.txt:3: `closed` given twice");
-    assert_eq!(err("1 1\n"), "f.txt: an open profile needs at least 2 distinct points, found 1");
-    assert_eq!(err("1 1\n1 1\n1 1\n"), "f.txt: an open profile needs at least 2 distinct points, found 1");
-    assert_eq!(err("closed\n1 1\n2 2\n1 1\n"), "f.txt: a closed profile needs at least 3 distinct points, found 2");
-    assert_eq!(err(""), "f.txt: an open profile needs at least 2 distinct points, found 0");
+    assert!(
+        err("0 0\n# c\n-0.5 1\n")
+            .starts_with("f.txt:3: x = -0.5 is negative: the profile crosses the axis")
+    );
+    assert_eq!(
+        err("closed\n0 0\nclosed\n"),
+        "f.txt:3: `closed` given twice"
+    );
+    assert_eq!(
+        err("1 1\n"),
+        "f.txt: an open profile needs at least 2 distinct points, found 1"
+    );
+    assert_eq!(
+        err("1 1\n1 1\n1 1\n"),
+        "f.txt: an open profile needs at least 2 distinct points, found 1"
+    );
+    assert_eq!(
+        err("closed\n1 1\n2 2\n1 1\n"),
+        "f.txt: a closed profile needs at least 3 distinct points, found 2"
+    );
+    assert_eq!(
+        err(""),
+        "f.txt: an open profile needs at least 2 distinct points, found 0"
+    );
 }
 
 #[test]
 fn load_names_missing_file() {
     let e = load(std::path::Path::new("/nonexistent/x.txt")).unwrap_err();
     assert!(matches!(e, ProfileError::Io { .. }));
-    assert!(e.to_string().starts_with("/nonexistent/x.txt: cannot read"), "{e}");
+    assert!(
+        e.to_string().starts_with("/nonexistent/x.txt: cannot read"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -68,33 +109,82 @@ fn points_next_to_the_axis_snap_onto_it_and_poles_win_merges() {
 
 #[test]
 fn clockwise_solids_and_closed_profiles_are_reversed() {
-    let cw = parse("0 1\n1 0.5\n0 0\n").unwrap().prepare(1e-7, false).unwrap();
+    let cw = parse("0 1\n1 0.5\n0 0\n")
+        .unwrap()
+        .prepare(1e-7, false)
+        .unwrap();
     assert!(cw.reversed && cw.solid);
     assert_eq!(cw.points[0], DVec2::new(0.0, 0.0));
-    let ccw = parse("0 0\n1 0.5\n0 1\n").unwrap().prepare(1e-7, false).unwrap();
+    let ccw = parse("0 0\n1 0.5\n0 1\n")
+        .unwrap()
+        .prepare(1e-7, false)
+        .unwrap();
     assert!(!ccw.reversed);
-    let closed_cw = parse("closed\n2 0\n1.5 -0.5\n1 0\n1.5 0.5\n").unwrap().prepare(1e-7, false).unwrap();
+    let closed_cw = parse("closed\n2 0\n1.5 -0.5\n1 0\n1.5 0.5\n")
+        .unwrap()
+        .prepare(1e-7, false)
+        .unwrap();
     assert!(closed_cw.reversed);
-    assert_eq!(closed_cw.points[0], DVec2::new(2.0, 0.0), "a reversed closed profile keeps its first point");
+    assert_eq!(
+        closed_cw.points[0],
+        DVec2::new(2.0, 0.0),
+        "a reversed closed profile keeps its first point"
+    );
     assert!(revolve::profile::signed_area(&closed_cw.points) > 0.0);
 }
 
 #[test]
 fn closed_profile_along_the_axis_is_opened_into_a_solid() {
-    let p = parse("closed\n0 -1\n1 0\n0 1\n").unwrap().prepare(1e-7, false).unwrap();
+    let p = parse("closed\n0 -1\n1 0\n0 1\n")
+        .unwrap()
+        .prepare(1e-7, false)
+        .unwrap();
     assert!(p.opened && p.solid && !p.closed);
-    assert_eq!(p.points, vec![DVec2::new(0.0, -1.0), DVec2::new(1.0, 0.0), DVec2::new(0.0, 1.0)]);
-    let twice = parse("closed\n0 0\n0 1\n1 1\n0 2\n0 3\n2 1.5\n").unwrap().prepare(1e-7, false);
-    assert!(matches!(twice, Err(ProfileError::AlongAxisTwice { count: 2, .. })));
+    assert_eq!(
+        p.points,
+        vec![
+            DVec2::new(0.0, -1.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(0.0, 1.0)
+        ]
+    );
+    let twice = parse("closed\n0 0\n0 1\n1 1\n0 2\n0 3\n2 1.5\n")
+        .unwrap()
+        .prepare(1e-7, false);
+    assert!(matches!(
+        twice,
+        Err(ProfileError::AlongAxisTwice { count: 2, .. })
+    ));
 }
 
 #[test]
 fn shapes_parse_with_parameters_and_reject_nonsense() {
-    assert_eq!(Shape::parse("torus:R=2,r=0.5").unwrap(), Shape::Torus { major: 2.0, minor: 0.5 });
-    assert_eq!(Shape::parse("sphere").unwrap(), Shape::Sphere { radius: 1.0 });
-    assert!(Shape::parse("cube").unwrap_err().contains("unknown shape `cube`"));
-    assert!(Shape::parse("sphere:q=1").unwrap_err().contains("`q` is not a parameter"));
-    assert!(Shape::parse("sphere:r=-1").unwrap_err().contains("positive"));
+    assert_eq!(
+        Shape::parse("torus:R=2,r=0.5").unwrap(),
+        Shape::Torus {
+            major: 2.0,
+            minor: 0.5
+        }
+    );
+    assert_eq!(
+        Shape::parse("sphere").unwrap(),
+        Shape::Sphere { radius: 1.0 }
+    );
+    assert!(
+        Shape::parse("cube")
+            .unwrap_err()
+            .contains("unknown shape `cube`")
+    );
+    assert!(
+        Shape::parse("sphere:q=1")
+            .unwrap_err()
+            .contains("`q` is not a parameter")
+    );
+    assert!(
+        Shape::parse("sphere:r=-1")
+            .unwrap_err()
+            .contains("positive")
+    );
     assert!(Shape::parse("torus:R=1,r=2").unwrap_err().contains("r < R"));
 }
 
@@ -112,14 +202,28 @@ fn analytic_shapes_have_exact_poles_and_unit_circle_points() {
         assert!(q.dot(*d).abs() < 1e-12);
     }
     // The cylinder keeps its corners exactly and has one-sided derivatives there.
-    let c = Shape::Cylinder { radius: 0.5, height: 1.0 }.profile(10);
-    let k = c.points().iter().position(|q| *q == DVec2::new(0.5, 0.0)).unwrap();
+    let c = Shape::Cylinder {
+        radius: 0.5,
+        height: 1.0,
+    }
+    .profile(10);
+    let k = c
+        .points()
+        .iter()
+        .position(|q| *q == DVec2::new(0.5, 0.0))
+        .unwrap();
     assert_eq!(c.derivatives().unwrap()[k], [DVec2::X, DVec2::Y]);
 }
 
 #[test]
 fn profiles_built_in_code_are_validated() {
-    assert!(matches!(Profile::new(vec![DVec2::new(f64::NAN, 0.0), DVec2::ONE], false), Err(ProfileError::NotFinite { .. })));
+    assert!(matches!(
+        Profile::new(vec![DVec2::new(f64::NAN, 0.0), DVec2::ONE], false),
+        Err(ProfileError::NotFinite { .. })
+    ));
     let e = Profile::new(vec![DVec2::new(0.0, 0.0), DVec2::new(-1.0, 1.0)], false).unwrap_err();
-    assert!(e.to_string().starts_with("<profile>:2: x = -1 is negative"), "{e}");
+    assert!(
+        e.to_string().starts_with("<profile>:2: x = -1 is negative"),
+        "{e}"
+    );
 }

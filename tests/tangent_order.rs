@@ -67,7 +67,12 @@ fn max_error(shape: Shape, a: f64, b: f64, n: usize, ratio: f64, est: Estimator)
         std::f64::consts::PI,
     );
     let mut worst: f64 = 0.0;
-    let interior = ts.iter().zip(&prep.points).enumerate().take(ts.len() - 1).skip(1);
+    let interior = ts
+        .iter()
+        .zip(&prep.points)
+        .enumerate()
+        .take(ts.len() - 1)
+        .skip(1);
     for (i, (&pt, &p)) in interior {
         let PointTangent::Smooth(t) = pt else {
             panic!("no crease expected at {i}")
