@@ -14,6 +14,8 @@ use gltf::mesh::Semantic;
 use revolve::Mesh;
 use revolve::export::{self, ExportError, Format};
 use revolve::import;
+use revolve::profile::{Shape, parse};
+use revolve::revolve::{RevolveOptions, revolve};
 
 // ---------------------------------------------------------------------------------------------------------
 // Meshes built by hand.
@@ -91,6 +93,64 @@ fn strip(n: u32, uvs: bool) -> Mesh {
         indices,
         closed: false,
     }
+}
+
+/// Real revolved meshes: closed solids, open surfaces, partial sweeps with cut faces, caps, with and
+/// without uvs, and the minimum segment count.
+fn revolved() -> Vec<(String, Mesh)> {
+    let goblet = parse(
+        "0 0\n0.4 0\n0.4 0.05\n0.08 0.1\n0.06 0.5\n0.1 0.6\n0.45 0.8\n0.5 1.2\n0.45 1.2\n0.4 0.85\n0.1 0.68\n0 0.66\n",
+    )
+    .unwrap();
+    let lampshade = parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap();
+    let profiles = [
+        ("sphere", Shape::Sphere { radius: 1.0 }.profile(24)),
+        (
+            "torus",
+            Shape::Torus {
+                major: 1.0,
+                minor: 0.3,
+            }
+            .profile(16),
+        ),
+        (
+            "cylinder",
+            Shape::Cylinder {
+                radius: 0.5,
+                height: 1.0,
+            }
+            .profile(8),
+        ),
+        (
+            "cone",
+            Shape::Cone {
+                radius: 0.5,
+                height: 1.0,
+            }
+            .profile(6),
+        ),
+        ("goblet", goblet),
+        ("lampshade", lampshade),
+    ];
+    let d = RevolveOptions::default();
+    let options = [
+        ("uv", d),
+        ("nouv", d.with_uvs(false)),
+        (
+            "sweep270caps",
+            d.with_sweep(270.0).with_caps(true).with_segments(12),
+        ),
+        ("s3", d.with_segments(3).with_uvs(false)),
+    ];
+    let mut out = Vec::new();
+    for (pname, profile) in &profiles {
+        for (oname, opts) in &options {
+            let (mesh, _) =
+                revolve(profile, opts).unwrap_or_else(|e| panic!("{pname} {oname}: {e}"));
+            out.push((format!("{pname}_{oname}"), mesh));
+        }
+    }
+    out
 }
 
 #[test]
@@ -667,6 +727,80 @@ fn import_computes_normals_for_obj_without_them() {
 }
 
 // ---------------------------------------------------------------------------------------------------------
+// Revolved meshes.
+
+#[test]
+fn revolved_meshes_round_trip_through_glb_and_gltf() {
+    for (name, mesh) in revolved() {
+        assert_eq!(mesh.problems(1e-6), Vec::<String>::new(), "{name}");
+        let (_, back) = glb_round_trip(&mesh);
+        assert_same_gltf(&mesh, &back);
+        let mut json = Vec::new();
+        let mut bin = Vec::new();
+        export::gltf::write_gltf(&mesh, &mut json, &mut bin, "m.bin").unwrap();
+        assert_same_gltf(&mesh, &read_gltf(&json, Some(&bin)));
+    }
+}
+
+#[test]
+fn revolved_meshes_round_trip_through_obj() {
+    let dir = TempDir::new("revolved-obj");
+    for (name, mesh) in revolved() {
+        let path = dir.path(&format!("{name}.obj"));
+        export::save(&mesh, &path).unwrap();
+        let text = fs::read(&path).unwrap();
+        let t = tobj_load(&text);
+        assert_eq!(
+            t.positions.len() / 3,
+            mesh.vertex_count(),
+            "{name}: tobj vertex count"
+        );
+        assert_eq!(
+            t.indices.len(),
+            mesh.indices.len(),
+            "{name}: tobj index count"
+        );
+        let back = import::read_obj(&path).unwrap();
+        assert_eq!(back.vertex_count(), mesh.vertex_count(), "{name}");
+        assert_eq!(back.has_uvs(), mesh.has_uvs(), "{name}");
+        assert_eq!(
+            back.closed, mesh.closed,
+            "{name}: closedness survives the round trip"
+        );
+        assert_same_corners(
+            &mesh,
+            &back.positions,
+            &back.normals,
+            &[],
+            &back.indices,
+            |uv| uv,
+        );
+        for (&i, &j) in mesh.indices.iter().zip(&back.indices) {
+            if mesh.has_uvs() {
+                let (a, b) = (mesh.uvs[i as usize], back.uvs[j as usize]);
+                assert_eq!(a[0].to_bits(), b[0].to_bits(), "{name}: u");
+                assert!(
+                    (a[1] - b[1]).abs() <= f32::EPSILON,
+                    "{name}: v {} vs {}",
+                    a[1],
+                    b[1]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn fine_revolved_sphere_needs_u32_indices() {
+    let opts = RevolveOptions::default().with_segments(400);
+    let (mesh, _) = revolve(&Shape::Sphere { radius: 2.5 }.profile(200), &opts).unwrap();
+    assert!(mesh.vertex_count() > 65_536, "{}", mesh.vertex_count());
+    let (_, back) = glb_round_trip(&mesh);
+    assert_eq!(back.index_type, DataType::U32);
+    assert_same_gltf(&mesh, &back);
+}
+
+// ---------------------------------------------------------------------------------------------------------
 // Errors and atomic writes.
 
 #[test]
@@ -895,16 +1029,29 @@ fn write_validator_samples() {
     let tmp = TempDir::new("samples");
     let dir = keep.clone().unwrap_or_else(|| tmp.0.clone());
     fs::create_dir_all(&dir).unwrap();
-    let samples: Vec<(&str, Mesh)> = vec![
-        ("tetrahedron", tetrahedron()),
-        ("quad_uv", quad_with_uvs()),
-        ("strip255_u8", strip(255, false)),
-        ("strip256_u16", strip(256, false)),
-        ("strip300_u16_uv", strip(300, true)),
-        ("strip65535_u16", strip(65535, false)),
-        ("strip65536_u32", strip(65536, false)),
-        ("strip70000_u32_uv", strip(70_000, true)),
+    let samples: Vec<(String, Mesh)> = vec![
+        ("tetrahedron".into(), tetrahedron()),
+        ("quad_uv".into(), quad_with_uvs()),
+        ("strip255_u8".into(), strip(255, false)),
+        ("strip256_u16".into(), strip(256, false)),
+        ("strip300_u16_uv".into(), strip(300, true)),
+        ("strip65535_u16".into(), strip(65535, false)),
+        ("strip65536_u32".into(), strip(65536, false)),
+        ("strip70000_u32_uv".into(), strip(70_000, true)),
     ];
+    let mut samples = samples;
+    samples.extend(
+        revolved()
+            .into_iter()
+            .filter(|(n, _)| n.ends_with("_uv") || n.contains("sweep") || n.ends_with("_s3")),
+    );
+    let fine = RevolveOptions::default().with_segments(400);
+    samples.push((
+        "sphere_fine_u32".into(),
+        revolve(&Shape::Sphere { radius: 2.5 }.profile(200), &fine)
+            .unwrap()
+            .0,
+    ));
     let mut written = Vec::new();
     for (name, mesh) in &samples {
         for ext in ["glb", "gltf", "obj"] {
