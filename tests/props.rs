@@ -15,7 +15,7 @@ use glam::DVec2;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError};
 use revolve::Mesh;
-use revolve::profile::{self, Profile, ProfileError};
+use revolve::profile::{self, Prepared, Profile, ProfileError};
 use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
 use revolve::tangent::Estimator;
 
@@ -59,6 +59,8 @@ struct Globals {
     b: f64,
     /// Reverse the point order (clockwise solids, top-to-bottom walks).
     reverse: bool,
+    /// Let a walk fold back on itself (exact 180° cusps) at some points.
+    folds: bool,
 }
 
 fn point_draws(min: usize) -> impl Strategy<Value = Vec<PointDraw>> {
@@ -72,13 +74,15 @@ fn globals() -> impl Strategy<Value = Globals> {
         0.0..1.0f64,
         0.0..1.0f64,
         prop::bool::weighted(0.2),
+        prop::bool::weighted(0.3),
     )
-        .prop_map(|(scale_exp, ratio_exp, a, b, reverse)| Globals {
+        .prop_map(|(scale_exp, ratio_exp, a, b, reverse, folds)| Globals {
             scale_exp,
             ratio_exp,
             a,
             b,
             reverse,
+            folds,
         })
 }
 
@@ -217,7 +221,8 @@ fn case(family: Family) -> impl Strategy<Value = Case> {
             Family::Closed => (build_closed(&draws, &g), true),
         };
         let scale = 10f64.powf(g.scale_exp);
-        let mut points = perturb(&base, &draws, closed, family == Family::Walk, scale);
+        let folds = family == Family::Walk && g.folds;
+        let mut points = perturb(&base, &draws, closed, folds, scale);
         if g.reverse {
             points.reverse();
         }
@@ -283,6 +288,8 @@ fn config() -> Config {
         .unwrap_or(64);
     Config {
         cases,
+        // Inputs that hit a known bug are rejected (see SKIP_KNOWN_BUGS): a few percent of them.
+        max_global_rejects: cases.max(256),
         max_shrink_iters: 2048,
         ..Config::default()
     }
@@ -333,14 +340,10 @@ fn wrong_side_triangles(mesh: &Mesh) -> Vec<usize> {
         .collect()
 }
 
-/// Whether triangle `t` is a cut-face triangle (three equal horizontal normals) thinner than 1e-5 of the
-/// mesh's largest coordinate: a sliver whose orientation f32 rounding can reverse.
-fn is_flat_cut_face_sliver(mesh: &Mesh, t: usize) -> bool {
+/// Whether triangle `t` is thinner than 1e-5 of the mesh's largest coordinate (about 80 f32 steps): a
+/// sliver whose face normal f32 rounding of its corners can turn around.
+fn is_sub_f32_sliver(mesh: &Mesh, t: usize) -> bool {
     let [a, b, c] = mesh.triangle(t).map(|i| i as usize);
-    let n = mesh.normals[a];
-    if n[1] != 0.0 || mesh.normals[b] != n || mesh.normals[c] != n {
-        return false;
-    }
     let big = mesh
         .positions
         .iter()
@@ -383,16 +386,12 @@ fn on_axis(p: [f32; 3]) -> bool {
 /// that hit them (so that a red run means something new). Set to `false` once they are fixed.
 const SKIP_KNOWN_BUGS: bool = true;
 
-/// Whether `revolve(case, opts)` would hit `bug_folded_cut_face_regions_are_not_detected`: a partial
-/// sweep whose cut-face region (the profile closed along the axis, or with its caps) folds back on
-/// itself. (The sliver bug is recognised after the fact, in `check_mesh`.)
-fn hits_known_bug(case: &Case, opts: &RevolveOptions) -> bool {
-    let Ok(prep) = profile_of(case).prepare(opts.merge_tolerance, opts.flip) else {
-        return false;
-    };
-    let capped = opts.caps && !prep.solid;
-    if opts.sweep_deg == 360.0 || !(prep.solid || capped) {
-        return false;
+/// The region a solid or capped profile bounds, as `revolve` sees it: the prepared points (closed along
+/// the axis for a solid), plus the cap centres on the axis when capped; `None` for an open surface.
+fn region(prep: &Prepared, caps: bool) -> Option<Vec<DVec2>> {
+    let capped = caps && !prep.solid;
+    if !(prep.solid || capped) {
+        return None;
     }
     let mut poly = prep.points.clone();
     if capped {
@@ -404,11 +403,54 @@ fn hits_known_bug(case: &Case, opts: &RevolveOptions) -> bool {
             poly.push(DVec2::new(0.0, last.y));
         }
     }
+    Some(poly)
+}
+
+/// Whether the closed polygon `poly` is simple: no two edges meet except neighbours at their shared
+/// corner, and no corner folds back along its incoming edge.
+fn is_simple(poly: &[DVec2]) -> bool {
+    let n = poly.len();
+    let orient = |a: DVec2, b: DVec2, c: DVec2| (b - a).perp_dot(c - a);
+    let within = |a: DVec2, b: DVec2, p: DVec2| {
+        p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
+    };
+    let meet = |a: DVec2, b: DVec2, c: DVec2, d: DVec2| {
+        let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+        let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+        (d1 * d2 < 0.0 && d3 * d4 < 0.0)
+            || (d1 == 0.0 && within(c, d, a))
+            || (d2 == 0.0 && within(c, d, b))
+            || (d3 == 0.0 && within(a, b, c))
+            || (d4 == 0.0 && within(a, b, d))
+    };
+    for i in 0..n {
+        let (a, b, c) = (poly[i], poly[(i + 1) % n], poly[(i + 2) % n]);
+        let (u, v) = (b - a, c - b);
+        if u.dot(v) < 0.0 && u.perp_dot(v).abs() <= 1e-9 * u.length() * v.length() {
+            return false;
+        }
+        for j in i + 2..n {
+            if i == 0 && j == n - 1 {
+                continue;
+            }
+            if meet(a, b, poly[j], poly[(j + 1) % n]) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Whether a partial sweep's cut-face region hits `bug_folded_cut_face_regions_are_not_detected`: it
+/// folds back on itself exactly, or runs along the axis besides its closing edge.
+fn folded_cut_face(poly: &[DVec2], opts: &RevolveOptions) -> bool {
+    if opts.sweep_deg == 360.0 {
+        return false;
+    }
     let n = poly.len();
     (0..n).any(|i| {
         let (a, b, c) = (poly[(i + n - 1) % n], poly[i], poly[(i + 1) % n]);
         let (u, v) = (b - a, c - b);
-        // An exact 180° fold, or an edge along the axis besides the closing one.
         let fold = u.dot(v) < 0.0 && u.perp_dot(v).abs() <= 1e-9 * u.length() * v.length();
         let along_axis = i + 1 < n && b.x == 0.0 && c.x == 0.0;
         fold || along_axis
@@ -423,21 +465,47 @@ fn check(case: &Case, opts: &RevolveOptions) -> Result<(), TestCaseError> {
         Err(ProfileError::TooFewPoints { .. }) => return Ok(()),
         Err(e) => return Err(TestCaseError::fail(format!("valid points refused: {e}"))),
     };
-    prop_assume!(
-        !(SKIP_KNOWN_BUGS && hits_known_bug(case, opts)),
-        "known bug"
-    );
-    let (mesh, report) = match revolve(&profile, opts) {
-        Ok(x) => x,
-        Err(RevolveError::Profile(ProfileError::TooFewPoints { .. })) => return Ok(()),
-        // A closed polygon touching the axis can run along it twice after snapping near-axis points.
-        Err(RevolveError::Profile(ProfileError::AlongAxisTwice { .. }))
-            if case.family == Family::Closed =>
-        {
+    let result = revolve(&profile, opts);
+    let prep = match profile.prepare(opts.merge_tolerance, opts.flip) {
+        Ok(prep) => prep,
+        Err(e) => {
+            prop_assert!(
+                matches!(&result, Err(RevolveError::Profile(p)) if *p == e),
+                "prepare fails with {}, revolve gives {:?}",
+                e,
+                result.as_ref().map(|(_, r)| r.to_string())
+            );
+            // Too few points after merging; or a closed polygon touching the axis that runs along it
+            // twice once near-axis points are snapped.
+            let expected = matches!(e, ProfileError::TooFewPoints { .. })
+                || (case.family == Family::Closed
+                    && matches!(e, ProfileError::AlongAxisTwice { .. }));
+            prop_assert!(
+                expected,
+                "a valid {:?} profile was refused: {}",
+                case.family,
+                e
+            );
             return Ok(());
         }
-        // A capped walk may fold over itself, and then its cut face cannot be triangulated.
-        Err(RevolveError::CutFace { .. }) if case.family == Family::Walk => return Ok(()),
+    };
+    let region = region(&prep, opts.caps);
+    let simple = region.as_deref().is_none_or(is_simple);
+    if let Some(poly) = &region {
+        prop_assume!(
+            !(SKIP_KNOWN_BUGS && folded_cut_face(poly, opts)),
+            "known bug"
+        );
+    }
+    // bug_caps_crossing_the_profile_are_accepted_with_a_full_sweep
+    prop_assume!(
+        !(SKIP_KNOWN_BUGS && !simple && opts.sweep_deg == 360.0),
+        "known bug"
+    );
+    let (mesh, report) = match result {
+        Ok(x) => x,
+        // A region that crosses or touches itself has no cut face: a correct refusal.
+        Err(RevolveError::CutFace { .. }) if !simple => return Ok(()),
         Err(e) => {
             return Err(TestCaseError::fail(format!(
                 "a valid {:?} profile was refused: {e}",
@@ -445,12 +513,15 @@ fn check(case: &Case, opts: &RevolveOptions) -> Result<(), TestCaseError> {
             )));
         }
     };
-    check_mesh(case, opts, &mesh, &report)
+    prop_assert!(simple, "a self-crossing region was accepted: {}", report);
+    check_mesh(case, opts, &prep, region.as_deref(), &mesh, &report)
 }
 
 fn check_mesh(
     case: &Case,
     opts: &RevolveOptions,
+    prep: &Prepared,
+    region: Option<&[DVec2]>,
     mesh: &Mesh,
     report: &Report,
 ) -> Result<(), TestCaseError> {
@@ -467,7 +538,8 @@ fn check_mesh(
     if problems.iter().any(side) {
         // `problems` names only the first such triangle: classify all of them.
         let bad = wrong_side_triangles(mesh);
-        let slivers = report.cut_faces && bad.iter().all(|&t| is_flat_cut_face_sliver(mesh, t));
+        // bug_features_below_f32_resolution_give_inverted_or_dropped_triangles
+        let slivers = bad.iter().all(|&t| is_sub_f32_sliver(mesh, t));
         if SKIP_KNOWN_BUGS && slivers {
             known_bug = true;
         }
@@ -481,7 +553,7 @@ fn check_mesh(
         && report.degenerate_dropped > 0
         && problems.iter().any(hole)
     {
-        // bug_cut_face_slivers_below_f32_resolution_are_inverted_or_dropped: a dropped cut-face
+        // bug_features_below_f32_resolution_give_inverted_or_dropped_triangles: a dropped cut-face
         // triangle leaves a hole.
         known_bug = true;
         problems.retain(|p| !hole(p));
@@ -495,8 +567,6 @@ fn check_mesh(
 
     // Positions that revisit an earlier point (a walk folding back onto itself) weld two sheets
     // together, so the orientation check below only applies without such revisits.
-    let prep = profile_of(case).prepare(opts.merge_tolerance, opts.flip);
-    let prep = prep.expect("revolve succeeded, so preparation does");
     let repeated = if revisits(&prep.points, prep.closed) {
         Vec::new()
     } else {
@@ -566,9 +636,9 @@ fn check_mesh(
 
     // Volume of a solid: the mesh is the profile region revolved with chords for arcs, so its volume is
     // exactly S·sin(δ)·∫∫x dA with δ the angle of one segment (up to f32 rounding of the corners).
-    if case.family != Family::Walk {
+    if let Some(poly) = region {
         let delta = opts.sweep_deg.to_radians() / s as f64;
-        let expected = s as f64 * delta.sin() * first_moment_x(&case.points).abs();
+        let expected = s as f64 * delta.sin() * first_moment_x(poly).abs();
         let got = mesh.signed_volume();
         prop_assert!(
             (got - expected).abs() <= 1e-4 * expected,
@@ -579,10 +649,6 @@ fn check_mesh(
         );
     }
     Ok(())
-}
-
-fn profile_of(case: &Case) -> Profile {
-    Profile::new(case.points.clone(), case.closed).expect("checked by the caller")
 }
 
 proptest! {
@@ -780,8 +846,8 @@ fn sound_or_error(text: &str, opts: RevolveOptions) {
 }
 
 #[test]
-#[ignore = "BUG: cut-face triangles thinner than f32 resolution (near-duplicate or nearly collinear points) come out inverted, or are dropped leaving a hole"]
-fn bug_cut_face_slivers_below_f32_resolution_are_inverted_or_dropped() {
+#[ignore = "BUG: points closer than f32 resolution but farther apart than the merge tolerance (relative to the size, not to the coordinates) give triangles whose f32 face is inverted, or dropped leaving a hole"]
+fn bug_features_below_f32_resolution_give_inverted_or_dropped_triangles() {
     let q = RevolveOptions::default().with_sweep(90.0);
     // Size ≈ 1.4, so the merge distance is 1.4e-7; at y = 100 one f32 step is 7.6e-6, so the two middle
     // points coincide in the file. Got: "edge 64-0 has only one triangle" (a hole), a cut-face normal on
@@ -814,6 +880,19 @@ fn bug_cut_face_slivers_below_f32_resolution_are_inverted_or_dropped() {
             .with_sweep(1.0)
             .with_start(-102.20902595995265),
     );
+    // Not only cut faces (found by proptest, random solid, shrunk by hand; full sweep): the fourth point
+    // is 2.9e-7 from the third (size 0.87, so the merge distance is 8.7e-8; one f32 step at y = −4.7 is
+    // 4.8e-7). With creases at 60° the third point is smooth and its normal is the long segment's; the
+    // tiny strip's f32 face points elsewhere. Got: "vertex 4 normal [0.9999936, 0.0035783732, 0.0] is
+    // not on the outer side of the face" (S = 3; the same at S = 64).
+    let tiny = "0 -5.3\n0.6731644741565895 -4.719858238815848\n0.6730843842857981 -4.697546165436564\n\
+                0.6730846322019776 -4.697546021113023\n0 -4.7\n";
+    for s in [3, 64] {
+        sound_or_error(
+            tiny,
+            RevolveOptions::default().with_segments(s).with_crease(60.0),
+        );
+    }
 }
 
 #[test]
@@ -857,4 +936,34 @@ fn bug_zero_area_solids_are_accepted() {
          0.0013183760626605003 0.00046222006534021447\n0.001318376109961716 0.0004622197536558487\n",
         full.with_segments(3).with_sweep(1.0),
     );
+}
+
+#[test]
+#[ignore = "BUG: with a full sweep, caps that cut through the profile are accepted (a self-intersecting \"closed solid\", even of negative volume); a partial sweep of the same profile is refused"]
+fn bug_caps_crossing_the_profile_are_accepted_with_a_full_sweep() {
+    // Each profile rises above its off-axis end and comes back down, so the end cap's disk crosses the
+    // surface. Found by proptest (the third one, shrunk): got "closed mesh has signed volume
+    // -0.004288998219452315 <= 0" with S = 3.
+    for text in [
+        "0 0\n1 0.3\n2 0.25\n",
+        "1 0\n1 1\n2 0.5\n",
+        "0 0\n0.9546960480914916 0.29758268726269754\n1.9537867629476953 0.25494768417696784\n",
+    ] {
+        let profile = profile::parse(text).unwrap();
+        let caps = RevolveOptions::default().with_caps(true).with_segments(3);
+        assert!(
+            matches!(
+                revolve(&profile, &caps.with_sweep(90.0)),
+                Err(RevolveError::CutFace { .. })
+            ),
+            "{text:?}: a partial sweep is refused"
+        );
+        let full = revolve(&profile, &caps);
+        assert!(
+            full.is_err(),
+            "{text:?}: accepted with a full sweep: {}",
+            full.map(|(m, r)| format!("{r}; volume {}", m.signed_volume()))
+                .unwrap()
+        );
+    }
 }
