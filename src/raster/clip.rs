@@ -1,0 +1,141 @@
+//! Homogeneous clipping: outcodes and Sutherland–Hodgman against the clip planes, before the divide.
+//!
+//! Vertices are in homogeneous pixel coordinates `(x, y, z, w) = (X·w, Y·w, z, w)` (see the vertex stage).
+//! The clip planes, each as a distance `d(v) >= 0` inside:
+//!
+//! | plane  | `d(v)`              | why |
+//! |--------|---------------------|-----|
+//! | near   | `z`                 | glam's directx depth: `z >= 0` is in front of the near plane, so `w >= near > 0` |
+//! | far    | `w − z`             | keeps depth in `[0, 1]` (a geometric clip, not only a depth test) |
+//! | w      | `w − W_MIN`         | guards the divide even for a degenerate camera (near ≤ 0) |
+//! | guard  | `x + G·w`, `(W+G)·w − x`, same for y | bounds pixel coordinates to the guard band so fixed point never overflows |
+//!
+//! The guard band is [`GUARD_BAND`] pixels beyond each image edge, so almost nothing is ever clipped against it.
+//! The four image edges themselves are used only to reject triangles wholly off-screen: the edge functions and
+//! the bounding box do the rest. An intersection is always computed from the inside vertex toward the outside
+//! one, so two triangles sharing a clipped edge get bit-identical new vertices and stay watertight.
+
+use glam::Vec4;
+
+/// How far beyond each image edge, in pixels, geometry is kept before being clipped (2¹⁸).
+///
+/// With [`super::MAX_DIMENSION`] this bounds every snapped coordinate below 2¹⁹ pixels (2²⁷ in fixed point),
+/// so edge-function products stay below 2⁵⁶ in `i64`.
+pub const GUARD_BAND: f32 = 262_144.0;
+
+/// Smallest `w` allowed through, a guard for the divide.
+const W_MIN: f32 = 1e-20;
+
+/// Outside the near plane.
+pub(crate) const NEAR: u16 = 1 << 0;
+/// Outside the far plane.
+pub(crate) const FAR: u16 = 1 << 1;
+/// `w` below [`W_MIN`].
+pub(crate) const WMIN: u16 = 1 << 2;
+/// Outside the guard band (four bits: left, right, top, bottom).
+pub(crate) const GUARD: u16 = 0b1111 << 3;
+/// Outside the image (four bits: left, right, top, bottom); only for rejection.
+pub(crate) const VIEW: u16 = 0b1111 << 7;
+/// A non-finite vertex: every triangle using it is skipped.
+pub(crate) const INVALID: u16 = 1 << 15;
+/// The planes that are actually clipped against.
+pub(crate) const CLIP_MASK: u16 = NEAR | FAR | WMIN | GUARD;
+
+/// Number of clipping planes (near, far, w, four guard sides).
+const CLIP_PLANES: usize = 7;
+
+/// Most vertices a triangle can have after clipping against [`CLIP_PLANES`] planes.
+pub(crate) const MAX_POLY: usize = 3 + CLIP_PLANES;
+
+/// Distance of `v` to clip plane `k` (positive inside) for a `width`×`height` image.
+#[inline]
+fn distance(v: Vec4, k: usize, width: f32, height: f32) -> f32 {
+    match k {
+        0 => v.z,
+        1 => v.w - v.z,
+        2 => v.w - W_MIN,
+        3 => v.x + GUARD_BAND * v.w,
+        4 => (width + GUARD_BAND) * v.w - v.x,
+        5 => v.y + GUARD_BAND * v.w,
+        _ => (height + GUARD_BAND) * v.w - v.y,
+    }
+}
+
+/// Outcode of `v`: one bit per plane it is outside of (NaN counts as outside), [`INVALID`] if not finite.
+#[inline]
+pub(crate) fn outcode(v: Vec4, width: f32, height: f32) -> u16 {
+    if !v.is_finite() {
+        return INVALID;
+    }
+    let mut code = 0;
+    for k in 0..CLIP_PLANES {
+        if !(distance(v, k, width, height) >= 0.0) {
+            code |= 1 << k;
+        }
+    }
+    let view = [v.x, width * v.w - v.x, v.y, height * v.w - v.y];
+    for (k, d) in view.into_iter().enumerate() {
+        if !(d >= 0.0) {
+            code |= (1 << k) << VIEW.trailing_zeros();
+        }
+    }
+    code
+}
+
+/// A convex polygon of homogeneous vertices, at most [`MAX_POLY`] of them.
+#[derive(Clone, Copy)]
+pub(crate) struct Polygon {
+    /// Vertices; only the first `len` are meaningful.
+    pub v: [Vec4; MAX_POLY],
+    /// Vertex count.
+    pub len: usize,
+}
+
+impl Polygon {
+    fn push(&mut self, p: Vec4) {
+        if self.len < MAX_POLY {
+            self.v[self.len] = p;
+            self.len += 1;
+        }
+    }
+}
+
+/// Clips triangle `tri` against the planes whose bits are set in `mask` (Sutherland–Hodgman). The result may
+/// have fewer than 3 vertices (nothing left).
+pub(crate) fn clip_triangle(tri: [Vec4; 3], mask: u16, width: f32, height: f32) -> Polygon {
+    let mut cur = Polygon { v: [Vec4::ZERO; MAX_POLY], len: 3 };
+    cur.v[..3].copy_from_slice(&tri);
+    for k in 0..CLIP_PLANES {
+        if mask & (1 << k) == 0 {
+            continue;
+        }
+        let mut next = Polygon { v: [Vec4::ZERO; MAX_POLY], len: 0 };
+        for i in 0..cur.len {
+            let a = cur.v[i];
+            let b = cur.v[(i + 1) % cur.len];
+            let da = distance(a, k, width, height);
+            let db = distance(b, k, width, height);
+            let (a_in, b_in) = (da >= 0.0, db >= 0.0);
+            if a_in {
+                next.push(a);
+            }
+            if a_in != b_in {
+                next.push(if a_in { intersect(a, da, b, db) } else { intersect(b, db, a, da) });
+            }
+        }
+        cur = next;
+        if cur.len < 3 {
+            cur.len = 0;
+            break;
+        }
+    }
+    cur
+}
+
+/// The point where segment `inside`→`outside` meets the plane, computed from the inside end (so that both
+/// triangles sharing the edge compute the same bits).
+#[inline]
+fn intersect(inside: Vec4, d_in: f32, outside: Vec4, d_out: f32) -> Vec4 {
+    let t = d_in / (d_in - d_out);
+    inside + (outside - inside) * t
+}

@@ -1,0 +1,206 @@
+//! Coverage: fixed-point vertices, integer edge functions with the top-left rule, and per-row spans.
+//!
+//! Vertices are snapped to `1/2^SUBPIXEL_BITS` of a pixel. A piece (a triangle, or one fan triangle of a clipped
+//! polygon) is stored with its vertices ordered so that its area is positive in y-down pixel coordinates; its
+//! three edge functions `E(x, y) = a·x + b·y + c`, evaluated at the centre of pixel `(x, y)`, are then positive
+//! inside. A centre exactly on an edge belongs to the triangle only if the edge is a *top* edge (horizontal,
+//! interior below) or a *left* edge (interior to its right, i.e. the edge runs upward): the bias `−1` on the
+//! other edges turns `E > 0 || (E == 0 && top_left)` into `E >= 0`. A shared edge is top-left for exactly one
+//! of its two triangles, so every centre on it is covered exactly once.
+//!
+//! All arithmetic is exact in `i64`: coordinates are below 2²⁷ (see [`super::GUARD_BAND`]), so the products in
+//! `c` are below 2⁵⁶ and `a·x`, `b·y` below 2⁵².
+
+/// Fractional bits of the fixed-point sub-pixel grid vertices are snapped to (SPEC §7: 8 bits, 1/256 pixel).
+pub const SUBPIXEL_BITS: u32 = 8;
+
+/// One pixel in fixed point.
+const ONE: i64 = 1 << SUBPIXEL_BITS;
+
+/// Half a pixel in fixed point: the offset of a pixel centre.
+const HALF: i64 = ONE / 2;
+
+/// Largest pixel coordinate magnitude allowed into fixed point (the clipper keeps everything well inside it;
+/// this clamp only stops rounding noise from ever reaching the `i64` limits).
+const MAX_COORD: f32 = 1_048_576.0;
+
+/// Bounding boxes at most this wide are scanned pixel by pixel; wider ones solve each edge for its span ends.
+const SCAN_MAX: i32 = 24;
+
+/// A pixel coordinate snapped to fixed point (round half away from zero).
+#[inline]
+pub(crate) fn snap(v: f32) -> i64 {
+    (v.clamp(-MAX_COORD, MAX_COORD) * ONE as f32).round() as i64
+}
+
+/// An edge function `E(x, y) = a·x + b·y + c` at the centre of pixel `(x, y)`, bias included.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Edge {
+    /// Change per pixel step in x.
+    pub a: i64,
+    /// Change per pixel step in y.
+    pub b: i64,
+    /// Value at the centre of pixel (0, 0).
+    pub c: i64,
+}
+
+impl Edge {
+    /// The edge from `p` to `q` (fixed point) of a positively oriented triangle.
+    #[inline]
+    fn new(p: [i64; 2], q: [i64; 2]) -> Edge {
+        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+        let top_left = dy < 0 || (dy == 0 && dx > 0);
+        // E(P) = dx·(Py − py) − dy·(Px − px) with P = (ONE·x + HALF, ONE·y + HALF).
+        let c = dx * (HALF - p[1]) - dy * (HALF - p[0]) - i64::from(!top_left);
+        Edge { a: -dy * ONE, b: dx * ONE, c }
+    }
+
+    /// Value at pixel `(x, y)`.
+    #[inline(always)]
+    fn at(&self, x: i32, y: i32) -> i64 {
+        self.a * i64::from(x) + self.b * i64::from(y) + self.c
+    }
+}
+
+/// The depth plane `z(x, y) = z0 + dzdx·(x − x0) + dzdy·(y − y0)` of a piece, relative to its box's corner.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct DepthPlane {
+    /// Depth at the centre of pixel `(x0, y0)`.
+    pub z0: f32,
+    /// Change per pixel in x.
+    pub dzdx: f32,
+    /// Change per pixel in y.
+    pub dzdy: f32,
+}
+
+/// One triangle ready for coverage: edge functions, pixel bounding box, depth plane and its shade record.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Piece {
+    /// The three edge functions, positive inside.
+    pub edges: [Edge; 3],
+    /// First pixel column of the bounding box (inclusive), inside the image.
+    pub x0: i32,
+    /// Last pixel column + 1.
+    pub x1: i32,
+    /// First pixel row (inclusive).
+    pub y0: i32,
+    /// Last pixel row + 1.
+    pub y1: i32,
+    /// Depth plane relative to `(x0, y0)`.
+    pub depth: DepthPlane,
+    /// Index of the shade record of the triangle this piece belongs to.
+    pub record: u32,
+}
+
+/// The signed doubled area of fixed-point triangle `p` (positive when y-down clockwise on screen).
+#[inline]
+pub(crate) fn area(p: &[[i64; 2]; 3]) -> i64 {
+    (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0])
+}
+
+impl Piece {
+    /// Sets up fixed-point triangle `p` for a `width`×`height` image, or `None` when its area is zero, its
+    /// orientation is not the wanted one (`area > 0` for `positive`, `< 0` otherwise), or its bounding box holds no
+    /// pixel centre of the image. The depth plane is left flat at 0 for the caller to fill.
+    pub(crate) fn new(
+        mut p: [[i64; 2]; 3],
+        positive: bool,
+        width: u32,
+        height: u32,
+        record: u32,
+    ) -> Option<Piece> {
+        let a = area(&p);
+        if a == 0 || (a > 0) != positive {
+            return None;
+        }
+        if a < 0 {
+            p.swap(1, 2);
+        }
+        let (lo_x, hi_x) = min_max(p[0][0], p[1][0], p[2][0]);
+        let (lo_y, hi_y) = min_max(p[0][1], p[1][1], p[2][1]);
+        // Pixel x is inside the box when lo <= ONE·x + HALF <= hi.
+        let first = |lo: i64| (lo - HALF + ONE - 1) >> SUBPIXEL_BITS;
+        let last = |hi: i64| (hi - HALF) >> SUBPIXEL_BITS;
+        let x0 = first(lo_x).max(0);
+        let x1 = (last(hi_x) + 1).min(i64::from(width));
+        let y0 = first(lo_y).max(0);
+        let y1 = (last(hi_y) + 1).min(i64::from(height));
+        if x0 >= x1 || y0 >= y1 {
+            return None;
+        }
+        Some(Piece {
+            edges: [Edge::new(p[0], p[1]), Edge::new(p[1], p[2]), Edge::new(p[2], p[0])],
+            x0: x0 as i32,
+            x1: x1 as i32,
+            y0: y0 as i32,
+            y1: y1 as i32,
+            depth: DepthPlane { z0: 0.0, dzdx: 0.0, dzdy: 0.0 },
+            record,
+        })
+    }
+
+    /// Calls `f(y, x_begin, x_end)` for every row `y` in `rows ∩ box` with the half-open run of covered pixels.
+    /// Rows without a covered pixel are skipped. A triangle's covered pixels in one row are contiguous.
+    #[inline(always)]
+    pub(crate) fn for_each_span(&self, row_begin: i32, row_end: i32, mut f: impl FnMut(i32, i32, i32)) {
+        let [e0, e1, e2] = self.edges;
+        let (x0, x1) = (self.x0, self.x1);
+        let wide = x1 - x0 > SCAN_MAX;
+        for y in self.y0.max(row_begin)..self.y1.min(row_end) {
+            let mut v0 = e0.at(x0, y);
+            let mut v1 = e1.at(x0, y);
+            let mut v2 = e2.at(x0, y);
+            let (start, end) = if wide {
+                let (mut lo, mut hi) = (0i64, i64::from(x1 - x0));
+                for (v, e) in [(v0, e0), (v1, e1), (v2, e2)] {
+                    limit(v, e.a, &mut lo, &mut hi);
+                }
+                (x0 + lo as i32, x0 + hi.max(lo) as i32)
+            } else {
+                let mut x = x0;
+                while x < x1 && (v0 | v1 | v2) < 0 {
+                    v0 += e0.a;
+                    v1 += e1.a;
+                    v2 += e2.a;
+                    x += 1;
+                }
+                let start = x;
+                while x < x1 && (v0 | v1 | v2) >= 0 {
+                    v0 += e0.a;
+                    v1 += e1.a;
+                    v2 += e2.a;
+                    x += 1;
+                }
+                (start, x)
+            };
+            if end > start {
+                f(y, start, end);
+            }
+        }
+    }
+}
+
+/// Narrows the half-open run `[lo, hi)` of steps `k` to those with `v + a·k >= 0`.
+#[inline(always)]
+fn limit(v: i64, a: i64, lo: &mut i64, hi: &mut i64) {
+    if a > 0 {
+        // k >= ceil(−v / a)
+        if v < 0 {
+            *lo = (*lo).max((-v + a - 1) / a);
+        }
+    } else if a < 0 {
+        // k <= floor(v / −a)
+        if v < 0 {
+            *hi = 0;
+        } else {
+            *hi = (*hi).min(v / -a + 1);
+        }
+    } else if v < 0 {
+        *hi = 0;
+    }
+}
+
+#[inline]
+fn min_max(a: i64, b: i64, c: i64) -> (i64, i64) {
+    (a.min(b).min(c), a.max(b).max(c))
+}

@@ -1,0 +1,300 @@
+//! The software rasterizer (SPEC §7): a [`Mesh`] seen by a [`Camera`] becomes a linear-RGB [`Image`].
+//!
+//! # Stages
+//!
+//! Data flows one way through small stages, each in its own file:
+//!
+//! ```text
+//! vertex ──▶ setup (+ clip) ──▶ bin ──▶ per band: coverage ─▶ depth ──▶ resolve (shade) ──▶ write
+//! ```
+//!
+//! 1. **vertex** ([`vertex`](self::vertex)): every position goes to homogeneous *pixel* coordinates
+//!    `(x·w, y·w, z, w)` with one matrix (glam's `view_projection` followed by the viewport), and gets an
+//!    outcode against the clip planes. Gouraud vertex colours are computed here, once per vertex.
+//! 2. **setup** ([`setup`](self::setup), [`clip`](self::clip)): per triangle. Triangles with a non-finite vertex
+//!    or an out-of-range index are skipped; triangles wholly outside one plane are rejected. The rest are clipped
+//!    in homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range), far `z <= w`, a tiny
+//!    `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with Sutherland–Hodgman, so
+//!    nothing behind the eye is ever drawn and every coordinate that reaches fixed point is bounded. The far
+//!    plane is clipped geometrically (not only depth-tested) so that depths stay in `[0, 1]`. Vertices are then
+//!    divided, snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, fanned into pieces, and each piece gets
+//!    three integer edge functions with the top-left rule folded into a bias. Back faces (when the mesh is
+//!    closed) are culled here. The facing is the sign of the homogeneous 3×3 determinant of the triangle, which
+//!    is valid even for triangles that cross the eye plane; a piece whose snapped area disagrees with it (a
+//!    sliver folded over by snapping) or is zero is dropped.
+//! 3. **bin**: pieces are listed per horizontal band of [`BAND_ROWS`] rows, in input order.
+//! 4. **coverage** ([`coverage`](self::coverage)): per band, per piece, per row: the span of pixel centres inside
+//!    all three edges, found with exact incremental `i64` edge functions. Two triangles that share an edge cover
+//!    each pixel centre on it exactly once.
+//! 5. **depth**: an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the winner's record id is
+//!    kept (a deferred design: nothing is shaded yet).
+//! 6. **resolve** ([`fragment`](self::fragment)): every covered pixel is shaded exactly once. Perspective-correct
+//!    barycentrics come from the triangle's homogeneous plane equations `e_i(x, y) = λ_i / w` (Olano & Greer),
+//!    renormalised `λ_i = e_i / Σ e_j`; the mode decides what they weight (nothing, vertex colours, or normals
+//!    and positions) and a [`SurfaceShader`] turns the result into a colour.
+//! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
+//!    image. Bands run in parallel with rayon; every value depends only on the pixel and the triangle, and
+//!    triangles are drawn in input order within a band, so the output is bit-identical for any thread count.
+//!
+//! Clipping interpolates no attributes: a clipped vertex is a point of the original triangle, and the
+//! homogeneous plane equations of the *original* triangle give its perspective-correct barycentrics everywhere
+//! in the clipped polygon, which is exactly what interpolating the varyings at the clip vertices would give.
+//!
+//! # Plugging in
+//!
+//! Lighting enters only through [`SurfaceShader`] ([`Lighting`] implements it by calling [`Lighting::shade`]);
+//! a shader specialised for one scene goes to [`render_with`]. [`FrameShading`] is the per-frame shade stage on
+//! its own, for a renderer that finds visible surface points another way (a ray caster).
+
+mod bands;
+mod clip;
+mod coverage;
+mod fragment;
+mod setup;
+mod vertex;
+
+use std::fmt;
+use std::str::FromStr;
+
+use glam::Vec3;
+
+use crate::camera::Camera;
+use crate::image::Image;
+use crate::mesh::Mesh;
+use crate::shade::Lighting;
+
+pub use clip::GUARD_BAND;
+pub use coverage::SUBPIXEL_BITS;
+pub use fragment::{FrameShading, SurfaceShader};
+pub use setup::PerspectivePlanes;
+
+/// Rows per band: the unit of parallel work and of triangle binning.
+pub const BAND_ROWS: u32 = 16;
+
+/// Largest width or height [`render`] draws; larger values are clamped (see [`RenderOptions::validate`]).
+/// Keeps every fixed-point edge function far inside `i64`.
+pub const MAX_DIMENSION: u32 = 1 << 16;
+
+/// Pixel value of [`visibility`] where no triangle is visible.
+pub const NO_TRIANGLE: u32 = u32::MAX;
+
+/// Which quantity is interpolated across a triangle (SPEC §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Shading {
+    /// One colour per triangle: the geometric face normal lit once at the centroid.
+    Faceted,
+    /// Lighting at the three vertices, colours interpolated perspective-correct.
+    Gouraud,
+    /// Normals (and positions when needed) interpolated perspective-correct, renormalised, lit per pixel.
+    Phong,
+}
+
+impl Shading {
+    /// Every mode, in the order faceted, Gouraud, Phong.
+    pub const ALL: [Shading; 3] = [Shading::Faceted, Shading::Gouraud, Shading::Phong];
+
+    /// The lower-case name used on the command line and in file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::Faceted => "faceted",
+            Shading::Gouraud => "gouraud",
+            Shading::Phong => "phong",
+        }
+    }
+}
+
+impl fmt::Display for Shading {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Shading {
+    type Err = String;
+
+    /// Parses `faceted`, `gouraud` or `phong` (case-insensitive).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Shading::ALL
+            .into_iter()
+            .find(|m| m.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| format!("unknown shading mode {s:?}: expected faceted, gouraud or phong"))
+    }
+}
+
+/// Why [`RenderOptions`] cannot be rendered as given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RenderError {
+    /// Width or height is zero or above [`MAX_DIMENSION`].
+    #[error("image size {width}x{height} is out of range: each side must be 1..={max}", max = MAX_DIMENSION)]
+    Size {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+    },
+    /// The background colour has a NaN or infinite channel.
+    #[error("background colour {0:?} is not finite")]
+    Background(Vec3),
+}
+
+/// Per-render settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderOptions {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Background colour, linear RGB.
+    pub background: Vec3,
+    /// Shading mode.
+    pub shading: Shading,
+}
+
+impl RenderOptions {
+    /// Default image width.
+    pub const DEFAULT_WIDTH: u32 = 800;
+    /// Default image height.
+    pub const DEFAULT_HEIGHT: u32 = 800;
+    /// Default background: a dark neutral grey (linear 0.03, about sRGB 48/255) so silhouettes read clearly.
+    pub const DEFAULT_BACKGROUND: Vec3 = Vec3::splat(0.03);
+
+    /// Checks the options; [`render`] itself never fails (it clamps the size and sanitises the colour), so
+    /// callers that want a clear error call this first.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        let ok = |s: u32| (1..=MAX_DIMENSION).contains(&s);
+        if !ok(self.width) || !ok(self.height) {
+            return Err(RenderError::Size { width: self.width, height: self.height });
+        }
+        if !self.background.is_finite() {
+            return Err(RenderError::Background(self.background));
+        }
+        Ok(())
+    }
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            width: Self::DEFAULT_WIDTH,
+            height: Self::DEFAULT_HEIGHT,
+            background: Self::DEFAULT_BACKGROUND,
+            shading: Shading::Phong,
+        }
+    }
+}
+
+/// What a render did, for labels and the benchmark's Mpixel/s.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RenderStats {
+    /// Triangles submitted.
+    pub triangles: usize,
+    /// Triangles that reached the rasterizer after culling, clipping and the image-bounds test (a clipped
+    /// triangle counts once however many pieces it became).
+    pub triangles_drawn: usize,
+    /// Pixels covered in the final image, each shaded exactly once.
+    pub shaded_pixels: u64,
+}
+
+/// Renders `mesh` seen by `camera` under `lighting` into a linear-RGB image.
+///
+/// Culls back faces when `mesh.closed`, otherwise draws two-sided with the normal flipped toward the viewer.
+/// Never panics and never writes NaN. A camera inside a closed mesh sees only back faces, so it sees the
+/// background. Sizes above [`MAX_DIMENSION`] are clamped; a zero size gives an empty image.
+pub fn render(
+    mesh: &Mesh,
+    camera: &Camera,
+    lighting: &Lighting,
+    opts: &RenderOptions,
+) -> (Image, RenderStats) {
+    render_with(mesh, camera, lighting, opts)
+}
+
+/// [`render`] with any [`SurfaceShader`] in place of the general [`Lighting`] path (e.g. one specialised to
+/// the terms a scene needs). The pipeline is monomorphised per shader.
+pub fn render_with<S: SurfaceShader>(
+    mesh: &Mesh,
+    camera: &Camera,
+    shader: &S,
+    opts: &RenderOptions,
+) -> (Image, RenderStats) {
+    let (width, height) = clamp_size(opts.width, opts.height);
+    let background = sanitize(opts.background);
+    let mut image = Image::filled(width, height, background.to_array());
+    let mut stats = RenderStats { triangles: mesh.triangle_count(), ..RenderStats::default() };
+    if width == 0 || height == 0 {
+        return (image, stats);
+    }
+    let verts = vertex::project_mesh(mesh, camera, width, height);
+    let cull = if mesh.closed { setup::Cull::Back } else { setup::Cull::None };
+    let mut geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
+    stats.triangles_drawn = geometry.drawn;
+    let shading = FrameShading::new(mesh, shader, opts.shading);
+    shading.fill_flat_colors(&mut geometry.records);
+    let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
+    stats.shaded_pixels = bands::render_bands(&geometry, &bins, &shading, width, &mut image.pixels);
+    (image, stats)
+}
+
+/// Per-pixel coverage counts (row-major, `width * height`) of screen-space triangles given in pixel units
+/// (x right, y down, pixel centres at `+0.5`), both windings, no depth test.
+///
+/// This is the rasterizer's own coverage path (snapping, guard-band clipping, edge functions, top-left rule,
+/// bands) exposed for tests: a closed fan or a mesh with shared edges counts every covered pixel exactly once.
+/// Triangles with a non-finite vertex or zero snapped area cover nothing.
+pub fn coverage(width: u32, height: u32, triangles: &[[[f32; 2]; 3]]) -> Vec<u32> {
+    let (width, height) = clamp_size(width, height);
+    let mut counts = vec![0u32; width as usize * height as usize];
+    if width == 0 || height == 0 {
+        return counts;
+    }
+    let verts = vertex::from_screen(triangles, width, height);
+    let indices: Vec<u32> = (0..verts.len() as u32).collect();
+    let geometry = setup::setup(&verts, &indices, setup::Cull::None, width, height);
+    let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
+    bands::count_bands(&geometry.pieces, &bins, width, &mut counts);
+    counts
+}
+
+/// Per-pixel coverage counts of `mesh` through `camera` (no depth test): how many triangles that survive the
+/// render's culling and clipping cover each pixel. For a closed mesh (back faces culled) seen from outside every
+/// pixel inside the silhouette is counted exactly once.
+pub fn mesh_coverage(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<u32> {
+    let (width, height) = clamp_size(width, height);
+    let mut counts = vec![0u32; width as usize * height as usize];
+    if width == 0 || height == 0 {
+        return counts;
+    }
+    let verts = vertex::project_mesh(mesh, camera, width, height);
+    let cull = if mesh.closed { setup::Cull::Back } else { setup::Cull::None };
+    let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
+    let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
+    bands::count_bands(&geometry.pieces, &bins, width, &mut counts);
+    counts
+}
+
+/// The index of the mesh triangle visible at each pixel (row-major), or [`NO_TRIANGLE`]: the render's depth
+/// pass on its own.
+pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<u32> {
+    let (width, height) = clamp_size(width, height);
+    let mut ids = vec![NO_TRIANGLE; width as usize * height as usize];
+    if width == 0 || height == 0 {
+        return ids;
+    }
+    let verts = vertex::project_mesh(mesh, camera, width, height);
+    let cull = if mesh.closed { setup::Cull::Back } else { setup::Cull::None };
+    let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
+    let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
+    bands::visibility_bands(&geometry, &bins, width, &mut ids);
+    ids
+}
+
+fn clamp_size(width: u32, height: u32) -> (u32, u32) {
+    (width.min(MAX_DIMENSION), height.min(MAX_DIMENSION))
+}
+
+/// NaN → 0, ±inf → ±`f32::MAX`, per channel: what the write stage does to every colour.
+#[inline]
+pub(crate) fn sanitize(c: Vec3) -> Vec3 {
+    let f = |v: f32| if v.is_nan() { 0.0 } else { v.clamp(-f32::MAX, f32::MAX) };
+    Vec3::new(f(c.x), f(c.y), f(c.z))
+}

@@ -1,0 +1,264 @@
+//! Triangle setup: reject, cull, clip, snap, and build the coverage pieces and the shade record of each triangle.
+//!
+//! The common case — all three vertices inside every clip plane — is snapped directly and its facing is the sign
+//! of its snapped area. A triangle touching a clip plane is clipped first and its facing is the sign of its
+//! homogeneous determinant (valid across the eye plane); its polygon is fanned into pieces. Either way the
+//! triangle's perspective planes ([`PerspectivePlanes`]) come from the *unclipped* homogeneous vertices, and a
+//! piece whose snapped area disagrees with the facing (a sliver folded by snapping) is dropped.
+//!
+//! Work is split into chunks of consecutive triangles that run in parallel; records and pieces keep the input
+//! order, so the result does not depend on the number of threads.
+
+use glam::{DVec3, Vec4};
+use rayon::prelude::*;
+
+use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
+use super::coverage::{DepthPlane, Piece, area, snap};
+use super::vertex::{self, Vertices};
+
+/// Which faces setup drops.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Cull {
+    /// Draw both sides (open surfaces).
+    None,
+    /// Drop faces turned away from the viewer (closed solids).
+    Back,
+}
+
+/// Triangles per parallel setup chunk.
+const CHUNK: usize = 4096;
+
+/// Perspective-correct barycentric weights of one triangle over the image.
+///
+/// For homogeneous pixel-space vertices `r_i = (X_i·w_i, Y_i·w_i, w_i)` the functions
+/// `e_i(X, Y) = λ_i / w` — the barycentrics divided by `w` — are affine in pixel coordinates:
+/// `e = M⁻ᵀ·(X, Y, 1)` with `M` the matrix of rows `r_i`. They are stored (scaled by an arbitrary positive
+/// factor, which the renormalisation removes) relative to an origin pixel for precision, and renormalised per
+/// pixel: `λ_i = e_i / Σ e_j`. This is valid for any triangle whose visible part has `w > 0`, clipped or not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerspectivePlanes {
+    /// Per vertex `[e at origin, ∂e/∂x, ∂e/∂y]`.
+    e: [[f32; 3]; 3],
+    /// Origin pixel column.
+    ox: i32,
+    /// Origin pixel row.
+    oy: i32,
+}
+
+impl PerspectivePlanes {
+    /// The planes of a triangle given by glam's directx clip-space vertices (`camera.view_projection(aspect) ·
+    /// p`) for a `width`×`height` image, with origin pixel (0, 0); `None` when the triangle is edge-on to the
+    /// eye (zero homogeneous determinant) or not finite.
+    pub fn new(clip: [Vec4; 3], width: u32, height: u32) -> Option<PerspectivePlanes> {
+        let m = vertex::viewport(width, height);
+        Homogeneous::new(clip.map(|v| m * v))?.planes(0, 0)
+    }
+
+    /// Perspective-correct weights `λ` (summing to 1) at the centre of pixel `(x, y)`. Negative `λ/w` (a pixel
+    /// centre a rounding error outside the unsnapped triangle) are clamped to 0 before renormalising, so the
+    /// weights are always finite, in `[0, 1]`.
+    #[inline(always)]
+    pub fn weights(&self, x: i32, y: i32) -> [f32; 3] {
+        let dx = (x - self.ox) as f32;
+        let dy = (y - self.oy) as f32;
+        let e = self.e.map(|[c, a, b]| (c + a * dx + b * dy).max(0.0));
+        let s = e[0] + e[1] + e[2];
+        if s > 0.0 {
+            let r = 1.0 / s;
+            e.map(|v| v * r)
+        } else {
+            [1.0 / 3.0; 3]
+        }
+    }
+}
+
+/// The homogeneous setup of a triangle in f64: `e_i(X, Y) = cof_i · (X, Y, 1) / det`.
+struct Homogeneous {
+    /// Cofactor rows `r_{i+1} × r_{i+2}`.
+    cof: [DVec3; 3],
+    /// `det M = r_0 · (r_1 × r_2)`: negative for a triangle facing the viewer.
+    det: f64,
+}
+
+impl Homogeneous {
+    fn new(h: [Vec4; 3]) -> Option<Homogeneous> {
+        let r = h.map(|v| DVec3::new(f64::from(v.x), f64::from(v.y), f64::from(v.w)));
+        let cof = [r[1].cross(r[2]), r[2].cross(r[0]), r[0].cross(r[1])];
+        let det = r[0].dot(cof[0]);
+        (det != 0.0 && det.is_finite()).then_some(Homogeneous { cof, det })
+    }
+
+    /// `[e at the centre of pixel (ox, oy), ∂e/∂x, ∂e/∂y]` for vertex `i`, unscaled.
+    fn plane(&self, i: usize, ox: i32, oy: i32) -> [f64; 3] {
+        let c = self.cof[i] / self.det;
+        let (x, y) = (f64::from(ox) + 0.5, f64::from(oy) + 0.5);
+        [c.x * x + c.y * y + c.z, c.x, c.y]
+    }
+
+    fn planes(&self, ox: i32, oy: i32) -> Option<PerspectivePlanes> {
+        let p = [0, 1, 2].map(|i| self.plane(i, ox, oy));
+        let max = p.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        if !(max > 0.0 && max.is_finite()) {
+            return None;
+        }
+        let e = p.map(|row| row.map(|v| (v / max) as f32));
+        Some(PerspectivePlanes { e, ox, oy })
+    }
+
+    /// Depth `z(X, Y) = Σ e_i z_i` (clip z; affine in pixel space) relative to pixel `(ox, oy)`.
+    fn depth(&self, z: [f32; 3], ox: i32, oy: i32) -> Option<DepthPlane> {
+        let mut d = [0.0f64; 3];
+        for (i, &zi) in z.iter().enumerate() {
+            for (acc, v) in d.iter_mut().zip(self.plane(i, ox, oy)) {
+                *acc += v * f64::from(zi);
+            }
+        }
+        let [z0, dzdx, dzdy] = d.map(|v| v as f32);
+        [z0, dzdx, dzdy].iter().all(|v| v.is_finite()).then_some(DepthPlane { z0, dzdx, dzdy })
+    }
+}
+
+/// What the resolve stage needs of one drawn triangle.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ShadeRecord {
+    /// Perspective-correct barycentrics over the image.
+    pub planes: PerspectivePlanes,
+    /// Mesh vertex indices, in the mesh's order (the order the planes refer to).
+    pub verts: [u32; 3],
+    /// Mesh triangle index.
+    pub tri: u32,
+    /// True when the triangle faces away from the viewer (only for two-sided drawing): normals are flipped.
+    pub back: bool,
+    /// The faceted colour (filled by the shade stage when the mode is faceted).
+    pub flat: [f32; 3],
+}
+
+/// Everything setup produced, in input order.
+pub(crate) struct Geometry {
+    /// Coverage pieces; several per triangle only when it was clipped.
+    pub pieces: Vec<Piece>,
+    /// One shade record per drawn triangle.
+    pub records: Vec<ShadeRecord>,
+    /// Triangles that produced at least one piece.
+    pub drawn: usize,
+}
+
+/// Sets up every triangle `indices[3t..3t+3]` over `verts` for a `width`×`height` image. Out-of-range indices
+/// and a trailing partial triangle are skipped.
+pub(crate) fn setup(verts: &Vertices, indices: &[u32], cull: Cull, width: u32, height: u32) -> Geometry {
+    let triangles = indices.len() / 3;
+    let chunk = |c: usize| {
+        let mut out = (Vec::new(), Vec::new());
+        let end = ((c + 1) * CHUNK).min(triangles);
+        for t in c * CHUNK..end {
+            let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
+            triangle(verts, t as u32, idx, cull, width, height, &mut out.0, &mut out.1);
+        }
+        out
+    };
+    let n_chunks = triangles.div_ceil(CHUNK);
+    let parts: Vec<(Vec<Piece>, Vec<ShadeRecord>)> = if n_chunks <= 1 {
+        (0..n_chunks).map(chunk).collect()
+    } else {
+        (0..n_chunks).into_par_iter().map(chunk).collect()
+    };
+    let mut pieces = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+    let mut records = Vec::with_capacity(parts.iter().map(|p| p.1.len()).sum());
+    for (p, r) in parts {
+        let base = records.len() as u32;
+        pieces.extend(p.into_iter().map(|mut piece| {
+            piece.record += base;
+            piece
+        }));
+        records.extend(r);
+    }
+    let drawn = records.len();
+    Geometry { pieces, records, drawn }
+}
+
+/// Sets up one triangle, appending its pieces (with record ids local to `records`) and its record.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn triangle(
+    verts: &Vertices,
+    tri: u32,
+    idx: [u32; 3],
+    cull: Cull,
+    width: u32,
+    height: u32,
+    pieces: &mut Vec<Piece>,
+    records: &mut Vec<ShadeRecord>,
+) {
+    let n = verts.len();
+    if idx.iter().any(|&i| i as usize >= n) {
+        return;
+    }
+    let code = idx.map(|i| verts.code[i as usize]);
+    let any = code[0] | code[1] | code[2];
+    if any & INVALID != 0 || code[0] & code[1] & code[2] != 0 {
+        return; // a non-finite vertex, or wholly outside one plane
+    }
+    let h = idx.map(|i| verts.pos[i as usize]);
+    let z = h.map(|v| v.z);
+    let record = records.len() as u32;
+    let back;
+    let planes;
+    if any & CLIP_MASK == 0 {
+        // Wholly inside: snap, decide the facing on the exact snapped area.
+        let s = h.map(|v| [snap(v.x / v.w), snap(v.y / v.w)]);
+        let a = area(&s);
+        back = a > 0;
+        if a == 0 || (back && cull == Cull::Back) {
+            return;
+        }
+        let Some(mut piece) = Piece::new(s, back, width, height, record) else { return };
+        let Some(hom) = Homogeneous::new(h) else { return };
+        if (hom.det > 0.0) != back {
+            return; // snapping folded a sliver over
+        }
+        let (Some(p), Some(d)) = (hom.planes(piece.x0, piece.y0), hom.depth(z, piece.x0, piece.y0)) else {
+            return;
+        };
+        planes = p;
+        piece.depth = d;
+        pieces.push(piece);
+    } else {
+        let Some(hom) = Homogeneous::new(h) else { return };
+        back = hom.det > 0.0;
+        if back && cull == Cull::Back {
+            return;
+        }
+        let poly = clip::clip_triangle(h, any & CLIP_MASK, width as f32, height as f32);
+        if poly.len < 3 {
+            return;
+        }
+        let mut s = [[0i64; 2]; MAX_POLY];
+        for (dst, v) in s.iter_mut().zip(&poly.v[..poly.len]) {
+            *dst = [snap(v.x / v.w), snap(v.y / v.w)];
+        }
+        let first = pieces.len();
+        for k in 1..poly.len - 1 {
+            if let Some(piece) = Piece::new([s[0], s[k], s[k + 1]], back, width, height, record) {
+                pieces.push(piece);
+            }
+        }
+        let mine = &mut pieces[first..];
+        let origin = mine.iter().map(|p| (p.x0, p.y0)).reduce(|a, b| (a.0.min(b.0), a.1.min(b.1)));
+        let Some((ox, oy)) = origin else { return };
+        let Some(p) = hom.planes(ox, oy) else {
+            pieces.truncate(first);
+            return;
+        };
+        for piece in mine.iter_mut() {
+            match hom.depth(z, piece.x0, piece.y0) {
+                Some(d) => piece.depth = d,
+                None => {
+                    pieces.truncate(first);
+                    return;
+                }
+            }
+        }
+        planes = p;
+    }
+    records.push(ShadeRecord { planes, verts: idx, tri, back, flat: [0.0; 3] });
+}

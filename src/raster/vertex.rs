@@ -1,0 +1,73 @@
+//! Vertex stage: positions to homogeneous pixel coordinates, plus each vertex's outcode.
+//!
+//! One matrix takes a world position to `(X·w, Y·w, z, w)`, where `(X, Y)` is the pixel-space position
+//! (x right, y down, pixel centres at `+0.5`), `z` is glam's directx clip depth (`0 <= z <= w` inside) and `w`
+//! the clip `w`. Working in pixel units from here on means the clipper's guard band and the snap to fixed point
+//! need no further scaling.
+
+use glam::{Mat4, Vec4};
+use rayon::prelude::*;
+
+use super::clip;
+use crate::camera::Camera;
+use crate::mesh::Mesh;
+
+/// Vertices in homogeneous pixel coordinates with their outcodes ([`clip::outcode`]).
+pub(crate) struct Vertices {
+    /// `(X·w, Y·w, z, w)` per vertex.
+    pub pos: Vec<Vec4>,
+    /// Clip-plane outcode per vertex; [`clip::INVALID`] marks a non-finite vertex.
+    pub code: Vec<u16>,
+}
+
+impl Vertices {
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+}
+
+/// Vertices below this count are transformed on the calling thread (rayon's overhead is not worth it).
+const PARALLEL_MIN: usize = 4096;
+
+/// Clip space (x, y, z, w) to homogeneous pixel space: `X·w = (x + w)·W/2`, `Y·w = (w − y)·H/2`.
+pub(crate) fn viewport(width: u32, height: u32) -> Mat4 {
+    let (hw, hh) = (0.5 * width as f32, 0.5 * height as f32);
+    Mat4::from_cols(
+        Vec4::new(hw, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, -hh, 0.0, 0.0),
+        Vec4::new(0.0, 0.0, 1.0, 0.0),
+        Vec4::new(hw, hh, 0.0, 1.0),
+    )
+}
+
+/// Transforms every mesh position by the camera for a `width`×`height` image.
+pub(crate) fn project_mesh(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vertices {
+    let aspect = width as f32 / height as f32;
+    let m = viewport(width, height) * camera.view_projection(aspect);
+    let (w, h) = (width as f32, height as f32);
+    let one = |p: &[f32; 3]| {
+        let v = m * Vec4::new(p[0], p[1], p[2], 1.0);
+        (v, clip::outcode(v, w, h))
+    };
+    let (pos, code) = if mesh.positions.len() < PARALLEL_MIN {
+        mesh.positions.iter().map(one).unzip()
+    } else {
+        mesh.positions.par_iter().with_min_len(1024).map(one).unzip()
+    };
+    Vertices { pos, code }
+}
+
+/// Screen-space triangles (pixel units) as vertices `(X, Y, 0.5, 1)`, three per triangle.
+pub(crate) fn from_screen(triangles: &[[[f32; 2]; 3]], width: u32, height: u32) -> Vertices {
+    let (w, h) = (width as f32, height as f32);
+    let (pos, code) = triangles
+        .iter()
+        .flatten()
+        .map(|&[x, y]| {
+            let v = Vec4::new(x, y, 0.5, 1.0);
+            (v, clip::outcode(v, w, h))
+        })
+        .unzip();
+    Vertices { pos, code }
+}
