@@ -10,10 +10,17 @@ use revolve::shade::{Light, LightKind, Lighting, Material, Viewer};
 
 /// A closed UV sphere (one vertex per pole, shared seam: watertight) wound CCW from outside.
 fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
-    let mut m = Mesh { closed: true, ..Mesh::default() };
+    let mut m = Mesh {
+        closed: true,
+        ..Mesh::default()
+    };
     let push = |m: &mut Mesh, phi: f64, theta: f64| {
         let (x, y) = (phi.sin(), phi.cos());
-        let n = [(x * theta.cos()) as f32, y as f32, (-x * theta.sin()) as f32];
+        let n = [
+            (x * theta.cos()) as f32,
+            y as f32,
+            (-x * theta.sin()) as f32,
+        ];
         m.positions.push(n.map(|c| c * radius));
         m.normals.push(n);
     };
@@ -34,7 +41,8 @@ fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
             let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
             m.indices.extend([a, b, c, c, b, d]);
         }
-        m.indices.extend([at(rings - 1, j), south, at(rings - 1, j + 1)]);
+        m.indices
+            .extend([at(rings - 1, j), south, at(rings - 1, j + 1)]);
     }
     m
 }
@@ -44,7 +52,9 @@ fn lighting(camera: &Camera) -> Lighting {
         material: Material::default(),
         ambient: Vec3::splat(0.15),
         lights: vec![Light {
-            kind: LightKind::Directional { direction: Vec3::new(0.6, 0.8, 0.5).normalize() },
+            kind: LightKind::Directional {
+                direction: Vec3::new(0.6, 0.8, 0.5).normalize(),
+            },
             color: Vec3::ONE,
         }],
         viewer: Viewer::Distant(camera.toward_eye()),
@@ -52,7 +62,13 @@ fn lighting(camera: &Camera) -> Lighting {
 }
 
 fn sphere_camera() -> Camera {
-    Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: Camera::DEFAULT_FOV_Y_DEG })
+    Camera::framing(
+        Vec3::ZERO,
+        1.0,
+        Projection::Perspective {
+            fov_y_deg: Camera::DEFAULT_FOV_Y_DEG,
+        },
+    )
 }
 
 #[test]
@@ -61,10 +77,19 @@ fn smoke_writes_pngs() {
     let cam = sphere_camera();
     let light = lighting(&cam);
     for mode in Shading::ALL {
-        let opts = RenderOptions { width: 256, height: 256, shading: mode, ..Default::default() };
+        let opts = RenderOptions {
+            width: 256,
+            height: 256,
+            shading: mode,
+            ..Default::default()
+        };
         let (img, stats) = raster::render(&mesh, &cam, &light, &opts);
         eprintln!("{mode}: {stats:?}");
-        img.save_png(std::path::Path::new(&format!("/tmp/smoke_{mode}.png")), false).unwrap();
+        img.save_png(
+            std::path::Path::new(&format!("/tmp/smoke_{mode}.png")),
+            false,
+        )
+        .unwrap();
         let _: &Image = &img;
     }
     let _ = Vec4::ZERO;

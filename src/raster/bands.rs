@@ -63,7 +63,10 @@ struct Scratch {
 
 impl Scratch {
     fn new(len: usize) -> Scratch {
-        Scratch { z: vec![FAR; len], id: vec![EMPTY; len] }
+        Scratch {
+            z: vec![FAR; len],
+            id: vec![EMPTY; len],
+        }
     }
 
     fn clear(&mut self, len: usize) {
@@ -89,23 +92,24 @@ fn depth_pass(pieces: &[Piece], items: &[u32], y0: i32, width: usize, s: &mut Sc
             let mut k = (xs - p.x0) as f32;
             for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
                 let z = zr + d.dzdx * k;
-                if z < *zb {
-                    *zb = z;
-                    *id = p.record;
-                }
+                // Selects rather than a branch, so the loop vectorises.
+                let nearer = z < *zb;
+                *zb = if nearer { z } else { *zb };
+                *id = if nearer { p.record } else { *id };
                 k += 1.0;
             }
         });
     }
 }
 
-/// Shades every covered pixel of a band with `f(record, x, y)` and counts them.
+/// Writes a band: `f(record, x, y)` for every covered pixel, `background` elsewhere; returns the covered count.
 #[inline(always)]
 fn resolve<F: Fn(&ShadeRecord, i32, i32) -> Vec3>(
     ids: &[u32],
     records: &[ShadeRecord],
     width: usize,
     y0: i32,
+    background: [f32; 3],
     out: &mut [[f32; 3]],
     f: F,
 ) -> u64 {
@@ -116,21 +120,24 @@ fn resolve<F: Fn(&ShadeRecord, i32, i32) -> Vec3>(
             if id != EMPTY {
                 *o = sanitize(f(&records[id as usize], x as i32, y)).to_array();
                 count += 1;
+            } else {
+                *o = background;
             }
         }
     }
     count
 }
 
-/// Depth and resolve for every band, writing into `pixels` (already filled with the background); returns the
-/// number of shaded pixels.
+/// Depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded pixels.
 pub(crate) fn render_bands<S: SurfaceShader>(
     g: &Geometry,
     bins: &Bins,
     shading: &FrameShading<'_, S>,
     width: u32,
+    background: Vec3,
     pixels: &mut [[f32; 3]],
 ) -> u64 {
+    let bg = background.to_array();
     let w = width as usize;
     let band_len = w * bins.rows as usize;
     let records = &g.records[..];
@@ -144,11 +151,13 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 let y0 = (b * bins.rows as usize) as i32;
                 depth_pass(&g.pieces, bins.band(b), y0, w, s);
                 match shading.mode() {
-                    Shading::Faceted => resolve(&s.id, records, w, y0, out, |r, _, _| Vec3::from(r.flat)),
-                    Shading::Gouraud => resolve(&s.id, records, w, y0, out, |r, x, y| {
+                    Shading::Faceted => {
+                        resolve(&s.id, records, w, y0, bg, out, |r, _, _| Vec3::from(r.flat))
+                    }
+                    Shading::Gouraud => resolve(&s.id, records, w, y0, bg, out, |r, x, y| {
                         shading.gouraud(r.verts, r.planes.weights(x, y), r.back)
                     }),
-                    Shading::Phong => resolve(&s.id, records, w, y0, out, |r, x, y| {
+                    Shading::Phong => resolve(&s.id, records, w, y0, bg, out, |r, x, y| {
                         shading.phong(r.verts, r.planes.weights(x, y), r.back)
                     }),
                 }
@@ -168,7 +177,11 @@ pub(crate) fn visibility_bands(g: &Geometry, bins: &Bins, width: u32, ids: &mut 
             let y0 = (b * bins.rows as usize) as i32;
             depth_pass(&g.pieces, bins.band(b), y0, w, s);
             for (o, &id) in out.iter_mut().zip(&s.id) {
-                *o = if id == EMPTY { NO_TRIANGLE } else { g.records[id as usize].tri };
+                *o = if id == EMPTY {
+                    NO_TRIANGLE
+                } else {
+                    g.records[id as usize].tri
+                };
             }
         },
     );
@@ -178,16 +191,19 @@ pub(crate) fn visibility_bands(g: &Geometry, bins: &Bins, width: u32, ids: &mut 
 pub(crate) fn count_bands(pieces: &[Piece], bins: &Bins, width: u32, counts: &mut [u32]) {
     let w = width as usize;
     let band_len = w * bins.rows as usize;
-    counts.par_chunks_mut(band_len).enumerate().for_each(|(b, out)| {
-        let y0 = (b * bins.rows as usize) as i32;
-        let y1 = y0 + (out.len() / w) as i32;
-        for &i in bins.band(b) {
-            pieces[i as usize].for_each_span(y0, y1, |y, xs, xe| {
-                let row = (y - y0) as usize * w;
-                for c in &mut out[row + xs as usize..row + xe as usize] {
-                    *c += 1;
-                }
-            });
-        }
-    });
+    counts
+        .par_chunks_mut(band_len)
+        .enumerate()
+        .for_each(|(b, out)| {
+            let y0 = (b * bins.rows as usize) as i32;
+            let y1 = y0 + (out.len() / w) as i32;
+            for &i in bins.band(b) {
+                pieces[i as usize].for_each_span(y0, y1, |y, xs, xe| {
+                    let row = (y - y0) as usize * w;
+                    for c in &mut out[row + xs as usize..row + xe as usize] {
+                        *c += 1;
+                    }
+                });
+            }
+        });
 }

@@ -103,13 +103,19 @@ impl Polygon {
 /// Clips triangle `tri` against the planes whose bits are set in `mask` (Sutherland–Hodgman). The result may
 /// have fewer than 3 vertices (nothing left).
 pub(crate) fn clip_triangle(tri: [Vec4; 3], mask: u16, width: f32, height: f32) -> Polygon {
-    let mut cur = Polygon { v: [Vec4::ZERO; MAX_POLY], len: 3 };
+    let mut cur = Polygon {
+        v: [Vec4::ZERO; MAX_POLY],
+        len: 3,
+    };
     cur.v[..3].copy_from_slice(&tri);
     for k in 0..CLIP_PLANES {
         if mask & (1 << k) == 0 {
             continue;
         }
-        let mut next = Polygon { v: [Vec4::ZERO; MAX_POLY], len: 0 };
+        let mut next = Polygon {
+            v: [Vec4::ZERO; MAX_POLY],
+            len: 0,
+        };
         for i in 0..cur.len {
             let a = cur.v[i];
             let b = cur.v[(i + 1) % cur.len];
@@ -120,7 +126,11 @@ pub(crate) fn clip_triangle(tri: [Vec4; 3], mask: u16, width: f32, height: f32) 
                 next.push(a);
             }
             if a_in != b_in {
-                next.push(if a_in { intersect(a, da, b, db) } else { intersect(b, db, a, da) });
+                next.push(if a_in {
+                    intersect(a, da, b, db)
+                } else {
+                    intersect(b, db, a, da)
+                });
             }
         }
         cur = next;

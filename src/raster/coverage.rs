@@ -24,13 +24,13 @@ const HALF: i64 = ONE / 2;
 /// this clamp only stops rounding noise from ever reaching the `i64` limits).
 const MAX_COORD: f32 = 1_048_576.0;
 
-/// Bounding boxes at most this wide are scanned pixel by pixel; wider ones solve each edge for its span ends.
-const SCAN_MAX: i32 = 24;
-
-/// A pixel coordinate snapped to fixed point (round half away from zero).
+/// A pixel coordinate snapped to fixed point (round half away from zero; NaN becomes 0).
 #[inline]
 pub(crate) fn snap(v: f32) -> i64 {
-    (v.clamp(-MAX_COORD, MAX_COORD) * ONE as f32).round() as i64
+    // Exact in f64 (a scaled f32 has 24 significant bits), and cheaper than `round`, which baseline x86-64
+    // can only do with a libm call.
+    let r = f64::from(v.clamp(-MAX_COORD, MAX_COORD)) * ONE as f64;
+    (r + 0.5f64.copysign(r)) as i64
 }
 
 /// An edge function `E(x, y) = a·x + b·y + c` at the centre of pixel `(x, y)`, bias included.
@@ -52,7 +52,11 @@ impl Edge {
         let top_left = dy < 0 || (dy == 0 && dx > 0);
         // E(P) = dx·(Py − py) − dy·(Px − px) with P = (ONE·x + HALF, ONE·y + HALF).
         let c = dx * (HALF - p[1]) - dy * (HALF - p[0]) - i64::from(!top_left);
-        Edge { a: -dy * ONE, b: dx * ONE, c }
+        Edge {
+            a: -dy * ONE,
+            b: dx * ONE,
+            c,
+        }
     }
 
     /// Value at pixel `(x, y)`.
@@ -129,74 +133,117 @@ impl Piece {
             return None;
         }
         Some(Piece {
-            edges: [Edge::new(p[0], p[1]), Edge::new(p[1], p[2]), Edge::new(p[2], p[0])],
+            edges: [
+                Edge::new(p[0], p[1]),
+                Edge::new(p[1], p[2]),
+                Edge::new(p[2], p[0]),
+            ],
             x0: x0 as i32,
             x1: x1 as i32,
             y0: y0 as i32,
             y1: y1 as i32,
-            depth: DepthPlane { z0: 0.0, dzdx: 0.0, dzdy: 0.0 },
+            depth: DepthPlane {
+                z0: 0.0,
+                dzdx: 0.0,
+                dzdy: 0.0,
+            },
             record,
         })
     }
 
     /// Calls `f(y, x_begin, x_end)` for every row `y` in `rows ∩ box` with the half-open run of covered pixels.
     /// Rows without a covered pixel are skipped. A triangle's covered pixels in one row are contiguous.
+    ///
+    /// Each edge bounds the run on one side: an edge whose value grows with x (`a > 0`) gives the first covered
+    /// column `−⌊v/a⌋`, one whose value falls (`a < 0`) the last, `⌊v/|a|⌋`, where `v` is the edge's value at
+    /// the box's first column. Row to row `v` grows by `b`, so the quotient and remainder are stepped exactly
+    /// (a DDA) instead of dividing per row; a horizontal edge (`a = 0`) just keeps or drops whole rows. There is
+    /// no per-pixel test.
     #[inline(always)]
-    pub(crate) fn for_each_span(&self, row_begin: i32, row_end: i32, mut f: impl FnMut(i32, i32, i32)) {
-        let [e0, e1, e2] = self.edges;
-        let (x0, x1) = (self.x0, self.x1);
-        let wide = x1 - x0 > SCAN_MAX;
-        for y in self.y0.max(row_begin)..self.y1.min(row_end) {
-            let mut v0 = e0.at(x0, y);
-            let mut v1 = e1.at(x0, y);
-            let mut v2 = e2.at(x0, y);
-            let (start, end) = if wide {
-                let (mut lo, mut hi) = (0i64, i64::from(x1 - x0));
-                for (v, e) in [(v0, e0), (v1, e1), (v2, e2)] {
-                    limit(v, e.a, &mut lo, &mut hi);
+    pub(crate) fn for_each_span(
+        &self,
+        row_begin: i32,
+        row_end: i32,
+        mut f: impl FnMut(i32, i32, i32),
+    ) {
+        let (y_start, y_end) = (self.y0.max(row_begin), self.y1.min(row_end));
+        if y_start >= y_end {
+            return;
+        }
+        let width = i64::from(self.x1 - self.x0);
+        let mut walks = self.edges.map(|e| Walk::new(e, e.at(self.x0, y_start)));
+        for y in y_start..y_end {
+            let (mut lo, mut hi) = (0i64, width);
+            for w in &walks {
+                match w.side {
+                    Side::Left => lo = lo.max(-w.q),
+                    Side::Right => hi = hi.min(w.q + 1),
+                    Side::Flat => {
+                        if w.q < 0 {
+                            hi = 0;
+                        }
+                    }
                 }
-                (x0 + lo as i32, x0 + hi.max(lo) as i32)
-            } else {
-                let mut x = x0;
-                while x < x1 && (v0 | v1 | v2) < 0 {
-                    v0 += e0.a;
-                    v1 += e1.a;
-                    v2 += e2.a;
-                    x += 1;
-                }
-                let start = x;
-                while x < x1 && (v0 | v1 | v2) >= 0 {
-                    v0 += e0.a;
-                    v1 += e1.a;
-                    v2 += e2.a;
-                    x += 1;
-                }
-                (start, x)
-            };
-            if end > start {
-                f(y, start, end);
+            }
+            if hi > lo {
+                f(y, self.x0 + lo as i32, self.x0 + hi as i32);
+            }
+            for w in &mut walks {
+                w.step();
             }
         }
     }
 }
 
-/// Narrows the half-open run `[lo, hi)` of steps `k` to those with `v + a·k >= 0`.
-#[inline(always)]
-fn limit(v: i64, a: i64, lo: &mut i64, hi: &mut i64) {
-    if a > 0 {
-        // k >= ceil(−v / a)
-        if v < 0 {
-            *lo = (*lo).max((-v + a - 1) / a);
+/// Which side of a row's run an edge bounds.
+#[derive(Clone, Copy)]
+enum Side {
+    /// `a > 0`: the run starts at `−q`.
+    Left,
+    /// `a < 0`: the run ends after `q`.
+    Right,
+    /// `a = 0`: the row is in (`q >= 0`) or out.
+    Flat,
+}
+
+/// Exact stepping of `q = ⌊v/m⌋`, `r = v mod m` as `v` grows by `b` per row (`m = |a|`, or 1 when `a = 0`).
+#[derive(Clone, Copy)]
+struct Walk {
+    q: i64,
+    r: i64,
+    m: i64,
+    dq: i64,
+    dr: i64,
+    side: Side,
+}
+
+impl Walk {
+    #[inline(always)]
+    fn new(e: Edge, v: i64) -> Walk {
+        let m = e.a.abs().max(1);
+        let side = match e.a.signum() {
+            1 => Side::Left,
+            -1 => Side::Right,
+            _ => Side::Flat,
+        };
+        Walk {
+            q: v.div_euclid(m),
+            r: v.rem_euclid(m),
+            m,
+            dq: e.b.div_euclid(m),
+            dr: e.b.rem_euclid(m),
+            side,
         }
-    } else if a < 0 {
-        // k <= floor(v / −a)
-        if v < 0 {
-            *hi = 0;
-        } else {
-            *hi = (*hi).min(v / -a + 1);
+    }
+
+    #[inline(always)]
+    fn step(&mut self) {
+        self.q += self.dq;
+        self.r += self.dr;
+        if self.r >= self.m {
+            self.r -= self.m;
+            self.q += 1;
         }
-    } else if v < 0 {
-        *hi = 0;
     }
 }
 

@@ -45,7 +45,10 @@ impl SurfaceShader for Lighting {
 
     fn needs_position(&self) -> bool {
         matches!(self.viewer, Viewer::Local(_))
-            || self.lights.iter().any(|l| matches!(l.kind, LightKind::Point { .. }))
+            || self
+                .lights
+                .iter()
+                .any(|l| matches!(l.kind, LightKind::Point { .. }))
     }
 }
 
@@ -104,10 +107,16 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
 
     fn vertex_colors(&self, sign: f32) -> Vec<Vec3> {
         let one = |(p, m): (&[f32; 3], &[f32; 3])| {
-            self.shader.shade(Vec3::from(*p), sign * Vec3::from(*m).normalize_or_zero())
+            self.shader
+                .shade(Vec3::from(*p), sign * Vec3::from(*m).normalize_or_zero())
         };
         if self.mesh.positions.len() < PARALLEL_MIN {
-            self.mesh.positions.iter().zip(self.normals.iter()).map(one).collect()
+            self.mesh
+                .positions
+                .iter()
+                .zip(self.normals.iter())
+                .map(one)
+                .collect()
         } else {
             let pairs = self.mesh.positions.par_iter().zip(self.normals.par_iter());
             pairs.with_min_len(512).map(one).collect()
@@ -118,9 +127,14 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// from its back when `back` (two-sided drawing). What the rasterizer writes for a pixel whose visible point
     /// this is; zero for an out-of-range triangle.
     pub fn color(&self, tri: usize, lambda: [f32; 3], back: bool) -> Vec3 {
-        let Some(idx) = self.mesh.indices.get(3 * tri..3 * tri + 3) else { return Vec3::ZERO };
+        let Some(idx) = self.mesh.indices.get(3 * tri..3 * tri + 3) else {
+            return Vec3::ZERO;
+        };
         let verts = [idx[0], idx[1], idx[2]];
-        if verts.iter().any(|&i| i as usize >= self.mesh.positions.len()) {
+        if verts
+            .iter()
+            .any(|&i| i as usize >= self.mesh.positions.len())
+        {
             return Vec3::ZERO;
         }
         match self.mode {
@@ -129,7 +143,8 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
                 // A closed mesh culls its back faces, so their colours were never set up.
                 let [a, b, c] = verts.map(|i| {
                     let (p, m) = (self.mesh.positions[i as usize], self.normals[i as usize]);
-                    self.shader.shade(Vec3::from(p), -Vec3::from(m).normalize_or_zero())
+                    self.shader
+                        .shade(Vec3::from(p), -Vec3::from(m).normalize_or_zero())
                 });
                 a * lambda[0] + b * lambda[1] + c * lambda[2]
             }
@@ -142,7 +157,8 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     fn faceted(&self, verts: [u32; 3], back: bool) -> Vec3 {
         let [a, b, c] = verts.map(|i| Vec3::from(self.mesh.positions[i as usize]));
         let n = (b - a).cross(c - a).normalize_or_zero();
-        self.shader.shade((a + b + c) / 3.0, if back { -n } else { n })
+        self.shader
+            .shade((a + b + c) / 3.0, if back { -n } else { n })
     }
 
     /// Fills every record's faceted colour (faceted mode only; otherwise nothing to do).

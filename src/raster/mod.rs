@@ -117,7 +117,9 @@ impl FromStr for Shading {
         Shading::ALL
             .into_iter()
             .find(|m| m.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| format!("unknown shading mode {s:?}: expected faceted, gouraud or phong"))
+            .ok_or_else(|| {
+                format!("unknown shading mode {s:?}: expected faceted, gouraud or phong")
+            })
     }
 }
 
@@ -163,7 +165,10 @@ impl RenderOptions {
     pub fn validate(&self) -> Result<(), RenderError> {
         let ok = |s: u32| (1..=MAX_DIMENSION).contains(&s);
         if !ok(self.width) || !ok(self.height) {
-            return Err(RenderError::Size { width: self.width, height: self.height });
+            return Err(RenderError::Size {
+                width: self.width,
+                height: self.height,
+            });
         }
         if !self.background.is_finite() {
             return Err(RenderError::Background(self.background));
@@ -219,19 +224,39 @@ pub fn render_with<S: SurfaceShader>(
 ) -> (Image, RenderStats) {
     let (width, height) = clamp_size(opts.width, opts.height);
     let background = sanitize(opts.background);
-    let mut image = Image::filled(width, height, background.to_array());
-    let mut stats = RenderStats { triangles: mesh.triangle_count(), ..RenderStats::default() };
+    let mut stats = RenderStats {
+        triangles: mesh.triangle_count(),
+        ..RenderStats::default()
+    };
     if width == 0 || height == 0 {
-        return (image, stats);
+        return (Image::filled(width, height, background.to_array()), stats);
     }
+    // Zeroed memory comes straight from the allocator; the bands write every pixel (background included), so
+    // first-touch page faults happen in parallel.
+    let mut image = Image {
+        width,
+        height,
+        pixels: vec![[0.0; 3]; width as usize * height as usize],
+    };
     let verts = vertex::project_mesh(mesh, camera, width, height);
-    let cull = if mesh.closed { setup::Cull::Back } else { setup::Cull::None };
+    let cull = if mesh.closed {
+        setup::Cull::Back
+    } else {
+        setup::Cull::None
+    };
     let mut geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
     stats.triangles_drawn = geometry.drawn;
     let shading = FrameShading::new(mesh, shader, opts.shading);
     shading.fill_flat_colors(&mut geometry.records);
     let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
-    stats.shaded_pixels = bands::render_bands(&geometry, &bins, &shading, width, &mut image.pixels);
+    stats.shaded_pixels = bands::render_bands(
+        &geometry,
+        &bins,
+        &shading,
+        width,
+        background,
+        &mut image.pixels,
+    );
     (image, stats)
 }
 
@@ -265,7 +290,11 @@ pub fn mesh_coverage(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> V
         return counts;
     }
     let verts = vertex::project_mesh(mesh, camera, width, height);
-    let cull = if mesh.closed { setup::Cull::Back } else { setup::Cull::None };
+    let cull = if mesh.closed {
+        setup::Cull::Back
+    } else {
+        setup::Cull::None
+    };
     let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
     let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
     bands::count_bands(&geometry.pieces, &bins, width, &mut counts);
@@ -281,7 +310,11 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
         return ids;
     }
     let verts = vertex::project_mesh(mesh, camera, width, height);
-    let cull = if mesh.closed { setup::Cull::Back } else { setup::Cull::None };
+    let cull = if mesh.closed {
+        setup::Cull::Back
+    } else {
+        setup::Cull::None
+    };
     let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
     let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
     bands::visibility_bands(&geometry, &bins, width, &mut ids);
@@ -295,6 +328,12 @@ fn clamp_size(width: u32, height: u32) -> (u32, u32) {
 /// NaN → 0, ±inf → ±`f32::MAX`, per channel: what the write stage does to every colour.
 #[inline]
 pub(crate) fn sanitize(c: Vec3) -> Vec3 {
-    let f = |v: f32| if v.is_nan() { 0.0 } else { v.clamp(-f32::MAX, f32::MAX) };
+    let f = |v: f32| {
+        if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-f32::MAX, f32::MAX)
+        }
+    };
     Vec3::new(f(c.x), f(c.y), f(c.z))
 }

@@ -114,7 +114,10 @@ impl Homogeneous {
             }
         }
         let [z0, dzdx, dzdy] = d.map(|v| v as f32);
-        [z0, dzdx, dzdy].iter().all(|v| v.is_finite()).then_some(DepthPlane { z0, dzdx, dzdy })
+        [z0, dzdx, dzdy]
+            .iter()
+            .all(|v| v.is_finite())
+            .then_some(DepthPlane { z0, dzdx, dzdy })
     }
 }
 
@@ -145,14 +148,22 @@ pub(crate) struct Geometry {
 
 /// Sets up every triangle `indices[3t..3t+3]` over `verts` for a `width`×`height` image. Out-of-range indices
 /// and a trailing partial triangle are skipped.
-pub(crate) fn setup(verts: &Vertices, indices: &[u32], cull: Cull, width: u32, height: u32) -> Geometry {
+pub(crate) fn setup(
+    verts: &Vertices,
+    indices: &[u32],
+    cull: Cull,
+    width: u32,
+    height: u32,
+) -> Geometry {
     let triangles = indices.len() / 3;
     let chunk = |c: usize| {
         let mut out = (Vec::new(), Vec::new());
         let end = ((c + 1) * CHUNK).min(triangles);
         for t in c * CHUNK..end {
             let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
-            triangle(verts, t as u32, idx, cull, width, height, &mut out.0, &mut out.1);
+            triangle(
+                verts, t as u32, idx, cull, width, height, &mut out.0, &mut out.1,
+            );
         }
         out
     };
@@ -173,7 +184,11 @@ pub(crate) fn setup(verts: &Vertices, indices: &[u32], cull: Cull, width: u32, h
         records.extend(r);
     }
     let drawn = records.len();
-    Geometry { pieces, records, drawn }
+    Geometry {
+        pieces,
+        records,
+        drawn,
+    }
 }
 
 /// Sets up one triangle, appending its pieces (with record ids local to `records`) and its record.
@@ -211,19 +226,28 @@ fn triangle(
         if a == 0 || (back && cull == Cull::Back) {
             return;
         }
-        let Some(mut piece) = Piece::new(s, back, width, height, record) else { return };
-        let Some(hom) = Homogeneous::new(h) else { return };
+        let Some(mut piece) = Piece::new(s, back, width, height, record) else {
+            return;
+        };
+        let Some(hom) = Homogeneous::new(h) else {
+            return;
+        };
         if (hom.det > 0.0) != back {
             return; // snapping folded a sliver over
         }
-        let (Some(p), Some(d)) = (hom.planes(piece.x0, piece.y0), hom.depth(z, piece.x0, piece.y0)) else {
+        let (Some(p), Some(d)) = (
+            hom.planes(piece.x0, piece.y0),
+            hom.depth(z, piece.x0, piece.y0),
+        ) else {
             return;
         };
         planes = p;
         piece.depth = d;
         pieces.push(piece);
     } else {
-        let Some(hom) = Homogeneous::new(h) else { return };
+        let Some(hom) = Homogeneous::new(h) else {
+            return;
+        };
         back = hom.det > 0.0;
         if back && cull == Cull::Back {
             return;
@@ -243,7 +267,10 @@ fn triangle(
             }
         }
         let mine = &mut pieces[first..];
-        let origin = mine.iter().map(|p| (p.x0, p.y0)).reduce(|a, b| (a.0.min(b.0), a.1.min(b.1)));
+        let origin = mine
+            .iter()
+            .map(|p| (p.x0, p.y0))
+            .reduce(|a, b| (a.0.min(b.0), a.1.min(b.1)));
         let Some((ox, oy)) = origin else { return };
         let Some(p) = hom.planes(ox, oy) else {
             pieces.truncate(first);
@@ -260,5 +287,11 @@ fn triangle(
         }
         planes = p;
     }
-    records.push(ShadeRecord { planes, verts: idx, tri, back, flat: [0.0; 3] });
+    records.push(ShadeRecord {
+        planes,
+        verts: idx,
+        tri,
+        back,
+        flat: [0.0; 3],
+    });
 }

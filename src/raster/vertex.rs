@@ -53,7 +53,11 @@ pub(crate) fn project_mesh(mesh: &Mesh, camera: &Camera, width: u32, height: u32
     let (pos, code) = if mesh.positions.len() < PARALLEL_MIN {
         mesh.positions.iter().map(one).unzip()
     } else {
-        mesh.positions.par_iter().with_min_len(1024).map(one).unzip()
+        mesh.positions
+            .par_iter()
+            .with_min_len(1024)
+            .map(one)
+            .unzip()
     };
     Vertices { pos, code }
 }
