@@ -1,0 +1,176 @@
+//! SPEC §9 hard cases for the geometry: each one named after its cause. Expected: finite output, unit
+//! normals, a sound mesh, or a clear error — never a panic, NaN or silent garbage.
+
+use glam::DVec2;
+use revolve::Mesh;
+use revolve::profile::{Profile, parse};
+use revolve::revolve::{RevolveOptions, revolve};
+use revolve::tangent::Estimator;
+
+fn sound(mesh: &Mesh, what: &str) {
+    let p = mesh.problems(1e-6);
+    assert!(p.is_empty(), "{what}: {p:?}");
+    assert!(mesh.triangle_count() > 0, "{what}: empty");
+}
+
+fn all_estimators(prof: &Profile, base: RevolveOptions, what: &str) -> Vec<Mesh> {
+    [Estimator::Forward, Estimator::Central, Estimator::Weighted]
+        .into_iter()
+        .flat_map(|e| [true, false].map(|uvs| (e, uvs)))
+        .map(|(e, uvs)| {
+            let (m, _) = revolve(prof, &base.with_estimator(e).with_uvs(uvs))
+                .unwrap_or_else(|err| panic!("{what} {e}: {err}"));
+            sound(&m, &format!("{what} {e} uvs={uvs}"));
+            m
+        })
+        .collect()
+}
+
+#[test]
+fn point_1e_300_from_the_axis_is_a_pole() {
+    let p = parse("1e-300 -1\n0.7 -0.7\n1 0\n0.7 0.7\n1e-300 1\n").unwrap();
+    let (m, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
+    assert_eq!(rep.snapped, 2);
+    assert_eq!(rep.poles, 2);
+    assert!(m.closed);
+    m.check_closed_manifold().unwrap();
+    all_estimators(&p, RevolveOptions::default().with_sweep(90.0), "1e-300 partial");
+}
+
+#[test]
+fn exact_and_near_duplicate_consecutive_points_are_merged() {
+    let p = parse("0 0\n0 0\n1 0\n1 1e-12\n1 0.5\n1 0.5\n1 1\n0 1\n0 1\n").unwrap();
+    let (_, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
+    assert_eq!(rep.merged, 4);
+    all_estimators(&p, RevolveOptions::default(), "duplicates");
+}
+
+#[test]
+fn three_collinear_points() {
+    for text in ["1 0\n1 1\n1 2\n", "0 0\n1 0\n2 0\n2 1\n0 1\n", "0 0\n0.5 0.5\n1 1\n"] {
+        let p = parse(text).unwrap();
+        all_estimators(&p, RevolveOptions::default(), text);
+        all_estimators(&p, RevolveOptions::default().with_sweep(45.0).with_caps(true), text);
+    }
+}
+
+#[test]
+fn three_points_only() {
+    for text in ["0 0\n1 0.5\n0 1\n", "1 0\n2 1\n1 2\n", "closed\n1 0\n2 0\n1.5 1\n"] {
+        let p = parse(text).unwrap();
+        for s in [3, 4, 64] {
+            all_estimators(&p, RevolveOptions::default().with_segments(s), text);
+        }
+    }
+}
+
+#[test]
+fn cusp_of_180_degrees_splits_into_opposite_normals() {
+    // The profile goes up the wall, folds back down on itself at (1, 1) and out again.
+    let p = parse("0 0\n1 0\n1 1\n1 0.5\n2 0.5\n2 2\n0 2\n").unwrap();
+    let (m, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
+    assert!(rep.creases >= 1);
+    assert!(m.positions.iter().chain(&m.normals).flatten().all(|c| c.is_finite()));
+    // With creases disabled the estimate at the fold falls back to a finite unit normal.
+    let (m, _) = revolve(&p, &RevolveOptions::default().with_crease(180.0)).unwrap();
+    assert!(m.problems(1e-6).iter().all(|e| !e.contains("length") && !e.contains("finite")));
+}
+
+#[test]
+fn closed_profile_touching_the_axis_pinches_without_zero_area_triangles() {
+    // A circle of radius 1 centred at x = 1 touches the axis at its leftmost point.
+    let n = 40;
+    let pts: Vec<DVec2> = (0..n)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / n as f64;
+            DVec2::new(if k == n / 2 { 0.0 } else { 1.0 + t.cos() }, t.sin())
+        })
+        .collect();
+    let p = Profile::new(pts, true).unwrap();
+    let (m, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
+    assert_eq!(rep.apexes, 1);
+    sound(&m, "horn torus");
+    all_estimators(&p, RevolveOptions::default().with_sweep(200.0), "horn torus partial");
+}
+
+#[test]
+fn coordinates_from_1e_minus_8_to_1e8_in_one_profile() {
+    let p = parse("0 0\n1e-8 1e-8\n1e8 1\n1e8 1e8\n1e-8 1e8\n0 1.00000001e8\n").unwrap();
+    for o in [RevolveOptions::default(), RevolveOptions::default().with_sweep(30.0)] {
+        let (m, rep) = revolve(&p, &o).unwrap();
+        assert!(rep.merged + rep.snapped > 0, "the tiny points are below the tolerance of a 1e8 profile");
+        sound(&m, "1e-8..1e8");
+    }
+}
+
+#[test]
+fn a_million_points() {
+    let n = 1_000_000;
+    let pts: Vec<DVec2> = (0..n)
+        .map(|k| {
+            let t = k as f64 / (n - 1) as f64;
+            DVec2::new(if k == 0 || k == n - 1 { 0.0 } else { (std::f64::consts::PI * t).sin() }, t)
+        })
+        .collect();
+    let p = Profile::new(pts, false).unwrap();
+    let (m, rep) = revolve(&p, &RevolveOptions::default().with_segments(3).with_uvs(false)).unwrap();
+    assert_eq!(rep.merged, 0);
+    assert!(m.closed);
+    assert!(m.positions.iter().chain(&m.normals).flatten().all(|c| c.is_finite()));
+    assert_eq!(m.triangle_count(), 2 * 3 * (n - 3) + 2 * 3);
+}
+
+#[test]
+fn spacing_ratio_of_a_million_between_neighbours() {
+    let p = parse("0 0\n1 0\n1 1e-6\n1 1\n1.000001 1.000001\n0.5 2\n0 2\n").unwrap();
+    all_estimators(&p, RevolveOptions::default(), "ratio 1e6");
+    // With creases disabled a vertex at the sharp rim cannot face both of its faces (that is what
+    // splitting is for), but everything stays finite and unit length.
+    for e in [Estimator::Forward, Estimator::Central, Estimator::Weighted] {
+        let o = RevolveOptions::default().with_crease(180.0).with_sweep(10.0).with_estimator(e);
+        let (m, _) = revolve(&p, &o).unwrap();
+        let bad: Vec<String> = m.problems(1e-6).into_iter().filter(|e| !e.contains("outer side")).collect();
+        assert!(bad.is_empty(), "{e}: {bad:?}");
+    }
+}
+
+#[test]
+fn three_and_a_hundred_thousand_segments() {
+    let p = parse("0 0\n1 0.2\n1 1\n0 1.2\n").unwrap();
+    let (m, _) = revolve(&p, &RevolveOptions::default().with_segments(3)).unwrap();
+    sound(&m, "S=3");
+    let (m, rep) = revolve(&p, &RevolveOptions::default().with_segments(100_000)).unwrap();
+    sound(&m, "S=1e5");
+    assert_eq!(rep.degenerate_dropped, 0);
+}
+
+#[test]
+fn sweeps_of_1_and_359_999_degrees() {
+    for sweep in [1.0, 359.999, 1e-3] {
+        for p in [parse("0 0\n1 0.2\n1 1\n0 1.2\n").unwrap(), parse("closed\n2 0\n3 0\n2.5 1\n").unwrap()] {
+            let (m, rep) = revolve(&p, &RevolveOptions::default().with_sweep(sweep)).unwrap();
+            assert!(rep.cut_faces);
+            sound(&m, &format!("sweep {sweep}"));
+            m.check_closed_manifold().unwrap();
+        }
+    }
+}
+
+#[test]
+fn tiny_sweep_with_huge_segment_count_drops_only_f32_degenerate_triangles() {
+    // 1e5 segments over 0.001° at 45° puts neighbouring ring vertices closer than f32 can tell apart.
+    let p = parse("1 0\n1 1\n").unwrap();
+    let o = RevolveOptions::default().with_segments(100_000).with_sweep(1e-3).with_start(45.0);
+    let (m, rep) = revolve(&p, &o).unwrap();
+    assert!(rep.degenerate_dropped > 0);
+    assert!(m.problems(1e-6).iter().all(|e| !e.contains("zero area")));
+}
+
+#[test]
+fn profile_entirely_on_the_axis_is_an_error_or_empty_not_a_panic() {
+    let p = parse("0 0\n0 1\n").unwrap();
+    match revolve(&p, &RevolveOptions::default()) {
+        Ok((m, _)) => assert_eq!(m.triangle_count(), 0),
+        Err(e) => assert!(!e.to_string().is_empty()),
+    }
+}
