@@ -625,7 +625,13 @@ impl Shape {
     /// natural parameter (angle for round shapes, arc length for the polyline shapes).
     pub fn profile(&self, n: usize) -> Profile {
         let n = n.max(3);
-        let ts: Vec<f64> = (0..n).map(|k| k as f64 / (n - 1) as f64).collect();
+        // A closed curve's last sample would repeat its first.
+        let last = if matches!(self, Shape::Torus { .. }) {
+            n
+        } else {
+            n - 1
+        };
+        let ts: Vec<f64> = (0..n).map(|k| k as f64 / last as f64).collect();
         self.profile_at(&ts)
     }
 

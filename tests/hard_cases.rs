@@ -34,7 +34,11 @@ fn point_1e_300_from_the_axis_is_a_pole() {
     assert_eq!(rep.poles, 2);
     assert!(m.closed);
     m.check_closed_manifold().unwrap();
-    all_estimators(&p, RevolveOptions::default().with_sweep(90.0), "1e-300 partial");
+    all_estimators(
+        &p,
+        RevolveOptions::default().with_sweep(90.0),
+        "1e-300 partial",
+    );
 }
 
 #[test]
@@ -47,16 +51,28 @@ fn exact_and_near_duplicate_consecutive_points_are_merged() {
 
 #[test]
 fn three_collinear_points() {
-    for text in ["1 0\n1 1\n1 2\n", "0 0\n1 0\n2 0\n2 1\n0 1\n", "0 0\n0.5 0.5\n1 1\n"] {
+    for text in [
+        "1 0\n1 1\n1 2\n",
+        "0 0\n1 0\n2 0\n2 1\n0 1\n",
+        "0 0\n0.5 0.5\n1 1\n",
+    ] {
         let p = parse(text).unwrap();
         all_estimators(&p, RevolveOptions::default(), text);
-        all_estimators(&p, RevolveOptions::default().with_sweep(45.0).with_caps(true), text);
+        all_estimators(
+            &p,
+            RevolveOptions::default().with_sweep(45.0).with_caps(true),
+            text,
+        );
     }
 }
 
 #[test]
 fn three_points_only() {
-    for text in ["0 0\n1 0.5\n0 1\n", "1 0\n2 1\n1 2\n", "closed\n1 0\n2 0\n1.5 1\n"] {
+    for text in [
+        "0 0\n1 0.5\n0 1\n",
+        "1 0\n2 1\n1 2\n",
+        "closed\n1 0\n2 0\n1.5 1\n",
+    ] {
         let p = parse(text).unwrap();
         for s in [3, 4, 64] {
             all_estimators(&p, RevolveOptions::default().with_segments(s), text);
@@ -70,10 +86,20 @@ fn cusp_of_180_degrees_splits_into_opposite_normals() {
     let p = parse("0 0\n1 0\n1 1\n1 0.5\n2 0.5\n2 2\n0 2\n").unwrap();
     let (m, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
     assert!(rep.creases >= 1);
-    assert!(m.positions.iter().chain(&m.normals).flatten().all(|c| c.is_finite()));
+    assert!(
+        m.positions
+            .iter()
+            .chain(&m.normals)
+            .flatten()
+            .all(|c| c.is_finite())
+    );
     // With creases disabled the estimate at the fold falls back to a finite unit normal.
     let (m, _) = revolve(&p, &RevolveOptions::default().with_crease(180.0)).unwrap();
-    assert!(m.problems(1e-6).iter().all(|e| !e.contains("length") && !e.contains("finite")));
+    assert!(
+        m.problems(1e-6)
+            .iter()
+            .all(|e| !e.contains("length") && !e.contains("finite"))
+    );
 }
 
 #[test]
@@ -90,15 +116,25 @@ fn closed_profile_touching_the_axis_pinches_without_zero_area_triangles() {
     let (m, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
     assert_eq!(rep.apexes, 1);
     sound(&m, "horn torus");
-    all_estimators(&p, RevolveOptions::default().with_sweep(200.0), "horn torus partial");
+    all_estimators(
+        &p,
+        RevolveOptions::default().with_sweep(200.0),
+        "horn torus partial",
+    );
 }
 
 #[test]
 fn coordinates_from_1e_minus_8_to_1e8_in_one_profile() {
     let p = parse("0 0\n1e-8 1e-8\n1e8 1\n1e8 1e8\n1e-8 1e8\n0 1.00000001e8\n").unwrap();
-    for o in [RevolveOptions::default(), RevolveOptions::default().with_sweep(30.0)] {
+    for o in [
+        RevolveOptions::default(),
+        RevolveOptions::default().with_sweep(30.0),
+    ] {
         let (m, rep) = revolve(&p, &o).unwrap();
-        assert!(rep.merged + rep.snapped > 0, "the tiny points are below the tolerance of a 1e8 profile");
+        assert!(
+            rep.merged + rep.snapped > 0,
+            "the tiny points are below the tolerance of a 1e8 profile"
+        );
         sound(&m, "1e-8..1e8");
     }
 }
@@ -109,14 +145,31 @@ fn a_million_points() {
     let pts: Vec<DVec2> = (0..n)
         .map(|k| {
             let t = k as f64 / (n - 1) as f64;
-            DVec2::new(if k == 0 || k == n - 1 { 0.0 } else { (std::f64::consts::PI * t).sin() }, t)
+            DVec2::new(
+                if k == 0 || k == n - 1 {
+                    0.0
+                } else {
+                    (std::f64::consts::PI * t).sin()
+                },
+                t,
+            )
         })
         .collect();
     let p = Profile::new(pts, false).unwrap();
-    let (m, rep) = revolve(&p, &RevolveOptions::default().with_segments(3).with_uvs(false)).unwrap();
+    let (m, rep) = revolve(
+        &p,
+        &RevolveOptions::default().with_segments(3).with_uvs(false),
+    )
+    .unwrap();
     assert_eq!(rep.merged, 0);
     assert!(m.closed);
-    assert!(m.positions.iter().chain(&m.normals).flatten().all(|c| c.is_finite()));
+    assert!(
+        m.positions
+            .iter()
+            .chain(&m.normals)
+            .flatten()
+            .all(|c| c.is_finite())
+    );
     assert_eq!(m.triangle_count(), 2 * 3 * (n - 3) + 2 * 3);
 }
 
@@ -127,9 +180,16 @@ fn spacing_ratio_of_a_million_between_neighbours() {
     // With creases disabled a vertex at the sharp rim cannot face both of its faces (that is what
     // splitting is for), but everything stays finite and unit length.
     for e in [Estimator::Forward, Estimator::Central, Estimator::Weighted] {
-        let o = RevolveOptions::default().with_crease(180.0).with_sweep(10.0).with_estimator(e);
+        let o = RevolveOptions::default()
+            .with_crease(180.0)
+            .with_sweep(10.0)
+            .with_estimator(e);
         let (m, _) = revolve(&p, &o).unwrap();
-        let bad: Vec<String> = m.problems(1e-6).into_iter().filter(|e| !e.contains("outer side")).collect();
+        let bad: Vec<String> = m
+            .problems(1e-6)
+            .into_iter()
+            .filter(|e| !e.contains("outer side"))
+            .collect();
         assert!(bad.is_empty(), "{e}: {bad:?}");
     }
 }
@@ -147,7 +207,10 @@ fn three_and_a_hundred_thousand_segments() {
 #[test]
 fn sweeps_of_1_and_359_999_degrees() {
     for sweep in [1.0, 359.999, 1e-3] {
-        for p in [parse("0 0\n1 0.2\n1 1\n0 1.2\n").unwrap(), parse("closed\n2 0\n3 0\n2.5 1\n").unwrap()] {
+        for p in [
+            parse("0 0\n1 0.2\n1 1\n0 1.2\n").unwrap(),
+            parse("closed\n2 0\n3 0\n2.5 1\n").unwrap(),
+        ] {
             let (m, rep) = revolve(&p, &RevolveOptions::default().with_sweep(sweep)).unwrap();
             assert!(rep.cut_faces);
             sound(&m, &format!("sweep {sweep}"));
@@ -160,7 +223,10 @@ fn sweeps_of_1_and_359_999_degrees() {
 fn tiny_sweep_with_huge_segment_count_drops_only_f32_degenerate_triangles() {
     // 1e5 segments over 0.001° at 45° puts neighbouring ring vertices closer than f32 can tell apart.
     let p = parse("1 0\n1 1\n").unwrap();
-    let o = RevolveOptions::default().with_segments(100_000).with_sweep(1e-3).with_start(45.0);
+    let o = RevolveOptions::default()
+        .with_segments(100_000)
+        .with_sweep(1e-3)
+        .with_start(45.0);
     let (m, rep) = revolve(&p, &o).unwrap();
     assert!(rep.degenerate_dropped > 0);
     assert!(m.problems(1e-6).iter().all(|e| !e.contains("zero area")));
