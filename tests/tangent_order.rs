@@ -185,3 +185,17 @@ fn analytic_is_exact_to_1e_12() {
         }
     }
 }
+
+#[test]
+fn on_uniformly_sampled_spheres_forward_is_first_order_and_central_exact() {
+    // Equal chords on a circle: the central chord C[i+1] − C[i−1] is exactly tangent by symmetry.
+    assert_order(
+        &ratios(SPHERE, 1.0, 1.0, 1.0, Estimator::Forward),
+        1.0,
+        "forward uniform sphere",
+    );
+    for n in [8, 64, 512] {
+        let e = max_error(SPHERE, 1.0, 1.0, n, 1.0, Estimator::Central);
+        assert!(e < 1e-10, "central on a uniform sphere, n {n}: {e:e}");
+    }
+}
