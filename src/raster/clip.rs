@@ -69,17 +69,23 @@ pub(crate) fn outcode(v: Vec4, width: f32, height: f32) -> u16 {
     }
     let mut code = 0;
     for k in 0..CLIP_PLANES {
-        if !(distance(v, k, width, height) >= 0.0) {
+        if outside(distance(v, k, width, height)) {
             code |= 1 << k;
         }
     }
     let view = [v.x, width * v.w - v.x, v.y, height * v.w - v.y];
     for (k, d) in view.into_iter().enumerate() {
-        if !(d >= 0.0) {
+        if outside(d) {
             code |= (1 << k) << VIEW.trailing_zeros();
         }
     }
     code
+}
+
+/// Whether a plane distance means outside; NaN counts as outside.
+#[inline]
+fn outside(d: f32) -> bool {
+    d < 0.0 || d.is_nan()
 }
 
 /// A convex polygon of homogeneous vertices, at most [`MAX_POLY`] of them.
