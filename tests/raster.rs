@@ -624,6 +624,74 @@ fn floor_crossing_the_near_plane_is_drawn_only_in_front() {
     }
 }
 
+/// The near and far planes clip by view depth: with near = 5 and far = 20 the floor shows exactly in the rows
+/// whose line of sight meets it between those depths (rows nearer than the near plane and farther than the far
+/// plane stay empty).
+#[test]
+fn near_and_far_planes_clip_the_floor_by_depth() {
+    let floor = quad_mesh(
+        [
+            [-200.0, 0.0, 10.0],
+            [200.0, 0.0, 10.0],
+            [200.0, 0.0, -500.0],
+            [-200.0, 0.0, -500.0],
+        ],
+        false,
+    );
+    let cam = Camera {
+        near: 5.0,
+        far: 20.0,
+        ..horizon_camera()
+    };
+    let (w, h) = (40u32, 120u32);
+    let ids = raster::visibility(&floor, &cam, w, h);
+    let tan_half = (0.5 * Camera::DEFAULT_FOV_Y_DEG).to_radians().tan();
+    let (mut drawn, mut empty) = (0, 0);
+    for y in 0..h {
+        // The view depth at which this row's centre line meets the floor (eye height 1).
+        let down =
+            (f64::from(y) + 0.5 - f64::from(h) / 2.0) / (f64::from(h) / 2.0) * f64::from(tan_half);
+        let depth = if down > 0.0 {
+            1.0 / down
+        } else {
+            f64::INFINITY
+        };
+        let row = &ids[(y * w) as usize..((y + 1) * w) as usize];
+        if depth < 4.8 || depth > 21.0 {
+            assert!(
+                row.iter().all(|&t| t == NO_TRIANGLE),
+                "row {y} (depth {depth:.2}) drawn"
+            );
+            empty += 1;
+        } else if depth > 5.2 && depth < 19.0 {
+            assert!(
+                row.iter().all(|&t| t != NO_TRIANGLE),
+                "row {y} (depth {depth:.2}) not drawn"
+            );
+            drawn += 1;
+        }
+    }
+    assert!(
+        drawn > 10 && empty > 10,
+        "{drawn} drawn rows, {empty} empty rows"
+    );
+}
+
+/// Top-left rule: a square whose corners are pixel centres owns its top row and left column of centres, not its
+/// bottom row or right column.
+#[test]
+fn top_left_rule_owns_top_and_left_edges() {
+    let (a, b) = (2.5, 6.5);
+    let tris = [tri([a, a], [b, a], [b, b]), tri([a, a], [b, b], [a, b])];
+    let counts = raster::coverage(10, 10, &tris);
+    for y in 0..10 {
+        for x in 0..10 {
+            let want = u32::from((2..6).contains(&x) && (2..6).contains(&y));
+            assert_eq!(counts[y * 10 + x], want, "pixel ({x}, {y})");
+        }
+    }
+}
+
 /// A triangle wholly behind the eye — whose naive projection would cover the middle of the screen — draws
 /// nothing.
 #[test]
