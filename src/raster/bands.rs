@@ -6,12 +6,9 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::coverage::Piece;
-use super::fragment::{FrameShading, SurfaceShader};
+use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader};
 use super::setup::{Geometry, ShadeRecord};
 use super::{NO_TRIANGLE, Shading, sanitize};
-
-/// Record id of a pixel no piece covers.
-const EMPTY: u32 = u32::MAX;
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
 const FAR: f32 = 1.0;
@@ -55,7 +52,8 @@ impl Bins {
     }
 }
 
-/// Per-band scratch: z-buffer and record ids.
+/// Per-band scratch: z-buffer and record ids. A pixel is covered exactly when its depth is below [`FAR`]
+/// (the test is *less*), so only the z-buffer is cleared; ids are read only where it was written.
 struct Scratch {
     z: Vec<f32>,
     id: Vec<u32>,
@@ -65,15 +63,14 @@ impl Scratch {
     fn new(len: usize) -> Scratch {
         Scratch {
             z: vec![FAR; len],
-            id: vec![EMPTY; len],
+            id: vec![0; len],
         }
     }
 
     fn clear(&mut self, len: usize) {
         self.z.clear();
         self.z.resize(len, FAR);
-        self.id.clear();
-        self.id.resize(len, EMPTY);
+        self.id.resize(len, 0);
     }
 }
 
@@ -92,37 +89,52 @@ fn depth_pass(pieces: &[Piece], items: &[u32], y0: i32, width: usize, s: &mut Sc
             let mut k = (xs - p.x0) as f32;
             for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
                 let z = zr + d.dzdx * k;
-                // Selects rather than a branch, so the loop vectorises.
-                let nearer = z < *zb;
-                *zb = if nearer { z } else { *zb };
-                *id = if nearer { p.record } else { *id };
+                if z < *zb {
+                    *zb = z;
+                    *id = p.record;
+                }
                 k += 1.0;
             }
         });
     }
 }
 
-/// Writes a band: `f(record, x, y)` for every covered pixel, `background` elsewhere; returns the covered count.
-#[inline(always)]
-fn resolve<F: Fn(&ShadeRecord, i32, i32) -> Vec3>(
-    ids: &[u32],
+/// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
+/// covered count. A run is a maximal stretch of one row showing one record; rows are never split between bands,
+/// so runs (and hence the output) do not depend on the banding.
+fn resolve<M: Mode>(
+    s: &Scratch,
     records: &[ShadeRecord],
     width: usize,
     y0: i32,
     background: [f32; 3],
     out: &mut [[f32; 3]],
-    f: F,
+    mode: &M,
 ) -> u64 {
     let mut count = 0;
-    for (r, (orow, irow)) in out.chunks_mut(width).zip(ids.chunks(width)).enumerate() {
+    let rows = out
+        .chunks_mut(width)
+        .zip(s.z.chunks(width).zip(s.id.chunks(width)));
+    for (r, (orow, (zrow, irow))) in rows.enumerate() {
         let y = y0 + r as i32;
-        for (x, (o, &id)) in orow.iter_mut().zip(irow).enumerate() {
-            if id != EMPTY {
-                *o = sanitize(f(&records[id as usize], x as i32, y)).to_array();
-                count += 1;
-            } else {
-                *o = background;
+        let mut x = 0;
+        while x < width {
+            if zrow[x] >= FAR {
+                orow[x] = background;
+                x += 1;
+                continue;
             }
+            let id = irow[x];
+            let start = x;
+            x += 1;
+            while x < width && zrow[x] < FAR && irow[x] == id {
+                x += 1;
+            }
+            let run = mode.begin(&records[id as usize], y);
+            for (px, o) in orow[start..x].iter_mut().enumerate() {
+                *o = sanitize(mode.color(&run, (start + px) as i32)).to_array();
+            }
+            count += (x - start) as u64;
         }
     }
     count
@@ -151,15 +163,9 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 let y0 = (b * bins.rows as usize) as i32;
                 depth_pass(&g.pieces, bins.band(b), y0, w, s);
                 match shading.mode() {
-                    Shading::Faceted => {
-                        resolve(&s.id, records, w, y0, bg, out, |r, _, _| Vec3::from(r.flat))
-                    }
-                    Shading::Gouraud => resolve(&s.id, records, w, y0, bg, out, |r, x, y| {
-                        shading.gouraud(r.verts, r.planes.weights(x, y), r.back)
-                    }),
-                    Shading::Phong => resolve(&s.id, records, w, y0, bg, out, |r, x, y| {
-                        shading.phong(r.verts, r.planes.weights(x, y), r.back)
-                    }),
+                    Shading::Faceted => resolve(s, records, w, y0, bg, out, &Faceted),
+                    Shading::Gouraud => resolve(s, records, w, y0, bg, out, &Gouraud(shading)),
+                    Shading::Phong => resolve(s, records, w, y0, bg, out, &Phong(shading)),
                 }
             },
         )
@@ -176,11 +182,11 @@ pub(crate) fn visibility_bands(g: &Geometry, bins: &Bins, width: u32, ids: &mut 
             s.clear(out.len());
             let y0 = (b * bins.rows as usize) as i32;
             depth_pass(&g.pieces, bins.band(b), y0, w, s);
-            for (o, &id) in out.iter_mut().zip(&s.id) {
-                *o = if id == EMPTY {
-                    NO_TRIANGLE
-                } else {
+            for (o, (&z, &id)) in out.iter_mut().zip(s.z.iter().zip(&s.id)) {
+                *o = if z < FAR {
                     g.records[id as usize].tri
+                } else {
+                    NO_TRIANGLE
                 };
             }
         },

@@ -238,12 +238,11 @@ impl Walk {
 
     #[inline(always)]
     fn step(&mut self) {
-        self.q += self.dq;
-        self.r += self.dr;
-        if self.r >= self.m {
-            self.r -= self.m;
-            self.q += 1;
-        }
+        // Branch-free: the carry is data-dependent and would mispredict.
+        let r = self.r + self.dr;
+        let carry = i64::from(r >= self.m);
+        self.r = r - carry * self.m;
+        self.q += self.dq + carry;
     }
 }
 

@@ -18,7 +18,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::Shading;
-use super::setup::ShadeRecord;
+use super::setup::{RowPlanes, ShadeRecord};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, Viewer};
 
@@ -172,16 +172,14 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 
     /// Gouraud: the vertex colours weighted by `l`.
-    #[inline(always)]
-    pub(crate) fn gouraud(&self, verts: [u32; 3], l: [f32; 3], back: bool) -> Vec3 {
+    fn gouraud(&self, verts: [u32; 3], l: [f32; 3], back: bool) -> Vec3 {
         let colors = if back { &self.back } else { &self.front };
         let [a, b, c] = verts.map(|i| colors[i as usize]);
         a * l[0] + b * l[1] + c * l[2]
     }
 
     /// Phong: the vertex normals weighted by `l`, renormalised (turned over when `back`), lit.
-    #[inline(always)]
-    pub(crate) fn phong(&self, verts: [u32; 3], l: [f32; 3], back: bool) -> Vec3 {
+    fn phong(&self, verts: [u32; 3], l: [f32; 3], back: bool) -> Vec3 {
         let [na, nb, nc] = verts.map(|i| Vec3::from(self.normals[i as usize]));
         let n = (na * l[0] + nb * l[1] + nc * l[2]).normalize_or_zero();
         let n = if back { -n } else { n };
@@ -192,5 +190,92 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             Vec3::ZERO
         };
         self.shader.shade(p, n)
+    }
+}
+
+/// One shading mode as the resolve pass runs it: a set-up per *run* (consecutive pixels of one row showing the
+/// same triangle), then a colour per pixel of the run. Everything a run shares — the record, the triangle's
+/// vertex data, the row's plane values — is fetched once.
+pub(crate) trait Mode: Sync {
+    /// What a run shares.
+    type Run;
+    /// Sets up the run of record `r` on row `y`.
+    fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run;
+    /// The colour at column `x` of the run.
+    fn color(&self, run: &Self::Run, x: i32) -> Vec3;
+}
+
+/// Faceted: the record's colour.
+pub(crate) struct Faceted;
+
+impl Mode for Faceted {
+    type Run = Vec3;
+
+    #[inline(always)]
+    fn begin(&self, r: &ShadeRecord, _y: i32) -> Vec3 {
+        Vec3::from(r.flat)
+    }
+
+    #[inline(always)]
+    fn color(&self, run: &Vec3, _x: i32) -> Vec3 {
+        *run
+    }
+}
+
+/// Gouraud: vertex colours blended by the perspective-correct weights.
+pub(crate) struct Gouraud<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
+
+impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
+    type Run = (RowPlanes, [Vec3; 3]);
+
+    #[inline(always)]
+    fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run {
+        let colors = if r.back { &self.0.back } else { &self.0.front };
+        (r.planes.row(y), r.verts.map(|i| colors[i as usize]))
+    }
+
+    #[inline(always)]
+    fn color(&self, (planes, c): &Self::Run, x: i32) -> Vec3 {
+        let l = planes.weights(x);
+        c[0] * l[0] + c[1] * l[1] + c[2] * l[2]
+    }
+}
+
+/// Phong: normals (turned toward the viewer once per run) blended and renormalised per pixel, positions too
+/// when the shader needs them.
+///
+/// Without positions the `λ_i / w` values are used unnormalised: the normal's renormalisation removes the
+/// common factor `Σ λ_j / w`, so the division is skipped (the result is the same up to rounding).
+pub(crate) struct Phong<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
+
+impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
+    type Run = (RowPlanes, [Vec3; 3], [Vec3; 3]);
+
+    #[inline(always)]
+    fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run {
+        let s = self.0;
+        let sign = if r.back { -1.0 } else { 1.0 };
+        let n = r.verts.map(|i| sign * Vec3::from(s.normals[i as usize]));
+        let p = if s.position {
+            r.verts.map(|i| Vec3::from(s.mesh.positions[i as usize]))
+        } else {
+            [Vec3::ZERO; 3]
+        };
+        (r.planes.row(y), n, p)
+    }
+
+    #[inline(always)]
+    fn color(&self, (planes, n, p): &Self::Run, x: i32) -> Vec3 {
+        if self.0.position {
+            let l = planes.weights(x);
+            let normal = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]).normalize_or_zero();
+            self.0
+                .shader
+                .shade(p[0] * l[0] + p[1] * l[1] + p[2] * l[2], normal)
+        } else {
+            let e = planes.raw(x);
+            let normal = (n[0] * e[0] + n[1] * e[1] + n[2] * e[2]).normalize_or_zero();
+            self.0.shader.shade(Vec3::ZERO, normal)
+        }
     }
 }

@@ -326,8 +326,12 @@ fn clamp_size(width: u32, height: u32) -> (u32, u32) {
 }
 
 /// NaN → 0, ±inf → ±`f32::MAX`, per channel: what the write stage does to every colour.
-#[inline]
+#[inline(always)]
 pub(crate) fn sanitize(c: Vec3) -> Vec3 {
+    // Fast path: a finite sum means every channel is finite (an infinity or NaN makes the sum inf or NaN).
+    if (c.x + c.y + c.z).is_finite() {
+        return c;
+    }
     let f = |v: f32| {
         if v.is_nan() {
             0.0

@@ -57,11 +57,47 @@ impl PerspectivePlanes {
     /// Perspective-correct weights `λ` (summing to 1) at the centre of pixel `(x, y)`. Negative `λ/w` (a pixel
     /// centre a rounding error outside the unsnapped triangle) are clamped to 0 before renormalising, so the
     /// weights are always finite, in `[0, 1]`.
-    #[inline(always)]
+    #[inline]
     pub fn weights(&self, x: i32, y: i32) -> [f32; 3] {
-        let dx = (x - self.ox) as f32;
+        self.row(y).weights(x)
+    }
+
+    /// The planes restricted to row `y`: what a run of pixels of this triangle along the row shares.
+    #[inline(always)]
+    pub(crate) fn row(&self, y: i32) -> RowPlanes {
         let dy = (y - self.oy) as f32;
-        let e = self.e.map(|[c, a, b]| (c + a * dx + b * dy).max(0.0));
+        RowPlanes {
+            e: self.e.map(|[c, _, b]| c + b * dy),
+            a: self.e.map(|[_, a, _]| a),
+            ox: self.ox,
+        }
+    }
+}
+
+/// [`PerspectivePlanes`] along one row: `e_i(x) = e_i + a_i·(x − ox)`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RowPlanes {
+    e: [f32; 3],
+    a: [f32; 3],
+    ox: i32,
+}
+
+impl RowPlanes {
+    /// `λ_i / w` up to a common positive factor, clamped at 0, at the centre of pixel `x`.
+    #[inline(always)]
+    pub(crate) fn raw(&self, x: i32) -> [f32; 3] {
+        let dx = (x - self.ox) as f32;
+        // `if v > 0` rather than `f32::max`: one instruction, and NaN becomes 0 as well.
+        [0, 1, 2].map(|i| {
+            let v = self.e[i] + self.a[i] * dx;
+            if v > 0.0 { v } else { 0.0 }
+        })
+    }
+
+    /// The renormalised weights `λ` at the centre of pixel `x` (see [`PerspectivePlanes::weights`]).
+    #[inline(always)]
+    pub(crate) fn weights(&self, x: i32) -> [f32; 3] {
+        let e = self.raw(x);
         let s = e[0] + e[1] + e[2];
         if s > 0.0 {
             let r = 1.0 / s;
@@ -78,46 +114,51 @@ struct Homogeneous {
     cof: [DVec3; 3],
     /// `det M = r_0 · (r_1 × r_2)`: negative for a triangle facing the viewer.
     det: f64,
+    /// `1 / det`.
+    inv_det: f64,
 }
 
 impl Homogeneous {
+    #[inline]
     fn new(h: [Vec4; 3]) -> Option<Homogeneous> {
         let r = h.map(|v| DVec3::new(f64::from(v.x), f64::from(v.y), f64::from(v.w)));
         let cof = [r[1].cross(r[2]), r[2].cross(r[0]), r[0].cross(r[1])];
         let det = r[0].dot(cof[0]);
-        (det != 0.0 && det.is_finite()).then_some(Homogeneous { cof, det })
+        let inv_det = 1.0 / det;
+        (det != 0.0 && inv_det.is_finite()).then_some(Homogeneous { cof, det, inv_det })
     }
 
-    /// `[e at the centre of pixel (ox, oy), ∂e/∂x, ∂e/∂y]` for vertex `i`, unscaled.
-    fn plane(&self, i: usize, ox: i32, oy: i32) -> [f64; 3] {
-        let c = self.cof[i] / self.det;
+    /// `[value at the centre of pixel (ox, oy), ∂/∂x, ∂/∂y]` of the affine function `c · (X, Y, 1)`.
+    #[inline]
+    fn at(c: DVec3, ox: i32, oy: i32) -> [f64; 3] {
         let (x, y) = (f64::from(ox) + 0.5, f64::from(oy) + 0.5);
         [c.x * x + c.y * y + c.z, c.x, c.y]
     }
 
+    /// The planes `e_i` relative to pixel `(ox, oy)`, scaled by a positive factor that brings the largest
+    /// coefficient to 1 (the renormalisation in [`PerspectivePlanes::weights`] removes it).
+    #[inline]
     fn planes(&self, ox: i32, oy: i32) -> Option<PerspectivePlanes> {
-        let p = [0, 1, 2].map(|i| self.plane(i, ox, oy));
+        let p = self.cof.map(|c| Self::at(c, ox, oy));
         let max = p.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-        if !(max > 0.0 && max.is_finite()) {
+        let scale = 1.0f64.copysign(self.det) / max;
+        if !(max > 0.0 && scale.is_finite()) {
             return None;
         }
-        let e = p.map(|row| row.map(|v| (v / max) as f32));
+        let e = p.map(|row| row.map(|v| (v * scale) as f32));
         Some(PerspectivePlanes { e, ox, oy })
     }
 
     /// Depth `z(X, Y) = Σ e_i z_i` (clip z; affine in pixel space) relative to pixel `(ox, oy)`.
+    #[inline]
     fn depth(&self, z: [f32; 3], ox: i32, oy: i32) -> Option<DepthPlane> {
-        let mut d = [0.0f64; 3];
-        for (i, &zi) in z.iter().enumerate() {
-            for (acc, v) in d.iter_mut().zip(self.plane(i, ox, oy)) {
-                *acc += v * f64::from(zi);
-            }
-        }
-        let [z0, dzdx, dzdy] = d.map(|v| v as f32);
-        [z0, dzdx, dzdy]
-            .iter()
-            .all(|v| v.is_finite())
-            .then_some(DepthPlane { z0, dzdx, dzdy })
+        let zc = (0..3).fold(DVec3::ZERO, |acc, i| acc + self.cof[i] * f64::from(z[i]));
+        let [z0, dzdx, dzdy] = Self::at(zc * self.inv_det, ox, oy).map(|v| v as f32);
+        (z0.is_finite() && dzdx.is_finite() && dzdy.is_finite()).then_some(DepthPlane {
+            z0,
+            dzdx,
+            dzdy,
+        })
     }
 }
 
@@ -157,7 +198,9 @@ pub(crate) fn setup(
 ) -> Geometry {
     let triangles = indices.len() / 3;
     let chunk = |c: usize| {
-        let mut out = (Vec::new(), Vec::new());
+        // Most triangles give one piece; reserving that avoids regrowing (and copying) the vectors.
+        let n = CHUNK.min(triangles - c * CHUNK);
+        let mut out = (Vec::with_capacity(n), Vec::with_capacity(n));
         let end = ((c + 1) * CHUNK).min(triangles);
         for t in c * CHUNK..end {
             let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
@@ -208,19 +251,20 @@ fn triangle(
     if idx.iter().any(|&i| i as usize >= n) {
         return;
     }
-    let code = idx.map(|i| verts.code[i as usize]);
+    let v = idx.map(|i| verts.v[i as usize]);
+    let code = v.map(|v| v.code);
     let any = code[0] | code[1] | code[2];
     if any & INVALID != 0 || code[0] & code[1] & code[2] != 0 {
         return; // a non-finite vertex, or wholly outside one plane
     }
-    let h = idx.map(|i| verts.pos[i as usize]);
+    let h = v.map(|v| v.pos);
     let z = h.map(|v| v.z);
     let record = records.len() as u32;
     let back;
     let planes;
     if any & CLIP_MASK == 0 {
-        // Wholly inside: snap, decide the facing on the exact snapped area.
-        let s = h.map(|v| [snap(v.x / v.w), snap(v.y / v.w)]);
+        // Wholly inside: snapped by the vertex stage; decide the facing on the exact snapped area.
+        let s = v.map(|v| v.fixed.map(i64::from));
         let a = area(&s);
         back = a > 0;
         if a == 0 || (back && cull == Cull::Back) {

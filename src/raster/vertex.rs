@@ -8,22 +8,47 @@
 use glam::{Mat4, Vec4};
 use rayon::prelude::*;
 
-use super::clip;
+use super::clip::{self, CLIP_MASK};
+use super::coverage::snap;
 use crate::camera::Camera;
 use crate::mesh::Mesh;
 
-/// Vertices in homogeneous pixel coordinates with their outcodes ([`clip::outcode`]).
+/// One vertex after the vertex stage.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Projected {
+    /// `(X·w, Y·w, z, w)`.
+    pub pos: Vec4,
+    /// Pixel position snapped to fixed point when the vertex is inside every clip plane (else 0). Below 2²⁸
+    /// in magnitude, so `i32` holds it.
+    pub fixed: [i32; 2],
+    /// Clip-plane outcode; [`clip::INVALID`] marks a non-finite vertex.
+    pub code: u16,
+}
+
+impl Projected {
+    /// Outcode and snap of homogeneous pixel-space vertex `pos` for a `width`×`height` image.
+    #[inline]
+    fn new(pos: Vec4, width: f32, height: f32) -> Projected {
+        let code = clip::outcode(pos, width, height);
+        let fixed = if code & CLIP_MASK == 0 && code & clip::INVALID == 0 {
+            [snap(pos.x / pos.w) as i32, snap(pos.y / pos.w) as i32]
+        } else {
+            [0, 0]
+        };
+        Projected { pos, fixed, code }
+    }
+}
+
+/// Vertices after the vertex stage.
 pub(crate) struct Vertices {
-    /// `(X·w, Y·w, z, w)` per vertex.
-    pub pos: Vec<Vec4>,
-    /// Clip-plane outcode per vertex; [`clip::INVALID`] marks a non-finite vertex.
-    pub code: Vec<u16>,
+    /// One per input vertex.
+    pub v: Vec<Projected>,
 }
 
 impl Vertices {
     /// Number of vertices.
     pub fn len(&self) -> usize {
-        self.pos.len()
+        self.v.len()
     }
 }
 
@@ -46,32 +71,26 @@ pub(crate) fn project_mesh(mesh: &Mesh, camera: &Camera, width: u32, height: u32
     let aspect = width as f32 / height as f32;
     let m = viewport(width, height) * camera.view_projection(aspect);
     let (w, h) = (width as f32, height as f32);
-    let one = |p: &[f32; 3]| {
-        let v = m * Vec4::new(p[0], p[1], p[2], 1.0);
-        (v, clip::outcode(v, w, h))
-    };
-    let (pos, code) = if mesh.positions.len() < PARALLEL_MIN {
-        mesh.positions.iter().map(one).unzip()
+    let one = |p: &[f32; 3]| Projected::new(m * Vec4::new(p[0], p[1], p[2], 1.0), w, h);
+    let v = if mesh.positions.len() < PARALLEL_MIN {
+        mesh.positions.iter().map(one).collect()
     } else {
         mesh.positions
             .par_iter()
             .with_min_len(1024)
             .map(one)
-            .unzip()
+            .collect()
     };
-    Vertices { pos, code }
+    Vertices { v }
 }
 
 /// Screen-space triangles (pixel units) as vertices `(X, Y, 0.5, 1)`, three per triangle.
 pub(crate) fn from_screen(triangles: &[[[f32; 2]; 3]], width: u32, height: u32) -> Vertices {
     let (w, h) = (width as f32, height as f32);
-    let (pos, code) = triangles
+    let v = triangles
         .iter()
         .flatten()
-        .map(|&[x, y]| {
-            let v = Vec4::new(x, y, 0.5, 1.0);
-            (v, clip::outcode(v, w, h))
-        })
-        .unzip();
-    Vertices { pos, code }
+        .map(|&[x, y]| Projected::new(Vec4::new(x, y, 0.5, 1.0), w, h))
+        .collect();
+    Vertices { v }
 }
