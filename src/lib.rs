@@ -12,7 +12,8 @@
 //! - [`revolve`](mod@revolve): sweeping the profile about +y into a [`Mesh`], with poles, seams, creases, caps and cut faces.
 //! - [`mesh`]: the plain output buffer and its structural checks.
 //! - [`export`]: glTF 2.0 (`.gltf`/`.glb`) and OBJ writers that take `&Mesh` and any `Write`.
-//! - [`camera`], [`shade`], [`raster`], [`scene`], [`image`], [`compare`]: the software renderer.
+//! - [`camera`], [`shade`], [`raster`], [`scene`], [`image`], [`compare`]: the software renderer
+//!   ([`text`]: the bitmap font for the comparison image's labels).
 //!
 //! Conventions (y up, right-handed, CCW seen from outside, outside to the right of the profile's direction of
 //! travel) are those of the project's SPEC and are restated where they matter.
@@ -30,5 +31,6 @@ pub mod revolve;
 pub mod scene;
 pub mod shade;
 pub mod tangent;
+pub mod text;
 
 pub use mesh::Mesh;

@@ -1,1 +1,998 @@
-//! TODO: scene (being written).
+//! Scene files: image size, camera, viewer, material and lights, read from TOML and turned into the
+//! renderer's inputs.
+//!
+//! Every key is optional; a missing key takes the `DEFAULT_*` constant named in its docs, so an empty file is a
+//! valid scene ([`Scene::default`]). `examples/scenes/default.toml` lists every key with its default.
+//!
+//! ```toml
+//! viewer = "distant"            # or "local": V = normalize(eye − p) per point
+//! ambient = [0.1, 0.1, 0.1]     # I_a, linear RGB
+//!
+//! [image]
+//! width = 800                   # 1 ..= 16384
+//! height = 800
+//! background = [0.025, 0.027, 0.032]   # linear RGB
+//! linear = false                # write linear instead of sRGB-encoded PNG values
+//!
+//! [camera]
+//! # eye = [3.0, 2.0, 5.0]       # missing: framed from the mesh's bounding sphere
+//! # target = [0.0, 1.0, 0.0]    # missing: the bounding sphere's centre
+//! up = [0.0, 1.0, 0.0]
+//! projection = "perspective"    # or "orthographic"
+//! fov = 35.0                    # perspective only: vertical field of view, degrees, in (0, 180)
+//! # height = 2.0                # orthographic only: visible height; missing: fits the bounding sphere
+//! # near = 0.1                  # missing: hugs the bounding sphere
+//! # far = 100.0
+//!
+//! [material]                    # k_e, k_a, k_d, k_s (linear RGB) and n_s >= 0
+//! emission = [0.0, 0.0, 0.0]
+//! ambient = [0.62, 0.42, 0.30]
+//! diffuse = [0.62, 0.42, 0.30]
+//! specular = [0.5, 0.5, 0.5]
+//! shininess = 60.0
+//!
+//! [[light]]                     # no [[light]] at all: the default key/fill/rim rig; `light = []`: none
+//! type = "directional"          # may be left out: inferred from `direction` / `position`
+//! direction = [-0.3, 0.8, 0.5]  # toward the light, world space, normalised on load
+//! color = [1.0, 1.0, 1.0]
+//!
+//! [[light]]
+//! type = "point"
+//! position = [2.0, 3.0, 2.0]
+//! color = [1.0, 1.0, 1.0]
+//! attenuation = [1.0, 0.0, 0.0] # A = min(1, 1/(a0 + a1·d + a2·d²)); each >= 0, not all zero
+//! ```
+//!
+//! Errors ([`SceneError`]) name the file, the line and column (converted from the TOML span's byte offset) and the
+//! dotted key (`light[1].direction`), for syntax errors, unknown keys, wrong types and out-of-range values alike.
+//!
+//! [`Scene::resolve`] turns a scene into a [`Camera`], a [`Lighting`] and [`RenderOptions`] for a mesh with given
+//! bounds: a missing eye frames the bounding sphere (for the image's aspect ratio), and the default lights are
+//! placed relative to that camera so that the default view of a lathe object shows shape and a clear highlight.
+//! [`Scene::resolve_mesh`] does the same with the mesh's tighter [`enclosing_sphere`] (the box's sphere is up to
+//! √3 too large, which leaves a round object small in the frame).
+
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec3};
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::camera::{Camera, Projection};
+use crate::mesh::Mesh;
+use crate::raster::{RenderOptions, Shading};
+use crate::shade::{Light, LightKind, Lighting, Material, Viewer};
+
+/// Default image width in pixels (the renderer's default too).
+pub const DEFAULT_WIDTH: u32 = 800;
+/// Default image height in pixels.
+pub const DEFAULT_HEIGHT: u32 = 800;
+/// Largest accepted image width or height, in pixels (a 16384² image is already 3 GiB of f32 pixels).
+pub const MAX_IMAGE_SIZE: u32 = 16384;
+/// Default background, linear RGB: a dark blue-grey that keeps silhouettes and dark sides readable.
+pub const DEFAULT_BACKGROUND: Vec3 = Vec3::new(0.025, 0.027, 0.032);
+/// Default output encoding: sRGB (false), not linear.
+pub const DEFAULT_LINEAR: bool = false;
+
+/// Default camera up direction.
+pub const DEFAULT_UP: Vec3 = Vec3::Y;
+/// Default vertical field of view in degrees ([`Camera::DEFAULT_FOV_Y_DEG`]).
+pub const DEFAULT_FOV_DEG: f32 = Camera::DEFAULT_FOV_Y_DEG;
+/// Default projection.
+pub const DEFAULT_PROJECTION: ProjectionKind = ProjectionKind::Perspective;
+/// Direction from the target toward a framed (default) eye, not normalised: slightly raised, front-right, the
+/// viewpoint of [`Camera::framing`].
+pub const DEFAULT_VIEW_DIRECTION: Vec3 = Vec3::new(0.45, 0.55, 1.0);
+/// How much room a framed camera leaves around the bounding sphere: the sphere's radius is enlarged by this
+/// factor before it is fitted to the narrower side of the view (and before near/far hug it).
+pub const FRAMING_MARGIN: f32 = 1.1;
+/// A defaulted near plane is never closer than this fraction of the far distance (keeps depth precision when the
+/// eye is inside the bounding sphere).
+pub const MIN_NEAR_RATIO: f32 = 1e-3;
+
+/// Default viewer model.
+pub const DEFAULT_VIEWER: ViewerKind = ViewerKind::Distant;
+/// Default ambient intensity `I_a`, linear RGB: enough to keep the unlit side from going black.
+pub const DEFAULT_AMBIENT_LIGHT: Vec3 = Vec3::splat(0.1);
+/// Default emission `k_e`.
+pub const DEFAULT_EMISSION: Vec3 = Vec3::ZERO;
+/// Default light intensity `I_j` of a `[[light]]` without `color`.
+pub const DEFAULT_LIGHT_COLOR: Vec3 = Vec3::ONE;
+/// Default point-light attenuation `[a0, a1, a2]`: none.
+pub const DEFAULT_ATTENUATION: [f32; 3] = [1.0, 0.0, 0.0];
+
+/// The light rig used when a scene has no `[[light]]`: `(direction, intensity)` pairs, each direction toward the
+/// light as `(right, up, back)` components of the camera's *level* frame (up is the camera's up vector, back is
+/// the horizontal direction toward the eye, right completes it), so elevations are measured from the horizon
+/// whatever the camera's pitch. A warm key light 40° to the left of the viewer and 35° up (its half vector with
+/// the default view sits about 20° off the view direction, so the highlight lands well inside the silhouette of
+/// a rounded body), a dim cool fill 60° to the right and 10° up, and a rim light from behind and 45° up that
+/// picks out the lips and shoulders of lathe objects.
+pub const DEFAULT_LIGHT_RIG: [(Vec3, Vec3); 3] = [
+    (Vec3::new(-0.527, 0.574, 0.627), Vec3::new(0.9, 0.86, 0.8)),
+    (Vec3::new(0.853, 0.174, 0.492), Vec3::new(0.22, 0.25, 0.3)),
+    (Vec3::new(0.242, 0.707, -0.664), Vec3::new(0.45, 0.45, 0.45)),
+];
+
+/// How the camera projects, as written in a scene file (`projection = "perspective" | "orthographic"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProjectionKind {
+    /// Perspective with the scene's `fov`.
+    Perspective,
+    /// Orthographic with the scene's `height`.
+    Orthographic,
+}
+
+/// Where the viewer is for the highlight's `V` (`viewer = "distant" | "local"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ViewerKind {
+    /// `V` is one direction, from the target toward the eye ([`Viewer::Distant`]).
+    Distant,
+    /// `V = normalize(eye − p)` per point ([`Viewer::Local`]).
+    Local,
+}
+
+/// The `[image]` table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageSettings {
+    /// Width in pixels, 1 ..= [`MAX_IMAGE_SIZE`] (default [`DEFAULT_WIDTH`]).
+    pub width: u32,
+    /// Height in pixels, 1 ..= [`MAX_IMAGE_SIZE`] (default [`DEFAULT_HEIGHT`]).
+    pub height: u32,
+    /// Background colour, linear RGB (default [`DEFAULT_BACKGROUND`]).
+    pub background: Vec3,
+    /// Write linear values instead of sRGB-encoded ones to the PNG (default [`DEFAULT_LINEAR`]).
+    pub linear: bool,
+}
+
+impl Default for ImageSettings {
+    fn default() -> Self {
+        ImageSettings {
+            width: DEFAULT_WIDTH,
+            height: DEFAULT_HEIGHT,
+            background: DEFAULT_BACKGROUND,
+            linear: DEFAULT_LINEAR,
+        }
+    }
+}
+
+/// The `[camera]` table; `None` fields are derived from the mesh's bounds by [`Scene::camera`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraSettings {
+    /// Eye position; `None` frames the bounding sphere from [`DEFAULT_VIEW_DIRECTION`].
+    pub eye: Option<Vec3>,
+    /// Point looked at; `None` is the bounding sphere's centre.
+    pub target: Option<Vec3>,
+    /// Up direction, non-zero (default [`DEFAULT_UP`]).
+    pub up: Vec3,
+    /// Projection (default [`DEFAULT_PROJECTION`]).
+    pub projection: ProjectionKind,
+    /// Vertical field of view in degrees, in (0, 180), perspective only (default [`DEFAULT_FOV_DEG`]).
+    pub fov: f32,
+    /// Visible height in world units (> 0), orthographic only; `None` fits the bounding sphere.
+    pub height: Option<f32>,
+    /// Near-plane distance (> 0); `None` hugs the bounding sphere.
+    pub near: Option<f32>,
+    /// Far-plane distance (> near); `None` hugs the bounding sphere.
+    pub far: Option<f32>,
+}
+
+impl Default for CameraSettings {
+    fn default() -> Self {
+        CameraSettings {
+            eye: None,
+            target: None,
+            up: DEFAULT_UP,
+            projection: DEFAULT_PROJECTION,
+            fov: DEFAULT_FOV_DEG,
+            height: None,
+            near: None,
+            far: None,
+        }
+    }
+}
+
+/// A validated scene: every number finite and in range, light directions normalised.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Output image settings.
+    pub image: ImageSettings,
+    /// Camera settings.
+    pub camera: CameraSettings,
+    /// Distant or local viewer (default [`DEFAULT_VIEWER`]).
+    pub viewer: ViewerKind,
+    /// Ambient intensity `I_a`, linear RGB (default [`DEFAULT_AMBIENT_LIGHT`]).
+    pub ambient: Vec3,
+    /// Surface material (default [`Material::default`]).
+    pub material: Material,
+    /// The lights in world space; `None` (no `[[light]]` in the file) means the camera-relative
+    /// [`DEFAULT_LIGHT_RIG`], `Some(vec![])` (`light = []`) means no lights at all.
+    pub lights: Option<Vec<Light>>,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            image: ImageSettings::default(),
+            camera: CameraSettings::default(),
+            viewer: DEFAULT_VIEWER,
+            ambient: DEFAULT_AMBIENT_LIGHT,
+            material: Material::default(),
+            lights: None,
+        }
+    }
+}
+
+/// A position in a scene file: 1-based line and column (in characters), and the file when known.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Location {
+    /// The scene file, when the text came from one ([`Scene::load`]).
+    pub file: Option<PathBuf>,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, counted in characters.
+    pub column: usize,
+}
+
+impl Location {
+    /// The location of byte `offset` in `text` (clamped to the text's length).
+    pub fn of_offset(text: &str, offset: usize) -> Location {
+        let mut offset = offset.min(text.len());
+        while !text.is_char_boundary(offset) {
+            offset -= 1;
+        }
+        let before = &text[..offset];
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        Location {
+            file: None,
+            line: before.matches('\n').count() + 1,
+            column: before[line_start..].chars().count() + 1,
+        }
+    }
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.file {
+            Some(file) => write!(f, "{}:{}:{}", file.display(), self.line, self.column),
+            None => write!(f, "line {}, column {}", self.line, self.column),
+        }
+    }
+}
+
+/// Why a scene could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("{}: cannot read scene file: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Not valid TOML, or not this schema: a syntax error, an unknown key or a value of the wrong type.
+    #[error("{at}: {}{message}", key.as_deref().map(|k| format!("{k}: ")).unwrap_or_default())]
+    Syntax {
+        /// Where toml reported the problem.
+        at: Location,
+        /// The dotted key at that place, when there is one (`camera.fov`, `light[1].color`).
+        key: Option<String>,
+        /// What is wrong (from the toml crate).
+        message: String,
+    },
+    /// A value of the right type that is out of range or contradicts another key.
+    #[error("{at}: {key}: {message}")]
+    Invalid {
+        /// Where the offending value is.
+        at: Location,
+        /// Its dotted key.
+        key: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+}
+
+impl SceneError {
+    /// Where in the scene text the problem is (`None` for read errors).
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            SceneError::Read { .. } => None,
+            SceneError::Syntax { at, .. } | SceneError::Invalid { at, .. } => Some(at),
+        }
+    }
+
+    /// The dotted key the problem is about, when known.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            SceneError::Read { .. } => None,
+            SceneError::Syntax { key, .. } => key.as_deref(),
+            SceneError::Invalid { key, .. } => Some(key),
+        }
+    }
+
+    /// The same error, attributed to `path`.
+    pub fn with_file(mut self, path: &Path) -> SceneError {
+        if let SceneError::Syntax { at, .. } | SceneError::Invalid { at, .. } = &mut self {
+            at.file = Some(path.to_path_buf());
+        }
+        self
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The file as written: every field optional and spanned, so validation can point at it.
+
+type Arr3 = Spanned<[f64; 3]>;
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    viewer: Option<Spanned<ViewerKind>>,
+    ambient: Option<Arr3>,
+    image: Option<RawImage>,
+    camera: Option<RawCamera>,
+    material: Option<RawMaterial>,
+    light: Option<Vec<Spanned<RawLight>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawImage {
+    width: Option<Spanned<u32>>,
+    height: Option<Spanned<u32>>,
+    background: Option<Arr3>,
+    linear: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCamera {
+    eye: Option<Arr3>,
+    target: Option<Arr3>,
+    up: Option<Arr3>,
+    fov: Option<Spanned<f64>>,
+    projection: Option<Spanned<ProjectionKind>>,
+    height: Option<Spanned<f64>>,
+    near: Option<Spanned<f64>>,
+    far: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMaterial {
+    emission: Option<Arr3>,
+    ambient: Option<Arr3>,
+    diffuse: Option<Arr3>,
+    specular: Option<Arr3>,
+    shininess: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+enum RawLightType {
+    Directional,
+    Point,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLight {
+    #[serde(rename = "type")]
+    kind: Option<Spanned<RawLightType>>,
+    direction: Option<Arr3>,
+    position: Option<Arr3>,
+    color: Option<Arr3>,
+    attenuation: Option<Arr3>,
+}
+
+/// Validation helpers bound to the text, so every error can carry a line and column.
+struct Checker<'a> {
+    text: &'a str,
+}
+
+impl Checker<'_> {
+    fn invalid(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> SceneError {
+        SceneError::Invalid {
+            at: Location::of_offset(self.text, span.start),
+            key: key.to_owned(),
+            message: message.into(),
+        }
+    }
+
+    /// An f64 from the file as a finite f32.
+    fn scalar(&self, v: &Spanned<f64>, key: &str) -> Result<f32, SceneError> {
+        let x = *v.get_ref() as f32;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.invalid(
+                v.span(),
+                key,
+                format!("must be a finite number (an f32), got {}", v.get_ref()),
+            ))
+        }
+    }
+
+    fn positive(&self, v: &Spanned<f64>, key: &str) -> Result<f32, SceneError> {
+        let x = self.scalar(v, key)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.invalid(v.span(), key, format!("must be > 0, got {x}")))
+        }
+    }
+
+    fn vec3(&self, v: &Arr3, key: &str) -> Result<Vec3, SceneError> {
+        let a = v.get_ref().map(|x| x as f32);
+        if a.iter().all(|x| x.is_finite()) {
+            Ok(Vec3::from(a))
+        } else {
+            Err(self.invalid(
+                v.span(),
+                key,
+                format!("must be three finite numbers (f32), got {:?}", v.get_ref()),
+            ))
+        }
+    }
+
+    fn color(&self, v: &Arr3, key: &str) -> Result<Vec3, SceneError> {
+        let c = self.vec3(v, key)?;
+        if c.min_element() >= 0.0 {
+            Ok(c)
+        } else {
+            Err(self.invalid(
+                v.span(),
+                key,
+                format!("colour components must be >= 0, got {:?}", c.to_array()),
+            ))
+        }
+    }
+
+    /// A non-zero direction, normalised in f64 so that tiny but non-zero vectors survive.
+    fn direction(&self, v: &Arr3, key: &str) -> Result<Vec3, SceneError> {
+        self.vec3(v, key)?;
+        let d = DVec3::from(*v.get_ref());
+        let len = d.length();
+        if len > 0.0 && len.is_finite() {
+            Ok((d / len).as_vec3().normalize_or(Vec3::Y))
+        } else {
+            Err(self.invalid(
+                v.span(),
+                key,
+                "must be a non-zero direction (it is normalised), got [0, 0, 0]",
+            ))
+        }
+    }
+
+    fn size(&self, v: &Spanned<u32>, key: &str) -> Result<u32, SceneError> {
+        let n = *v.get_ref();
+        if (1..=MAX_IMAGE_SIZE).contains(&n) {
+            Ok(n)
+        } else {
+            Err(self.invalid(
+                v.span(),
+                key,
+                format!("must be in 1..={MAX_IMAGE_SIZE} pixels, got {n}"),
+            ))
+        }
+    }
+}
+
+/// The dotted key path (`camera.fov`, `light[1].color`) of the innermost key or value containing byte `offset`.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+
+    fn contains(span: Range<usize>, offset: usize) -> bool {
+        span.contains(&offset) || (span.is_empty() && span.start == offset)
+    }
+
+    fn in_table(table: &DeTable<'_>, prefix: &str, offset: usize) -> Option<String> {
+        for (k, v) in table.iter() {
+            let path = if prefix.is_empty() {
+                k.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", k.get_ref())
+            };
+            match v.get_ref() {
+                DeValue::Table(t) => {
+                    if let Some(p) = in_table(t, &path, offset) {
+                        return Some(p);
+                    }
+                }
+                DeValue::Array(a) => {
+                    for (i, e) in a.iter().enumerate() {
+                        if let DeValue::Table(t) = e.get_ref() {
+                            let elem = format!("{path}[{i}]");
+                            if let Some(p) = in_table(t, &elem, offset) {
+                                return Some(p);
+                            }
+                            if contains(e.span(), offset) {
+                                return Some(elem);
+                            }
+                        }
+                    }
+                }
+                _ => {}
+            }
+            if contains(k.span(), offset) || contains(v.span(), offset) {
+                return Some(path);
+            }
+        }
+        None
+    }
+
+    let doc = DeTable::parse(text).ok()?;
+    in_table(doc.get_ref(), "", offset)
+}
+
+impl Scene {
+    /// Parses and validates a scene from TOML text. Errors carry the line, column and key, but no file name
+    /// (see [`Scene::load`]).
+    pub fn parse(text: &str) -> Result<Scene, SceneError> {
+        let raw: RawScene = toml::from_str(text).map_err(|e| {
+            let offset = e.span().map_or(0, |s| s.start);
+            SceneError::Syntax {
+                at: Location::of_offset(text, offset),
+                key: key_at(text, offset),
+                message: e.message().to_owned(),
+            }
+        })?;
+        Self::validate(raw, &Checker { text })
+    }
+
+    /// Reads and parses the scene file at `path`; every error names the file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Scene::parse(&text).map_err(|e| e.with_file(path))
+    }
+
+    fn validate(raw: RawScene, ck: &Checker<'_>) -> Result<Scene, SceneError> {
+        let mut scene = Scene::default();
+        if let Some(v) = raw.viewer {
+            scene.viewer = v.into_inner();
+        }
+        if let Some(v) = &raw.ambient {
+            scene.ambient = ck.color(v, "ambient")?;
+        }
+
+        if let Some(img) = raw.image {
+            let s = &mut scene.image;
+            if let Some(v) = &img.width {
+                s.width = ck.size(v, "image.width")?;
+            }
+            if let Some(v) = &img.height {
+                s.height = ck.size(v, "image.height")?;
+            }
+            if let Some(v) = &img.background {
+                s.background = ck.color(v, "image.background")?;
+            }
+            if let Some(v) = img.linear {
+                s.linear = v;
+            }
+        }
+
+        if let Some(cam) = raw.camera {
+            scene.camera = Self::validate_camera(&cam, ck)?;
+        }
+
+        if let Some(mat) = raw.material {
+            let m = &mut scene.material;
+            if let Some(v) = &mat.emission {
+                m.emission = ck.color(v, "material.emission")?;
+            }
+            if let Some(v) = &mat.ambient {
+                m.ambient = ck.color(v, "material.ambient")?;
+            }
+            if let Some(v) = &mat.diffuse {
+                m.diffuse = ck.color(v, "material.diffuse")?;
+            }
+            if let Some(v) = &mat.specular {
+                m.specular = ck.color(v, "material.specular")?;
+            }
+            if let Some(v) = &mat.shininess {
+                let n = ck.scalar(v, "material.shininess")?;
+                if n < 0.0 {
+                    return Err(ck.invalid(
+                        v.span(),
+                        "material.shininess",
+                        format!("must be >= 0, got {n}"),
+                    ));
+                }
+                m.shininess = n;
+            }
+        }
+
+        if let Some(lights) = raw.light {
+            let mut out = Vec::with_capacity(lights.len());
+            for (i, l) in lights.iter().enumerate() {
+                out.push(Self::validate_light(l, &format!("light[{i}]"), ck)?);
+            }
+            scene.lights = Some(out);
+        }
+        Ok(scene)
+    }
+
+    fn validate_camera(cam: &RawCamera, ck: &Checker<'_>) -> Result<CameraSettings, SceneError> {
+        let mut c = CameraSettings::default();
+        if let Some(v) = &cam.projection {
+            c.projection = *v.get_ref();
+        }
+        let ortho = c.projection == ProjectionKind::Orthographic;
+        if let Some(v) = &cam.eye {
+            c.eye = Some(ck.vec3(v, "camera.eye")?);
+        }
+        if let Some(v) = &cam.target {
+            c.target = Some(ck.vec3(v, "camera.target")?);
+        }
+        if let Some(v) = &cam.up {
+            c.up = ck.direction(v, "camera.up")?;
+        }
+        if let Some(v) = &cam.fov {
+            if ortho {
+                return Err(ck.invalid(
+                    v.span(),
+                    "camera.fov",
+                    "has no effect with projection = \"orthographic\" (use `height`)",
+                ));
+            }
+            let fov = ck.scalar(v, "camera.fov")?;
+            if !(fov > 0.0 && fov < 180.0) {
+                return Err(ck.invalid(
+                    v.span(),
+                    "camera.fov",
+                    format!("must be in (0, 180) degrees, got {fov}"),
+                ));
+            }
+            c.fov = fov;
+        }
+        if let Some(v) = &cam.height {
+            if !ortho {
+                return Err(ck.invalid(
+                    v.span(),
+                    "camera.height",
+                    "is only used with projection = \"orthographic\" (use `fov` for perspective)",
+                ));
+            }
+            c.height = Some(ck.positive(v, "camera.height")?);
+        }
+        if let Some(v) = &cam.near {
+            c.near = Some(ck.positive(v, "camera.near")?);
+        }
+        if let Some(v) = &cam.far {
+            let far = ck.positive(v, "camera.far")?;
+            if let Some(near) = c.near
+                && far <= near
+            {
+                return Err(ck.invalid(
+                    v.span(),
+                    "camera.far",
+                    format!("must be > near ({near}), got {far}"),
+                ));
+            }
+            c.far = Some(far);
+        }
+        if let (Some(eye), Some(target)) = (c.eye, c.target) {
+            let span = cam.target.as_ref().map_or(0..0, |t| t.span());
+            let view = target - eye;
+            if view.length()
+                <= 1e-6
+                    * eye
+                        .abs()
+                        .max(target.abs())
+                        .max_element()
+                        .max(f32::MIN_POSITIVE)
+            {
+                return Err(ck.invalid(span, "camera.target", "must differ from camera.eye"));
+            }
+            if view.normalize().cross(c.up).length() < 1e-6 {
+                return Err(match &cam.up {
+                    Some(up) => ck.invalid(up.span(), "camera.up", "is parallel to the view direction (target − eye)"),
+                    None => ck.invalid(
+                        span,
+                        "camera.target",
+                        "makes the view direction (target − eye) parallel to the default up [0, 1, 0]: set `up`",
+                    ),
+                });
+            }
+        }
+        Ok(c)
+    }
+
+    fn validate_light(
+        l: &Spanned<RawLight>,
+        key: &str,
+        ck: &Checker<'_>,
+    ) -> Result<Light, SceneError> {
+        let raw = l.get_ref();
+        let kind = match (&raw.kind, &raw.direction, &raw.position) {
+            (Some(k), _, _) => *k.get_ref(),
+            (None, Some(_), None) => RawLightType::Directional,
+            (None, None, Some(_)) => RawLightType::Point,
+            (None, Some(_), Some(_)) => {
+                return Err(ck.invalid(
+                    l.span(),
+                    key,
+                    "has both `direction` and `position`: set `type`",
+                ));
+            }
+            (None, None, None) => {
+                return Err(ck.invalid(
+                    l.span(),
+                    key,
+                    "needs `direction` (a directional light) or `position` (a point light)",
+                ));
+            }
+        };
+        let color = match &raw.color {
+            Some(v) => ck.color(v, &format!("{key}.color"))?,
+            None => DEFAULT_LIGHT_COLOR,
+        };
+        let kind = match kind {
+            RawLightType::Directional => {
+                for (name, v) in [
+                    ("position", &raw.position),
+                    ("attenuation", &raw.attenuation),
+                ] {
+                    if let Some(v) = v {
+                        return Err(ck.invalid(
+                            v.span(),
+                            &format!("{key}.{name}"),
+                            "is only for point lights",
+                        ));
+                    }
+                }
+                let Some(v) = &raw.direction else {
+                    return Err(ck.invalid(
+                        l.span(),
+                        key,
+                        "a directional light needs `direction` (toward the light)",
+                    ));
+                };
+                LightKind::Directional {
+                    direction: ck.direction(v, &format!("{key}.direction"))?,
+                }
+            }
+            RawLightType::Point => {
+                if let Some(v) = &raw.direction {
+                    return Err(ck.invalid(
+                        v.span(),
+                        &format!("{key}.direction"),
+                        "is only for directional lights",
+                    ));
+                }
+                let Some(v) = &raw.position else {
+                    return Err(ck.invalid(l.span(), key, "a point light needs `position`"));
+                };
+                let position = ck.vec3(v, &format!("{key}.position"))?;
+                let attenuation = match &raw.attenuation {
+                    Some(v) => {
+                        let akey = format!("{key}.attenuation");
+                        let a = ck.vec3(v, &akey)?.to_array();
+                        if a.iter().any(|&x| x < 0.0) {
+                            return Err(ck.invalid(
+                                v.span(),
+                                &akey,
+                                format!("coefficients must be >= 0, got {a:?}"),
+                            ));
+                        }
+                        if a.iter().all(|&x| x == 0.0) {
+                            return Err(ck.invalid(
+                                v.span(),
+                                &akey,
+                                "coefficients must not all be zero",
+                            ));
+                        }
+                        a
+                    }
+                    None => DEFAULT_ATTENUATION,
+                };
+                LightKind::Point {
+                    position,
+                    attenuation,
+                }
+            }
+        };
+        Ok(Light { kind, color })
+    }
+
+    /// The width / height ratio of the scene's image.
+    pub fn aspect(&self) -> f32 {
+        self.image.width as f32 / self.image.height as f32
+    }
+
+    /// The renderer's inputs for a mesh with axis-aligned `bounds` (`(min, max)`, e.g. [`crate::Mesh::bounds`]):
+    /// the camera for the scene's image aspect ([`Scene::camera`]), the lighting seen from it
+    /// ([`Scene::lighting`]) and the image size and background (shading left at Phong; callers set it).
+    pub fn resolve(&self, bounds: ([f32; 3], [f32; 3])) -> (Camera, Lighting, RenderOptions) {
+        let camera = self.camera(bounds, self.aspect());
+        let lighting = self.lighting(&camera);
+        (camera, lighting, self.render_options())
+    }
+
+    /// [`Scene::resolve`] framing the tighter [`enclosing_sphere`] of `mesh` instead of its bounding box's
+    /// sphere (an empty mesh gets the unit sphere at the origin).
+    pub fn resolve_mesh(&self, mesh: &Mesh) -> (Camera, Lighting, RenderOptions) {
+        let (center, radius) = enclosing_sphere(mesh).unwrap_or((Vec3::ZERO, 1.0));
+        let camera = self.camera_for_sphere(center, radius, self.aspect());
+        let lighting = self.lighting(&camera);
+        (camera, lighting, self.render_options())
+    }
+
+    /// Image size and background as [`RenderOptions`], with Phong shading.
+    pub fn render_options(&self) -> RenderOptions {
+        RenderOptions {
+            width: self.image.width,
+            height: self.image.height,
+            background: self.image.background,
+            shading: Shading::Phong,
+        }
+    }
+
+    /// The camera for a mesh with `bounds`, seen in an image of aspect `width / height`.
+    ///
+    /// Missing keys are derived from the bounding sphere (centre: the box's middle, radius: half its diagonal):
+    /// the target is the centre; the eye lies along [`DEFAULT_VIEW_DIRECTION`] from the target, at the distance
+    /// where the sphere, enlarged by [`FRAMING_MARGIN`], just fits the narrower of the two fields of view (so the
+    /// whole sphere is in view whatever the aspect); an orthographic height fits the enlarged sphere the same way;
+    /// near and far hug the enlarged sphere (near at least [`MIN_NEAR_RATIO`] × far). When `target` is given but
+    /// not `eye`, the distance grows by the target's offset from the centre, which keeps most of the sphere in
+    /// view but guarantees it only for the default target. An eye on the target is moved back along the default
+    /// direction, and an `up` parallel to the view is replaced by −z, +y or +x (the first that is not), so the
+    /// camera is always well defined. Degenerate spheres are made safe: a non-finite centre becomes the origin,
+    /// and the radius is at least 10⁻⁵ × the centre's magnitude, or 1 when it would be zero or non-finite.
+    pub fn camera(&self, bounds: ([f32; 3], [f32; 3]), aspect: f32) -> Camera {
+        let (center, radius) = box_sphere(bounds);
+        self.camera_for_sphere(center, radius, aspect)
+    }
+
+    /// [`Scene::camera`] for a bounding sphere given directly (e.g. [`enclosing_sphere`]), made safe as
+    /// described there.
+    pub fn camera_for_sphere(&self, center: Vec3, radius: f32, aspect: f32) -> Camera {
+        let (center, radius) = safe_sphere(center, radius);
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect
+        } else {
+            1.0
+        };
+        let c = &self.camera;
+        let r = radius * FRAMING_MARGIN;
+        let projection = match c.projection {
+            ProjectionKind::Perspective => Projection::Perspective { fov_y_deg: c.fov },
+            ProjectionKind::Orthographic => Projection::Orthographic {
+                height: c.height.unwrap_or(2.0 * r * (1.0 / aspect).max(1.0)),
+            },
+        };
+        let dir = DEFAULT_VIEW_DIRECTION.normalize();
+        let fit = match c.projection {
+            ProjectionKind::Perspective => {
+                let half_v = 0.5 * c.fov.to_radians();
+                let half_h = (aspect * half_v.tan()).atan();
+                r / half_v.min(half_h).sin()
+            }
+            ProjectionKind::Orthographic => 3.0 * r,
+        };
+        let target = c.target.unwrap_or(center);
+        let mut eye = c
+            .eye
+            .unwrap_or_else(|| target + dir * (fit + (target - center).length()));
+        let scale = eye.abs().max(target.abs()).max_element().max(radius);
+        if (eye - target).length() <= 1e-6 * scale {
+            eye = target + dir * fit;
+        }
+        let up = usable_up(c.up, target - eye);
+
+        let dist = (eye - center).length();
+        let far = match (c.far, c.near) {
+            (Some(f), _) => f,
+            (None, Some(n)) if dist + r <= n => 2.0 * n,
+            (None, _) => dist + r,
+        };
+        let near = match c.near {
+            Some(n) => n,
+            None => {
+                let n = (dist - r).max(far * MIN_NEAR_RATIO);
+                if n < far { n } else { far * MIN_NEAR_RATIO }
+            }
+        };
+        Camera {
+            eye,
+            target,
+            up,
+            projection,
+            near,
+            far,
+        }
+    }
+
+    /// The lighting for this scene seen by `camera`: its material and ambient light, its lights (or the
+    /// [`DEFAULT_LIGHT_RIG`] placed relative to `camera`, see [`default_lights`]) and the viewer:
+    /// `Viewer::Distant(camera.toward_eye())` or `Viewer::Local(camera.eye)`.
+    pub fn lighting(&self, camera: &Camera) -> Lighting {
+        Lighting {
+            material: self.material,
+            ambient: self.ambient,
+            lights: self
+                .lights
+                .clone()
+                .unwrap_or_else(|| default_lights(camera)),
+            viewer: match self.viewer {
+                ViewerKind::Distant => Viewer::Distant(camera.toward_eye()),
+                ViewerKind::Local => Viewer::Local(camera.eye),
+            },
+        }
+    }
+}
+
+/// The [`DEFAULT_LIGHT_RIG`] as world-space directional lights for `camera`: each rig direction
+/// `(right, up, back)` is taken in the camera's level frame (up = the camera's up vector, or the fallback of
+/// [`Scene::camera`] when it is parallel to the view; right = up × toward-eye, normalised; back = right × up).
+pub fn default_lights(camera: &Camera) -> Vec<Light> {
+    let toward_eye = camera.toward_eye();
+    let up = usable_up(camera.up, -toward_eye);
+    let right = up.cross(toward_eye).normalize_or(Vec3::X);
+    let back = right.cross(up);
+    DEFAULT_LIGHT_RIG
+        .iter()
+        .map(|&(d, color)| Light {
+            kind: LightKind::Directional {
+                direction: (d.x * right + d.y * up + d.z * back).normalize_or(toward_eye),
+            },
+            color,
+        })
+        .collect()
+}
+
+/// `up` if it is usable with view direction `view` (not parallel, both non-zero), else the first of −z, +y, +x
+/// that is.
+fn usable_up(up: Vec3, view: Vec3) -> Vec3 {
+    let f = view.normalize_or(Vec3::NEG_Z);
+    [up.normalize_or_zero(), Vec3::NEG_Z, Vec3::Y, Vec3::X]
+        .into_iter()
+        .find(|u| f.cross(*u).length() > 1e-3)
+        .unwrap_or(Vec3::X)
+}
+
+/// The sphere around the box `bounds` (centre: the box's middle, radius: half its diagonal).
+pub fn box_sphere((lo, hi): ([f32; 3], [f32; 3])) -> (Vec3, f32) {
+    let (lo, hi) = (Vec3::from(lo), Vec3::from(hi));
+    (lo * 0.5 + hi * 0.5, (0.5 * (hi - lo)).length())
+}
+
+/// A tight sphere around `mesh` for framing, `None` when it has no vertices: centred on its bounding box's
+/// middle, the radius reaching the farthest vertex. It always contains the mesh, and is smaller than
+/// [`box_sphere`] by up to √3 (for a sphere mesh, whose box corners lie far outside it), so objects fill more of
+/// the image.
+pub fn enclosing_sphere(mesh: &Mesh) -> Option<(Vec3, f32)> {
+    let (center, _) = box_sphere(mesh.bounds()?);
+    let radius = mesh
+        .positions
+        .iter()
+        .map(|&p| Vec3::from(p).distance(center))
+        .fold(0.0, f32::max);
+    Some((center, radius))
+}
+
+/// Makes a sphere safe for framing: a non-finite centre becomes the origin; the radius is at least
+/// 10⁻⁵ × the centre's magnitude (f32 keeps the eye offset distinct from the centre), and 1 when it would be
+/// zero or non-finite.
+fn safe_sphere(center: Vec3, radius: f32) -> (Vec3, f32) {
+    let center = if center.is_finite() {
+        center
+    } else {
+        Vec3::ZERO
+    };
+    let radius = if radius.is_finite() {
+        radius.max(1e-5 * center.abs().max_element())
+    } else {
+        0.0
+    };
+    (center, if radius > 0.0 { radius } else { 1.0 })
+}
