@@ -329,7 +329,7 @@ impl SceneError {
 
 type Arr3 = Spanned<[f64; 3]>;
 
-#[derive(Deserialize, Default)]
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScene {
     viewer: Option<Spanned<ViewerKind>>,
