@@ -3,13 +3,17 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
 use revolve::Mesh;
+use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, compare};
 use revolve::profile::{self, Profile, Shape};
+use revolve::raster::{self, Shading};
 use revolve::revolve::{Report, RevolveOptions, revolve};
+use revolve::scene::{Scene, enclosing_sphere};
 use revolve::tangent::Estimator;
 
 /// Surfaces of revolution: profile curves to meshes with accurate normals, glTF/OBJ files, and
@@ -25,6 +29,204 @@ struct Cli {
 enum Command {
     /// Revolve a profile into a mesh and write it as .glb, .gltf (+ .bin) or .obj.
     Mesh(MeshCmd),
+    /// Render a profile (or an OBJ mesh) to an 8-bit sRGB PNG with the software rasterizer.
+    Render(RenderCmd),
+    /// Render faceted, Gouraud and Phong side by side, one row per segment count, into one PNG.
+    Compare(CompareCmd),
+}
+
+/// Scene settings shared by `render` and `compare`.
+#[derive(Args, Debug, Clone)]
+struct SceneArgs {
+    /// TOML scene file (camera, lights, material, background, image size, viewer); every key optional.
+    /// Without one the object is framed from its bounding sphere under a default key, fill and rim light.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+}
+
+impl SceneArgs {
+    fn load(&self) -> Result<Scene> {
+        Ok(match &self.scene {
+            Some(p) => Scene::load(p)?,
+            None => Scene::default(),
+        })
+    }
+}
+
+#[derive(Args, Debug)]
+struct RenderCmd {
+    #[command(flatten)]
+    profile: ProfileArgs,
+
+    /// Segments around the axis (>= 3); ignored for an OBJ input.
+    #[arg(long, short = 's', default_value_t = RevolveOptions::DEFAULT_SEGMENTS)]
+    segments: u32,
+
+    #[command(flatten)]
+    scene: SceneArgs,
+
+    /// Shading mode: faceted, gouraud or phong.
+    #[arg(long, default_value_t = Shading::Phong)]
+    shading: Shading,
+
+    /// Image width in pixels (overrides the scene; default 800).
+    #[arg(long)]
+    width: Option<u32>,
+
+    /// Image height in pixels (overrides the scene; default 800).
+    #[arg(long)]
+    height: Option<u32>,
+
+    /// Output PNG file.
+    #[arg(long, short = 'o')]
+    output: PathBuf,
+
+    /// Print nothing on success.
+    #[arg(long, short = 'q')]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct CompareCmd {
+    #[command(flatten)]
+    profile: ProfileArgs,
+
+    /// Segment counts, one row each (comma-separated, each >= 3).
+    #[arg(long, short = 's', value_delimiter = ',', default_values_t = [8u32, 16, 64])]
+    segments: Vec<u32>,
+
+    #[command(flatten)]
+    scene: SceneArgs,
+
+    /// Side of each square panel in pixels.
+    #[arg(long, default_value_t = DEFAULT_PANEL_SIZE)]
+    panel: u32,
+
+    /// Leave out the labels (mode, segments, triangles, render time).
+    #[arg(long)]
+    no_labels: bool,
+
+    /// Output PNG file.
+    #[arg(long, short = 'o')]
+    output: PathBuf,
+
+    /// Print nothing on success.
+    #[arg(long, short = 'q')]
+    quiet: bool,
+}
+
+/// How much larger than the object's bounding sphere `compare` frames, leaving room for the labels.
+const COMPARE_LABEL_ROOM: f32 = 1.15;
+
+fn check_png(path: &Path) -> Result<()> {
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        bail!("{}: the output must be a .png file", path.display());
+    }
+    Ok(())
+}
+
+fn run_render(cmd: &RenderCmd) -> Result<()> {
+    check_png(&cmd.output)?;
+    refuse_overwriting_input(Some(Path::new(&cmd.profile.profile)), &cmd.output)?;
+    let scene = cmd.scene.load()?;
+    let mesh = if cmd.profile.is_obj() {
+        revolve::import::read_obj(Path::new(&cmd.profile.profile))?
+    } else {
+        cmd.profile.revolve(cmd.segments)?.0
+    };
+    let mut scene = scene;
+    if let Some(w) = cmd.width {
+        scene.image.width = w;
+    }
+    if let Some(h) = cmd.height {
+        scene.image.height = h;
+    }
+    let (camera, lighting, mut opts) = scene.resolve_mesh(&mesh);
+    opts.shading = cmd.shading;
+    opts.validate()?;
+    let start = Instant::now();
+    let (image, stats) = raster::render(&mesh, &camera, &lighting, &opts);
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    image
+        .save_png(&cmd.output, scene.image.linear)
+        .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
+    if !cmd.quiet {
+        println!(
+            "{} -> {}: {}x{} {}, {} triangles ({} drawn), {} shaded pixels, {ms:.1} ms",
+            cmd.profile.profile,
+            cmd.output.display(),
+            opts.width,
+            opts.height,
+            opts.shading.name(),
+            stats.triangles,
+            stats.triangles_drawn,
+            stats.shaded_pixels
+        );
+    }
+    Ok(())
+}
+
+fn run_compare(cmd: &CompareCmd) -> Result<()> {
+    check_png(&cmd.output)?;
+    refuse_overwriting_input(cmd.profile.input_path(), &cmd.output)?;
+    if cmd.profile.is_obj() {
+        bail!(
+            "{}: compare revolves a profile at several segment counts; it takes no OBJ mesh",
+            cmd.profile.profile
+        );
+    }
+    if cmd.segments.is_empty() {
+        bail!("--segments needs at least one count");
+    }
+    if !(16..=MAX_PANEL_SIZE).contains(&cmd.panel) {
+        bail!(
+            "--panel {} is out of range: expected 16 to {MAX_PANEL_SIZE}",
+            cmd.panel
+        );
+    }
+    let scene = cmd.scene.load()?;
+    let prof = cmd.profile.load()?;
+    let mut meshes = Vec::with_capacity(cmd.segments.len());
+    for &s in &cmd.segments {
+        let (mesh, _) = revolve(&prof, &cmd.profile.options(s))
+            .with_context(|| format!("cannot revolve {} with {s} segments", cmd.profile.profile))?;
+        meshes.push((s, mesh));
+    }
+    // One camera and one set of lights for every panel, framed on the finest mesh; panels are square.
+    let finest = meshes
+        .iter()
+        .max_by_key(|(s, _)| *s)
+        .map(|(_, m)| m)
+        .unwrap();
+    let (center, radius) = enclosing_sphere(finest).unwrap_or((glam::Vec3::ZERO, 1.0));
+    // Frame a slightly larger sphere so the labels along each panel's top edge do not cover the object.
+    let camera = scene.camera_for_sphere(center, radius * COMPARE_LABEL_ROOM, 1.0);
+    let lighting = scene.lighting(&camera);
+    let rows: Vec<(u32, &Mesh)> = meshes.iter().map(|(s, m)| (*s, m)).collect();
+    let opts = CompareOptions {
+        panel: cmd.panel,
+        label: !cmd.no_labels,
+        ..CompareOptions::default()
+    };
+    let image = compare(&rows, &camera, &lighting, scene.image.background, &opts);
+    image
+        .save_png(&cmd.output, scene.image.linear)
+        .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
+    if !cmd.quiet {
+        println!(
+            "{} -> {}: {}x{}, {} rows (segments {:?}) x faceted, gouraud, phong",
+            cmd.profile.profile,
+            cmd.output.display(),
+            image.width,
+            image.height,
+            rows.len(),
+            cmd.segments
+        );
+    }
+    Ok(())
 }
 
 /// Where the profile comes from and how it is revolved (shared by every subcommand).
@@ -33,10 +235,6 @@ struct ProfileArgs {
     /// Profile file (one `x y` point per line, `#` comments, `closed`), or a built-in analytic shape:
     /// @sphere, @ellipsoid, @torus, @cylinder, @cone, with optional parameters such as @torus:R=1,r=0.25.
     profile: String,
-
-    /// Segments around the axis (>= 3).
-    #[arg(long, short = 's', default_value_t = RevolveOptions::DEFAULT_SEGMENTS)]
-    segments: u32,
 
     /// Sweep angle in degrees (0 < sweep <= 360); a partial sweep of a solid gets flat cut faces.
     #[arg(long, default_value_t = RevolveOptions::DEFAULT_SWEEP_DEG)]
@@ -76,9 +274,9 @@ struct ProfileArgs {
 }
 
 impl ProfileArgs {
-    fn options(&self) -> RevolveOptions {
+    fn options(&self, segments: u32) -> RevolveOptions {
         RevolveOptions {
-            segments: self.segments,
+            segments,
             sweep_deg: self.sweep,
             start_deg: self.start,
             estimator: self.estimator,
@@ -95,6 +293,13 @@ impl ProfileArgs {
         (!self.profile.starts_with('@')).then(|| Path::new(&self.profile))
     }
 
+    /// Whether the input is an OBJ mesh rather than a profile (only `render` and `compare` take one).
+    fn is_obj(&self) -> bool {
+        Path::new(&self.profile)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+    }
+
     fn load(&self) -> Result<Profile> {
         if let Some(spec) = self.profile.strip_prefix('@') {
             let shape = Shape::parse(spec).map_err(anyhow::Error::msg)?;
@@ -109,9 +314,10 @@ impl ProfileArgs {
         Ok(profile::load(Path::new(&self.profile))?)
     }
 
-    fn revolve(&self) -> Result<(Mesh, Report)> {
+    fn revolve(&self, segments: u32) -> Result<(Mesh, Report)> {
         let prof = self.load()?;
-        revolve(&prof, &self.options()).with_context(|| format!("cannot revolve {}", self.profile))
+        revolve(&prof, &self.options(segments))
+            .with_context(|| format!("cannot revolve {}", self.profile))
     }
 }
 
@@ -119,6 +325,10 @@ impl ProfileArgs {
 struct MeshCmd {
     #[command(flatten)]
     profile: ProfileArgs,
+
+    /// Segments around the axis (>= 3).
+    #[arg(long, short = 's', default_value_t = RevolveOptions::DEFAULT_SEGMENTS)]
+    segments: u32,
 
     /// Output file: .glb, .gltf (writes a .bin beside it) or .obj.
     #[arg(long, short = 'o')]
@@ -145,7 +355,7 @@ fn run_mesh(cmd: &MeshCmd) -> Result<()> {
     // Check the output format before any work.
     revolve::export::Format::from_path(&cmd.output)?;
     refuse_overwriting_input(cmd.profile.input_path(), &cmd.output)?;
-    let (mesh, report) = cmd.profile.revolve()?;
+    let (mesh, report) = cmd.profile.revolve(cmd.segments)?;
     revolve::export::save(&mesh, &cmd.output)?;
     if !cmd.quiet {
         println!(
@@ -161,6 +371,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Mesh(cmd) => run_mesh(cmd),
+        Command::Render(cmd) => run_render(cmd),
+        Command::Compare(cmd) => run_compare(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -66,13 +66,13 @@ use crate::raster::{RenderOptions, Shading};
 use crate::shade::{Light, LightKind, Lighting, Material, Viewer};
 
 /// Default image width in pixels (the renderer's default too).
-pub const DEFAULT_WIDTH: u32 = 800;
+pub const DEFAULT_WIDTH: u32 = RenderOptions::DEFAULT_WIDTH;
 /// Default image height in pixels.
-pub const DEFAULT_HEIGHT: u32 = 800;
+pub const DEFAULT_HEIGHT: u32 = RenderOptions::DEFAULT_HEIGHT;
 /// Largest accepted image width or height, in pixels (a 16384² image is already 3 GiB of f32 pixels).
 pub const MAX_IMAGE_SIZE: u32 = 16384;
 /// Default background, linear RGB: a dark blue-grey that keeps silhouettes and dark sides readable.
-pub const DEFAULT_BACKGROUND: Vec3 = Vec3::new(0.025, 0.027, 0.032);
+pub const DEFAULT_BACKGROUND: Vec3 = RenderOptions::DEFAULT_BACKGROUND;
 /// Default output encoding: sRGB (false), not linear.
 pub const DEFAULT_LINEAR: bool = false;
 

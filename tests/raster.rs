@@ -657,7 +657,7 @@ fn near_and_far_planes_clip_the_floor_by_depth() {
             f64::INFINITY
         };
         let row = &ids[(y * w) as usize..((y + 1) * w) as usize];
-        if depth < 4.8 || depth > 21.0 {
+        if !(4.8..=21.0).contains(&depth) {
             assert!(
                 row.iter().all(|&t| t == NO_TRIANGLE),
                 "row {y} (depth {depth:.2}) drawn"
