@@ -55,12 +55,12 @@ impl SceneArgs {
 
 #[derive(Args, Debug)]
 struct RenderCmd {
-    #[command(flatten)]
-    profile: ProfileArgs,
-
     /// Segments around the axis (>= 3); ignored for an OBJ input.
     #[arg(long, short = 's', default_value_t = RevolveOptions::DEFAULT_SEGMENTS)]
     segments: u32,
+
+    #[command(flatten)]
+    profile: ProfileArgs,
 
     #[command(flatten)]
     scene: SceneArgs,
@@ -88,12 +88,12 @@ struct RenderCmd {
 
 #[derive(Args, Debug)]
 struct CompareCmd {
+    /// Segment counts, one row each (comma-separated, each >= 3).
+    #[arg(long, short = 's', value_delimiter = ',', default_value = "8,16,64")]
+    segments: Vec<u32>,
+
     #[command(flatten)]
     profile: ProfileArgs,
-
-    /// Segment counts, one row each (comma-separated, each >= 3).
-    #[arg(long, short = 's', value_delimiter = ',', default_values_t = [8u32, 16, 64])]
-    segments: Vec<u32>,
 
     #[command(flatten)]
     scene: SceneArgs,
@@ -323,12 +323,12 @@ impl ProfileArgs {
 
 #[derive(Args, Debug)]
 struct MeshCmd {
-    #[command(flatten)]
-    profile: ProfileArgs,
-
     /// Segments around the axis (>= 3).
     #[arg(long, short = 's', default_value_t = RevolveOptions::DEFAULT_SEGMENTS)]
     segments: u32,
+
+    #[command(flatten)]
+    profile: ProfileArgs,
 
     /// Output file: .glb, .gltf (writes a .bin beside it) or .obj.
     #[arg(long, short = 'o')]
