@@ -1,0 +1,215 @@
+//! Binning and the per-band passes: depth (deferred: depth + record id), then resolve (shade each covered pixel
+//! once) and write. Bands run in parallel; within a band pieces are drawn in input order, and every value is a
+//! function of the pixel and the triangle only, so the image does not depend on the thread count.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::coverage::Piece;
+use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader};
+use super::setup::{Geometry, ShadeRecord};
+use super::{NO_TRIANGLE, Shading, sanitize};
+
+/// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
+const FAR: f32 = 1.0;
+
+/// Piece indices per band of `rows` rows, in input order (compressed rows: band `b` owns
+/// `items[start[b]..start[b + 1]]`).
+pub(crate) struct Bins {
+    rows: u32,
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Bins {
+    /// Bins `pieces` of an image `height` rows tall into bands of `rows` rows.
+    pub(crate) fn new(pieces: &[Piece], height: u32, rows: u32) -> Bins {
+        let rows = rows.max(1);
+        let bands = height.div_ceil(rows) as usize;
+        let span = |p: &Piece| (p.y0 as u32 / rows) as usize..=((p.y1 as u32 - 1) / rows) as usize;
+        let mut start = vec![0u32; bands + 1];
+        for p in pieces {
+            for b in span(p) {
+                start[b + 1] += 1;
+            }
+        }
+        for b in 0..bands {
+            start[b + 1] += start[b];
+        }
+        let mut fill = start.clone();
+        let mut items = vec![0u32; start[bands] as usize];
+        for (i, p) in pieces.iter().enumerate() {
+            for b in span(p) {
+                items[fill[b] as usize] = i as u32;
+                fill[b] += 1;
+            }
+        }
+        Bins { rows, start, items }
+    }
+
+    fn band(&self, b: usize) -> &[u32] {
+        &self.items[self.start[b] as usize..self.start[b + 1] as usize]
+    }
+}
+
+/// Per-band scratch: z-buffer and record ids. A pixel is covered exactly when its depth is below [`FAR`]
+/// (the test is *less*), so only the z-buffer is cleared; ids are read only where it was written.
+struct Scratch {
+    z: Vec<f32>,
+    id: Vec<u32>,
+}
+
+impl Scratch {
+    fn new(len: usize) -> Scratch {
+        Scratch {
+            z: vec![FAR; len],
+            id: vec![0; len],
+        }
+    }
+
+    fn clear(&mut self, len: usize) {
+        self.z.clear();
+        self.z.resize(len, FAR);
+        self.id.resize(len, 0);
+    }
+}
+
+/// Depth pass of one band starting at row `y0`: the nearest piece's record per pixel.
+fn depth_pass(pieces: &[Piece], items: &[u32], y0: i32, width: usize, s: &mut Scratch) {
+    let y1 = y0 + (s.z.len() / width) as i32;
+    for &i in items {
+        let p = &pieces[i as usize];
+        let d = p.depth;
+        p.for_each_span(y0, y1, |y, xs, xe| {
+            let row = (y - y0) as usize * width;
+            let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
+            let range = row + xs as usize..row + xe as usize;
+            let zs = &mut s.z[range.clone()];
+            let ids = &mut s.id[range];
+            let mut k = (xs - p.x0) as f32;
+            for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
+                let z = zr + d.dzdx * k;
+                if z < *zb {
+                    *zb = z;
+                    *id = p.record;
+                }
+                k += 1.0;
+            }
+        });
+    }
+}
+
+/// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
+/// covered count. A run is a maximal stretch of one row showing one record; rows are never split between bands,
+/// so runs (and hence the output) do not depend on the banding.
+fn resolve<M: Mode>(
+    s: &Scratch,
+    records: &[ShadeRecord],
+    width: usize,
+    y0: i32,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    mode: &M,
+) -> u64 {
+    let mut count = 0;
+    let rows = out
+        .chunks_mut(width)
+        .zip(s.z.chunks(width).zip(s.id.chunks(width)));
+    for (r, (orow, (zrow, irow))) in rows.enumerate() {
+        let y = y0 + r as i32;
+        let mut x = 0;
+        while x < width {
+            if zrow[x] >= FAR {
+                orow[x] = background;
+                x += 1;
+                continue;
+            }
+            let id = irow[x];
+            let start = x;
+            x += 1;
+            while x < width && zrow[x] < FAR && irow[x] == id {
+                x += 1;
+            }
+            let run = mode.begin(&records[id as usize], y);
+            for (px, o) in orow[start..x].iter_mut().enumerate() {
+                *o = sanitize(mode.color(&run, (start + px) as i32)).to_array();
+            }
+            count += (x - start) as u64;
+        }
+    }
+    count
+}
+
+/// Depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded pixels.
+pub(crate) fn render_bands<S: SurfaceShader>(
+    g: &Geometry,
+    bins: &Bins,
+    shading: &FrameShading<'_, S>,
+    width: u32,
+    background: Vec3,
+    pixels: &mut [[f32; 3]],
+) -> u64 {
+    let bg = background.to_array();
+    let w = width as usize;
+    let band_len = w * bins.rows as usize;
+    let records = &g.records[..];
+    pixels
+        .par_chunks_mut(band_len)
+        .enumerate()
+        .map_init(
+            || Scratch::new(band_len),
+            |s, (b, out)| {
+                s.clear(out.len());
+                let y0 = (b * bins.rows as usize) as i32;
+                depth_pass(&g.pieces, bins.band(b), y0, w, s);
+                match shading.mode() {
+                    Shading::Faceted => resolve(s, records, w, y0, bg, out, &Faceted),
+                    Shading::Gouraud => resolve(s, records, w, y0, bg, out, &Gouraud(shading)),
+                    Shading::Phong => resolve(s, records, w, y0, bg, out, &Phong(shading)),
+                }
+            },
+        )
+        .sum()
+}
+
+/// The mesh triangle visible per pixel (the depth pass alone), into `ids`.
+pub(crate) fn visibility_bands(g: &Geometry, bins: &Bins, width: u32, ids: &mut [u32]) {
+    let w = width as usize;
+    let band_len = w * bins.rows as usize;
+    ids.par_chunks_mut(band_len).enumerate().for_each_init(
+        || Scratch::new(band_len),
+        |s, (b, out)| {
+            s.clear(out.len());
+            let y0 = (b * bins.rows as usize) as i32;
+            depth_pass(&g.pieces, bins.band(b), y0, w, s);
+            for (o, (&z, &id)) in out.iter_mut().zip(s.z.iter().zip(&s.id)) {
+                *o = if z < FAR {
+                    g.records[id as usize].tri
+                } else {
+                    NO_TRIANGLE
+                };
+            }
+        },
+    );
+}
+
+/// Adds one per piece covering each pixel into `counts` (no depth test).
+pub(crate) fn count_bands(pieces: &[Piece], bins: &Bins, width: u32, counts: &mut [u32]) {
+    let w = width as usize;
+    let band_len = w * bins.rows as usize;
+    counts
+        .par_chunks_mut(band_len)
+        .enumerate()
+        .for_each(|(b, out)| {
+            let y0 = (b * bins.rows as usize) as i32;
+            let y1 = y0 + (out.len() / w) as i32;
+            for &i in bins.band(b) {
+                pieces[i as usize].for_each_span(y0, y1, |y, xs, xe| {
+                    let row = (y - y0) as usize * w;
+                    for c in &mut out[row + xs as usize..row + xe as usize] {
+                        *c += 1;
+                    }
+                });
+            }
+        });
+}

@@ -1,0 +1,281 @@
+//! The shade stage: what colour a visible surface point gets, per mode (SPEC §6), set up once per frame.
+//!
+//! - **faceted**: the geometric face normal, lit once at the centroid ([`FrameShading::fill_flat_colors`]).
+//! - **Gouraud**: every vertex lit once per frame ([`FrameShading::new`]); per pixel the three colours are
+//!   weighted by the perspective-correct barycentrics.
+//! - **Phong**: per pixel the vertex normals are weighted, renormalised and lit; the world position is
+//!   interpolated too only when the shader says it needs one ([`SurfaceShader::needs_position`]).
+//!
+//! Open (two-sided) surfaces seen from behind use the flipped normal: faceted and Phong negate it, Gouraud uses
+//! a second set of vertex colours lit with the negated normals.
+//!
+//! Nothing here knows about coverage or depth: the rasterizer calls it once per covered pixel after the depth
+//! pass, and a ray caster can call [`FrameShading::color`] with its own hit points.
+
+use std::borrow::Cow;
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::Shading;
+use super::setup::{RowPlanes, ShadeRecord};
+use crate::mesh::Mesh;
+use crate::shade::{LightKind, Lighting, Viewer};
+
+/// Lighting as the rasterizer sees it: a colour for a world point and a unit normal facing the viewer.
+///
+/// [`Lighting`] implements it with the general Blinn-Phong path ([`Lighting::shade`]); a shader specialised
+/// to one scene implements it too and goes to [`super::render_with`].
+pub trait SurfaceShader: Sync {
+    /// Linear RGB at world point `p` with unit normal `n` (already turned toward the viewer).
+    fn shade(&self, p: Vec3, n: Vec3) -> Vec3;
+
+    /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
+    /// not interpolate positions and passes `Vec3::ZERO`.
+    fn needs_position(&self) -> bool {
+        true
+    }
+}
+
+impl SurfaceShader for Lighting {
+    #[inline]
+    fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
+        Lighting::shade(self, p, n)
+    }
+
+    fn needs_position(&self) -> bool {
+        matches!(self.viewer, Viewer::Local(_))
+            || self
+                .lights
+                .iter()
+                .any(|l| matches!(l.kind, LightKind::Point { .. }))
+    }
+}
+
+/// Vertex counts below this are lit on the calling thread.
+const PARALLEL_MIN: usize = 2048;
+
+/// The per-frame shade stage of one mesh under one shader in one mode.
+pub struct FrameShading<'a, S: SurfaceShader> {
+    mode: Shading,
+    shader: &'a S,
+    mesh: &'a Mesh,
+    /// Vertex normals, padded with zeros if the mesh has fewer normals than positions.
+    normals: Cow<'a, [[f32; 3]]>,
+    /// Gouraud: vertex colours with the vertex normals.
+    front: Vec<Vec3>,
+    /// Gouraud on an open mesh: vertex colours with the negated normals.
+    back: Vec<Vec3>,
+    /// Phong: interpolate positions.
+    position: bool,
+}
+
+impl<'a, S: SurfaceShader> FrameShading<'a, S> {
+    /// Sets up `mode` for `mesh` under `shader`: for Gouraud this lights every vertex (twice for an open mesh,
+    /// once per side).
+    pub fn new(mesh: &'a Mesh, shader: &'a S, mode: Shading) -> FrameShading<'a, S> {
+        let n = mesh.positions.len();
+        let normals: Cow<'a, [[f32; 3]]> = if mesh.normals.len() >= n {
+            Cow::Borrowed(&mesh.normals[..n])
+        } else {
+            let mut v = mesh.normals.clone();
+            v.resize(n, [0.0; 3]);
+            Cow::Owned(v)
+        };
+        let mut s = FrameShading {
+            mode,
+            shader,
+            mesh,
+            normals,
+            front: Vec::new(),
+            back: Vec::new(),
+            position: shader.needs_position(),
+        };
+        if mode == Shading::Gouraud {
+            s.front = s.vertex_colors(1.0);
+            if !mesh.closed {
+                s.back = s.vertex_colors(-1.0);
+            }
+        }
+        s
+    }
+
+    /// The mode this stage shades in.
+    pub fn mode(&self) -> Shading {
+        self.mode
+    }
+
+    fn vertex_colors(&self, sign: f32) -> Vec<Vec3> {
+        let one = |(p, m): (&[f32; 3], &[f32; 3])| {
+            self.shader
+                .shade(Vec3::from(*p), sign * Vec3::from(*m).normalize_or_zero())
+        };
+        if self.mesh.positions.len() < PARALLEL_MIN {
+            self.mesh
+                .positions
+                .iter()
+                .zip(self.normals.iter())
+                .map(one)
+                .collect()
+        } else {
+            let pairs = self.mesh.positions.par_iter().zip(self.normals.par_iter());
+            pairs.with_min_len(512).map(one).collect()
+        }
+    }
+
+    /// The colour of mesh triangle `tri` at the point with barycentric weights `lambda` (summing to 1), seen
+    /// from its back when `back` (two-sided drawing). What the rasterizer writes for a pixel whose visible point
+    /// this is; zero for an out-of-range triangle.
+    pub fn color(&self, tri: usize, lambda: [f32; 3], back: bool) -> Vec3 {
+        let Some(idx) = self.mesh.indices.get(3 * tri..3 * tri + 3) else {
+            return Vec3::ZERO;
+        };
+        let verts = [idx[0], idx[1], idx[2]];
+        if verts
+            .iter()
+            .any(|&i| i as usize >= self.mesh.positions.len())
+        {
+            return Vec3::ZERO;
+        }
+        match self.mode {
+            Shading::Faceted => self.faceted(verts, back),
+            Shading::Gouraud if back && self.back.is_empty() => {
+                // A closed mesh culls its back faces, so their colours were never set up.
+                let [a, b, c] = verts.map(|i| {
+                    let (p, m) = (self.mesh.positions[i as usize], self.normals[i as usize]);
+                    self.shader
+                        .shade(Vec3::from(p), -Vec3::from(m).normalize_or_zero())
+                });
+                a * lambda[0] + b * lambda[1] + c * lambda[2]
+            }
+            Shading::Gouraud => self.gouraud(verts, lambda, back),
+            Shading::Phong => self.phong(verts, lambda, back),
+        }
+    }
+
+    /// Faceted colour of the triangle `verts`: the face normal (turned over when `back`) lit at the centroid.
+    fn faceted(&self, verts: [u32; 3], back: bool) -> Vec3 {
+        let [a, b, c] = verts.map(|i| Vec3::from(self.mesh.positions[i as usize]));
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        self.shader
+            .shade((a + b + c) / 3.0, if back { -n } else { n })
+    }
+
+    /// Fills every record's faceted colour (faceted mode only; otherwise nothing to do).
+    pub(crate) fn fill_flat_colors(&self, records: &mut [ShadeRecord]) {
+        if self.mode != Shading::Faceted {
+            return;
+        }
+        records.par_iter_mut().with_min_len(256).for_each(|r| {
+            r.flat = self.faceted(r.verts, r.back).to_array();
+        });
+    }
+
+    /// Gouraud: the vertex colours weighted by `l`.
+    fn gouraud(&self, verts: [u32; 3], l: [f32; 3], back: bool) -> Vec3 {
+        let colors = if back { &self.back } else { &self.front };
+        let [a, b, c] = verts.map(|i| colors[i as usize]);
+        a * l[0] + b * l[1] + c * l[2]
+    }
+
+    /// Phong: the vertex normals weighted by `l`, renormalised (turned over when `back`), lit.
+    fn phong(&self, verts: [u32; 3], l: [f32; 3], back: bool) -> Vec3 {
+        let [na, nb, nc] = verts.map(|i| Vec3::from(self.normals[i as usize]));
+        let n = (na * l[0] + nb * l[1] + nc * l[2]).normalize_or_zero();
+        let n = if back { -n } else { n };
+        let p = if self.position {
+            let [pa, pb, pc] = verts.map(|i| Vec3::from(self.mesh.positions[i as usize]));
+            pa * l[0] + pb * l[1] + pc * l[2]
+        } else {
+            Vec3::ZERO
+        };
+        self.shader.shade(p, n)
+    }
+}
+
+/// One shading mode as the resolve pass runs it: a set-up per *run* (consecutive pixels of one row showing the
+/// same triangle), then a colour per pixel of the run. Everything a run shares — the record, the triangle's
+/// vertex data, the row's plane values — is fetched once.
+pub(crate) trait Mode: Sync {
+    /// What a run shares.
+    type Run;
+    /// Sets up the run of record `r` on row `y`.
+    fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run;
+    /// The colour at column `x` of the run.
+    fn color(&self, run: &Self::Run, x: i32) -> Vec3;
+}
+
+/// Faceted: the record's colour.
+pub(crate) struct Faceted;
+
+impl Mode for Faceted {
+    type Run = Vec3;
+
+    #[inline(always)]
+    fn begin(&self, r: &ShadeRecord, _y: i32) -> Vec3 {
+        Vec3::from(r.flat)
+    }
+
+    #[inline(always)]
+    fn color(&self, run: &Vec3, _x: i32) -> Vec3 {
+        *run
+    }
+}
+
+/// Gouraud: vertex colours blended by the perspective-correct weights.
+pub(crate) struct Gouraud<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
+
+impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
+    type Run = (RowPlanes, [Vec3; 3]);
+
+    #[inline(always)]
+    fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run {
+        let colors = if r.back { &self.0.back } else { &self.0.front };
+        (r.planes.row(y), r.verts.map(|i| colors[i as usize]))
+    }
+
+    #[inline(always)]
+    fn color(&self, (planes, c): &Self::Run, x: i32) -> Vec3 {
+        let l = planes.weights(x);
+        c[0] * l[0] + c[1] * l[1] + c[2] * l[2]
+    }
+}
+
+/// Phong: normals (turned toward the viewer once per run) blended and renormalised per pixel, positions too
+/// when the shader needs them.
+///
+/// Without positions the `λ_i / w` values are used unnormalised: the normal's renormalisation removes the
+/// common factor `Σ λ_j / w`, so the division is skipped (the result is the same up to rounding).
+pub(crate) struct Phong<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
+
+impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
+    type Run = (RowPlanes, [Vec3; 3], [Vec3; 3]);
+
+    #[inline(always)]
+    fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run {
+        let s = self.0;
+        let sign = if r.back { -1.0 } else { 1.0 };
+        let n = r.verts.map(|i| sign * Vec3::from(s.normals[i as usize]));
+        let p = if s.position {
+            r.verts.map(|i| Vec3::from(s.mesh.positions[i as usize]))
+        } else {
+            [Vec3::ZERO; 3]
+        };
+        (r.planes.row(y), n, p)
+    }
+
+    #[inline(always)]
+    fn color(&self, (planes, n, p): &Self::Run, x: i32) -> Vec3 {
+        if self.0.position {
+            let l = planes.weights(x);
+            let normal = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]).normalize_or_zero();
+            self.0
+                .shader
+                .shade(p[0] * l[0] + p[1] * l[1] + p[2] * l[2], normal)
+        } else {
+            let e = planes.raw(x);
+            let normal = (n[0] * e[0] + n[1] * e[1] + n[2] * e[2]).normalize_or_zero();
+            self.0.shader.shade(Vec3::ZERO, normal)
+        }
+    }
+}
