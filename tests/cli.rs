@@ -651,8 +651,8 @@ fn points_sample_the_built_in_shapes() {
     let (run, _) = glb("@sphere", &["--points", "5"]);
     assert!(run.stdout.contains("split 3 crease(s)"), "{}", run.stdout);
     // Shape parameters: every vertex of @torus:R=1,r=0.25 lies on that torus.
-    // 65 samples of the closed circle (the last is the first again) put one on the inner equator.
-    let (run, torus) = glb("@torus:R=1,r=0.25", &["--points", "65"]);
+    // 64 samples of the closed circle, every 5.625°, include the inner and outer equators.
+    let (run, torus) = glb("@torus:R=1,r=0.25", &["--points", "64"]);
     assert!(run.stdout.starts_with("@torus:R=1,r=0.25 -> out.glb"));
     assert!(run.stdout.contains("closed solid"), "{}", run.stdout);
     for &p in &torus.mesh.positions {
