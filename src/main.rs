@@ -12,7 +12,7 @@ use revolve::Mesh;
 use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, compare};
 use revolve::profile::{self, Profile, Shape};
 use revolve::raster::{self, Shading};
-use revolve::revolve::{Report, RevolveOptions, revolve};
+use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
 use revolve::scene::{Scene, enclosing_sphere};
 use revolve::tangent::Estimator;
 
@@ -191,8 +191,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     let prof = cmd.profile.load()?;
     let mut meshes = Vec::with_capacity(cmd.segments.len());
     for &s in &cmd.segments {
-        let (mesh, _) = revolve(&prof, &cmd.profile.options(s))
-            .with_context(|| format!("cannot revolve {} with {s} segments", cmd.profile.profile))?;
+        let (mesh, _) = revolve_named(&prof, &cmd.profile.options(s), &cmd.profile.profile)?;
         meshes.push((s, mesh));
     }
     // One camera and one set of lights for every panel, framed on the finest mesh; panels are square.
@@ -237,11 +236,11 @@ struct ProfileArgs {
     profile: String,
 
     /// Sweep angle in degrees (0 < sweep <= 360); a partial sweep of a solid gets flat cut faces.
-    #[arg(long, default_value_t = RevolveOptions::DEFAULT_SWEEP_DEG)]
+    #[arg(long, default_value_t = RevolveOptions::DEFAULT_SWEEP_DEG, allow_negative_numbers = true)]
     sweep: f64,
 
     /// Start angle in degrees.
-    #[arg(long, default_value_t = RevolveOptions::DEFAULT_START_DEG, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = RevolveOptions::DEFAULT_START_DEG, allow_negative_numbers = true)]
     start: f64,
 
     /// Tangent estimator: forward, central (the lecture's), weighted, or analytic (built-in shapes only).
@@ -249,7 +248,7 @@ struct ProfileArgs {
     estimator: Estimator,
 
     /// Crease angle in degrees: sharper turns split the vertex (180 = never).
-    #[arg(long, default_value_t = RevolveOptions::DEFAULT_CREASE_DEG)]
+    #[arg(long, default_value_t = RevolveOptions::DEFAULT_CREASE_DEG, allow_negative_numbers = true)]
     crease: f64,
 
     /// Leave out texture coordinates (the seam is then shared and the surface watertight).
@@ -265,7 +264,7 @@ struct ProfileArgs {
     flip: bool,
 
     /// Merge points closer than this fraction of the profile's size.
-    #[arg(long, default_value_t = RevolveOptions::DEFAULT_MERGE_TOLERANCE)]
+    #[arg(long, default_value_t = RevolveOptions::DEFAULT_MERGE_TOLERANCE, allow_negative_numbers = true)]
     merge_tolerance: f64,
 
     /// Number of points sampled on a built-in @shape.
@@ -316,8 +315,7 @@ impl ProfileArgs {
 
     fn revolve(&self, segments: u32) -> Result<(Mesh, Report)> {
         let prof = self.load()?;
-        revolve(&prof, &self.options(segments))
-            .with_context(|| format!("cannot revolve {}", self.profile))
+        revolve_named(&prof, &self.options(segments), &self.profile)
     }
 }
 
@@ -339,6 +337,16 @@ struct MeshCmd {
     quiet: bool,
 }
 
+/// Revolves, naming the input in errors that do not already name it (option errors).
+fn revolve_named(prof: &Profile, opts: &RevolveOptions, name: &str) -> Result<(Mesh, Report)> {
+    revolve(prof, opts).map_err(|e| match e {
+        RevolveError::BadOption { .. } | RevolveError::TooManyVertices { .. } => {
+            anyhow::Error::new(e).context(format!("cannot revolve {name}"))
+        }
+        e => e.into(),
+    })
+}
+
 fn refuse_overwriting_input(input: Option<&Path>, output: &Path) -> Result<()> {
     if let Some(input) = input
         && revolve::output::same_file(input, output)
@@ -355,6 +363,13 @@ fn run_mesh(cmd: &MeshCmd) -> Result<()> {
     // Check the output format before any work.
     revolve::export::Format::from_path(&cmd.output)?;
     refuse_overwriting_input(cmd.profile.input_path(), &cmd.output)?;
+    if revolve::export::Format::from_path(&cmd.output)? == revolve::export::Format::Gltf {
+        // A .gltf brings its .bin along: that must not replace the input either.
+        refuse_overwriting_input(
+            cmd.profile.input_path(),
+            &revolve::export::gltf_bin_path(&cmd.output),
+        )?;
+    }
     let (mesh, report) = cmd.profile.revolve(cmd.segments)?;
     revolve::export::save(&mesh, &cmd.output)?;
     if !cmd.quiet {

@@ -118,6 +118,14 @@ pub enum ProfileError {
         /// How many axis edges.
         count: usize,
     },
+    /// A solid (closed, or both ends on the axis) that encloses no area: it sweeps no volume.
+    #[error(
+        "{source_name}: the profile encloses no area (its points are collinear, retrace themselves, or lie on the axis), so it sweeps no solid"
+    )]
+    NoArea {
+        /// File name or `<input>`.
+        source_name: String,
+    },
     /// Invalid preparation settings.
     #[error("merge tolerance {0} must be a finite number in [0, 0.01]")]
     BadTolerance(f64),
@@ -269,7 +277,7 @@ impl Profile {
             return Err(ProfileError::BadTolerance(tolerance));
         }
         let size = self.size();
-        let eps = tolerance * size;
+        let eps = merge_distance(&self.points, tolerance);
         let mut pts: Vec<DVec2> = self.points.clone();
         let mut der: Option<Vec<[DVec2; 2]>> = self.derivatives.clone();
         let mut snapped = 0;
@@ -352,7 +360,32 @@ impl Profile {
                 opened = true;
             }
         }
+        // A solid's end segments that run along the axis sweep nothing, and would fold its region back
+        // onto the closing edge: drop their outer points.
+        let mut trimmed = 0;
+        if !closed && pts[0].x == 0.0 && pts[pts.len() - 1].x == 0.0 {
+            while pts.len() > 2 && pts[0].x == 0.0 && pts[1].x == 0.0 {
+                pts.remove(0);
+                if let Some(d) = &mut der {
+                    d.remove(0);
+                }
+                trimmed += 1;
+            }
+            while pts.len() > 2 && pts[pts.len() - 1].x == 0.0 && pts[pts.len() - 2].x == 0.0 {
+                pts.pop();
+                if let Some(d) = &mut der {
+                    d.pop();
+                }
+                trimmed += 1;
+            }
+        }
         let solid = closed || (pts[0].x == 0.0 && pts[pts.len() - 1].x == 0.0);
+        // A solid must enclose some area; `eps · size` is the area of a sliver one merge distance wide.
+        if solid && signed_area(&pts).abs() <= eps * size {
+            return Err(ProfileError::NoArea {
+                source_name: self.source.clone(),
+            });
+        }
         let mut reversed = false;
         let mut flipped = false;
         if solid {
@@ -388,8 +421,10 @@ impl Profile {
             reversed,
             flipped,
             opened,
+            trimmed,
             flip_ignored: flip && solid,
             size,
+            merge_distance: eps,
         })
     }
 }
@@ -415,10 +450,30 @@ pub struct Prepared {
     pub flipped: bool,
     /// Whether a closed profile running along the axis was opened there.
     pub opened: bool,
+    /// Points dropped from a solid's ends because their segments ran along the axis.
+    pub trimmed: usize,
     /// Whether `flip` was asked for a solid (solids are oriented automatically, so it was ignored).
     pub flip_ignored: bool,
+    /// The absolute distance below which points were merged or snapped (see [`merge_distance`]).
+    pub merge_distance: f64,
     /// The profile's size (bounding-box diagonal) that the tolerance was relative to.
     pub size: f64,
+}
+
+/// How many f32 steps of the largest coordinate two points must be apart to survive merging. Output is
+/// stored in f32, whose resolution is relative to the coordinates, not to the profile's size: a profile of
+/// size 1 at y = 100 cannot keep points 1e-7 apart. Eight steps keep every stored segment's direction
+/// accurate to about 1/8 rad even in the worst rounding.
+pub const F32_MERGE_STEPS: f64 = 8.0;
+
+/// The absolute merge distance for `points` with a relative `tolerance`: the larger of
+/// `tolerance · size` (size = bounding-box diagonal) and [`F32_MERGE_STEPS`] f32 steps of the largest
+/// coordinate magnitude.
+pub fn merge_distance(points: &[DVec2], tolerance: f64) -> f64 {
+    let max_abs = points
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.x.abs()).max(p.y.abs()));
+    (tolerance * bbox_diagonal(points)).max(F32_MERGE_STEPS * f64::from(f32::EPSILON) * max_abs)
 }
 
 /// The signed area of the polygon through `pts` (closed implicitly), positive when

@@ -202,6 +202,26 @@ pub enum RevolveError {
         /// How many vertices it would take.
         vertices: u64,
     },
+    /// The mesh would need features finer than f32 can store (e.g. far too many segments for a tiny sweep).
+    #[error(
+        "{source_name}: {why}: the output's f32 coordinates cannot resolve it (use fewer segments, or move the profile nearer the origin)"
+    )]
+    BelowPrecision {
+        /// The profile's source.
+        source_name: String,
+        /// What collapsed.
+        why: String,
+    },
+    /// A cap of an open profile would cut through the profile itself.
+    #[error(
+        "{source_name}: the cap at y = {y} crosses the profile, so the capped solid would intersect itself"
+    )]
+    CapCrossesProfile {
+        /// The profile's source.
+        source_name: String,
+        /// The cap's height.
+        y: f64,
+    },
     /// A cut face could not be triangulated (the profile intersects or touches itself).
     #[error("{source_name}: cannot triangulate the cut face: {why}")]
     CutFace {
@@ -241,7 +261,9 @@ pub struct Report {
     pub caps: usize,
     /// Whether cut faces closed a partial sweep.
     pub cut_faces: bool,
-    /// Triangles dropped because their f32 corners had zero area.
+    /// Points dropped from a solid's ends because their segments ran along the axis.
+    pub trimmed: usize,
+    /// Triangles of an open surface dropped because their f32 corners had zero area.
     pub degenerate_dropped: usize,
     /// Whether the mesh bounds a solid.
     pub closed: bool,
@@ -287,6 +309,12 @@ impl fmt::Display for Report {
         }
         if self.opened {
             notes.push("opened a closed profile along the axis".into());
+        }
+        if self.trimmed > 0 {
+            notes.push(format!(
+                "trimmed {} point(s) running along the axis",
+                self.trimmed
+            ));
         }
         if self.caps > 0 {
             notes.push(format!("{} cap(s)", self.caps));
@@ -361,6 +389,7 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         flipped: prep.flipped,
         flip_ignored: prep.flip_ignored,
         opened: prep.opened,
+        trimmed: prep.trimmed,
         ..Report::default()
     };
     let columns = columns(&prep, &tangents, crease, opts.uvs, &mut report);
@@ -424,6 +453,9 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
             };
         }
         prev = Some(c.kind);
+    }
+    if capped {
+        check_caps(&prep.points, profile.source())?;
     }
     let cap_ends: Vec<(DVec2, f64)> = if capped {
         let (first, last) = (prep.points[0], prep.points[prep.points.len() - 1]);
@@ -561,6 +593,7 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         closed: prep.solid || capped,
     };
 
+    let flat_start = mesh.indices.len();
     // Caps: a fan from the centre on the axis, flat normal −y at the start, +y at the end.
     for &(p, ny) in &cap_ends {
         let centre = mesh.positions.len() as u32;
@@ -623,7 +656,7 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         report.cut_faces = true;
     }
 
-    report.degenerate_dropped = drop_degenerate(&mut mesh);
+    report.degenerate_dropped = check_f32(&mut mesh, flat_start, profile.source())?;
     report.vertices = mesh.vertex_count();
     report.triangles = mesh.triangle_count();
     report.closed = mesh.closed;
@@ -846,6 +879,16 @@ fn triangulate(poly: &[DVec2], source: &str) -> Result<Vec<[usize; 3]>, RevolveE
         .map(|p| Point2::new(flush(p.x), flush(p.y)))
         .collect();
     let n = verts.len();
+    // A region that folds straight back on itself (a 180° cusp) has a zero-width spike no face can fill.
+    for i in 0..n {
+        let (a, b) = (poly[i] - poly[(i + n - 1) % n], poly[(i + 1) % n] - poly[i]);
+        if a.perp_dot(b).abs() <= 1e-9 * a.length() * b.length() && a.dot(b) < 0.0 {
+            return Err(err(format!(
+                "the profile folds back on itself at ({}, {})",
+                poly[i].x, poly[i].y
+            )));
+        }
+    }
     let edges: Vec<[usize; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
     let mut conflicts = 0usize;
     let mut cdt =
@@ -888,27 +931,47 @@ fn triangulate(poly: &[DVec2], source: &str) -> Result<Vec<[usize; 3]>, RevolveE
             tris.push([idx[0], idx[2], idx[1]]);
         }
     }
-    flip_slivers(poly, &mut tris, size);
+    // Slivers are measured against what f32 can resolve at these coordinates, not only the region's size.
+    let max_abs = poly
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.x.abs()).max(p.y.abs()));
+    let height = (SLIVER_HEIGHT * size).max(SLIVER_F32_STEPS * f64::from(f32::EPSILON) * max_abs);
+    // A sliver that cannot be flipped away is kept: the final check on the stored f32 corners refuses the
+    // mesh only if rounding really turned it over.
+    flip_slivers(poly, &mut tris, height);
+    // The faces must tile the region exactly: a shortfall means the profile overlaps itself.
+    let covered: f64 = tris
+        .iter()
+        .map(|t| 0.5 * (poly[t[1]] - poly[t[0]]).perp_dot(poly[t[2]] - poly[t[0]]))
+        .sum();
+    let area = signed_area(poly);
+    if (covered - area).abs() > 1e-9 * area.abs() {
+        return Err(err(format!(
+            "the profile overlaps itself (faces cover {covered} of an area of {area})"
+        )));
+    }
     Ok(tris)
 }
 
 /// Relative height below which a cut-face triangle counts as a sliver: well above the f32 rounding of the
 /// stored corners (≈ 6e-8 of the coordinates), so no sliver can change orientation or collapse in the file.
 const SLIVER_HEIGHT: f64 = 1e-6;
+/// The same floor in f32 steps of the largest coordinate, for regions far from the origin.
+const SLIVER_F32_STEPS: f64 = 16.0;
 
 /// Flips away slivers of the cut-face triangulation. Collinear points along a straight stretch of the
 /// profile (a cylinder's side, a flat base) make the CDT emit near-zero-area triangles whose orientation
 /// f32 rounding could reverse; each such triangle's longest edge is flipped with its neighbour across it
 /// (a Lawson flip), which keeps every boundary edge and so the welded mesh closed. Bounded: at most a few
 /// passes over the triangles.
-fn flip_slivers(pts: &[DVec2], tris: &mut [[usize; 3]], size: f64) {
+fn flip_slivers(pts: &[DVec2], tris: &mut [[usize; 3]], height: f64) {
     use std::collections::HashMap;
     let area2 = |t: [usize; 3]| (pts[t[1]] - pts[t[0]]).perp_dot(pts[t[2]] - pts[t[0]]);
     let sliver = |t: [usize; 3]| {
         let longest = (0..3)
             .map(|k| (pts[t[(k + 1) % 3]] - pts[t[k]]).length())
             .fold(0.0, f64::max);
-        area2(t) <= SLIVER_HEIGHT * size * longest
+        area2(t) <= height * longest
     };
     let mut owner: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * tris.len());
     for (i, t) in tris.iter().enumerate() {
@@ -962,17 +1025,34 @@ fn flip_slivers(pts: &[DVec2], tris: &mut [[usize; 3]], size: f64) {
     }
 }
 
-/// Removes triangles whose stored f32 corners span zero area (possible only when neighbouring ring
-/// vertices round to the same f32, e.g. extreme segment counts on tiny sweeps); returns how many.
-fn drop_degenerate(mesh: &mut Mesh) -> usize {
+/// The last check, on the stored f32 corners: no triangle may have zero area, and every cap or cut-face
+/// triangle (from `flat_start` on) must face the way its flat normal points. Zero-area triangles (possible
+/// only when neighbouring ring vertices round to the same f32, e.g. 10⁵ segments over a tiny sweep) are
+/// dropped from an open surface, with the count returned; in a solid they would leave a hole, so they are
+/// an error, as is a flipped flat face.
+fn check_f32(mesh: &mut Mesh, flat_start: usize, source: &str) -> Result<usize, RevolveError> {
     let pos = &mesh.positions;
     let degenerate = |tri: &[u32]| {
         let [a, b, c] = [0, 1, 2].map(|k| pos[tri[k] as usize]);
         a == b || b == c || a == c || zero_area(a, b, c)
     };
+    let below = |why: &str| RevolveError::BelowPrecision {
+        source_name: source.to_string(),
+        why: why.to_string(),
+    };
+    for t in mesh.indices[flat_start..].chunks_exact(3) {
+        let f = face_cross(pos, t);
+        let n = mesh.normals[t[0] as usize].map(f64::from);
+        if f[0] * n[0] + f[1] * n[1] + f[2] * n[2] <= 0.0 {
+            return Err(below("a cap or cut-face triangle is too thin"));
+        }
+    }
     // Almost always there is nothing to drop: look in parallel first, compact only if needed.
     if !mesh.indices.par_chunks_exact(3).any(degenerate) {
-        return 0;
+        return Ok(0);
+    }
+    if mesh.closed {
+        return Err(below("neighbouring vertices coincide"));
     }
     let before = mesh.indices.len() / 3;
     let mut w = 0;
@@ -989,7 +1069,73 @@ fn drop_degenerate(mesh: &mut Mesh) -> usize {
         w += 1;
     }
     mesh.indices.truncate(3 * w);
-    before - w
+    Ok(before - w)
+}
+
+/// Cross product of a triangle's edges from its f32 corners, in f64.
+fn face_cross(pos: &[[f32; 3]], t: &[u32]) -> [f64; 3] {
+    let [a, b, c] = [0, 1, 2].map(|k| pos[t[k] as usize].map(f64::from));
+    let (u, v) = (
+        [0, 1, 2].map(|k| b[k] - a[k]),
+        [0, 1, 2].map(|k| c[k] - a[k]),
+    );
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}
+
+/// Refuses caps that would cut through the profile: each cap's radius segment, from the axis to the end
+/// point, may meet the profile only at that end point.
+fn check_caps(pts: &[DVec2], source: &str) -> Result<(), RevolveError> {
+    let n = pts.len();
+    for (end, next) in [(0, 1), (n - 1, n - 2)] {
+        let p = pts[end];
+        if p.x == 0.0 {
+            continue;
+        }
+        let c = DVec2::new(0.0, p.y);
+        for k in 0..n - 1 {
+            let (a, b) = (pts[k], pts[k + 1]);
+            let adjacent = (k == end || k + 1 == end) && (k == next || k + 1 == next);
+            let hit = if adjacent {
+                // The end segment itself may only leave the cap, not lie back along it.
+                let d = pts[next] - p;
+                d.y == 0.0 && d.x < 0.0
+            } else {
+                segments_meet(c, p, a, b)
+            };
+            if hit {
+                return Err(RevolveError::CapCrossesProfile {
+                    source_name: source.to_string(),
+                    y: p.y,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether closed segments `ab` and `cd` share any point (orientation tests in f64).
+fn segments_meet(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let orient = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
+    let on = |p: DVec2, q: DVec2, r: DVec2| {
+        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+    };
+    let (o1, o2, o3, o4) = (
+        orient(a, b, c),
+        orient(a, b, d),
+        orient(c, d, a),
+        orient(c, d, b),
+    );
+    if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
+        return true;
+    }
+    (o1 == 0.0 && on(a, b, c))
+        || (o2 == 0.0 && on(a, b, d))
+        || (o3 == 0.0 && on(c, d, a))
+        || (o4 == 0.0 && on(c, d, b))
 }
 
 fn zero_area(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> bool {

@@ -11,7 +11,7 @@
 //! [image]
 //! width = 800                   # 1 ..= 16384
 //! height = 800
-//! background = [0.025, 0.027, 0.032]   # linear RGB
+//! background = [0.03, 0.03, 0.03]   # linear RGB
 //! linear = false                # write linear instead of sRGB-encoded PNG values
 //!
 //! [camera]

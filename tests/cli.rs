@@ -910,7 +910,6 @@ fn output_onto_the_input_is_refused_and_the_input_untouched() {
 }
 
 #[test]
-#[ignore = "BUG: `-o X.gltf` writes X.bin beside it, and overwrites the input when the profile is X.bin"]
 fn gltf_buffer_onto_the_input_is_refused() {
     // Got: exit 0, and prof.bin replaced by the glTF buffer.
     let dir = Dir::new("same-bin");
@@ -991,12 +990,11 @@ fn a_profile_that_sweeps_nothing_is_an_error() {
     let dir = Dir::new("axis");
     dir.write("axis.txt", "0 0\n0 1\n");
     dir.run(&["mesh", "axis.txt", "-o", "out.glb"])
-        .fails(&["no triangles"]);
+        .fails(&["encloses no area"]);
     assert_eq!(dir.listing(), ["axis.txt"]);
 }
 
 #[test]
-#[ignore = "BUG: the error for a profile that lies on the axis does not name the profile"]
 fn a_profile_that_sweeps_nothing_names_the_file() {
     // Got: "error: the mesh has no triangles: nothing to export (an empty glTF accessor is invalid)".
     let dir = Dir::new("axis-name");
@@ -1006,7 +1004,6 @@ fn a_profile_that_sweeps_nothing_names_the_file() {
 }
 
 #[test]
-#[ignore = "BUG: a negative --sweep/--crease/--merge-tolerance is parsed as a flag: the error names `-9`, not the value -90"]
 fn negative_option_values_are_reported_as_values() {
     // Got: "error: unexpected argument '-9' found" (--start accepts negative values, the others do not).
     let dir = Dir::new("negative");

@@ -157,8 +157,8 @@ impl RenderOptions {
     pub const DEFAULT_WIDTH: u32 = 800;
     /// Default image height.
     pub const DEFAULT_HEIGHT: u32 = 800;
-    /// Default background, linear RGB: a dark blue-grey that keeps silhouettes and dark sides readable.
-    pub const DEFAULT_BACKGROUND: Vec3 = Vec3::new(0.025, 0.027, 0.032);
+    /// Default background: a dark neutral grey (linear 0.03, about sRGB 48/255) so silhouettes read clearly.
+    pub const DEFAULT_BACKGROUND: Vec3 = Vec3::splat(0.03);
 
     /// Checks the options; [`render`] itself never fails (it clamps the size and sanitises the colour), so
     /// callers that want a clear error call this first.
