@@ -1,93 +1,165 @@
-//! Render benchmark: a 256-segment sphere-like closed mesh at 1024×1024 in each shading mode.
+//! Render benchmark: revolved meshes of 256 segments at 1024×1024 in each shading mode.
 //!
-//! Criterion reports the time per frame and, as its throughput, shaded pixels per second
-//! (`RenderStats::shaded_pixels` / time): `cargo bench --bench render`. The mesh is a hand-built UV sphere until the
-//! lead's `revolve` lands; then it becomes the revolved vase.
+//! `cargo bench --bench render`. Criterion reports the time per frame and, as its throughput, shaded pixels per
+//! second (`RenderStats::shaded_pixels` / time, printed as `Melem/s`). Two meshes: the revolved unit sphere (256
+//! segments × 128 profile steps, filling most of the frame) and the gallery vase (`profiles/vase.txt`, 256
+//! segments). Besides the three modes with the general [`Lighting`] path, `phong_distant` renders Phong with a
+//! shader specialised to the scene (one directional light, distant viewer: the half vector is computed once per
+//! frame), to show what the rasterizer does when lighting is cheap.
 
 use std::hint::black_box;
+use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
 use revolve::Mesh;
 use revolve::camera::{Camera, Projection};
-use revolve::raster::{self, RenderOptions, Shading};
-use revolve::shade::{Light, LightKind, Lighting, Material, Viewer};
+use revolve::profile::Shape;
+use revolve::raster::{self, RenderOptions, Shading, SurfaceShader};
+use revolve::revolve::{RevolveOptions, revolve};
+use revolve::shade::{
+    HALF_VECTOR_EPSILON, Light, LightKind, Lighting, Material, Viewer, specular_power,
+};
 
-/// A closed UV sphere (poles as single vertices, shared seam), CCW from outside.
-fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
-    let mut m = Mesh {
-        closed: true,
-        ..Mesh::default()
-    };
-    let push = |m: &mut Mesh, phi: f64, theta: f64| {
-        let (x, y) = (phi.sin(), phi.cos());
-        let n = [
-            (x * theta.cos()) as f32,
-            y as f32,
-            (-x * theta.sin()) as f32,
-        ];
-        m.positions.push(n.map(|c| c * radius));
-        m.normals.push(n);
-    };
-    push(&mut m, 0.0, 0.0);
-    for i in 1..rings {
-        for j in 0..segments {
-            let phi = std::f64::consts::PI * f64::from(i) / f64::from(rings);
-            let theta = std::f64::consts::TAU * f64::from(j) / f64::from(segments);
-            push(&mut m, phi, theta);
-        }
+/// Blinn-Phong for directional lights and a distant viewer, with every per-light constant (half vector,
+/// light colour times reflectances) computed once per frame: the same result as [`Lighting::shade`] up to
+/// rounding.
+struct DistantBlinnPhong {
+    base: Vec3,
+    /// Per light: direction `L`, unit half vector `H` (zero when `L + V` vanishes), `I·k_d`, `I·k_s`.
+    lights: Vec<[Vec3; 4]>,
+    shininess: f32,
+}
+
+impl DistantBlinnPhong {
+    /// `None` unless every light is directional and the viewer is distant.
+    fn new(l: &Lighting) -> Option<DistantBlinnPhong> {
+        let Viewer::Distant(v) = l.viewer else {
+            return None;
+        };
+        let m = &l.material;
+        let lights = l
+            .lights
+            .iter()
+            .map(|light| match light.kind {
+                LightKind::Directional { direction } => {
+                    let h = direction + v;
+                    let h = if h.length() > HALF_VECTOR_EPSILON {
+                        h.normalize()
+                    } else {
+                        Vec3::ZERO
+                    };
+                    Some([
+                        direction,
+                        h,
+                        light.color * m.diffuse,
+                        light.color * m.specular,
+                    ])
+                }
+                LightKind::Point { .. } => None,
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(DistantBlinnPhong {
+            base: m.emission + m.ambient * l.ambient,
+            lights,
+            shininess: m.shininess,
+        })
     }
-    push(&mut m, std::f64::consts::PI, 0.0);
-    let south = m.positions.len() as u32 - 1;
-    let at = |i: u32, j: u32| 1 + (i - 1) * segments + j % segments;
-    for j in 0..segments {
-        m.indices.extend([0, at(1, j), at(1, j + 1)]);
-        for i in 1..rings - 1 {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
-            m.indices.extend([a, b, c, c, b, d]);
+}
+
+impl SurfaceShader for DistantBlinnPhong {
+    #[inline]
+    fn shade(&self, _p: Vec3, n: Vec3) -> Vec3 {
+        let mut c = self.base;
+        for [l, h, kd, ks] in &self.lights {
+            let nl = n.dot(*l);
+            if nl > 0.0 {
+                c += *kd * nl + *ks * specular_power(n.dot(*h), self.shininess);
+            }
         }
-        m.indices
-            .extend([at(rings - 1, j), south, at(rings - 1, j + 1)]);
+        c
     }
-    m
+
+    fn needs_position(&self) -> bool {
+        false
+    }
+}
+
+fn sphere() -> Mesh {
+    let profile = Shape::parse("sphere").unwrap().profile(129);
+    revolve(
+        &profile,
+        &RevolveOptions::default().with_segments(256).with_uvs(false),
+    )
+    .unwrap()
+    .0
+}
+
+fn vase() -> Mesh {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt");
+    let profile = revolve::profile::load(&path).unwrap();
+    revolve(
+        &profile,
+        &RevolveOptions::default().with_segments(256).with_uvs(false),
+    )
+    .unwrap()
+    .0
 }
 
 fn bench_render(c: &mut Criterion) {
-    let mesh = uv_sphere(1.0, 256, 128);
-    let camera = Camera::framing(
-        Vec3::ZERO,
-        1.0,
-        Projection::Perspective {
-            fov_y_deg: Camera::DEFAULT_FOV_Y_DEG,
-        },
-    );
-    let lighting = Lighting {
-        material: Material::default(),
-        ambient: Vec3::splat(0.15),
-        lights: vec![Light {
-            kind: LightKind::Directional {
-                direction: Vec3::new(0.6, 0.8, 0.5).normalize(),
-            },
-            color: Vec3::ONE,
-        }],
-        viewer: Viewer::Distant(camera.toward_eye()),
+    let projection = Projection::Perspective {
+        fov_y_deg: Camera::DEFAULT_FOV_Y_DEG,
     };
-    let mut group = c.benchmark_group("render_1024_sphere256");
-    for mode in Shading::ALL {
+    for (name, mesh) in [("sphere256", sphere()), ("vase256", vase())] {
+        let (lo, hi) = mesh.bounds().unwrap();
+        let (lo, hi) = (Vec3::from(lo), Vec3::from(hi));
+        let radius = if name == "sphere256" {
+            1.0
+        } else {
+            (hi - lo).length() / 2.0
+        };
+        let camera = Camera::framing((lo + hi) / 2.0, radius, projection);
+        let lighting = Lighting {
+            material: Material::default(),
+            ambient: Vec3::splat(0.15),
+            lights: vec![Light {
+                kind: LightKind::Directional {
+                    direction: Vec3::new(0.6, 0.8, 0.5).normalize(),
+                },
+                color: Vec3::ONE,
+            }],
+            viewer: Viewer::Distant(camera.toward_eye()),
+        };
+        let distant = DistantBlinnPhong::new(&lighting).unwrap();
+        let mut group = c.benchmark_group(format!("render_1024/{name}"));
+        group.sample_size(30);
+        for mode in Shading::ALL {
+            let opts = RenderOptions {
+                width: 1024,
+                height: 1024,
+                shading: mode,
+                ..Default::default()
+            };
+            let (_, stats) = raster::render(&mesh, &camera, &lighting, &opts);
+            eprintln!("{name} {mode}: {stats:?}");
+            group.throughput(Throughput::Elements(stats.shaded_pixels));
+            group.bench_function(mode.name(), |b| {
+                b.iter(|| raster::render(black_box(&mesh), &camera, &lighting, black_box(&opts)))
+            });
+        }
         let opts = RenderOptions {
             width: 1024,
             height: 1024,
-            shading: mode,
+            shading: Shading::Phong,
             ..Default::default()
         };
-        let (_, stats) = raster::render(&mesh, &camera, &lighting, &opts);
-        eprintln!("{mode}: {stats:?}");
+        let (_, stats) = raster::render_with(&mesh, &camera, &distant, &opts);
         group.throughput(Throughput::Elements(stats.shaded_pixels));
-        group.bench_function(mode.name(), |b| {
-            b.iter(|| raster::render(black_box(&mesh), &camera, &lighting, black_box(&opts)))
+        group.bench_function("phong_distant", |b| {
+            b.iter(|| raster::render_with(black_box(&mesh), &camera, &distant, black_box(&opts)))
         });
+        group.finish();
     }
-    group.finish();
 }
 
 criterion_group!(benches, bench_render);

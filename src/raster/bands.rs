@@ -7,28 +7,28 @@ use rayon::prelude::*;
 
 use super::coverage::Piece;
 use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader};
-use super::setup::{Geometry, ShadeRecord};
+use super::setup::{Geometry, PieceKey};
 use super::{NO_TRIANGLE, Shading, sanitize};
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
 const FAR: f32 = 1.0;
 
-/// Piece indices per band of `rows` rows, in input order (compressed rows: band `b` owns
+/// Piece keys per band of `rows` rows, in input order (compressed rows: band `b` owns
 /// `items[start[b]..start[b + 1]]`).
 pub(crate) struct Bins {
     rows: u32,
     start: Vec<u32>,
-    items: Vec<u32>,
+    items: Vec<PieceKey>,
 }
 
 impl Bins {
-    /// Bins `pieces` of an image `height` rows tall into bands of `rows` rows.
-    pub(crate) fn new(pieces: &[Piece], height: u32, rows: u32) -> Bins {
+    /// Bins the pieces of `g` (an image `height` rows tall) into bands of `rows` rows.
+    pub(crate) fn new(g: &Geometry, height: u32, rows: u32) -> Bins {
         let rows = rows.max(1);
         let bands = height.div_ceil(rows) as usize;
         let span = |p: &Piece| (p.y0 as u32 / rows) as usize..=((p.y1 as u32 - 1) / rows) as usize;
         let mut start = vec![0u32; bands + 1];
-        for p in pieces {
+        for (_, p) in g.pieces() {
             for b in span(p) {
                 start[b + 1] += 1;
             }
@@ -37,17 +37,17 @@ impl Bins {
             start[b + 1] += start[b];
         }
         let mut fill = start.clone();
-        let mut items = vec![0u32; start[bands] as usize];
-        for (i, p) in pieces.iter().enumerate() {
+        let mut items = vec![0; start[bands] as usize];
+        for (key, p) in g.pieces() {
             for b in span(p) {
-                items[fill[b] as usize] = i as u32;
+                items[fill[b] as usize] = key;
                 fill[b] += 1;
             }
         }
         Bins { rows, start, items }
     }
 
-    fn band(&self, b: usize) -> &[u32] {
+    fn band(&self, b: usize) -> &[PieceKey] {
         &self.items[self.start[b] as usize..self.start[b + 1] as usize]
     }
 }
@@ -75,10 +75,10 @@ impl Scratch {
 }
 
 /// Depth pass of one band starting at row `y0`: the nearest piece's record per pixel.
-fn depth_pass(pieces: &[Piece], items: &[u32], y0: i32, width: usize, s: &mut Scratch) {
+fn depth_pass(g: &Geometry, items: &[PieceKey], y0: i32, width: usize, s: &mut Scratch) {
     let y1 = y0 + (s.z.len() / width) as i32;
-    for &i in items {
-        let p = &pieces[i as usize];
+    for &key in items {
+        let p = g.piece(key);
         let d = p.depth;
         p.for_each_span(y0, y1, |y, xs, xe| {
             let row = (y - y0) as usize * width;
@@ -104,7 +104,7 @@ fn depth_pass(pieces: &[Piece], items: &[u32], y0: i32, width: usize, s: &mut Sc
 /// so runs (and hence the output) do not depend on the banding.
 fn resolve<M: Mode>(
     s: &Scratch,
-    records: &[ShadeRecord],
+    g: &Geometry,
     width: usize,
     y0: i32,
     background: [f32; 3],
@@ -130,7 +130,7 @@ fn resolve<M: Mode>(
             while x < width && zrow[x] < FAR && irow[x] == id {
                 x += 1;
             }
-            let run = mode.begin(&records[id as usize], y);
+            let run = mode.begin(g.record(id), y);
             for (px, o) in orow[start..x].iter_mut().enumerate() {
                 *o = sanitize(mode.color(&run, (start + px) as i32)).to_array();
             }
@@ -152,7 +152,6 @@ pub(crate) fn render_bands<S: SurfaceShader>(
     let bg = background.to_array();
     let w = width as usize;
     let band_len = w * bins.rows as usize;
-    let records = &g.records[..];
     pixels
         .par_chunks_mut(band_len)
         .enumerate()
@@ -161,11 +160,11 @@ pub(crate) fn render_bands<S: SurfaceShader>(
             |s, (b, out)| {
                 s.clear(out.len());
                 let y0 = (b * bins.rows as usize) as i32;
-                depth_pass(&g.pieces, bins.band(b), y0, w, s);
+                depth_pass(g, bins.band(b), y0, w, s);
                 match shading.mode() {
-                    Shading::Faceted => resolve(s, records, w, y0, bg, out, &Faceted),
-                    Shading::Gouraud => resolve(s, records, w, y0, bg, out, &Gouraud(shading)),
-                    Shading::Phong => resolve(s, records, w, y0, bg, out, &Phong(shading)),
+                    Shading::Faceted => resolve(s, g, w, y0, bg, out, &Faceted),
+                    Shading::Gouraud => resolve(s, g, w, y0, bg, out, &Gouraud(shading)),
+                    Shading::Phong => resolve(s, g, w, y0, bg, out, &Phong(shading)),
                 }
             },
         )
@@ -181,10 +180,10 @@ pub(crate) fn visibility_bands(g: &Geometry, bins: &Bins, width: u32, ids: &mut 
         |s, (b, out)| {
             s.clear(out.len());
             let y0 = (b * bins.rows as usize) as i32;
-            depth_pass(&g.pieces, bins.band(b), y0, w, s);
+            depth_pass(g, bins.band(b), y0, w, s);
             for (o, (&z, &id)) in out.iter_mut().zip(s.z.iter().zip(&s.id)) {
                 *o = if z < FAR {
-                    g.records[id as usize].tri
+                    g.record(id).tri
                 } else {
                     NO_TRIANGLE
                 };
@@ -194,7 +193,7 @@ pub(crate) fn visibility_bands(g: &Geometry, bins: &Bins, width: u32, ids: &mut 
 }
 
 /// Adds one per piece covering each pixel into `counts` (no depth test).
-pub(crate) fn count_bands(pieces: &[Piece], bins: &Bins, width: u32, counts: &mut [u32]) {
+pub(crate) fn count_bands(g: &Geometry, bins: &Bins, width: u32, counts: &mut [u32]) {
     let w = width as usize;
     let band_len = w * bins.rows as usize;
     counts
@@ -203,8 +202,8 @@ pub(crate) fn count_bands(pieces: &[Piece], bins: &Bins, width: u32, counts: &mu
         .for_each(|(b, out)| {
             let y0 = (b * bins.rows as usize) as i32;
             let y1 = y0 + (out.len() / w) as i32;
-            for &i in bins.band(b) {
-                pieces[i as usize].for_each_span(y0, y1, |y, xs, xe| {
+            for &key in bins.band(b) {
+                g.piece(key).for_each_span(y0, y1, |y, xs, xe| {
                     let row = (y - y0) as usize * w;
                     for c in &mut out[row + xs as usize..row + xe as usize] {
                         *c += 1;

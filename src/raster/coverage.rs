@@ -36,12 +36,12 @@ pub(crate) fn snap(v: f32) -> i64 {
 /// An edge function `E(x, y) = a·x + b·y + c` at the centre of pixel `(x, y)`, bias included.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Edge {
-    /// Change per pixel step in x.
-    pub a: i64,
-    /// Change per pixel step in y.
-    pub b: i64,
+    /// x extent of the edge in fixed point (|dx| < 2²⁸, so `i32`).
+    dx: i32,
+    /// y extent of the edge in fixed point.
+    dy: i32,
     /// Value at the centre of pixel (0, 0).
-    pub c: i64,
+    c: i64,
 }
 
 impl Edge {
@@ -53,16 +53,28 @@ impl Edge {
         // E(P) = dx·(Py − py) − dy·(Px − px) with P = (ONE·x + HALF, ONE·y + HALF).
         let c = dx * (HALF - p[1]) - dy * (HALF - p[0]) - i64::from(!top_left);
         Edge {
-            a: -dy * ONE,
-            b: dx * ONE,
+            dx: dx as i32,
+            dy: dy as i32,
             c,
         }
+    }
+
+    /// Change per pixel step in x.
+    #[inline(always)]
+    fn a(&self) -> i64 {
+        -i64::from(self.dy) * ONE
+    }
+
+    /// Change per pixel step in y.
+    #[inline(always)]
+    fn b(&self) -> i64 {
+        i64::from(self.dx) * ONE
     }
 
     /// Value at pixel `(x, y)`.
     #[inline(always)]
     fn at(&self, x: i32, y: i32) -> i64 {
-        self.a * i64::from(x) + self.b * i64::from(y) + self.c
+        self.a() * i64::from(x) + self.b() * i64::from(y) + self.c
     }
 }
 
@@ -220,8 +232,9 @@ struct Walk {
 impl Walk {
     #[inline(always)]
     fn new(e: Edge, v: i64) -> Walk {
-        let m = e.a.abs().max(1);
-        let side = match e.a.signum() {
+        let (a, b) = (e.a(), e.b());
+        let m = a.abs().max(1);
+        let side = match a.signum() {
             1 => Side::Left,
             -1 => Side::Right,
             _ => Side::Flat,
@@ -230,8 +243,8 @@ impl Walk {
             q: v.div_euclid(m),
             r: v.rem_euclid(m),
             m,
-            dq: e.b.div_euclid(m),
-            dr: e.b.rem_euclid(m),
+            dq: b.div_euclid(m),
+            dr: b.rem_euclid(m),
             side,
         }
     }

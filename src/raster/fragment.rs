@@ -18,7 +18,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::Shading;
-use super::setup::{RowPlanes, ShadeRecord};
+use super::setup::{Geometry, RowPlanes, ShadeRecord};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, Viewer};
 
@@ -162,12 +162,14 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 
     /// Fills every record's faceted colour (faceted mode only; otherwise nothing to do).
-    pub(crate) fn fill_flat_colors(&self, records: &mut [ShadeRecord]) {
+    pub(crate) fn fill_flat_colors(&self, g: &mut Geometry) {
         if self.mode != Shading::Faceted {
             return;
         }
-        records.par_iter_mut().with_min_len(256).for_each(|r| {
-            r.flat = self.faceted(r.verts, r.back).to_array();
+        g.chunks.par_iter_mut().for_each(|c| {
+            for r in &mut c.records {
+                r.flat = self.faceted(r.verts, r.back).to_array();
+            }
         });
     }
 

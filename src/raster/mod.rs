@@ -247,8 +247,8 @@ pub fn render_with<S: SurfaceShader>(
     let mut geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
     stats.triangles_drawn = geometry.drawn;
     let shading = FrameShading::new(mesh, shader, opts.shading);
-    shading.fill_flat_colors(&mut geometry.records);
-    let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
+    shading.fill_flat_colors(&mut geometry);
+    let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
     stats.shaded_pixels = bands::render_bands(
         &geometry,
         &bins,
@@ -275,8 +275,8 @@ pub fn coverage(width: u32, height: u32, triangles: &[[[f32; 2]; 3]]) -> Vec<u32
     let verts = vertex::from_screen(triangles, width, height);
     let indices: Vec<u32> = (0..verts.len() as u32).collect();
     let geometry = setup::setup(&verts, &indices, setup::Cull::None, width, height);
-    let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
-    bands::count_bands(&geometry.pieces, &bins, width, &mut counts);
+    let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
+    bands::count_bands(&geometry, &bins, width, &mut counts);
     counts
 }
 
@@ -296,8 +296,8 @@ pub fn mesh_coverage(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> V
         setup::Cull::None
     };
     let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
-    let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
-    bands::count_bands(&geometry.pieces, &bins, width, &mut counts);
+    let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
+    bands::count_bands(&geometry, &bins, width, &mut counts);
     counts
 }
 
@@ -316,7 +316,7 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
         setup::Cull::None
     };
     let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
-    let bins = bands::Bins::new(&geometry.pieces, height, BAND_ROWS);
+    let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
     bands::visibility_bands(&geometry, &bins, width, &mut ids);
     ids
 }

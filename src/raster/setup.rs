@@ -25,8 +25,10 @@ pub(crate) enum Cull {
     Back,
 }
 
-/// Triangles per parallel setup chunk.
-const CHUNK: usize = 4096;
+/// log₂ of the triangles per parallel setup chunk.
+const CHUNK_BITS: u32 = 12;
+/// Triangles per parallel setup chunk (2¹²: with `u32` record ids that allows 2²⁰ chunks, every `u32` triangle).
+const CHUNK: usize = 1 << CHUNK_BITS;
 
 /// Perspective-correct barycentric weights of one triangle over the image.
 ///
@@ -177,18 +179,55 @@ pub(crate) struct ShadeRecord {
     pub flat: [f32; 3],
 }
 
-/// Everything setup produced, in input order.
-pub(crate) struct Geometry {
+/// The pieces and records of one run of [`CHUNK`] consecutive triangles.
+pub(crate) struct Chunk {
     /// Coverage pieces; several per triangle only when it was clipped.
     pub pieces: Vec<Piece>,
     /// One shade record per drawn triangle.
     pub records: Vec<ShadeRecord>,
+}
+
+/// Everything setup produced, in input order, kept in its chunks (no concatenation copy).
+///
+/// A record id is `chunk << CHUNK_BITS | index` (a chunk has at most [`CHUNK`] records); a piece key is
+/// `chunk << 32 | index`.
+pub(crate) struct Geometry {
+    /// Per chunk of triangles, in order.
+    pub chunks: Vec<Chunk>,
     /// Triangles that produced at least one piece.
     pub drawn: usize,
 }
 
+/// Key of a piece in [`Geometry`].
+pub(crate) type PieceKey = u64;
+
+impl Geometry {
+    /// The record with id `id`.
+    #[inline(always)]
+    pub(crate) fn record(&self, id: u32) -> &ShadeRecord {
+        &self.chunks[(id >> CHUNK_BITS) as usize].records[(id & (CHUNK as u32 - 1)) as usize]
+    }
+
+    /// The piece with key `key`.
+    #[inline(always)]
+    pub(crate) fn piece(&self, key: PieceKey) -> &Piece {
+        &self.chunks[(key >> 32) as usize].pieces[key as u32 as usize]
+    }
+
+    /// Every piece with its key, in input order.
+    pub(crate) fn pieces(&self) -> impl Iterator<Item = (PieceKey, &Piece)> {
+        self.chunks.iter().enumerate().flat_map(|(c, chunk)| {
+            chunk
+                .pieces
+                .iter()
+                .enumerate()
+                .map(move |(i, p)| (((c as u64) << 32) | i as u64, p))
+        })
+    }
+}
+
 /// Sets up every triangle `indices[3t..3t+3]` over `verts` for a `width`×`height` image. Out-of-range indices
-/// and a trailing partial triangle are skipped.
+/// and a trailing partial triangle are skipped; so are triangles beyond the 2³² − 1st (ids are `u32`).
 pub(crate) fn setup(
     verts: &Vertices,
     indices: &[u32],
@@ -196,45 +235,32 @@ pub(crate) fn setup(
     width: u32,
     height: u32,
 ) -> Geometry {
-    let triangles = indices.len() / 3;
+    let triangles = (indices.len() / 3).min(u32::MAX as usize);
     let chunk = |c: usize| {
-        // Most triangles give one piece; reserving that avoids regrowing (and copying) the vectors.
-        let n = CHUNK.min(triangles - c * CHUNK);
-        let mut out = (Vec::with_capacity(n), Vec::with_capacity(n));
-        let end = ((c + 1) * CHUNK).min(triangles);
-        for t in c * CHUNK..end {
+        let range = c * CHUNK..((c + 1) * CHUNK).min(triangles);
+        // Most triangles give one piece at most; reserving that avoids regrowing (and copying) the vectors.
+        let mut out = Chunk {
+            pieces: Vec::with_capacity(range.len()),
+            records: Vec::with_capacity(range.len()),
+        };
+        let base = (c << CHUNK_BITS) as u32;
+        for t in range {
             let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
-            triangle(
-                verts, t as u32, idx, cull, width, height, &mut out.0, &mut out.1,
-            );
+            triangle(verts, t as u32, idx, cull, width, height, base, &mut out);
         }
         out
     };
     let n_chunks = triangles.div_ceil(CHUNK);
-    let parts: Vec<(Vec<Piece>, Vec<ShadeRecord>)> = if n_chunks <= 1 {
+    let chunks: Vec<Chunk> = if n_chunks <= 1 {
         (0..n_chunks).map(chunk).collect()
     } else {
         (0..n_chunks).into_par_iter().map(chunk).collect()
     };
-    let mut pieces = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
-    let mut records = Vec::with_capacity(parts.iter().map(|p| p.1.len()).sum());
-    for (p, r) in parts {
-        let base = records.len() as u32;
-        pieces.extend(p.into_iter().map(|mut piece| {
-            piece.record += base;
-            piece
-        }));
-        records.extend(r);
-    }
-    let drawn = records.len();
-    Geometry {
-        pieces,
-        records,
-        drawn,
-    }
+    let drawn = chunks.iter().map(|c| c.records.len()).sum();
+    Geometry { chunks, drawn }
 }
 
-/// Sets up one triangle, appending its pieces (with record ids local to `records`) and its record.
+/// Sets up one triangle, appending its pieces and its record (id `base | index`) to `out`.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn triangle(
@@ -244,9 +270,10 @@ fn triangle(
     cull: Cull,
     width: u32,
     height: u32,
-    pieces: &mut Vec<Piece>,
-    records: &mut Vec<ShadeRecord>,
+    base: u32,
+    out: &mut Chunk,
 ) {
+    let Chunk { pieces, records } = out;
     let n = verts.len();
     if idx.iter().any(|&i| i as usize >= n) {
         return;
@@ -259,7 +286,7 @@ fn triangle(
     }
     let h = v.map(|v| v.pos);
     let z = h.map(|v| v.z);
-    let record = records.len() as u32;
+    let record = base | records.len() as u32;
     let back;
     let planes;
     if any & CLIP_MASK == 0 {
