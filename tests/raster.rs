@@ -657,13 +657,13 @@ fn near_and_far_planes_clip_the_floor_by_depth() {
             f64::INFINITY
         };
         let row = &ids[(y * w) as usize..((y + 1) * w) as usize];
-        if depth < 4.8 || depth > 21.0 {
+        if !(4.8..=21.0).contains(&depth) {
             assert!(
                 row.iter().all(|&t| t == NO_TRIANGLE),
                 "row {y} (depth {depth:.2}) drawn"
             );
             empty += 1;
-        } else if depth > 5.2 && depth < 19.0 {
+        } else if (5.2..19.0).contains(&depth) {
             assert!(
                 row.iter().all(|&t| t != NO_TRIANGLE),
                 "row {y} (depth {depth:.2}) not drawn"
