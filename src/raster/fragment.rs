@@ -270,14 +270,29 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     fn color(&self, (planes, n, p): &Self::Run, x: i32) -> Vec3 {
         if self.0.position {
             let l = planes.weights(x);
-            let normal = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]).normalize_or_zero();
+            let normal = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]);
+            let normal = unit(normal);
             self.0
                 .shader
                 .shade(p[0] * l[0] + p[1] * l[1] + p[2] * l[2], normal)
         } else {
             let e = planes.raw(x);
-            let normal = (n[0] * e[0] + n[1] * e[1] + n[2] * e[2]).normalize_or_zero();
+            let normal = (n[0] * e[0] + n[1] * e[1] + n[2] * e[2]);
+            let normal = unit(normal);
             self.0.shader.shade(Vec3::ZERO, normal)
         }
+    }
+}
+
+/// `v` normalised, or zero when its length is zero (opposite normals cancelling) or not finite: what
+/// `normalize_or_zero` does, without moving the float to an integer register for the finiteness test.
+#[inline(always)]
+fn unit(v: Vec3) -> Vec3 {
+    let d = v.length_squared();
+    // NaN fails both comparisons.
+    if d > f32::MIN_POSITIVE && d < f32::INFINITY {
+        v * (1.0 / d.sqrt())
+    } else {
+        Vec3::ZERO
     }
 }

@@ -69,7 +69,7 @@ pub use fragment::{FrameShading, SurfaceShader};
 pub use setup::PerspectivePlanes;
 
 /// Rows per band: the unit of parallel work and of triangle binning.
-pub const BAND_ROWS: u32 = 16;
+pub const BAND_ROWS: u32 = 32;
 
 /// Largest width or height [`render`] draws; larger values are clamped (see [`RenderOptions::validate`]).
 /// Keeps every fixed-point edge function far inside `i64`.
