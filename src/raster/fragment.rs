@@ -270,15 +270,12 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     fn color(&self, (planes, n, p): &Self::Run, x: i32) -> Vec3 {
         if self.0.position {
             let l = planes.weights(x);
-            let normal = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]);
-            let normal = unit(normal);
-            self.0
-                .shader
-                .shade(p[0] * l[0] + p[1] * l[1] + p[2] * l[2], normal)
+            let normal = unit(n[0] * l[0] + n[1] * l[1] + n[2] * l[2]);
+            let position = p[0] * l[0] + p[1] * l[1] + p[2] * l[2];
+            self.0.shader.shade(position, normal)
         } else {
             let e = planes.raw(x);
-            let normal = (n[0] * e[0] + n[1] * e[1] + n[2] * e[2]);
-            let normal = unit(normal);
+            let normal = unit(n[0] * e[0] + n[1] * e[1] + n[2] * e[2]);
             self.0.shader.shade(Vec3::ZERO, normal)
         }
     }

@@ -8,30 +8,33 @@
 //! vertex ──▶ setup (+ clip) ──▶ bin ──▶ per band: coverage ─▶ depth ──▶ resolve (shade) ──▶ write
 //! ```
 //!
-//! 1. **vertex** ([`vertex`](self::vertex)): every position goes to homogeneous *pixel* coordinates
-//!    `(x·w, y·w, z, w)` with one matrix (glam's `view_projection` followed by the viewport), and gets an
-//!    outcode against the clip planes. Gouraud vertex colours are computed here, once per vertex.
-//! 2. **setup** ([`setup`](self::setup), [`clip`](self::clip)): per triangle. Triangles with a non-finite vertex
-//!    or an out-of-range index are skipped; triangles wholly outside one plane are rejected. The rest are clipped
-//!    in homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range), far `z <= w`, a tiny
-//!    `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with Sutherland–Hodgman, so
-//!    nothing behind the eye is ever drawn and every coordinate that reaches fixed point is bounded. The far
-//!    plane is clipped geometrically (not only depth-tested) so that depths stay in `[0, 1]`. Vertices are then
-//!    divided, snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, fanned into pieces, and each piece gets
-//!    three integer edge functions with the top-left rule folded into a bias. Back faces (when the mesh is
-//!    closed) are culled here. The facing is the sign of the homogeneous 3×3 determinant of the triangle, which
-//!    is valid even for triangles that cross the eye plane; a piece whose snapped area disagrees with it (a
-//!    sliver folded over by snapping) or is zero is dropped.
+//! 1. **vertex** (`vertex.rs`): every position goes to homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one
+//!    matrix (glam's `view_projection` followed by the viewport), gets an outcode against the clip planes and,
+//!    when it is inside all of them, its snapped fixed-point position (shared by the ~6 triangles around it).
+//! 2. **setup** (`setup.rs`, `clip.rs`): per triangle, in parallel chunks. Triangles with a non-finite vertex or
+//!    an out-of-range index are skipped; triangles wholly outside one plane are rejected. A triangle touching a
+//!    plane is clipped in homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range),
+//!    far `z <= w`, a tiny `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with
+//!    Sutherland–Hodgman, so nothing behind the eye is ever drawn and every coordinate that reaches fixed point
+//!    is bounded. The far plane is clipped geometrically (not only depth-tested) so that depths stay in
+//!    `[0, 1]`. Vertices are snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, a clipped polygon is fanned
+//!    into pieces, and each piece gets three integer edge functions with the top-left rule folded into a bias.
+//!    The facing is the sign of the triangle's homogeneous 3×3 determinant (valid even across the eye plane),
+//!    which for an unclipped triangle is the sign of its exact snapped area; back faces of closed meshes are
+//!    culled, and a piece whose snapped area is zero or disagrees with the facing (a sliver folded over by
+//!    snapping) is dropped.
 //! 3. **bin**: pieces are listed per horizontal band of [`BAND_ROWS`] rows, in input order.
-//! 4. **coverage** ([`coverage`](self::coverage)): per band, per piece, per row: the span of pixel centres inside
-//!    all three edges, found with exact incremental `i64` edge functions. Two triangles that share an edge cover
-//!    each pixel centre on it exactly once.
-//! 5. **depth**: an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the winner's record id is
-//!    kept (a deferred design: nothing is shaded yet).
-//! 6. **resolve** ([`fragment`](self::fragment)): every covered pixel is shaded exactly once. Perspective-correct
-//!    barycentrics come from the triangle's homogeneous plane equations `e_i(x, y) = λ_i / w` (Olano & Greer),
-//!    renormalised `λ_i = e_i / Σ e_j`; the mode decides what they weight (nothing, vertex colours, or normals
-//!    and positions) and a [`SurfaceShader`] turns the result into a colour.
+//! 4. **coverage** (`coverage.rs`): per band, per piece, per row, the span of pixel centres inside all three
+//!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; no per-pixel test). Two
+//!    triangles that share an edge cover each pixel centre on it exactly once.
+//! 5. **depth** (`bands.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
+//!    winner's record id is kept. This is a deferred design: nothing is shaded yet, so hidden surfaces cost no
+//!    lighting.
+//! 6. **resolve** (`fragment.rs`): every covered pixel is shaded exactly once, run by run (a run is a stretch of
+//!    one row showing one triangle, whose vertex data is fetched once). Perspective-correct barycentrics come
+//!    from the triangle's homogeneous plane equations `e_i(x, y) = λ_i / w` (Olano & Greer), renormalised
+//!    `λ_i = e_i / Σ e_j`; the mode decides what they weight (nothing, vertex colours, or normals and positions)
+//!    and a [`SurfaceShader`] turns the result into a colour.
 //! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
 //!    image. Bands run in parallel with rayon; every value depends only on the pixel and the triangle, and
 //!    triangles are drawn in input order within a band, so the output is bit-identical for any thread count.
