@@ -1204,7 +1204,12 @@ fn reference_images_match_for_each_mode() {
             lighting(&cam)
         };
         for mode in Shading::ALL {
-            let (img, _) = raster::render(mesh, &cam, &light, &opts(96, 96, mode));
+            // A fixed background, so the references do not depend on the default.
+            let o = RenderOptions {
+                background: Vec3::splat(0.03),
+                ..opts(96, 96, mode)
+            };
+            let (img, _) = raster::render(mesh, &cam, &light, &o);
             assert_finite(&img, name);
             check_reference(&format!("{name}_{}", mode.name()), &img);
         }
