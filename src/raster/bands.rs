@@ -28,9 +28,11 @@ impl Bins {
         let bands = height.div_ceil(rows) as usize;
         let span = |p: &Piece| (p.y0 as u32 / rows) as usize..=((p.y1 as u32 - 1) / rows) as usize;
         let mut start = vec![0u32; bands + 1];
-        for (_, p) in g.pieces() {
-            for b in span(p) {
-                start[b + 1] += 1;
+        for chunk in &g.chunks {
+            for p in &chunk.pieces {
+                for b in span(p) {
+                    start[b + 1] += 1;
+                }
             }
         }
         for b in 0..bands {
@@ -38,10 +40,12 @@ impl Bins {
         }
         let mut fill = start.clone();
         let mut items = vec![0; start[bands] as usize];
-        for (key, p) in g.pieces() {
-            for b in span(p) {
-                items[fill[b] as usize] = key;
-                fill[b] += 1;
+        for (c, chunk) in g.chunks.iter().enumerate() {
+            for (i, p) in chunk.pieces.iter().enumerate() {
+                for b in span(p) {
+                    items[fill[b] as usize] = ((c as u64) << 32) | i as u64;
+                    fill[b] += 1;
+                }
             }
         }
         Bins { rows, start, items }

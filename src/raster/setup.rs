@@ -142,7 +142,11 @@ impl Homogeneous {
     #[inline]
     fn planes(&self, ox: i32, oy: i32) -> Option<PerspectivePlanes> {
         let p = self.cof.map(|c| Self::at(c, ox, oy));
-        let max = p.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        // `if` rather than `f64::max`, whose NaN handling costs instructions: everything here is finite.
+        let max = p
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| if v.abs() > m { v.abs() } else { m });
         let scale = 1.0f64.copysign(self.det) / max;
         if !(max > 0.0 && scale.is_finite()) {
             return None;
@@ -212,17 +216,6 @@ impl Geometry {
     #[inline(always)]
     pub(crate) fn piece(&self, key: PieceKey) -> &Piece {
         &self.chunks[(key >> 32) as usize].pieces[key as u32 as usize]
-    }
-
-    /// Every piece with its key, in input order.
-    pub(crate) fn pieces(&self) -> impl Iterator<Item = (PieceKey, &Piece)> {
-        self.chunks.iter().enumerate().flat_map(|(c, chunk)| {
-            chunk
-                .pieces
-                .iter()
-                .enumerate()
-                .map(move |(i, p)| (((c as u64) << 32) | i as u64, p))
-        })
     }
 }
 
