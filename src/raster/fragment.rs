@@ -74,6 +74,44 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// Sets up `mode` for `mesh` under `shader`: for Gouraud this lights every vertex (twice for an open mesh,
     /// once per side).
     pub fn new(mesh: &'a Mesh, shader: &'a S, mode: Shading) -> FrameShading<'a, S> {
+        let mut s = Self::bare(mesh, shader, mode);
+        if mode == Shading::Gouraud {
+            s.front = s.vertex_colors(1.0, None);
+            if !mesh.closed {
+                s.back = s.vertex_colors(-1.0, None);
+            }
+        }
+        s
+    }
+
+    /// [`FrameShading::new`] for the rasterizer: Gouraud lights only the vertices of triangles that setup kept,
+    /// on the side they are seen from (others get black, and are never read).
+    pub(crate) fn for_geometry(
+        mesh: &'a Mesh,
+        shader: &'a S,
+        mode: Shading,
+        g: &Geometry,
+    ) -> FrameShading<'a, S> {
+        let mut s = Self::bare(mesh, shader, mode);
+        if mode == Shading::Gouraud {
+            let n = mesh.positions.len();
+            let (mut front, mut back) = (vec![false; n], vec![false; n]);
+            for r in g.chunks.iter().flat_map(|c| &c.records) {
+                let used = if r.back { &mut back } else { &mut front };
+                for v in r.verts {
+                    used[v as usize] = true;
+                }
+            }
+            s.front = s.vertex_colors(1.0, Some(&front));
+            if !mesh.closed {
+                s.back = s.vertex_colors(-1.0, Some(&back));
+            }
+        }
+        s
+    }
+
+    /// The stage without Gouraud's vertex colours.
+    fn bare(mesh: &'a Mesh, shader: &'a S, mode: Shading) -> FrameShading<'a, S> {
         let n = mesh.positions.len();
         let normals: Cow<'a, [[f32; 3]]> = if mesh.normals.len() >= n {
             Cow::Borrowed(&mesh.normals[..n])
@@ -82,7 +120,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             v.resize(n, [0.0; 3]);
             Cow::Owned(v)
         };
-        let mut s = FrameShading {
+        FrameShading {
             mode,
             shader,
             mesh,
@@ -90,14 +128,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             front: Vec::new(),
             back: Vec::new(),
             position: shader.needs_position(),
-        };
-        if mode == Shading::Gouraud {
-            s.front = s.vertex_colors(1.0);
-            if !mesh.closed {
-                s.back = s.vertex_colors(-1.0);
-            }
         }
-        s
     }
 
     /// The mode this stage shades in.
@@ -105,8 +136,12 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         self.mode
     }
 
-    fn vertex_colors(&self, sign: f32) -> Vec<Vec3> {
-        let one = |(p, m): (&[f32; 3], &[f32; 3])| {
+    /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black).
+    fn vertex_colors(&self, sign: f32, used: Option<&[bool]>) -> Vec<Vec3> {
+        let one = |(i, (p, m)): (usize, (&[f32; 3], &[f32; 3]))| {
+            if used.is_some_and(|u| !u[i]) {
+                return Vec3::ZERO;
+            }
             self.shader
                 .shade(Vec3::from(*p), sign * Vec3::from(*m).normalize_or_zero())
         };
@@ -115,11 +150,12 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
                 .positions
                 .iter()
                 .zip(self.normals.iter())
+                .enumerate()
                 .map(one)
                 .collect()
         } else {
             let pairs = self.mesh.positions.par_iter().zip(self.normals.par_iter());
-            pairs.with_min_len(512).map(one).collect()
+            pairs.enumerate().with_min_len(512).map(one).collect()
         }
     }
 

@@ -249,7 +249,7 @@ pub fn render_with<S: SurfaceShader>(
     };
     let mut geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
     stats.triangles_drawn = geometry.drawn;
-    let shading = FrameShading::new(mesh, shader, opts.shading);
+    let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &geometry);
     shading.fill_flat_colors(&mut geometry);
     let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
     stats.shaded_pixels = bands::render_bands(
