@@ -1,8 +1,8 @@
 //! The shade stage: what colour a visible surface point gets, per mode (SPEC §6), set up once per frame.
 //!
 //! - **faceted**: the geometric face normal, lit once at the centroid ([`FrameShading::fill_flat_colors`]).
-//! - **Gouraud**: every vertex lit once per frame ([`FrameShading::new`]); per pixel the three colours are
-//!   weighted by the perspective-correct barycentrics.
+//! - **Gouraud**: each vertex lit once per frame (the rasterizer lights only the vertices of triangles it draws);
+//!   per pixel the three colours are weighted by the perspective-correct barycentrics.
 //! - **Phong**: per pixel the vertex normals are weighted, renormalised and lit; the world position is
 //!   interpolated too only when the shader says it needs one ([`SurfaceShader::needs_position`]).
 //!
@@ -10,7 +10,8 @@
 //! a second set of vertex colours lit with the negated normals.
 //!
 //! Nothing here knows about coverage or depth: the rasterizer calls it once per covered pixel after the depth
-//! pass, and a ray caster can call [`FrameShading::color`] with its own hit points.
+//! pass, through a [`Mode`] (a set-up per run of pixels showing one triangle, then a small per-pixel function),
+//! and a ray caster can call [`FrameShading::color`] with its own hit points.
 
 use std::borrow::Cow;
 

@@ -1,4 +1,4 @@
-//! Vertex stage: positions to homogeneous pixel coordinates, plus each vertex's outcode.
+//! Vertex stage: positions to homogeneous pixel coordinates, plus each vertex's outcode and snapped position.
 //!
 //! One matrix takes a world position to `(X·w, Y·w, z, w)`, where `(X, Y)` is the pixel-space position
 //! (x right, y down, pixel centres at `+0.5`), `z` is glam's directx clip depth (`0 <= z <= w` inside) and `w`
