@@ -663,7 +663,7 @@ fn near_and_far_planes_clip_the_floor_by_depth() {
                 "row {y} (depth {depth:.2}) drawn"
             );
             empty += 1;
-        } else if depth > 5.2 && depth < 19.0 {
+        } else if (5.2..19.0).contains(&depth) {
             assert!(
                 row.iter().all(|&t| t != NO_TRIANGLE),
                 "row {y} (depth {depth:.2}) not drawn"
@@ -1204,7 +1204,12 @@ fn reference_images_match_for_each_mode() {
             lighting(&cam)
         };
         for mode in Shading::ALL {
-            let (img, _) = raster::render(mesh, &cam, &light, &opts(96, 96, mode));
+            // A fixed background, so the references do not depend on the default.
+            let o = RenderOptions {
+                background: Vec3::splat(0.03),
+                ..opts(96, 96, mode)
+            };
+            let (img, _) = raster::render(mesh, &cam, &light, &o);
             assert_finite(&img, name);
             check_reference(&format!("{name}_{}", mode.name()), &img);
         }

@@ -1,8 +1,8 @@
 //! The shade stage: what colour a visible surface point gets, per mode (SPEC §6), set up once per frame.
 //!
 //! - **faceted**: the geometric face normal, lit once at the centroid ([`FrameShading::fill_flat_colors`]).
-//! - **Gouraud**: every vertex lit once per frame ([`FrameShading::new`]); per pixel the three colours are
-//!   weighted by the perspective-correct barycentrics.
+//! - **Gouraud**: each vertex lit once per frame (the rasterizer lights only the vertices of triangles it draws);
+//!   per pixel the three colours are weighted by the perspective-correct barycentrics.
 //! - **Phong**: per pixel the vertex normals are weighted, renormalised and lit; the world position is
 //!   interpolated too only when the shader says it needs one ([`SurfaceShader::needs_position`]).
 //!
@@ -10,7 +10,8 @@
 //! a second set of vertex colours lit with the negated normals.
 //!
 //! Nothing here knows about coverage or depth: the rasterizer calls it once per covered pixel after the depth
-//! pass, and a ray caster can call [`FrameShading::color`] with its own hit points.
+//! pass, through a [`Mode`] (a set-up per run of pixels showing one triangle, then a small per-pixel function),
+//! and a ray caster can call [`FrameShading::color`] with its own hit points.
 
 use std::borrow::Cow;
 
@@ -18,7 +19,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::Shading;
-use super::setup::{RowPlanes, ShadeRecord};
+use super::setup::{Geometry, RowPlanes, ShadeRecord};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, Viewer};
 
@@ -74,6 +75,44 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// Sets up `mode` for `mesh` under `shader`: for Gouraud this lights every vertex (twice for an open mesh,
     /// once per side).
     pub fn new(mesh: &'a Mesh, shader: &'a S, mode: Shading) -> FrameShading<'a, S> {
+        let mut s = Self::bare(mesh, shader, mode);
+        if mode == Shading::Gouraud {
+            s.front = s.vertex_colors(1.0, None);
+            if !mesh.closed {
+                s.back = s.vertex_colors(-1.0, None);
+            }
+        }
+        s
+    }
+
+    /// [`FrameShading::new`] for the rasterizer: Gouraud lights only the vertices of triangles that setup kept,
+    /// on the side they are seen from (others get black, and are never read).
+    pub(crate) fn for_geometry(
+        mesh: &'a Mesh,
+        shader: &'a S,
+        mode: Shading,
+        g: &Geometry,
+    ) -> FrameShading<'a, S> {
+        let mut s = Self::bare(mesh, shader, mode);
+        if mode == Shading::Gouraud {
+            let n = mesh.positions.len();
+            let (mut front, mut back) = (vec![false; n], vec![false; n]);
+            for r in g.chunks.iter().flat_map(|c| &c.records) {
+                let used = if r.back { &mut back } else { &mut front };
+                for v in r.verts {
+                    used[v as usize] = true;
+                }
+            }
+            s.front = s.vertex_colors(1.0, Some(&front));
+            if !mesh.closed {
+                s.back = s.vertex_colors(-1.0, Some(&back));
+            }
+        }
+        s
+    }
+
+    /// The stage without Gouraud's vertex colours.
+    fn bare(mesh: &'a Mesh, shader: &'a S, mode: Shading) -> FrameShading<'a, S> {
         let n = mesh.positions.len();
         let normals: Cow<'a, [[f32; 3]]> = if mesh.normals.len() >= n {
             Cow::Borrowed(&mesh.normals[..n])
@@ -82,7 +121,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             v.resize(n, [0.0; 3]);
             Cow::Owned(v)
         };
-        let mut s = FrameShading {
+        FrameShading {
             mode,
             shader,
             mesh,
@@ -90,14 +129,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             front: Vec::new(),
             back: Vec::new(),
             position: shader.needs_position(),
-        };
-        if mode == Shading::Gouraud {
-            s.front = s.vertex_colors(1.0);
-            if !mesh.closed {
-                s.back = s.vertex_colors(-1.0);
-            }
         }
-        s
     }
 
     /// The mode this stage shades in.
@@ -105,8 +137,12 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         self.mode
     }
 
-    fn vertex_colors(&self, sign: f32) -> Vec<Vec3> {
-        let one = |(p, m): (&[f32; 3], &[f32; 3])| {
+    /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black).
+    fn vertex_colors(&self, sign: f32, used: Option<&[bool]>) -> Vec<Vec3> {
+        let one = |(i, (p, m)): (usize, (&[f32; 3], &[f32; 3]))| {
+            if used.is_some_and(|u| !u[i]) {
+                return Vec3::ZERO;
+            }
             self.shader
                 .shade(Vec3::from(*p), sign * Vec3::from(*m).normalize_or_zero())
         };
@@ -115,11 +151,12 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
                 .positions
                 .iter()
                 .zip(self.normals.iter())
+                .enumerate()
                 .map(one)
                 .collect()
         } else {
             let pairs = self.mesh.positions.par_iter().zip(self.normals.par_iter());
-            pairs.with_min_len(512).map(one).collect()
+            pairs.enumerate().with_min_len(512).map(one).collect()
         }
     }
 
@@ -162,12 +199,14 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 
     /// Fills every record's faceted colour (faceted mode only; otherwise nothing to do).
-    pub(crate) fn fill_flat_colors(&self, records: &mut [ShadeRecord]) {
+    pub(crate) fn fill_flat_colors(&self, g: &mut Geometry) {
         if self.mode != Shading::Faceted {
             return;
         }
-        records.par_iter_mut().with_min_len(256).for_each(|r| {
-            r.flat = self.faceted(r.verts, r.back).to_array();
+        g.chunks.par_iter_mut().for_each(|c| {
+            for r in &mut c.records {
+                r.flat = self.faceted(r.verts, r.back).to_array();
+            }
         });
     }
 
@@ -268,14 +307,26 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     fn color(&self, (planes, n, p): &Self::Run, x: i32) -> Vec3 {
         if self.0.position {
             let l = planes.weights(x);
-            let normal = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]).normalize_or_zero();
-            self.0
-                .shader
-                .shade(p[0] * l[0] + p[1] * l[1] + p[2] * l[2], normal)
+            let normal = unit(n[0] * l[0] + n[1] * l[1] + n[2] * l[2]);
+            let position = p[0] * l[0] + p[1] * l[1] + p[2] * l[2];
+            self.0.shader.shade(position, normal)
         } else {
             let e = planes.raw(x);
-            let normal = (n[0] * e[0] + n[1] * e[1] + n[2] * e[2]).normalize_or_zero();
+            let normal = unit(n[0] * e[0] + n[1] * e[1] + n[2] * e[2]);
             self.0.shader.shade(Vec3::ZERO, normal)
         }
+    }
+}
+
+/// `v` normalised, or zero when its length is zero (opposite normals cancelling) or not finite: what
+/// `normalize_or_zero` does, without moving the float to an integer register for the finiteness test.
+#[inline(always)]
+fn unit(v: Vec3) -> Vec3 {
+    let d = v.length_squared();
+    // NaN fails both comparisons.
+    if d > f32::MIN_POSITIVE && d < f32::INFINITY {
+        v * (1.0 / d.sqrt())
+    } else {
+        Vec3::ZERO
     }
 }
