@@ -142,14 +142,12 @@ pub fn tangents(
     // Interior of a smooth run: has both neighbours and is no crease.
     let smooth_interior = |i: usize| has_in(i) && has_out(i) && !crease_at[i];
 
-    let one_sided_out = |i: usize| -> DVec2 {
-        if let Some(d) = analytic {
-            return d[i][1];
-        }
-        let c1 = chord_out(i);
-        let next = (i + 1) % n;
-        if estimator == Estimator::Weighted && smooth_interior(next) {
-            let c2 = chord_out(next);
+    // One-sided tangent along chord `c1` leaving the point, with `c2` the chord after it when that continues
+    // the smooth run: the chord itself, or for `weighted` the three-point parabola `(2h₁+h₂)·u₁ − h₁·u₂`
+    // (never zero: |2u₁ − u₂| >= 1). The incoming side is the mirror image: the same formula on the two
+    // chords arriving at the point, which gives the tangent along the direction of travel directly.
+    let one_sided = |c1: usize, c2: Option<usize>| -> DVec2 {
+        if let (Estimator::Weighted, Some(c2)) = (estimator, c2) {
             let (h1, h2) = (h[c1], h[c2]);
             let t = (2.0 * h1 + h2) * u[c1] - h1 * u[c2];
             if t.length() > 0.0 {
@@ -158,22 +156,19 @@ pub fn tangents(
         }
         u[c1]
     };
+    let one_sided_out = |i: usize| -> DVec2 {
+        if let Some(d) = analytic {
+            return d[i][1];
+        }
+        let next = (i + 1) % n;
+        one_sided(chord_out(i), smooth_interior(next).then(|| chord_out(next)))
+    };
     let one_sided_in = |i: usize| -> DVec2 {
         if let Some(d) = analytic {
             return d[i][0];
         }
-        let c1 = chord_in(i);
         let prev = (i + n - 1) % n;
-        if estimator == Estimator::Weighted && smooth_interior(prev) {
-            let c2 = chord_in(prev);
-            let (h1, h2) = (h[c1], h[c2]);
-            // Mirror of the outgoing formula, walking backwards, then turned around.
-            let t = (2.0 * h1 + h2) * u[c1] - h1 * u[c2];
-            if t.length() > 0.0 {
-                return t;
-            }
-        }
-        u[c1]
+        one_sided(chord_in(i), smooth_interior(prev).then(|| chord_in(prev)))
     };
 
     (0..n)
