@@ -15,7 +15,7 @@
 
 use std::borrow::Cow;
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 use super::Shading;
@@ -265,18 +265,21 @@ impl Mode for Faceted {
 pub(crate) struct Gouraud<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
 
 impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
-    type Run = (RowPlanes, [Vec3; 3]);
+    type Run = (RowPlanes, [Vec3A; 3]);
 
     #[inline(always)]
     fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run {
         let colors = if r.back { &self.0.back } else { &self.0.front };
-        (r.planes.row(y), r.verts.map(|i| colors[i as usize]))
+        (
+            r.planes.row(y),
+            r.verts.map(|i| Vec3A::from(colors[i as usize])),
+        )
     }
 
     #[inline(always)]
     fn color(&self, (planes, c): &Self::Run, x: i32) -> Vec3 {
         let l = planes.weights(x);
-        c[0] * l[0] + c[1] * l[1] + c[2] * l[2]
+        Vec3::from(c[0] * l.x + c[1] * l.y + c[2] * l.z)
     }
 }
 
@@ -288,17 +291,20 @@ impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
 pub(crate) struct Phong<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
 
 impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
-    type Run = (RowPlanes, [Vec3; 3], [Vec3; 3]);
+    type Run = (RowPlanes, [Vec3A; 3], [Vec3A; 3]);
 
     #[inline(always)]
     fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run {
         let s = self.0;
         let sign = if r.back { -1.0 } else { 1.0 };
-        let n = r.verts.map(|i| sign * Vec3::from(s.normals[i as usize]));
+        let n = r
+            .verts
+            .map(|i| sign * Vec3A::from_array(s.normals[i as usize]));
         let p = if s.position {
-            r.verts.map(|i| Vec3::from(s.mesh.positions[i as usize]))
+            r.verts
+                .map(|i| Vec3A::from_array(s.mesh.positions[i as usize]))
         } else {
-            [Vec3::ZERO; 3]
+            [Vec3A::ZERO; 3]
         };
         (r.planes.row(y), n, p)
     }
@@ -307,13 +313,14 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     fn color(&self, (planes, n, p): &Self::Run, x: i32) -> Vec3 {
         if self.0.position {
             let l = planes.weights(x);
-            let normal = unit(n[0] * l[0] + n[1] * l[1] + n[2] * l[2]);
-            let position = p[0] * l[0] + p[1] * l[1] + p[2] * l[2];
-            self.0.shader.shade(position, normal)
+            let normal = unit(n[0] * l.x + n[1] * l.y + n[2] * l.z);
+            let position = p[0] * l.x + p[1] * l.y + p[2] * l.z;
+            self.0.shader.shade(Vec3::from(position), normal)
         } else {
             let e = planes.raw(x);
-            let normal = unit(n[0] * e[0] + n[1] * e[1] + n[2] * e[2]);
-            self.0.shader.shade(Vec3::ZERO, normal)
+            self.0
+                .shader
+                .shade(Vec3::ZERO, unit(n[0] * e.x + n[1] * e.y + n[2] * e.z))
         }
     }
 }
@@ -321,11 +328,11 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
 /// `v` normalised, or zero when its length is zero (opposite normals cancelling) or not finite: what
 /// `normalize_or_zero` does, without moving the float to an integer register for the finiteness test.
 #[inline(always)]
-fn unit(v: Vec3) -> Vec3 {
+fn unit(v: Vec3A) -> Vec3 {
     let d = v.length_squared();
     // NaN fails both comparisons.
     if d > f32::MIN_POSITIVE && d < f32::INFINITY {
-        v * (1.0 / d.sqrt())
+        Vec3::from(v * (1.0 / d.sqrt()))
     } else {
         Vec3::ZERO
     }

@@ -9,7 +9,7 @@
 //! Work is split into chunks of consecutive triangles that run in parallel; records and pieces keep the input
 //! order, so the result does not depend on the number of threads.
 
-use glam::{DVec3, Vec4};
+use glam::{DVec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
@@ -61,7 +61,7 @@ impl PerspectivePlanes {
     /// weights are always finite, in `[0, 1]`.
     #[inline]
     pub fn weights(&self, x: i32, y: i32) -> [f32; 3] {
-        self.row(y).weights(x)
+        self.row(y).weights(x).to_array()
     }
 
     /// The planes restricted to row `y`: what a run of pixels of this triangle along the row shares.
@@ -69,43 +69,37 @@ impl PerspectivePlanes {
     pub(crate) fn row(&self, y: i32) -> RowPlanes {
         let dy = (y - self.oy) as f32;
         RowPlanes {
-            e: self.e.map(|[c, _, b]| c + b * dy),
-            a: self.e.map(|[_, a, _]| a),
+            e: Vec3A::from_array(self.e.map(|[c, _, b]| c + b * dy)),
+            a: Vec3A::from_array(self.e.map(|[_, a, _]| a)),
             ox: self.ox,
         }
     }
 }
 
-/// [`PerspectivePlanes`] along one row: `e_i(x) = e_i + a_i·(x − ox)`.
+/// [`PerspectivePlanes`] along one row: `e_i(x) = e_i + a_i·(x − ox)`, the three `i` in SIMD lanes.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct RowPlanes {
-    e: [f32; 3],
-    a: [f32; 3],
+    e: Vec3A,
+    a: Vec3A,
     ox: i32,
 }
 
 impl RowPlanes {
-    /// `λ_i / w` up to a common positive factor, clamped at 0, at the centre of pixel `x`.
+    /// `λ_i / w` up to a common positive factor, clamped at 0 (NaN too), at the centre of pixel `x`.
     #[inline(always)]
-    pub(crate) fn raw(&self, x: i32) -> [f32; 3] {
-        let dx = (x - self.ox) as f32;
-        // `if v > 0` rather than `f32::max`: one instruction, and NaN becomes 0 as well.
-        [0, 1, 2].map(|i| {
-            let v = self.e[i] + self.a[i] * dx;
-            if v > 0.0 { v } else { 0.0 }
-        })
+    pub(crate) fn raw(&self, x: i32) -> Vec3A {
+        (self.e + self.a * (x - self.ox) as f32).max(Vec3A::ZERO)
     }
 
     /// The renormalised weights `λ` at the centre of pixel `x` (see [`PerspectivePlanes::weights`]).
     #[inline(always)]
-    pub(crate) fn weights(&self, x: i32) -> [f32; 3] {
+    pub(crate) fn weights(&self, x: i32) -> Vec3A {
         let e = self.raw(x);
-        let s = e[0] + e[1] + e[2];
+        let s = e.element_sum();
         if s > 0.0 {
-            let r = 1.0 / s;
-            e.map(|v| v * r)
+            e * (1.0 / s)
         } else {
-            [1.0 / 3.0; 3]
+            Vec3A::splat(1.0 / 3.0)
         }
     }
 }
