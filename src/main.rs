@@ -131,13 +131,12 @@ fn check_png(path: &Path) -> Result<()> {
 fn run_render(cmd: &RenderCmd) -> Result<()> {
     check_png(&cmd.output)?;
     refuse_overwriting_input(Some(Path::new(&cmd.profile.profile)), &cmd.output)?;
-    let scene = cmd.scene.load()?;
+    let mut scene = cmd.scene.load()?;
     let mesh = if cmd.profile.is_obj() {
         revolve::import::read_obj(Path::new(&cmd.profile.profile))?
     } else {
         cmd.profile.revolve(cmd.segments)?.0
     };
-    let mut scene = scene;
     if let Some(w) = cmd.width {
         scene.image.width = w;
     }

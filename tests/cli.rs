@@ -1026,3 +1026,155 @@ fn negative_option_values_are_reported_as_values() {
     ])
     .fails(&["crease"]);
 }
+
+/// Width and height of a PNG file's header, and whether it decodes as 8-bit RGB.
+fn png_size(bytes: Vec<u8>) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let reader = decoder.read_info().expect("a valid PNG");
+    let info = reader.info();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    (info.width, info.height)
+}
+
+#[test]
+fn render_writes_a_png_of_the_requested_size_in_each_mode() {
+    let dir = Dir::new("render");
+    for mode in ["faceted", "gouraud", "phong"] {
+        let out = format!("{mode}.png");
+        let run = dir.run(&[
+            "render",
+            &gallery("vase.txt"),
+            "--shading",
+            mode,
+            "--width",
+            "120",
+            "--height",
+            "90",
+            "-s",
+            "16",
+            "-o",
+            &out,
+        ]);
+        run.ok();
+        assert!(
+            run.stdout.contains(&format!("120x90 {mode}")),
+            "{}",
+            run.stdout
+        );
+        assert_eq!(png_size(dir.read(&out)), (120, 90));
+    }
+}
+
+#[test]
+fn render_takes_an_obj_mesh_and_a_scene_file() {
+    let dir = Dir::new("render-obj");
+    dir.run(&["mesh", &gallery("pawn.txt"), "-s", "12", "-o", "pawn.obj"])
+        .ok();
+    dir.write(
+        "scene.toml",
+        "[image]\nwidth = 64\nheight = 48\n[material]\nshininess = 0\n",
+    );
+    dir.run(&[
+        "render",
+        "pawn.obj",
+        "--scene",
+        "scene.toml",
+        "-o",
+        "p.png",
+        "-q",
+    ])
+    .ok();
+    assert_eq!(png_size(dir.read("p.png")), (64, 48));
+}
+
+#[test]
+fn render_errors_name_the_scene_line_or_the_value_and_leave_nothing() {
+    let dir = Dir::new("render-bad");
+    dir.write(
+        "bad.toml",
+        "[image]\nwidth = 64\n[material]\nshininess = -3\n",
+    );
+    dir.run(&[
+        "render",
+        &gallery("vase.txt"),
+        "--scene",
+        "bad.toml",
+        "-o",
+        "x.png",
+    ])
+    .fails(&["bad.toml:4", "shininess"]);
+    dir.write("typo.toml", "[camera]\nfvo = 30\n");
+    dir.run(&[
+        "render",
+        &gallery("vase.txt"),
+        "--scene",
+        "typo.toml",
+        "-o",
+        "x.png",
+    ])
+    .fails(&["typo.toml:2", "fvo"]);
+    dir.run(&[
+        "render",
+        &gallery("vase.txt"),
+        "--shading",
+        "flat",
+        "-o",
+        "x.png",
+    ])
+    .fails(&["flat"]);
+    dir.run(&["render", &gallery("vase.txt"), "-o", "x.jpg"])
+        .fails(&["x.jpg", ".png"]);
+    dir.run(&[
+        "render",
+        &gallery("vase.txt"),
+        "--width",
+        "0",
+        "-o",
+        "x.png",
+    ])
+    .fails(&["0x800"]);
+    dir.run(&["render", "missing.obj", "-o", "x.png"])
+        .fails(&["missing.obj"]);
+    assert_eq!(dir.listing(), ["bad.toml", "typo.toml"]);
+}
+
+#[test]
+fn compare_lays_out_three_modes_by_the_segment_rows() {
+    let dir = Dir::new("compare");
+    let run = dir.run(&[
+        "compare",
+        &gallery("sphere.txt"),
+        "--segments",
+        "4,8",
+        "--panel",
+        "100",
+        "-o",
+        "cmp.png",
+    ]);
+    run.ok();
+    // Three panels across and two down, with the default 4-pixel gutters between them.
+    assert_eq!(
+        png_size(dir.read("cmp.png")),
+        (3 * 100 + 2 * 4, 2 * 100 + 4)
+    );
+    dir.run(&[
+        "compare",
+        &gallery("sphere.txt"),
+        "--segments",
+        "2,8",
+        "-o",
+        "c.png",
+    ])
+    .fails(&["segments = 2"]);
+    dir.run(&[
+        "compare",
+        &gallery("sphere.txt"),
+        "--panel",
+        "5",
+        "-o",
+        "c.png",
+    ])
+    .fails(&["--panel 5"]);
+    assert_eq!(dir.listing(), ["cmp.png"]);
+}
