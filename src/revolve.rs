@@ -51,7 +51,9 @@ pub struct RevolveOptions {
     /// Reverse an open, non-solid profile (turns the surface inside out). Default false.
     pub flip: bool,
     /// Points closer than this fraction of the profile's bounding-box diagonal are merged (and points
-    /// that close to the axis snapped onto it). Default [`RevolveOptions::DEFAULT_MERGE_TOLERANCE`].
+    /// that close to the axis snapped onto it); the distance never drops below
+    /// [`crate::profile::F32_MERGE_STEPS`] f32 steps of the largest coordinate (see
+    /// [`crate::profile::merge_distance`]). Default [`RevolveOptions::DEFAULT_MERGE_TOLERANCE`].
     pub merge_tolerance: f64,
 }
 
@@ -64,8 +66,8 @@ impl RevolveOptions {
     pub const DEFAULT_START_DEG: f64 = 0.0;
     /// Default crease angle (SPEC §3).
     pub const DEFAULT_CREASE_DEG: f64 = 30.0;
-    /// Default merge tolerance, relative to the profile's size: about the resolution of f32, so points
-    /// that would coincide in the output file are merged first.
+    /// Default merge tolerance, relative to the profile's size: about the resolution of f32 for a profile
+    /// near the origin.
     pub const DEFAULT_MERGE_TOLERANCE: f64 = 1e-7;
     /// The largest segment count accepted.
     pub const MAX_SEGMENTS: u32 = 10_000_000;
