@@ -9,6 +9,10 @@
 //! is point-light attenuation `min(1, 1/(a0 + a1·d + a2·d²))`. Where `L_j + V` is (near) zero the highlight
 //! is 0. The rasterizer calls [`Lighting::shade`] once per triangle (faceted), per vertex (Gouraud) or per
 //! pixel (Phong); the result is *not* clamped here — the framebuffer clamps when it encodes.
+//!
+//! [`PreparedLighting`] is the same model with what does not depend on the surface point worked out once per
+//! frame (the half vectors of directional lights under a distant viewer, the exponent's kind); the rasterizer's
+//! [`crate::raster::render`] shades through it. It equals [`Lighting::shade`] up to float rounding.
 
 use glam::Vec3;
 
@@ -152,5 +156,397 @@ impl Lighting {
             c += a * light.color * (m.diffuse * nl + m.specular * spec);
         }
         c
+    }
+}
+
+/// The specular exponent as [`PreparedLighting`] evaluates it: decided once per frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Exponent {
+    /// `n <= 0`: the highlight term is 1 (see [`specular_power`]).
+    Zero,
+    /// A positive integer up to [`Exponent::MAX_INTEGER`]: binary powering in `f64`.
+    Integer(u32),
+    /// Anything else (fractions, huge values, NaN): `powf`.
+    General(f32),
+}
+
+impl Exponent {
+    /// Largest integer exponent taken by repeated squaring: at most 21 squarings per pixel, and the `f64`
+    /// rounding error (about `n · 2⁻⁵³` relative) stays far below one `f32` ulp.
+    const MAX_INTEGER: f32 = (1u32 << 20) as f32;
+
+    fn new(n: f32) -> Exponent {
+        if n <= 0.0 {
+            Exponent::Zero
+        } else if n.fract() == 0.0 && n <= Self::MAX_INTEGER {
+            Exponent::Integer(n as u32)
+        } else {
+            Exponent::General(n)
+        }
+    }
+
+    /// [`specular_power`]`(c, n)`: the same value up to the last bit of `powf` (both are within an ulp of the
+    /// exact power; the integer path is exact to ~1e-15 before the final rounding to `f32`).
+    #[inline(always)]
+    fn power(self, c: f32) -> f32 {
+        let c = c.clamp(0.0, 1.0);
+        match self {
+            Exponent::Zero => 1.0,
+            _ if c == 0.0 => 0.0,
+            Exponent::Integer(mut e) => {
+                let mut b = f64::from(c);
+                let mut r = 1.0f64;
+                loop {
+                    if e & 1 != 0 {
+                        r *= b;
+                    }
+                    e >>= 1;
+                    if e == 0 {
+                        break;
+                    }
+                    b *= b;
+                }
+                r as f32
+            }
+            Exponent::General(n) => c.powf(n),
+        }
+    }
+}
+
+/// One light of a [`PreparedLighting`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PreparedLight {
+    /// Directional light with a distant viewer: `L`, and `H = L + V` with its length (zero length: no
+    /// highlight), both fixed for the frame.
+    DistantHalf {
+        direction: Vec3,
+        half: Vec3,
+        half_len: f32,
+        color: Vec3,
+    },
+    /// Directional light with a local viewer: `H` depends on the point.
+    Directional { direction: Vec3, color: Vec3 },
+    /// Point light.
+    Point {
+        position: Vec3,
+        attenuation: [f32; 3],
+        color: Vec3,
+    },
+}
+
+/// [`Lighting`] prepared for one frame: every term that does not depend on the surface point is computed
+/// once (the half vector of each directional light under a distant viewer, whether the highlight is needed at
+/// all, how to raise to the exponent), so per-point shading does only what that point needs (SPEC §6: "only
+/// what the scene needs is computed").
+///
+/// [`PreparedLighting::shade`] performs the same float operations as [`Lighting::shade`] in the same order,
+/// except that an integer exponent is raised by binary powering in `f64` instead of `powf`: results agree to
+/// an ulp or so of the highlight term.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreparedLighting {
+    /// `k_e + k_a·I_a`.
+    base: Vec3,
+    diffuse: Vec3,
+    specular: Vec3,
+    /// `k_s` is zero: the highlight term is skipped (it would be multiplied by zero).
+    no_specular: bool,
+    exponent: Exponent,
+    viewer: Viewer,
+    lights: Vec<PreparedLight>,
+    needs_position: bool,
+}
+
+impl PreparedLighting {
+    /// Prepares `lighting` for shading many points.
+    pub fn new(lighting: &Lighting) -> PreparedLighting {
+        let m = &lighting.material;
+        let lights = lighting
+            .lights
+            .iter()
+            .map(|light| match (light.kind, lighting.viewer) {
+                (LightKind::Directional { direction }, Viewer::Distant(v)) => {
+                    let half = direction + v;
+                    PreparedLight::DistantHalf {
+                        direction,
+                        half,
+                        half_len: half.length(),
+                        color: light.color,
+                    }
+                }
+                (LightKind::Directional { direction }, Viewer::Local(_)) => {
+                    PreparedLight::Directional {
+                        direction,
+                        color: light.color,
+                    }
+                }
+                (
+                    LightKind::Point {
+                        position,
+                        attenuation,
+                    },
+                    _,
+                ) => PreparedLight::Point {
+                    position,
+                    attenuation,
+                    color: light.color,
+                },
+            })
+            .collect::<Vec<_>>();
+        let needs_position = matches!(lighting.viewer, Viewer::Local(_))
+            || lights
+                .iter()
+                .any(|l| matches!(l, PreparedLight::Point { .. }));
+        PreparedLighting {
+            base: m.emission + m.ambient * lighting.ambient,
+            diffuse: m.diffuse,
+            specular: m.specular,
+            no_specular: m.specular == Vec3::ZERO,
+            exponent: Exponent::new(m.shininess),
+            viewer: lighting.viewer,
+            lights,
+            needs_position,
+        }
+    }
+
+    /// Whether [`PreparedLighting::shade`] depends on the point `p` (a point light or a local viewer).
+    pub fn needs_position(&self) -> bool {
+        self.needs_position
+    }
+
+    /// One light's `B·[k_d·(N·L) + k_s·(N·H/|H|)^n_s]` times `ac` (its attenuated colour; a directional light
+    /// passes its colour, which is what `1.0 · I` is exactly). Zero when `N·L <= 0`.
+    #[inline(always)]
+    fn term(&self, n: Vec3, l: Vec3, h: Vec3, hl: f32, ac: Vec3) -> Vec3 {
+        let nl = n.dot(l);
+        if nl <= 0.0 {
+            return Vec3::ZERO; // B_j = 0
+        }
+        let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
+            self.exponent.power(n.dot(h) / hl)
+        } else {
+            0.0
+        };
+        ac * (self.diffuse * nl + self.specular * spec)
+    }
+
+    /// [`Lighting::shade`] at world point `p` with unit normal `n`, up to float rounding.
+    #[inline]
+    pub fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
+        let v = match self.viewer {
+            Viewer::Distant(d) => d,
+            Viewer::Local(eye) => (eye - p).normalize_or_zero(),
+        };
+        let mut c = self.base;
+        for light in &self.lights {
+            c += match *light {
+                PreparedLight::DistantHalf {
+                    direction,
+                    half,
+                    half_len,
+                    color,
+                } => self.term(n, direction, half, half_len, color),
+                PreparedLight::Directional { direction, color } => {
+                    let h = direction + v;
+                    self.term(n, direction, h, h.length(), color)
+                }
+                PreparedLight::Point {
+                    position,
+                    attenuation: [a0, a1, a2],
+                    color,
+                } => {
+                    let to = position - p;
+                    let d = to.length();
+                    let denom = a0 + a1 * d + a2 * d * d;
+                    let a = if denom > 1.0 { 1.0 / denom } else { 1.0 };
+                    let l = to.normalize_or_zero();
+                    let h = l + v;
+                    self.term(n, l, h, h.length(), a * color)
+                }
+            };
+        }
+        c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (xorshift64*), so the test needs no dependency and never flakes.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f32 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let x = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        }
+
+        fn range(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * self.next()
+        }
+
+        fn unit(&mut self) -> Vec3 {
+            loop {
+                let v = Vec3::new(
+                    self.range(-1.0, 1.0),
+                    self.range(-1.0, 1.0),
+                    self.range(-1.0, 1.0),
+                );
+                let l = v.length();
+                if l > 0.1 && l <= 1.0 {
+                    return v / l;
+                }
+            }
+        }
+
+        fn color(&mut self) -> Vec3 {
+            Vec3::new(self.next(), self.next(), self.next())
+        }
+    }
+
+    /// Relative agreement per channel (all terms are non-negative, so rounding is relative to the sum).
+    fn close(a: Vec3, b: Vec3) -> bool {
+        (a - b)
+            .abs()
+            .cmple(1e-5 * a.abs().max(b.abs()) + Vec3::splat(1e-30))
+            .all()
+    }
+
+    #[test]
+    fn integer_exponent_matches_powf() {
+        let mut rng = Rng(0x1234_5678_9abc_def1);
+        for n in [
+            1.0,
+            2.0,
+            3.0,
+            7.0,
+            60.0,
+            61.0,
+            128.0,
+            1000.0,
+            1e6,
+            (1u32 << 20) as f32,
+        ] {
+            let e = Exponent::new(n);
+            assert!(matches!(e, Exponent::Integer(_)), "{n} should be integer");
+            for _ in 0..2000 {
+                // Mostly near 1, where large exponents give values that are not 0.
+                let c = 1.0 - rng.next().powi(3) * rng.next();
+                let (want, got) = (specular_power(c, n), e.power(c));
+                assert!(
+                    (want - got).abs() <= 2e-7 * want + 1e-37,
+                    "{c}^{n}: powf {want}, prepared {got}"
+                );
+            }
+            assert_eq!(e.power(0.0), 0.0);
+            assert_eq!(e.power(-0.5), 0.0);
+            assert_eq!(e.power(1.0), 1.0);
+            assert_eq!(e.power(2.0), 1.0);
+        }
+        assert_eq!(Exponent::new(0.0), Exponent::Zero);
+        assert_eq!(Exponent::new(-3.0), Exponent::Zero);
+        assert_eq!(Exponent::new(0.5), Exponent::General(0.5));
+        assert_eq!(Exponent::new(1e7), Exponent::General(1e7));
+        assert!(matches!(Exponent::new(f32::NAN), Exponent::General(_)));
+        assert_eq!(
+            Exponent::new(f32::INFINITY),
+            Exponent::General(f32::INFINITY)
+        );
+        assert_eq!(Exponent::Zero.power(0.0), 1.0);
+    }
+
+    #[test]
+    fn prepared_matches_general_path() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut checked = 0;
+        let mut lit = 0;
+        for scene in 0..400 {
+            let shininess = [0.0, 1.0, 60.0, 1e6, 0.5, 37.25, 2.0][scene % 7];
+            let specular = if scene % 5 == 4 {
+                Vec3::ZERO
+            } else {
+                rng.color()
+            };
+            let material = Material {
+                emission: rng.color() * 0.1,
+                ambient: rng.color(),
+                diffuse: rng.color(),
+                specular,
+                shininess,
+            };
+            let eye = Vec3::new(
+                rng.range(-4.0, 4.0),
+                rng.range(-4.0, 4.0),
+                rng.range(3.0, 6.0),
+            );
+            let viewer = if scene % 2 == 0 {
+                Viewer::Distant(rng.unit())
+            } else {
+                Viewer::Local(eye)
+            };
+            let count = 1 + scene % 3;
+            let lights = (0..count)
+                .map(|j| {
+                    let kind = if (scene / 2 + j) % 2 == 0 {
+                        // Now and then exactly behind a distant viewer: H vanishes.
+                        let direction = match viewer {
+                            Viewer::Distant(v) if scene % 11 == 0 => -v,
+                            _ => rng.unit(),
+                        };
+                        LightKind::Directional { direction }
+                    } else {
+                        LightKind::Point {
+                            position: rng.unit() * rng.range(1.0, 5.0),
+                            attenuation: [rng.range(0.0, 1.0), rng.range(0.0, 0.5), rng.next()],
+                        }
+                    };
+                    Light {
+                        kind,
+                        color: rng.color() * 2.0,
+                    }
+                })
+                .collect();
+            let lighting = Lighting {
+                material,
+                ambient: rng.color() * 0.3,
+                lights,
+                viewer,
+            };
+            let prepared = PreparedLighting::new(&lighting);
+            let local = matches!(viewer, Viewer::Local(_))
+                || lighting
+                    .lights
+                    .iter()
+                    .any(|l| matches!(l.kind, LightKind::Point { .. }));
+            assert_eq!(prepared.needs_position(), local);
+            for _ in 0..500 {
+                let n = rng.unit();
+                let p = Vec3::new(
+                    rng.range(-2.0, 2.0),
+                    rng.range(-2.0, 2.0),
+                    rng.range(-2.0, 2.0),
+                );
+                let (want, got) = (lighting.shade(p, n), prepared.shade(p, n));
+                assert!(
+                    close(want, got),
+                    "scene {scene}: {lighting:?}\nat p {p}, n {n}: general {want}, prepared {got}"
+                );
+                if !local {
+                    // Without anything local the point does not matter.
+                    assert_eq!(prepared.shade(Vec3::ZERO, n), got);
+                }
+                checked += 1;
+                lit += usize::from(
+                    want != lighting.material.emission
+                        + lighting.material.ambient * lighting.ambient,
+                );
+            }
+        }
+        assert_eq!(checked, 200_000);
+        // Most samples must have been lit by some light, or the comparison proved little.
+        assert!(lit > checked / 2, "only {lit} of {checked} samples lit");
     }
 }

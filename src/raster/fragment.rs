@@ -21,11 +21,12 @@ use rayon::prelude::*;
 use super::Shading;
 use super::setup::{Geometry, RowPlanes, ShadeRecord};
 use crate::mesh::Mesh;
-use crate::shade::{LightKind, Lighting, Viewer};
+use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
 
 /// Lighting as the rasterizer sees it: a colour for a world point and a unit normal facing the viewer.
 ///
-/// [`Lighting`] implements it with the general Blinn-Phong path ([`Lighting::shade`]); a shader specialised
+/// [`Lighting`] implements it with the general Blinn-Phong path ([`Lighting::shade`]), [`PreparedLighting`]
+/// with the same model set up per frame (what [`super::render`] uses); a shader specialised
 /// to one scene implements it too and goes to [`super::render_with`].
 pub trait SurfaceShader: Sync {
     /// Linear RGB at world point `p` with unit normal `n` (already turned toward the viewer).
@@ -50,6 +51,17 @@ impl SurfaceShader for Lighting {
                 .lights
                 .iter()
                 .any(|l| matches!(l.kind, LightKind::Point { .. }))
+    }
+}
+
+impl SurfaceShader for PreparedLighting {
+    #[inline(always)]
+    fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
+        PreparedLighting::shade(self, p, n)
+    }
+
+    fn needs_position(&self) -> bool {
+        PreparedLighting::needs_position(self)
     }
 }
 

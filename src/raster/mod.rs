@@ -45,7 +45,8 @@
 //!
 //! # Plugging in
 //!
-//! Lighting enters only through [`SurfaceShader`] ([`Lighting`] implements it by calling [`Lighting::shade`]);
+//! Lighting enters only through [`SurfaceShader`] ([`Lighting`] implements it by calling [`Lighting::shade`];
+//! [`render`] uses [`PreparedLighting`], the same model with its per-frame constants computed once);
 //! a shader specialised for one scene goes to [`render_with`]. [`FrameShading`] is the per-frame shade stage on
 //! its own, for a renderer that finds visible surface points another way (a ray caster).
 
@@ -64,7 +65,7 @@ use glam::Vec3;
 use crate::camera::Camera;
 use crate::image::Image;
 use crate::mesh::Mesh;
-use crate::shade::Lighting;
+use crate::shade::{Lighting, PreparedLighting};
 
 pub use clip::GUARD_BAND;
 pub use coverage::SUBPIXEL_BITS;
@@ -205,6 +206,9 @@ pub struct RenderStats {
 
 /// Renders `mesh` seen by `camera` under `lighting` into a linear-RGB image.
 ///
+/// Lighting is evaluated through [`PreparedLighting`] (the per-frame constants of `lighting` computed once),
+/// which equals [`Lighting::shade`] up to float rounding.
+///
 /// Culls back faces when `mesh.closed`, otherwise draws two-sided with the normal flipped toward the viewer.
 /// Never panics and never writes NaN. A camera inside a closed mesh sees only back faces, so it sees the
 /// background. Sizes above [`MAX_DIMENSION`] are clamped; a zero size gives an empty image.
@@ -214,7 +218,7 @@ pub fn render(
     lighting: &Lighting,
     opts: &RenderOptions,
 ) -> (Image, RenderStats) {
-    render_with(mesh, camera, lighting, opts)
+    render_with(mesh, camera, &PreparedLighting::new(lighting), opts)
 }
 
 /// [`render`] with any [`SurfaceShader`] in place of the general [`Lighting`] path (e.g. one specialised to
