@@ -14,7 +14,7 @@
 //! frame (the half vectors of directional lights under a distant viewer, the exponent's kind); the rasterizer's
 //! [`crate::raster::render`] shades through it. It equals [`Lighting::shade`] up to float rounding.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 /// Surface reflectance, all colours linear RGB in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -211,6 +211,35 @@ impl Exponent {
             Exponent::General(n) => c.powf(n),
         }
     }
+
+    /// [`Exponent::power`] of four values at once, lane for lane bit-identical to it (the integer path runs
+    /// the same `f64` products in four independent chains).
+    #[inline(always)]
+    fn power4(self, c: [f32; 4]) -> [f32; 4] {
+        match self {
+            Exponent::Integer(mut e) => {
+                // `clamp` as in `power`; 0 needs no special case here: 0^e = 0 for e >= 1.
+                let mut b = c.map(|c| f64::from(c.clamp(0.0, 1.0)));
+                let mut r = [1.0f64; 4];
+                loop {
+                    if e & 1 != 0 {
+                        for (r, b) in r.iter_mut().zip(&b) {
+                            *r *= *b;
+                        }
+                    }
+                    e >>= 1;
+                    if e == 0 {
+                        break;
+                    }
+                    for b in &mut b {
+                        *b *= *b;
+                    }
+                }
+                r.map(|r| r as f32)
+            }
+            _ => c.map(|c| self.power(c)),
+        }
+    }
 }
 
 /// One light of a [`PreparedLighting`].
@@ -254,6 +283,8 @@ pub struct PreparedLighting {
     viewer: Viewer,
     lights: Vec<PreparedLight>,
     needs_position: bool,
+    /// Every light is [`PreparedLight::DistantHalf`]: [`PreparedLighting::shade4`] runs in SIMD lanes.
+    all_distant: bool,
 }
 
 impl PreparedLighting {
@@ -303,6 +334,9 @@ impl PreparedLighting {
             no_specular: m.specular == Vec3::ZERO,
             exponent: Exponent::new(m.shininess),
             viewer: lighting.viewer,
+            all_distant: lights
+                .iter()
+                .all(|l| matches!(l, PreparedLight::DistantHalf { .. })),
             lights,
             needs_position,
         }
@@ -327,6 +361,56 @@ impl PreparedLighting {
             0.0
         };
         ac * (self.diffuse * nl + self.specular * spec)
+    }
+
+    /// [`PreparedLighting::shade`] at four points at once, lane `i` bit-identical to `shade(p[i], n[i])`.
+    ///
+    /// With only directional lights and a distant viewer (the common scene) the four points run in SIMD
+    /// lanes, the same float operations in the same order per lane; otherwise it shades them one by one.
+    pub fn shade4(&self, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4] {
+        if !self.all_distant {
+            return std::array::from_fn(|i| self.shade(p[i], n[i]));
+        }
+        let nx = Vec4::from_array(n.map(|n| n.x));
+        let ny = Vec4::from_array(n.map(|n| n.y));
+        let nz = Vec4::from_array(n.map(|n| n.z));
+        let (mut r, mut g, mut b) = (
+            Vec4::splat(self.base.x),
+            Vec4::splat(self.base.y),
+            Vec4::splat(self.base.z),
+        );
+        for light in &self.lights {
+            let PreparedLight::DistantHalf {
+                direction: l,
+                half: h,
+                half_len: hl,
+                color,
+            } = *light
+            else {
+                continue; // not reached: `all_distant`
+            };
+            // `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right.
+            let nl = nx * l.x + ny * l.y + nz * l.z;
+            let lit = nl.cmpgt(Vec4::ZERO);
+            if !lit.any() {
+                continue;
+            }
+            let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
+                let c = (nx * h.x + ny * h.y + nz * h.z) / hl;
+                Vec4::from_array(self.exponent.power4(c.to_array()))
+            } else {
+                Vec4::ZERO
+            };
+            let (kd, ks) = (self.diffuse, self.specular);
+            // Unlit lanes add nothing, as `shade` skips the light there (`c + 0 == c`).
+            let term =
+                |i: f32, d: f32, s: f32| Vec4::select(lit, i * (d * nl + s * spec), Vec4::ZERO);
+            r += term(color.x, kd.x, ks.x);
+            g += term(color.y, kd.y, ks.y);
+            b += term(color.z, kd.z, ks.z);
+        }
+        let (r, g, b) = (r.to_array(), g.to_array(), b.to_array());
+        std::array::from_fn(|i| Vec3::new(r[i], g[i], b[i]))
     }
 
     /// [`Lighting::shade`] at world point `p` with unit normal `n`, up to float rounding.
@@ -534,6 +618,19 @@ mod tests {
                     close(want, got),
                     "scene {scene}: {lighting:?}\nat p {p}, n {n}: general {want}, prepared {got}"
                 );
+                if checked % 4 == 3 {
+                    // The previous three samples and this one, four lanes at once: identical bits.
+                    let ps = [p, p * 0.5, -p, p + Vec3::ONE];
+                    let ns = [n, rng.unit(), -n, rng.unit()];
+                    let four = prepared.shade4(ps, ns);
+                    for i in 0..4 {
+                        assert_eq!(
+                            four[i],
+                            prepared.shade(ps[i], ns[i]),
+                            "scene {scene} lane {i}"
+                        );
+                    }
+                }
                 if !local {
                     // Without anything local the point does not matter.
                     assert_eq!(prepared.shade(Vec3::ZERO, n), got);

@@ -61,6 +61,8 @@ impl Bins {
 struct Scratch {
     z: Vec<f32>,
     id: Vec<u32>,
+    /// Phong: one row's covered pixels (column, point, normal), shaded four at a time once the row is walked.
+    row: Vec<(u32, Vec3, Vec3)>,
 }
 
 impl Scratch {
@@ -68,6 +70,7 @@ impl Scratch {
         Scratch {
             z: vec![FAR; len],
             id: vec![0; len],
+            row: Vec::new(),
         }
     }
 
@@ -144,6 +147,62 @@ fn resolve<M: Mode>(
     count
 }
 
+/// [`resolve`] for Phong: each row's runs are walked first, collecting every covered pixel's surface point
+/// and normal, then the row is lit four pixels at a time ([`SurfaceShader::shade4`], whose lanes equal
+/// `shade`; a row's last group is padded with copies of its last pixel). The colours are those `resolve`
+/// with [`Phong`] gives, bit for bit when `shade4` is exact per lane.
+fn resolve_phong<S: SurfaceShader>(
+    s: &mut Scratch,
+    g: &Geometry,
+    width: usize,
+    y0: i32,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    mode: &Phong<'_, '_, S>,
+) -> u64 {
+    let mut count = 0;
+    let Scratch { z, id, row } = s;
+    let rows = out
+        .chunks_mut(width)
+        .zip(z.chunks(width).zip(id.chunks(width)));
+    for (r, (orow, (zrow, irow))) in rows.enumerate() {
+        let y = y0 + r as i32;
+        row.clear();
+        let mut x = 0;
+        while x < width {
+            if zrow[x] >= FAR {
+                orow[x] = background;
+                x += 1;
+                continue;
+            }
+            let id = irow[x];
+            let start = x;
+            x += 1;
+            while x < width && zrow[x] < FAR && irow[x] == id {
+                x += 1;
+            }
+            let run = mode.begin(g.record(id), y);
+            for px in start..x {
+                let (p, n) = mode.surface(&run, px as i32);
+                row.push((px as u32, p, n));
+            }
+        }
+        count += row.len() as u64;
+        for group in row.chunks(4) {
+            let last = group[group.len() - 1];
+            let at = |i: usize| group.get(i).copied().unwrap_or(last);
+            let lanes: [(u32, Vec3, Vec3); 4] = std::array::from_fn(at);
+            let colors = mode
+                .shader()
+                .shade4(lanes.map(|(_, p, _)| p), lanes.map(|(_, _, n)| n));
+            for (&(px, _, _), c) in group.iter().zip(colors) {
+                orow[px as usize] = sanitize(c).to_array();
+            }
+        }
+    }
+    count
+}
+
 /// Depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded pixels.
 pub(crate) fn render_bands<S: SurfaceShader>(
     g: &Geometry,
@@ -168,7 +227,7 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 match shading.mode() {
                     Shading::Faceted => resolve(s, g, w, y0, bg, out, &Faceted),
                     Shading::Gouraud => resolve(s, g, w, y0, bg, out, &Gouraud(shading)),
-                    Shading::Phong => resolve(s, g, w, y0, bg, out, &Phong(shading)),
+                    Shading::Phong => resolve_phong(s, g, w, y0, bg, out, &Phong(shading)),
                 }
             },
         )

@@ -32,6 +32,13 @@ pub trait SurfaceShader: Sync {
     /// Linear RGB at world point `p` with unit normal `n` (already turned toward the viewer).
     fn shade(&self, p: Vec3, n: Vec3) -> Vec3;
 
+    /// [`SurfaceShader::shade`] at four points at once: lane `i` must equal `shade(p[i], n[i])`. The Phong
+    /// resolve shades a row's pixels four at a time through this, so a shader can use SIMD lanes.
+    #[inline]
+    fn shade4(&self, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4] {
+        std::array::from_fn(|i| self.shade(p[i], n[i]))
+    }
+
     /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
     /// not interpolate positions and passes `Vec3::ZERO`.
     fn needs_position(&self) -> bool {
@@ -58,6 +65,11 @@ impl SurfaceShader for PreparedLighting {
     #[inline(always)]
     fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
         PreparedLighting::shade(self, p, n)
+    }
+
+    #[inline(always)]
+    fn shade4(&self, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4] {
+        PreparedLighting::shade4(self, p, n)
     }
 
     fn needs_position(&self) -> bool {
@@ -322,18 +334,32 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     }
 
     #[inline(always)]
-    fn color(&self, (planes, n, p): &Self::Run, x: i32) -> Vec3 {
+    fn color(&self, run: &Self::Run, x: i32) -> Vec3 {
+        let (p, n) = self.surface(run, x);
+        self.0.shader.shade(p, n)
+    }
+}
+
+impl<S: SurfaceShader> Phong<'_, '_, S> {
+    /// The point and unit normal to light at column `x` of the run (the point is zero when the shader does not
+    /// need it).
+    #[inline(always)]
+    pub(crate) fn surface(&self, (planes, n, p): &<Self as Mode>::Run, x: i32) -> (Vec3, Vec3) {
         if self.0.position {
             let l = planes.weights(x);
             let normal = unit(n[0] * l.x + n[1] * l.y + n[2] * l.z);
             let position = p[0] * l.x + p[1] * l.y + p[2] * l.z;
-            self.0.shader.shade(Vec3::from(position), normal)
+            (Vec3::from(position), normal)
         } else {
             let e = planes.raw(x);
-            self.0
-                .shader
-                .shade(Vec3::ZERO, unit(n[0] * e.x + n[1] * e.y + n[2] * e.z))
+            (Vec3::ZERO, unit(n[0] * e.x + n[1] * e.y + n[2] * e.z))
         }
+    }
+
+    /// The shader, for lighting four surface points at once.
+    #[inline(always)]
+    pub(crate) fn shader(&self) -> &S {
+        self.0.shader
     }
 }
 
