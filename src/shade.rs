@@ -363,17 +363,25 @@ impl PreparedLighting {
         ac * (self.diffuse * nl + self.specular * spec)
     }
 
-    /// [`PreparedLighting::shade`] at four points at once, lane `i` bit-identical to `shade(p[i], n[i])`.
+    /// [`PreparedLighting::shade`] at four points at once in structure-of-arrays form (`p[0]` the four x,
+    /// `p[1]` the y, `p[2]` the z; likewise `n` and the returned r, g, b), lane `i` bit-identical to `shade`
+    /// of point `i`.
     ///
     /// With only directional lights and a distant viewer (the common scene) the four points run in SIMD
     /// lanes, the same float operations in the same order per lane; otherwise it shades them one by one.
-    pub fn shade4(&self, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4] {
+    #[inline]
+    pub fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
         if !self.all_distant {
-            return std::array::from_fn(|i| self.shade(p[i], n[i]));
+            let (p, n) = (p.map(|v| v.to_array()), n.map(|v| v.to_array()));
+            let c: [Vec3; 4] = std::array::from_fn(|i| {
+                self.shade(
+                    Vec3::new(p[0][i], p[1][i], p[2][i]),
+                    Vec3::new(n[0][i], n[1][i], n[2][i]),
+                )
+            });
+            return [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])));
         }
-        let nx = Vec4::from_array(n.map(|n| n.x));
-        let ny = Vec4::from_array(n.map(|n| n.y));
-        let nz = Vec4::from_array(n.map(|n| n.z));
+        let [nx, ny, nz] = n;
         let (mut r, mut g, mut b) = (
             Vec4::splat(self.base.x),
             Vec4::splat(self.base.y),
@@ -409,8 +417,7 @@ impl PreparedLighting {
             g += term(color.y, kd.y, ks.y);
             b += term(color.z, kd.z, ks.z);
         }
-        let (r, g, b) = (r.to_array(), g.to_array(), b.to_array());
-        std::array::from_fn(|i| Vec3::new(r[i], g[i], b[i]))
+        [r, g, b]
     }
 
     /// [`Lighting::shade`] at world point `p` with unit normal `n`, up to float rounding.
@@ -622,10 +629,11 @@ mod tests {
                     // The previous three samples and this one, four lanes at once: identical bits.
                     let ps = [p, p * 0.5, -p, p + Vec3::ONE];
                     let ns = [n, rng.unit(), -n, rng.unit()];
-                    let four = prepared.shade4(ps, ns);
+                    let soa = |v: [Vec3; 4]| [0, 1, 2].map(|k| Vec4::from_array(v.map(|v| v[k])));
+                    let [r, g, b] = prepared.shade4(soa(ps), soa(ns)).map(|v| v.to_array());
                     for i in 0..4 {
                         assert_eq!(
-                            four[i],
+                            Vec3::new(r[i], g[i], b[i]),
                             prepared.shade(ps[i], ns[i]),
                             "scene {scene} lane {i}"
                         );

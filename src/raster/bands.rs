@@ -2,7 +2,7 @@
 //! once) and write. Bands run in parallel; within a band pieces are drawn in input order, and every value is a
 //! function of the pixel and the triangle only, so the image does not depend on the thread count.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::coverage::Piece;
@@ -61,8 +61,8 @@ impl Bins {
 struct Scratch {
     z: Vec<f32>,
     id: Vec<u32>,
-    /// Phong: one row's covered pixels (column, point, normal), shaded four at a time once the row is walked.
-    row: Vec<(u32, Vec3, Vec3)>,
+    /// Phong: one row's covered pixels, shaded four at a time once the row is walked.
+    row: RowBuffer,
 }
 
 impl Scratch {
@@ -70,7 +70,7 @@ impl Scratch {
         Scratch {
             z: vec![FAR; len],
             id: vec![0; len],
-            row: Vec::new(),
+            row: RowBuffer::default(),
         }
     }
 
@@ -147,6 +147,39 @@ fn resolve<M: Mode>(
     count
 }
 
+/// A row's covered pixels for Phong, structure-of-arrays: columns, points and normals (x, y, z apart).
+#[derive(Default)]
+struct RowBuffer {
+    x: Vec<u32>,
+    p: [Vec<f32>; 3],
+    n: [Vec<f32>; 3],
+}
+
+impl RowBuffer {
+    fn clear(&mut self) {
+        self.x.clear();
+        self.p.iter_mut().chain(&mut self.n).for_each(Vec::clear);
+    }
+
+    #[inline(always)]
+    fn push(&mut self, x: usize, p: Vec3, n: Vec3) {
+        self.x.push(x as u32);
+        for k in 0..3 {
+            self.p[k].push(p[k]);
+            self.n[k].push(n[k]);
+        }
+    }
+
+    /// Pads points and normals to a multiple of 4 with copies of the last pixel (whose colours are dropped).
+    fn pad(&mut self) {
+        for v in self.p.iter_mut().chain(&mut self.n) {
+            if let Some(&last) = v.last() {
+                v.resize(v.len().next_multiple_of(4), last);
+            }
+        }
+    }
+}
+
 /// [`resolve`] for Phong: each row's runs are walked first, collecting every covered pixel's surface point
 /// and normal, then the row is lit four pixels at a time ([`SurfaceShader::shade4`], whose lanes equal
 /// `shade`; a row's last group is padded with copies of its last pixel). The colours are those `resolve`
@@ -184,19 +217,19 @@ fn resolve_phong<S: SurfaceShader>(
             let run = mode.begin(g.record(id), y);
             for px in start..x {
                 let (p, n) = mode.surface(&run, px as i32);
-                row.push((px as u32, p, n));
+                row.push(px, p, n);
             }
         }
-        count += row.len() as u64;
-        for group in row.chunks(4) {
-            let last = group[group.len() - 1];
-            let at = |i: usize| group.get(i).copied().unwrap_or(last);
-            let lanes: [(u32, Vec3, Vec3); 4] = std::array::from_fn(at);
-            let colors = mode
+        count += row.x.len() as u64;
+        row.pad();
+        for (g, xs) in row.x.chunks(4).enumerate() {
+            let at = |v: &Vec<f32>| Vec4::from_slice(&v[4 * g..4 * g + 4]);
+            let [r, gr, b] = mode
                 .shader()
-                .shade4(lanes.map(|(_, p, _)| p), lanes.map(|(_, _, n)| n));
-            for (&(px, _, _), c) in group.iter().zip(colors) {
-                orow[px as usize] = sanitize(c).to_array();
+                .shade4(row.p.each_ref().map(at), row.n.each_ref().map(at))
+                .map(|v| v.to_array());
+            for (i, &px) in xs.iter().enumerate() {
+                orow[px as usize] = sanitize(Vec3::new(r[i], gr[i], b[i])).to_array();
             }
         }
     }

@@ -15,7 +15,7 @@
 
 use std::borrow::Cow;
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::Shading;
@@ -32,11 +32,20 @@ pub trait SurfaceShader: Sync {
     /// Linear RGB at world point `p` with unit normal `n` (already turned toward the viewer).
     fn shade(&self, p: Vec3, n: Vec3) -> Vec3;
 
-    /// [`SurfaceShader::shade`] at four points at once: lane `i` must equal `shade(p[i], n[i])`. The Phong
-    /// resolve shades a row's pixels four at a time through this, so a shader can use SIMD lanes.
+    /// [`SurfaceShader::shade`] at four points at once, in structure-of-arrays form: `p[0]` holds the four
+    /// points' x, `p[1]` their y, `p[2]` their z (likewise `n` and the returned colour's r, g, b). Lane `i`
+    /// must equal `shade` of point `i`. The Phong resolve shades a row's pixels four at a time through this, so
+    /// a shader can work in SIMD lanes.
     #[inline]
-    fn shade4(&self, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4] {
-        std::array::from_fn(|i| self.shade(p[i], n[i]))
+    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
+        let (p, n) = (p.map(|v| v.to_array()), n.map(|v| v.to_array()));
+        let c: [Vec3; 4] = std::array::from_fn(|i| {
+            self.shade(
+                Vec3::new(p[0][i], p[1][i], p[2][i]),
+                Vec3::new(n[0][i], n[1][i], n[2][i]),
+            )
+        });
+        [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])))
     }
 
     /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
@@ -68,7 +77,7 @@ impl SurfaceShader for PreparedLighting {
     }
 
     #[inline(always)]
-    fn shade4(&self, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4] {
+    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
         PreparedLighting::shade4(self, p, n)
     }
 
