@@ -6,7 +6,7 @@ use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::coverage::Piece;
-use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader};
+use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Geometry, PieceKey};
 use super::{NO_TRIANGLE, Shading, sanitize};
 
@@ -147,7 +147,8 @@ fn resolve<M: Mode>(
     count
 }
 
-/// A row's covered pixels for Phong, structure-of-arrays: columns, points and normals (x, y, z apart).
+/// A row's covered pixels for Phong, structure-of-arrays: columns, points and blended normals (x, y, z apart;
+/// normalised four at a time just before lighting).
 #[derive(Default)]
 struct RowBuffer {
     x: Vec<u32>,
@@ -226,7 +227,7 @@ fn resolve_phong<S: SurfaceShader>(
             let at = |v: &Vec<f32>| Vec4::from_slice(&v[4 * g..4 * g + 4]);
             let [r, gr, b] = mode
                 .shader()
-                .shade4(row.p.each_ref().map(at), row.n.each_ref().map(at))
+                .shade4(row.p.each_ref().map(at), unit4(row.n.each_ref().map(at)))
                 .map(|v| v.to_array());
             for (i, &px) in xs.iter().enumerate() {
                 orow[px as usize] = sanitize(Vec3::new(r[i], gr[i], b[i])).to_array();
@@ -307,4 +308,96 @@ pub(crate) fn count_bands(g: &Geometry, bins: &Bins, width: u32, counts: &mut [u
                 });
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{Camera, Projection};
+    use crate::mesh::Mesh;
+    use crate::profile::Shape;
+    use crate::raster::{setup, vertex};
+    use crate::revolve::{RevolveOptions, revolve};
+    use crate::shade::{Light, LightKind, Lighting, Material, PreparedLighting, Viewer};
+
+    /// Every band resolved pixel by pixel ([`resolve`] with [`Phong`]) and row-batched ([`resolve_phong`]).
+    fn both_ways<S: SurfaceShader>(
+        mesh: &Mesh,
+        camera: &Camera,
+        shader: &S,
+    ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, u64) {
+        let (w, h) = (97u32, 83u32); // not multiples of 4 or of the band height
+        let verts = vertex::project_mesh(mesh, camera, w, h);
+        let g = setup::setup(&verts, &mesh.indices, setup::Cull::None, w, h);
+        let bins = Bins::new(&g, h, 8);
+        let shading = FrameShading::new(mesh, shader, Shading::Phong);
+        let wu = w as usize;
+        let band_len = wu * 8;
+        let bg = [0.25, 0.5, 0.75];
+        let (mut a, mut b) = (
+            vec![[0.0; 3]; wu * h as usize],
+            vec![[1.0; 3]; wu * h as usize],
+        );
+        let mut s = Scratch::new(band_len);
+        let mut covered = 0;
+        for (band, (oa, ob)) in a
+            .chunks_mut(band_len)
+            .zip(b.chunks_mut(band_len))
+            .enumerate()
+        {
+            s.clear(oa.len());
+            let y0 = (band * 8) as i32;
+            depth_pass(&g, bins.band(band), y0, wu, &mut s);
+            let ca = resolve(&s, &g, wu, y0, bg, oa, &Phong(&shading));
+            let cb = resolve_phong(&mut s, &g, wu, y0, bg, ob, &Phong(&shading));
+            assert_eq!(ca, cb);
+            covered += ca;
+        }
+        (a, b, covered)
+    }
+
+    #[test]
+    fn row_batched_phong_equals_pixel_by_pixel() {
+        let profile = Shape::parse("sphere").unwrap().profile(17);
+        let mut mesh = revolve(&profile, &RevolveOptions::default().with_segments(23))
+            .unwrap()
+            .0;
+        mesh.closed = false; // two-sided: back faces too
+        let camera = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
+        let light = |kind| Light {
+            kind,
+            color: Vec3::new(1.0, 0.9, 0.8),
+        };
+        let distant = Lighting {
+            material: Material::default(),
+            ambient: Vec3::splat(0.1),
+            lights: vec![
+                light(LightKind::Directional {
+                    direction: Vec3::new(0.6, 0.8, 0.5).normalize(),
+                }),
+                light(LightKind::Directional {
+                    direction: Vec3::new(-0.7, 0.1, 0.7).normalize(),
+                }),
+            ],
+            viewer: Viewer::Distant(camera.toward_eye()),
+        };
+        let mut local = distant.clone();
+        local.viewer = Viewer::Local(camera.eye);
+        local.lights.push(light(LightKind::Point {
+            position: Vec3::new(2.0, 3.0, 2.5),
+            attenuation: [1.0, 0.0, 0.02],
+        }));
+        for lighting in [&distant, &local] {
+            let prepared = PreparedLighting::new(lighting);
+            for (a, b, covered) in [
+                both_ways(&mesh, &camera, &prepared),
+                both_ways(&mesh, &camera, lighting),
+            ] {
+                assert!(covered > 2000, "only {covered} pixels covered");
+                for (i, (pa, pb)) in a.iter().zip(&b).enumerate() {
+                    assert_eq!(pa.map(f32::to_bits), pb.map(f32::to_bits), "pixel {i}");
+                }
+            }
+        }
+    }
 }

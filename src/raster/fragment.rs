@@ -345,23 +345,23 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     #[inline(always)]
     fn color(&self, run: &Self::Run, x: i32) -> Vec3 {
         let (p, n) = self.surface(run, x);
-        self.0.shader.shade(p, n)
+        self.0.shader.shade(p, unit(n.into()))
     }
 }
 
 impl<S: SurfaceShader> Phong<'_, '_, S> {
-    /// The point and unit normal to light at column `x` of the run (the point is zero when the shader does not
-    /// need it).
+    /// The point (zero when the shader does not need it) and the blended normal, *not yet normalised*
+    /// ([`unit`] or [`unit4`] does that), at column `x` of the run.
     #[inline(always)]
     pub(crate) fn surface(&self, (planes, n, p): &<Self as Mode>::Run, x: i32) -> (Vec3, Vec3) {
         if self.0.position {
             let l = planes.weights(x);
-            let normal = unit(n[0] * l.x + n[1] * l.y + n[2] * l.z);
+            let normal = n[0] * l.x + n[1] * l.y + n[2] * l.z;
             let position = p[0] * l.x + p[1] * l.y + p[2] * l.z;
-            (Vec3::from(position), normal)
+            (Vec3::from(position), Vec3::from(normal))
         } else {
             let e = planes.raw(x);
-            (Vec3::ZERO, unit(n[0] * e.x + n[1] * e.y + n[2] * e.z))
+            (Vec3::ZERO, Vec3::from(n[0] * e.x + n[1] * e.y + n[2] * e.z))
         }
     }
 
@@ -370,6 +370,16 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
     pub(crate) fn shader(&self) -> &S {
         self.0.shader
     }
+}
+
+/// [`unit`] of four vectors in structure-of-arrays form (`[x, y, z]` lanes), lane for lane bit-identical to
+/// it: the same `(x·x + y·y) + z·z`, square root, reciprocal and products.
+#[inline(always)]
+pub(crate) fn unit4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
+    let d = x * x + y * y + z * z;
+    let ok = d.cmpgt(Vec4::splat(f32::MIN_POSITIVE)) & d.cmplt(Vec4::splat(f32::INFINITY));
+    let s = Vec4::ONE / d.sqrt();
+    [x, y, z].map(|c| Vec4::select(ok, c * s, Vec4::ZERO))
 }
 
 /// `v` normalised, or zero when its length is zero (opposite normals cancelling) or not finite: what
