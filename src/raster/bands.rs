@@ -2,11 +2,11 @@
 //! once) and write. Bands run in parallel; within a band pieces are drawn in input order, and every value is a
 //! function of the pixel and the triangle only, so the image does not depend on the thread count.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::coverage::Piece;
-use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader};
+use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Geometry, PieceKey};
 use super::{NO_TRIANGLE, Shading, sanitize};
 
@@ -61,6 +61,8 @@ impl Bins {
 struct Scratch {
     z: Vec<f32>,
     id: Vec<u32>,
+    /// Phong: one row's covered pixels, shaded four at a time once the row is walked.
+    row: RowBuffer,
 }
 
 impl Scratch {
@@ -68,6 +70,7 @@ impl Scratch {
         Scratch {
             z: vec![FAR; len],
             id: vec![0; len],
+            row: RowBuffer::default(),
         }
     }
 
@@ -144,6 +147,96 @@ fn resolve<M: Mode>(
     count
 }
 
+/// A row's covered pixels for Phong, structure-of-arrays: columns, points and blended normals (x, y, z apart;
+/// normalised four at a time just before lighting).
+#[derive(Default)]
+struct RowBuffer {
+    x: Vec<u32>,
+    p: [Vec<f32>; 3],
+    n: [Vec<f32>; 3],
+}
+
+impl RowBuffer {
+    fn clear(&mut self) {
+        self.x.clear();
+        self.p.iter_mut().chain(&mut self.n).for_each(Vec::clear);
+    }
+
+    #[inline(always)]
+    fn push(&mut self, x: usize, p: Vec3, n: Vec3) {
+        self.x.push(x as u32);
+        for k in 0..3 {
+            self.p[k].push(p[k]);
+            self.n[k].push(n[k]);
+        }
+    }
+
+    /// Pads points and normals to a multiple of 4 with copies of the last pixel (whose colours are dropped).
+    fn pad(&mut self) {
+        for v in self.p.iter_mut().chain(&mut self.n) {
+            if let Some(&last) = v.last() {
+                v.resize(v.len().next_multiple_of(4), last);
+            }
+        }
+    }
+}
+
+/// [`resolve`] for Phong: each row's runs are walked first, collecting every covered pixel's surface point
+/// and normal, then the row is lit four pixels at a time ([`SurfaceShader::shade4`], whose lanes equal
+/// `shade`; a row's last group is padded with copies of its last pixel). The colours are those `resolve`
+/// with [`Phong`] gives, bit for bit when `shade4` is exact per lane.
+fn resolve_phong<S: SurfaceShader>(
+    s: &mut Scratch,
+    g: &Geometry,
+    width: usize,
+    y0: i32,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    mode: &Phong<'_, '_, S>,
+) -> u64 {
+    let mut count = 0;
+    let Scratch { z, id, row } = s;
+    let rows = out
+        .chunks_mut(width)
+        .zip(z.chunks(width).zip(id.chunks(width)));
+    for (r, (orow, (zrow, irow))) in rows.enumerate() {
+        let y = y0 + r as i32;
+        row.clear();
+        let mut x = 0;
+        while x < width {
+            if zrow[x] >= FAR {
+                orow[x] = background;
+                x += 1;
+                continue;
+            }
+            let id = irow[x];
+            let start = x;
+            x += 1;
+            while x < width && zrow[x] < FAR && irow[x] == id {
+                x += 1;
+            }
+            let run = mode.begin(g.record(id), y);
+            for px in start..x {
+                let (p, n) = mode.surface(&run, px as i32);
+                row.push(px, p, n);
+            }
+        }
+        count += row.x.len() as u64;
+        row.pad();
+        for (g, xs) in row.x.chunks(4).enumerate() {
+            let at = |v: &Vec<f32>| Vec4::from_slice(&v[4 * g..4 * g + 4]);
+            let [r, gr, b] = mode
+                .shader()
+                .shade4(row.p.each_ref().map(at), unit4(row.n.each_ref().map(at)))
+                .map(|v| v.to_array());
+            for (i, &px) in xs.iter().enumerate() {
+                orow[px as usize] = sanitize(Vec3::new(r[i], gr[i], b[i])).to_array();
+            }
+        }
+    }
+    count
+}
+
 /// Depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded pixels.
 pub(crate) fn render_bands<S: SurfaceShader>(
     g: &Geometry,
@@ -168,7 +261,7 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 match shading.mode() {
                     Shading::Faceted => resolve(s, g, w, y0, bg, out, &Faceted),
                     Shading::Gouraud => resolve(s, g, w, y0, bg, out, &Gouraud(shading)),
-                    Shading::Phong => resolve(s, g, w, y0, bg, out, &Phong(shading)),
+                    Shading::Phong => resolve_phong(s, g, w, y0, bg, out, &Phong(shading)),
                 }
             },
         )
@@ -215,4 +308,96 @@ pub(crate) fn count_bands(g: &Geometry, bins: &Bins, width: u32, counts: &mut [u
                 });
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{Camera, Projection};
+    use crate::mesh::Mesh;
+    use crate::profile::Shape;
+    use crate::raster::{setup, vertex};
+    use crate::revolve::{RevolveOptions, revolve};
+    use crate::shade::{Light, LightKind, Lighting, Material, PreparedLighting, Viewer};
+
+    /// Every band resolved pixel by pixel ([`resolve`] with [`Phong`]) and row-batched ([`resolve_phong`]).
+    fn both_ways<S: SurfaceShader>(
+        mesh: &Mesh,
+        camera: &Camera,
+        shader: &S,
+    ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, u64) {
+        let (w, h) = (97u32, 83u32); // not multiples of 4 or of the band height
+        let verts = vertex::project_mesh(mesh, camera, w, h);
+        let g = setup::setup(&verts, &mesh.indices, setup::Cull::None, w, h);
+        let bins = Bins::new(&g, h, 8);
+        let shading = FrameShading::new(mesh, shader, Shading::Phong);
+        let wu = w as usize;
+        let band_len = wu * 8;
+        let bg = [0.25, 0.5, 0.75];
+        let (mut a, mut b) = (
+            vec![[0.0; 3]; wu * h as usize],
+            vec![[1.0; 3]; wu * h as usize],
+        );
+        let mut s = Scratch::new(band_len);
+        let mut covered = 0;
+        for (band, (oa, ob)) in a
+            .chunks_mut(band_len)
+            .zip(b.chunks_mut(band_len))
+            .enumerate()
+        {
+            s.clear(oa.len());
+            let y0 = (band * 8) as i32;
+            depth_pass(&g, bins.band(band), y0, wu, &mut s);
+            let ca = resolve(&s, &g, wu, y0, bg, oa, &Phong(&shading));
+            let cb = resolve_phong(&mut s, &g, wu, y0, bg, ob, &Phong(&shading));
+            assert_eq!(ca, cb);
+            covered += ca;
+        }
+        (a, b, covered)
+    }
+
+    #[test]
+    fn row_batched_phong_equals_pixel_by_pixel() {
+        let profile = Shape::parse("sphere").unwrap().profile(17);
+        let mut mesh = revolve(&profile, &RevolveOptions::default().with_segments(23))
+            .unwrap()
+            .0;
+        mesh.closed = false; // two-sided: back faces too
+        let camera = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
+        let light = |kind| Light {
+            kind,
+            color: Vec3::new(1.0, 0.9, 0.8),
+        };
+        let distant = Lighting {
+            material: Material::default(),
+            ambient: Vec3::splat(0.1),
+            lights: vec![
+                light(LightKind::Directional {
+                    direction: Vec3::new(0.6, 0.8, 0.5).normalize(),
+                }),
+                light(LightKind::Directional {
+                    direction: Vec3::new(-0.7, 0.1, 0.7).normalize(),
+                }),
+            ],
+            viewer: Viewer::Distant(camera.toward_eye()),
+        };
+        let mut local = distant.clone();
+        local.viewer = Viewer::Local(camera.eye);
+        local.lights.push(light(LightKind::Point {
+            position: Vec3::new(2.0, 3.0, 2.5),
+            attenuation: [1.0, 0.0, 0.02],
+        }));
+        for lighting in [&distant, &local] {
+            let prepared = PreparedLighting::new(lighting);
+            for (a, b, covered) in [
+                both_ways(&mesh, &camera, &prepared),
+                both_ways(&mesh, &camera, lighting),
+            ] {
+                assert!(covered > 2000, "only {covered} pixels covered");
+                for (i, (pa, pb)) in a.iter().zip(&b).enumerate() {
+                    assert_eq!(pa.map(f32::to_bits), pb.map(f32::to_bits), "pixel {i}");
+                }
+            }
+        }
+    }
 }

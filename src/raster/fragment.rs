@@ -15,21 +15,38 @@
 
 use std::borrow::Cow;
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::Shading;
 use super::setup::{Geometry, RowPlanes, ShadeRecord};
 use crate::mesh::Mesh;
-use crate::shade::{LightKind, Lighting, Viewer};
+use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
 
 /// Lighting as the rasterizer sees it: a colour for a world point and a unit normal facing the viewer.
 ///
-/// [`Lighting`] implements it with the general Blinn-Phong path ([`Lighting::shade`]); a shader specialised
+/// [`Lighting`] implements it with the general Blinn-Phong path ([`Lighting::shade`]), [`PreparedLighting`]
+/// with the same model set up per frame (what [`super::render`] uses); a shader specialised
 /// to one scene implements it too and goes to [`super::render_with`].
 pub trait SurfaceShader: Sync {
     /// Linear RGB at world point `p` with unit normal `n` (already turned toward the viewer).
     fn shade(&self, p: Vec3, n: Vec3) -> Vec3;
+
+    /// [`SurfaceShader::shade`] at four points at once, in structure-of-arrays form: `p[0]` holds the four
+    /// points' x, `p[1]` their y, `p[2]` their z (likewise `n` and the returned colour's r, g, b). Lane `i`
+    /// must equal `shade` of point `i`. The Phong resolve shades a row's pixels four at a time through this, so
+    /// a shader can work in SIMD lanes.
+    #[inline]
+    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
+        let (p, n) = (p.map(|v| v.to_array()), n.map(|v| v.to_array()));
+        let c: [Vec3; 4] = std::array::from_fn(|i| {
+            self.shade(
+                Vec3::new(p[0][i], p[1][i], p[2][i]),
+                Vec3::new(n[0][i], n[1][i], n[2][i]),
+            )
+        });
+        [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])))
+    }
 
     /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
     /// not interpolate positions and passes `Vec3::ZERO`.
@@ -50,6 +67,22 @@ impl SurfaceShader for Lighting {
                 .lights
                 .iter()
                 .any(|l| matches!(l.kind, LightKind::Point { .. }))
+    }
+}
+
+impl SurfaceShader for PreparedLighting {
+    #[inline(always)]
+    fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
+        PreparedLighting::shade(self, p, n)
+    }
+
+    #[inline(always)]
+    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
+        PreparedLighting::shade4(self, p, n)
+    }
+
+    fn needs_position(&self) -> bool {
+        PreparedLighting::needs_position(self)
     }
 }
 
@@ -310,19 +343,43 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     }
 
     #[inline(always)]
-    fn color(&self, (planes, n, p): &Self::Run, x: i32) -> Vec3 {
+    fn color(&self, run: &Self::Run, x: i32) -> Vec3 {
+        let (p, n) = self.surface(run, x);
+        self.0.shader.shade(p, unit(n.into()))
+    }
+}
+
+impl<S: SurfaceShader> Phong<'_, '_, S> {
+    /// The point (zero when the shader does not need it) and the blended normal, *not yet normalised*
+    /// ([`unit`] or [`unit4`] does that), at column `x` of the run.
+    #[inline(always)]
+    pub(crate) fn surface(&self, (planes, n, p): &<Self as Mode>::Run, x: i32) -> (Vec3, Vec3) {
         if self.0.position {
             let l = planes.weights(x);
-            let normal = unit(n[0] * l.x + n[1] * l.y + n[2] * l.z);
+            let normal = n[0] * l.x + n[1] * l.y + n[2] * l.z;
             let position = p[0] * l.x + p[1] * l.y + p[2] * l.z;
-            self.0.shader.shade(Vec3::from(position), normal)
+            (Vec3::from(position), Vec3::from(normal))
         } else {
             let e = planes.raw(x);
-            self.0
-                .shader
-                .shade(Vec3::ZERO, unit(n[0] * e.x + n[1] * e.y + n[2] * e.z))
+            (Vec3::ZERO, Vec3::from(n[0] * e.x + n[1] * e.y + n[2] * e.z))
         }
     }
+
+    /// The shader, for lighting four surface points at once.
+    #[inline(always)]
+    pub(crate) fn shader(&self) -> &S {
+        self.0.shader
+    }
+}
+
+/// [`unit`] of four vectors in structure-of-arrays form (`[x, y, z]` lanes), lane for lane bit-identical to
+/// it: the same `(x·x + y·y) + z·z`, square root, reciprocal and products.
+#[inline(always)]
+pub(crate) fn unit4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
+    let d = x * x + y * y + z * z;
+    let ok = d.cmpgt(Vec4::splat(f32::MIN_POSITIVE)) & d.cmplt(Vec4::splat(f32::INFINITY));
+    let s = Vec4::ONE / d.sqrt();
+    [x, y, z].map(|c| Vec4::select(ok, c * s, Vec4::ZERO))
 }
 
 /// `v` normalised, or zero when its length is zero (opposite normals cancelling) or not finite: what
