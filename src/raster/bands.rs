@@ -261,7 +261,10 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 match shading.mode() {
                     Shading::Faceted => resolve(s, g, w, y0, bg, out, &Faceted),
                     Shading::Gouraud => resolve(s, g, w, y0, bg, out, &Gouraud(shading)),
-                    Shading::Phong => resolve_phong(s, g, w, y0, bg, out, &Phong(shading)),
+                    Shading::Phong if shading.shader().batched() => {
+                        resolve_phong(s, g, w, y0, bg, out, &Phong(shading))
+                    }
+                    Shading::Phong => resolve(s, g, w, y0, bg, out, &Phong(shading)),
                 }
             },
         )

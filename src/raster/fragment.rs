@@ -48,6 +48,13 @@ pub trait SurfaceShader: Sync {
         [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])))
     }
 
+    /// Whether the Phong resolve should light a row four pixels at a time through [`SurfaceShader::shade4`]
+    /// (worth it when `shade4` really runs in SIMD lanes) rather than pixel by pixel through `shade`. The
+    /// colours are the same either way; the default is pixel by pixel.
+    fn batched(&self) -> bool {
+        false
+    }
+
     /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
     /// not interpolate positions and passes `Vec3::ZERO`.
     fn needs_position(&self) -> bool {
@@ -79,6 +86,10 @@ impl SurfaceShader for PreparedLighting {
     #[inline(always)]
     fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
         PreparedLighting::shade4(self, p, n)
+    }
+
+    fn batched(&self) -> bool {
+        true
     }
 
     fn needs_position(&self) -> bool {
@@ -168,6 +179,11 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// The mode this stage shades in.
     pub fn mode(&self) -> Shading {
         self.mode
+    }
+
+    /// The shader this stage lights with.
+    pub(crate) fn shader(&self) -> &'a S {
+        self.shader
     }
 
     /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black).
