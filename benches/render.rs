@@ -3,9 +3,10 @@
 //! `cargo bench --bench render`. Criterion reports the time per frame and, as its throughput, shaded pixels per
 //! second (`RenderStats::shaded_pixels` / time, printed as `Melem/s`). Two meshes: the revolved unit sphere (256
 //! segments × 128 profile steps, filling most of the frame) and the gallery vase (`profiles/vase.txt`, 256
-//! segments). Besides the three modes with the general [`Lighting`] path, `phong_distant` renders Phong with a
-//! shader specialised to the scene (one directional light, distant viewer: the half vector is computed once per
-//! frame), to show what the rasterizer does when lighting is cheap.
+//! segments). The three modes go through `raster::render`, which lights with `PreparedLighting` (the scene's
+//! per-frame constants computed once; Phong rows lit four pixels at a time in SIMD lanes). `phong_distant`
+//! renders Phong through `render_with` and a scalar shader specialised to the scene (one directional light,
+//! distant viewer), lit pixel by pixel: the cost of the plain per-pixel path with cheap lighting.
 
 use std::hint::black_box;
 use std::path::Path;

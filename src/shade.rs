@@ -399,7 +399,8 @@ impl PreparedLighting {
             };
             // `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right.
             let nl = nx * l.x + ny * l.y + nz * l.z;
-            let lit = nl.cmpgt(Vec4::ZERO);
+            // `shade` skips a light only where `N·L <= 0` (a NaN normal goes on, to a NaN colour).
+            let lit = !nl.cmple(Vec4::ZERO);
             if !lit.any() {
                 continue;
             }
@@ -628,13 +629,18 @@ mod tests {
                 if checked % 4 == 3 {
                     // The previous three samples and this one, four lanes at once: identical bits.
                     let ps = [p, p * 0.5, -p, p + Vec3::ONE];
-                    let ns = [n, rng.unit(), -n, rng.unit()];
+                    let odd = if scene % 13 == 0 {
+                        Vec3::NAN // a NaN normal must give what `shade` gives (NaN, or the base colour)
+                    } else {
+                        rng.unit()
+                    };
+                    let ns = [n, rng.unit(), -n, odd];
                     let soa = |v: [Vec3; 4]| [0, 1, 2].map(|k| Vec4::from_array(v.map(|v| v[k])));
                     let [r, g, b] = prepared.shade4(soa(ps), soa(ns)).map(|v| v.to_array());
                     for i in 0..4 {
                         assert_eq!(
-                            Vec3::new(r[i], g[i], b[i]),
-                            prepared.shade(ps[i], ns[i]),
+                            [r[i], g[i], b[i]].map(f32::to_bits),
+                            prepared.shade(ps[i], ns[i]).to_array().map(f32::to_bits),
                             "scene {scene} lane {i}"
                         );
                     }
