@@ -296,14 +296,7 @@ pub fn mesh_coverage(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> V
     if width == 0 || height == 0 {
         return counts;
     }
-    let verts = vertex::project_mesh(mesh, camera, width, height);
-    let cull = if mesh.closed {
-        setup::Cull::Back
-    } else {
-        setup::Cull::None
-    };
-    let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
-    let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
+    let (geometry, bins) = geometry_and_bins(mesh, camera, width, height);
     bands::count_bands(&geometry, &bins, width, &mut counts);
     counts
 }
@@ -316,6 +309,18 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
     if width == 0 || height == 0 {
         return ids;
     }
+    let (geometry, bins) = geometry_and_bins(mesh, camera, width, height);
+    bands::visibility_bands(&geometry, &bins, width, &mut ids);
+    ids
+}
+
+/// The vertex and setup stages, then binning, as the test entry points run them (render culls the same way).
+fn geometry_and_bins(
+    mesh: &Mesh,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+) -> (setup::Geometry, bands::Bins) {
     let verts = vertex::project_mesh(mesh, camera, width, height);
     let cull = if mesh.closed {
         setup::Cull::Back
@@ -324,8 +329,7 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
     };
     let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
     let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
-    bands::visibility_bands(&geometry, &bins, width, &mut ids);
-    ids
+    (geometry, bins)
 }
 
 fn clamp_size(width: u32, height: u32) -> (u32, u32) {
