@@ -124,27 +124,44 @@ fn resolve<M: Mode>(
         .zip(s.z.chunks(width).zip(s.id.chunks(width)));
     for (r, (orow, (zrow, irow))) in rows.enumerate() {
         let y = y0 + r as i32;
-        let mut x = 0;
-        while x < width {
-            if zrow[x] >= FAR {
-                orow[x] = background;
-                x += 1;
-                continue;
-            }
-            let id = irow[x];
-            let start = x;
-            x += 1;
-            while x < width && zrow[x] < FAR && irow[x] == id {
-                x += 1;
-            }
+        for_each_run(zrow, irow, orow, background, |id, start, end, orow| {
             let run = mode.begin(g.record(id), y);
-            for (px, o) in orow[start..x].iter_mut().enumerate() {
+            for (px, o) in orow[start..end].iter_mut().enumerate() {
                 *o = sanitize(mode.color(&run, (start + px) as i32)).to_array();
             }
-            count += (x - start) as u64;
-        }
+            count += (end - start) as u64;
+        });
     }
     count
+}
+
+/// Splits one row into runs: every pixel no triangle covers gets `background` in `orow`, and
+/// `run(id, start, end, orow)` is called for every maximal stretch `start..end` of covered pixels showing
+/// record `id`.
+#[inline(always)]
+fn for_each_run(
+    zrow: &[f32],
+    irow: &[u32],
+    orow: &mut [[f32; 3]],
+    background: [f32; 3],
+    mut run: impl FnMut(u32, usize, usize, &mut [[f32; 3]]),
+) {
+    let width = zrow.len();
+    let mut x = 0;
+    while x < width {
+        if zrow[x] >= FAR {
+            orow[x] = background;
+            x += 1;
+            continue;
+        }
+        let id = irow[x];
+        let start = x;
+        x += 1;
+        while x < width && zrow[x] < FAR && irow[x] == id {
+            x += 1;
+        }
+        run(id, start, x, orow);
+    }
 }
 
 /// A row's covered pixels for Phong, structure-of-arrays: columns, points and blended normals (x, y, z apart;
@@ -202,25 +219,13 @@ fn resolve_phong<S: SurfaceShader>(
     for (r, (orow, (zrow, irow))) in rows.enumerate() {
         let y = y0 + r as i32;
         row.clear();
-        let mut x = 0;
-        while x < width {
-            if zrow[x] >= FAR {
-                orow[x] = background;
-                x += 1;
-                continue;
-            }
-            let id = irow[x];
-            let start = x;
-            x += 1;
-            while x < width && zrow[x] < FAR && irow[x] == id {
-                x += 1;
-            }
+        for_each_run(zrow, irow, orow, background, |id, start, end, _| {
             let run = mode.begin(g.record(id), y);
-            for px in start..x {
+            for px in start..end {
                 let (p, n) = mode.surface(&run, px as i32);
                 row.push(px, p, n);
             }
-        }
+        });
         count += row.x.len() as u64;
         row.pad();
         for (g, xs) in row.x.chunks(4).enumerate() {
