@@ -5,90 +5,71 @@
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::coverage::Piece;
 use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
-use super::setup::{Geometry, PieceKey};
+use super::setup::Geometry;
 use super::{NO_TRIANGLE, Shading, sanitize};
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
 const FAR: f32 = 1.0;
 
-/// Piece keys per band of `rows` rows, in input order (compressed rows: band `b` owns
-/// `items[start[b]..start[b + 1]]`).
-pub(crate) struct Bins {
-    rows: u32,
-    start: Vec<u32>,
-    items: Vec<PieceKey>,
-}
-
-impl Bins {
-    /// Bins the pieces of `g` (an image `height` rows tall) into bands of `rows` rows.
-    pub(crate) fn new(g: &Geometry, height: u32, rows: u32) -> Bins {
-        let rows = rows.max(1);
-        let bands = height.div_ceil(rows) as usize;
-        let span = |p: &Piece| (p.y0 as u32 / rows) as usize..=((p.y1 as u32 - 1) / rows) as usize;
-        let mut start = vec![0u32; bands + 1];
-        for chunk in &g.chunks {
-            for p in &chunk.pieces {
-                for b in span(p) {
-                    start[b + 1] += 1;
-                }
-            }
-        }
-        for b in 0..bands {
-            start[b + 1] += start[b];
-        }
-        let mut fill = start.clone();
-        let mut items = vec![0; start[bands] as usize];
-        for (c, chunk) in g.chunks.iter().enumerate() {
-            for (i, p) in chunk.pieces.iter().enumerate() {
-                for b in span(p) {
-                    items[fill[b] as usize] = ((c as u64) << 32) | i as u64;
-                    fill[b] += 1;
-                }
-            }
-        }
-        Bins { rows, start, items }
-    }
-
-    fn band(&self, b: usize) -> &[PieceKey] {
-        &self.items[self.start[b] as usize..self.start[b + 1] as usize]
-    }
-}
-
-/// Per-band scratch: z-buffer and record ids. A pixel is covered exactly when its depth is below [`FAR`]
-/// (the test is *less*), so only the z-buffer is cleared; ids are read only where it was written.
+/// Per-band scratch: z-buffer, record ids and each row's covered extent. A pixel is covered exactly when its
+/// depth is below [`FAR`] (the test is *less*), so only the z-buffer is cleared, and only within the extents
+/// the last band touched; ids are read only where the z-buffer was written, and nothing outside a row's extent
+/// is read at all.
 struct Scratch {
     z: Vec<f32>,
     id: Vec<u32>,
+    /// Per row of the band: the columns `lo..hi` every covered pixel lies in (`lo >= hi`: none).
+    extent: Vec<(u32, u32)>,
+    width: usize,
     /// Phong: one row's covered pixels, shaded four at a time once the row is walked.
     row: RowBuffer,
 }
 
 impl Scratch {
-    fn new(len: usize) -> Scratch {
+    /// Scratch for bands of `rows` rows of `width` pixels.
+    fn new(width: usize, rows: usize) -> Scratch {
         Scratch {
-            z: vec![FAR; len],
-            id: vec![0; len],
-            row: RowBuffer::default(),
+            z: vec![FAR; width * rows],
+            id: vec![0; width * rows],
+            extent: vec![(u32::MAX, 0); rows],
+            width,
+            row: RowBuffer::new(width),
         }
     }
 
-    fn clear(&mut self, len: usize) {
-        self.z.clear();
-        self.z.resize(len, FAR);
-        self.id.resize(len, 0);
+    /// Readies the scratch for a band of `rows` rows (at most the rows it was made for): the z-buffer back to
+    /// [`FAR`] where the previous band wrote it, every extent empty.
+    fn clear(&mut self, rows: usize) {
+        let w = self.width;
+        for (r, e) in self.extent.iter_mut().enumerate() {
+            if e.0 < e.1 {
+                self.z[r * w + e.0 as usize..r * w + e.1 as usize].fill(FAR);
+            }
+            *e = (u32::MAX, 0);
+        }
+        // A band's row count only differs for the image's last band; rows added back are at `FAR` already.
+        self.z.resize(w * rows, FAR);
+        self.id.resize(w * rows, 0);
+        self.extent.resize(rows, (u32::MAX, 0));
+    }
+
+    /// Rows in the current band.
+    fn rows(&self) -> usize {
+        self.extent.len()
     }
 }
 
 /// Depth pass of one band starting at row `y0`: the nearest piece's record per pixel.
-fn depth_pass(g: &Geometry, items: &[PieceKey], y0: i32, width: usize, s: &mut Scratch) {
-    let y1 = y0 + (s.z.len() / width) as i32;
-    for &key in items {
-        let p = g.piece(key);
+fn depth_pass(g: &Geometry, band: usize, y0: i32, width: usize, s: &mut Scratch) {
+    let y1 = y0 + s.rows() as i32;
+    for p in g.band(band) {
         let d = p.depth;
         p.for_each_span(y0, y1, |y, xs, xe| {
-            let row = (y - y0) as usize * width;
+            let r = (y - y0) as usize;
+            let e = &mut s.extent[r];
+            *e = (e.0.min(xs as u32), e.1.max(xe as u32));
+            let row = r * width;
             let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
             let range = row + xs as usize..row + xe as usize;
             let zs = &mut s.z[range.clone()];
@@ -112,43 +93,56 @@ fn depth_pass(g: &Geometry, items: &[PieceKey], y0: i32, width: usize, s: &mut S
 fn resolve<M: Mode>(
     s: &Scratch,
     g: &Geometry,
-    width: usize,
     y0: i32,
     background: [f32; 3],
     out: &mut [[f32; 3]],
     mode: &M,
 ) -> u64 {
     let mut count = 0;
-    let rows = out
-        .chunks_mut(width)
-        .zip(s.z.chunks(width).zip(s.id.chunks(width)));
-    for (r, (orow, (zrow, irow))) in rows.enumerate() {
+    let w = s.width;
+    for (r, orow) in out.chunks_mut(w).enumerate() {
         let y = y0 + r as i32;
-        for_each_run(zrow, irow, orow, background, |id, start, end, orow| {
-            let run = mode.begin(g.record(id), y);
-            for (px, o) in orow[start..end].iter_mut().enumerate() {
-                *o = sanitize(mode.color(&run, (start + px) as i32)).to_array();
-            }
-            count += (end - start) as u64;
-        });
+        let (zrow, irow) = (&s.z[r * w..(r + 1) * w], &s.id[r * w..(r + 1) * w]);
+        for_each_run(
+            zrow,
+            irow,
+            orow,
+            background,
+            s.extent[r],
+            |id, start, end, orow| {
+                let run = mode.begin(g.record(id), y);
+                for (px, o) in orow[start..end].iter_mut().enumerate() {
+                    *o = sanitize(mode.color(&run, (start + px) as i32)).to_array();
+                }
+                count += (end - start) as u64;
+            },
+        );
     }
     count
 }
 
 /// Splits one row into runs: every pixel no triangle covers gets `background` in `orow`, and
 /// `run(id, start, end, orow)` is called for every maximal stretch `start..end` of covered pixels showing
-/// record `id`.
+/// record `id`. Covered pixels lie in `extent` (`lo..hi`); outside it the row is filled without a look at
+/// the z-buffer.
 #[inline(always)]
 fn for_each_run(
     zrow: &[f32],
     irow: &[u32],
     orow: &mut [[f32; 3]],
     background: [f32; 3],
+    (lo, hi): (u32, u32),
     mut run: impl FnMut(u32, usize, usize, &mut [[f32; 3]]),
 ) {
-    let width = zrow.len();
-    let mut x = 0;
-    while x < width {
+    let (lo, hi) = if lo < hi {
+        (lo as usize, hi as usize)
+    } else {
+        (0, 0)
+    };
+    orow[..lo].fill(background);
+    orow[hi..].fill(background);
+    let mut x = lo;
+    while x < hi {
         if zrow[x] >= FAR {
             orow[x] = background;
             x += 1;
@@ -157,7 +151,7 @@ fn for_each_run(
         let id = irow[x];
         let start = x;
         x += 1;
-        while x < width && zrow[x] < FAR && irow[x] == id {
+        while x < hi && zrow[x] < FAR && irow[x] == id {
             x += 1;
         }
         run(id, start, x, orow);
@@ -165,35 +159,63 @@ fn for_each_run(
 }
 
 /// A row's covered pixels for Phong, structure-of-arrays: columns, points and blended normals (x, y, z apart;
-/// normalised four at a time just before lighting).
-#[derive(Default)]
+/// normalised four at a time just before lighting). Sized once for a whole row (plus padding), so pixels
+/// are stored by index; points are stored only when the shader needs them (otherwise they stay zero).
 struct RowBuffer {
+    len: usize,
     x: Vec<u32>,
     p: [Vec<f32>; 3],
     n: [Vec<f32>; 3],
 }
 
 impl RowBuffer {
-    fn clear(&mut self) {
-        self.x.clear();
-        self.p.iter_mut().chain(&mut self.n).for_each(Vec::clear);
+    /// A buffer for rows of `width` pixels (room for a four-wide write starting at the last pixel).
+    fn new(width: usize) -> RowBuffer {
+        let lanes = || vec![0.0; width + 4];
+        RowBuffer {
+            len: 0,
+            x: vec![0; width + 4],
+            p: [lanes(), lanes(), lanes()],
+            n: [lanes(), lanes(), lanes()],
+        }
     }
 
     #[inline(always)]
-    fn push(&mut self, x: usize, p: Vec3, n: Vec3) {
-        self.x.push(x as u32);
+    fn push(&mut self, x: usize, p: Option<Vec3>, n: Vec3) {
+        let i = self.len;
+        self.x[i] = x as u32;
         for k in 0..3 {
-            self.p[k].push(p[k]);
-            self.n[k].push(n[k]);
+            self.n[k][i] = n[k];
         }
+        if let Some(p) = p {
+            for k in 0..3 {
+                self.p[k][i] = p[k];
+            }
+        }
+        self.len = i + 1;
+    }
+
+    /// Stores the normals of pixels `x..x + count` (`count <= 4`) from four lanes; lanes past `count` are
+    /// written too and overwritten by the next store or dropped.
+    #[inline(always)]
+    fn push4(&mut self, x: usize, count: usize, n: [Vec4; 3]) {
+        let i = self.len;
+        for (k, n) in n.into_iter().enumerate() {
+            n.write_to_slice(&mut self.n[k][i..i + 4]);
+        }
+        let xs = x as u32;
+        self.x[i..i + 4].copy_from_slice(&[xs, xs + 1, xs + 2, xs + 3]);
+        self.len = i + count;
     }
 
     /// Pads points and normals to a multiple of 4 with copies of the last pixel (whose colours are dropped).
     fn pad(&mut self) {
+        let Some(last) = self.len.checked_sub(1) else {
+            return;
+        };
         for v in self.p.iter_mut().chain(&mut self.n) {
-            if let Some(&last) = v.last() {
-                v.resize(v.len().next_multiple_of(4), last);
-            }
+            let c = v[last];
+            v[self.len..self.len.next_multiple_of(4)].fill(c);
         }
     }
 }
@@ -205,37 +227,55 @@ impl RowBuffer {
 fn resolve_phong<S: SurfaceShader>(
     s: &mut Scratch,
     g: &Geometry,
-    width: usize,
     y0: i32,
     background: [f32; 3],
     out: &mut [[f32; 3]],
     mode: &Phong<'_, '_, S>,
 ) -> u64 {
     let mut count = 0;
-    let Scratch { z, id, row } = s;
-    let rows = out
-        .chunks_mut(width)
-        .zip(z.chunks(width).zip(id.chunks(width)));
-    for (r, (orow, (zrow, irow))) in rows.enumerate() {
+    let w = s.width;
+    let position = mode.position();
+    let Scratch {
+        z, id, extent, row, ..
+    } = s;
+    for (r, orow) in out.chunks_mut(w).enumerate() {
         let y = y0 + r as i32;
-        row.clear();
-        for_each_run(zrow, irow, orow, background, |id, start, end, _| {
-            let run = mode.begin(g.record(id), y);
-            for px in start..end {
-                let (p, n) = mode.surface(&run, px as i32);
-                row.push(px, p, n);
-            }
-        });
-        count += row.x.len() as u64;
+        let (zrow, irow) = (&z[r * w..(r + 1) * w], &id[r * w..(r + 1) * w]);
+        row.len = 0;
+        for_each_run(
+            zrow,
+            irow,
+            orow,
+            background,
+            extent[r],
+            |id, start, end, _| {
+                let run = mode.begin(g.record(id), y);
+                if position {
+                    for px in start..end {
+                        let (p, n) = mode.surface(&run, px as i32);
+                        row.push(px, Some(p), n);
+                    }
+                } else {
+                    for px in (start..end).step_by(4) {
+                        row.push4(px, (end - px).min(4), mode.normals4(&run, px as i32));
+                    }
+                }
+            },
+        );
+        let len = row.len;
+        count += len as u64;
         row.pad();
-        for (g, xs) in row.x.chunks(4).enumerate() {
+        for (g, xs) in row.x[..len].chunks(4).enumerate() {
             let at = |v: &Vec<f32>| Vec4::from_slice(&v[4 * g..4 * g + 4]);
-            let [r, gr, b] = mode
+            let c = mode
                 .shader()
-                .shade4(row.p.each_ref().map(at), unit4(row.n.each_ref().map(at)))
-                .map(|v| v.to_array());
+                .shade4(row.p.each_ref().map(at), unit4(row.n.each_ref().map(at)));
+            // Fast path: a finite sum in every lane means every channel is finite (what `sanitize` tests).
+            let finite = (c[0] + c[1] + c[2]).is_finite_mask().all();
+            let [r, gr, b] = c.map(|v| v.to_array());
             for (i, &px) in xs.iter().enumerate() {
-                orow[px as usize] = sanitize(Vec3::new(r[i], gr[i], b[i])).to_array();
+                let v = Vec3::new(r[i], gr[i], b[i]);
+                orow[px as usize] = if finite { v } else { sanitize(v) }.to_array();
             }
         }
     }
@@ -245,7 +285,6 @@ fn resolve_phong<S: SurfaceShader>(
 /// Depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded pixels.
 pub(crate) fn render_bands<S: SurfaceShader>(
     g: &Geometry,
-    bins: &Bins,
     shading: &FrameShading<'_, S>,
     width: u32,
     background: Vec3,
@@ -253,23 +292,23 @@ pub(crate) fn render_bands<S: SurfaceShader>(
 ) -> u64 {
     let bg = background.to_array();
     let w = width as usize;
-    let band_len = w * bins.rows as usize;
+    let band_len = w * g.band_rows as usize;
     pixels
         .par_chunks_mut(band_len)
         .enumerate()
         .map_init(
-            || Scratch::new(band_len),
+            || Scratch::new(w, g.band_rows as usize),
             |s, (b, out)| {
-                s.clear(out.len());
-                let y0 = (b * bins.rows as usize) as i32;
-                depth_pass(g, bins.band(b), y0, w, s);
+                s.clear(out.len() / w);
+                let y0 = (b * g.band_rows as usize) as i32;
+                depth_pass(g, b, y0, w, s);
                 match shading.mode() {
-                    Shading::Faceted => resolve(s, g, w, y0, bg, out, &Faceted),
-                    Shading::Gouraud => resolve(s, g, w, y0, bg, out, &Gouraud(shading)),
+                    Shading::Faceted => resolve(s, g, y0, bg, out, &Faceted),
+                    Shading::Gouraud => resolve(s, g, y0, bg, out, &Gouraud(shading)),
                     Shading::Phong if shading.shader().batched() => {
-                        resolve_phong(s, g, w, y0, bg, out, &Phong(shading))
+                        resolve_phong(s, g, y0, bg, out, &Phong(shading))
                     }
-                    Shading::Phong => resolve(s, g, w, y0, bg, out, &Phong(shading)),
+                    Shading::Phong => resolve(s, g, y0, bg, out, &Phong(shading)),
                 }
             },
         )
@@ -277,15 +316,15 @@ pub(crate) fn render_bands<S: SurfaceShader>(
 }
 
 /// The mesh triangle visible per pixel (the depth pass alone), into `ids`.
-pub(crate) fn visibility_bands(g: &Geometry, bins: &Bins, width: u32, ids: &mut [u32]) {
+pub(crate) fn visibility_bands(g: &Geometry, width: u32, ids: &mut [u32]) {
     let w = width as usize;
-    let band_len = w * bins.rows as usize;
+    let band_len = w * g.band_rows as usize;
     ids.par_chunks_mut(band_len).enumerate().for_each_init(
-        || Scratch::new(band_len),
+        || Scratch::new(w, g.band_rows as usize),
         |s, (b, out)| {
-            s.clear(out.len());
-            let y0 = (b * bins.rows as usize) as i32;
-            depth_pass(g, bins.band(b), y0, w, s);
+            s.clear(out.len() / w);
+            let y0 = (b * g.band_rows as usize) as i32;
+            depth_pass(g, b, y0, w, s);
             for (o, (&z, &id)) in out.iter_mut().zip(s.z.iter().zip(&s.id)) {
                 *o = if z < FAR {
                     g.record(id).tri
@@ -298,17 +337,17 @@ pub(crate) fn visibility_bands(g: &Geometry, bins: &Bins, width: u32, ids: &mut 
 }
 
 /// Adds one per piece covering each pixel into `counts` (no depth test).
-pub(crate) fn count_bands(g: &Geometry, bins: &Bins, width: u32, counts: &mut [u32]) {
+pub(crate) fn count_bands(g: &Geometry, width: u32, counts: &mut [u32]) {
     let w = width as usize;
-    let band_len = w * bins.rows as usize;
+    let band_len = w * g.band_rows as usize;
     counts
         .par_chunks_mut(band_len)
         .enumerate()
         .for_each(|(b, out)| {
-            let y0 = (b * bins.rows as usize) as i32;
+            let y0 = (b * g.band_rows as usize) as i32;
             let y1 = y0 + (out.len() / w) as i32;
-            for &key in bins.band(b) {
-                g.piece(key).for_each_span(y0, y1, |y, xs, xe| {
+            for p in g.band(b) {
+                p.for_each_span(y0, y1, |y, xs, xe| {
                     let row = (y - y0) as usize * w;
                     for c in &mut out[row + xs as usize..row + xe as usize] {
                         *c += 1;
@@ -336,8 +375,7 @@ mod tests {
     ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, u64) {
         let (w, h) = (97u32, 83u32); // not multiples of 4 or of the band height
         let verts = vertex::project_mesh(mesh, camera, w, h);
-        let g = setup::setup(&verts, &mesh.indices, setup::Cull::None, w, h);
-        let bins = Bins::new(&g, h, 8);
+        let g = setup::setup(&verts, &mesh.indices, setup::Cull::None, w, h, 8);
         let shading = FrameShading::new(mesh, shader, Shading::Phong);
         let wu = w as usize;
         let band_len = wu * 8;
@@ -346,18 +384,18 @@ mod tests {
             vec![[0.0; 3]; wu * h as usize],
             vec![[1.0; 3]; wu * h as usize],
         );
-        let mut s = Scratch::new(band_len);
+        let mut s = Scratch::new(wu, 8);
         let mut covered = 0;
         for (band, (oa, ob)) in a
             .chunks_mut(band_len)
             .zip(b.chunks_mut(band_len))
             .enumerate()
         {
-            s.clear(oa.len());
+            s.clear(oa.len() / wu);
             let y0 = (band * 8) as i32;
-            depth_pass(&g, bins.band(band), y0, wu, &mut s);
-            let ca = resolve(&s, &g, wu, y0, bg, oa, &Phong(&shading));
-            let cb = resolve_phong(&mut s, &g, wu, y0, bg, ob, &Phong(&shading));
+            depth_pass(&g, band, y0, wu, &mut s);
+            let ca = resolve(&s, &g, y0, bg, oa, &Phong(&shading));
+            let cb = resolve_phong(&mut s, &g, y0, bg, ob, &Phong(&shading));
             assert_eq!(ca, cb);
             covered += ca;
         }

@@ -381,6 +381,24 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
         }
     }
 
+    /// [`Phong::surface`]'s blended normal at the four pixels `x..x + 4` of a run whose shader needs no
+    /// point, structure-of-arrays (`[x, y, z]`, lane `i` for pixel `x + i`), lane for lane bit-identical to it.
+    /// Lanes past the run's end hold the plane's extrapolation: finite, and the caller drops them.
+    #[inline(always)]
+    pub(crate) fn normals4(&self, (planes, n, _): &<Self as Mode>::Run, x: i32) -> [Vec4; 3] {
+        let [e0, e1, e2] = planes.raw4(x);
+        let (n0, n1, n2) = (n[0].to_array(), n[1].to_array(), n[2].to_array());
+        // `n[0] * e.x + n[1] * e.y + n[2] * e.z` per component, as `surface` computes it.
+        [0, 1, 2]
+            .map(|k| Vec4::splat(n0[k]) * e0 + Vec4::splat(n1[k]) * e1 + Vec4::splat(n2[k]) * e2)
+    }
+
+    /// Whether [`Phong::surface`] interpolates the point (the shader needs it).
+    #[inline(always)]
+    pub(crate) fn position(&self) -> bool {
+        self.0.position
+    }
+
     /// The shader, for lighting four surface points at once.
     #[inline(always)]
     pub(crate) fn shader(&self) -> &S {

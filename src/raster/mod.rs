@@ -5,7 +5,7 @@
 //! Data flows one way through small stages, each in its own file:
 //!
 //! ```text
-//! vertex ──▶ setup (+ clip) ──▶ bin ──▶ per band: coverage ─▶ depth ──▶ resolve (shade) ──▶ write
+//! vertex ──▶ setup (+ clip, bin) ──▶ per band: coverage ─▶ depth ──▶ resolve (shade) ──▶ write
 //! ```
 //!
 //! 1. **vertex** (`vertex.rs`): every position goes to homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one
@@ -23,15 +23,18 @@
 //!    which for an unclipped triangle is the sign of its exact snapped area; back faces of closed meshes are
 //!    culled, and a piece whose snapped area is zero or disagrees with the facing (a sliver folded over by
 //!    snapping) is dropped.
-//! 3. **bin**: pieces are listed per horizontal band of [`BAND_ROWS`] rows, in input order.
+//! 3. **bin**: each setup chunk lists its pieces per horizontal band of [`BAND_ROWS`] rows, in input order (in
+//!    parallel, as part of setup); a band walks the chunks' lists in chunk order.
 //! 4. **coverage** (`coverage.rs`): per band, per piece, per row, the span of pixel centres inside all three
 //!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; no per-pixel test). Two
 //!    triangles that share an edge cover each pixel centre on it exactly once.
 //! 5. **depth** (`bands.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
-//!    winner's record id is kept. This is a deferred design: nothing is shaded yet, so hidden surfaces cost no
-//!    lighting.
+//!    winner's record id is kept, and each row's covered extent (first and last covered column) is noted. This
+//!    is a deferred design: nothing is shaded yet, so hidden surfaces cost no lighting.
 //! 6. **resolve** (`fragment.rs`): every covered pixel is shaded exactly once, run by run (a run is a stretch of
-//!    one row showing one triangle, whose vertex data is fetched once). Perspective-correct barycentrics come
+//!    one row showing one triangle, whose vertex data is fetched once); outside a row's extent the background
+//!    is filled without reading the z-buffer. Phong collects a row's normals (four pixels at a time) and lights
+//!    the row four pixels at a time. Perspective-correct barycentrics come
 //!    from the triangle's homogeneous plane equations `e_i(x, y) = λ_i / w` (Olano & Greer), renormalised
 //!    `λ_i = e_i / Σ e_j`; the mode decides what they weight (nothing, vertex colours, or normals and positions)
 //!    and a [`SurfaceShader`] turns the result into a colour.
@@ -251,19 +254,12 @@ pub fn render_with<S: SurfaceShader>(
     } else {
         setup::Cull::None
     };
-    let mut geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
+    let mut geometry = setup::setup(&verts, &mesh.indices, cull, width, height, BAND_ROWS);
     stats.triangles_drawn = geometry.drawn;
     let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &geometry);
     shading.fill_flat_colors(&mut geometry);
-    let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
-    stats.shaded_pixels = bands::render_bands(
-        &geometry,
-        &bins,
-        &shading,
-        width,
-        background,
-        &mut image.pixels,
-    );
+    stats.shaded_pixels =
+        bands::render_bands(&geometry, &shading, width, background, &mut image.pixels);
     (image, stats)
 }
 
@@ -281,9 +277,15 @@ pub fn coverage(width: u32, height: u32, triangles: &[[[f32; 2]; 3]]) -> Vec<u32
     }
     let verts = vertex::from_screen(triangles, width, height);
     let indices: Vec<u32> = (0..verts.len() as u32).collect();
-    let geometry = setup::setup(&verts, &indices, setup::Cull::None, width, height);
-    let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
-    bands::count_bands(&geometry, &bins, width, &mut counts);
+    let geometry = setup::setup(
+        &verts,
+        &indices,
+        setup::Cull::None,
+        width,
+        height,
+        BAND_ROWS,
+    );
+    bands::count_bands(&geometry, width, &mut counts);
     counts
 }
 
@@ -296,8 +298,8 @@ pub fn mesh_coverage(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> V
     if width == 0 || height == 0 {
         return counts;
     }
-    let (geometry, bins) = geometry_and_bins(mesh, camera, width, height);
-    bands::count_bands(&geometry, &bins, width, &mut counts);
+    let geometry = geometry(mesh, camera, width, height);
+    bands::count_bands(&geometry, width, &mut counts);
     counts
 }
 
@@ -309,27 +311,21 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
     if width == 0 || height == 0 {
         return ids;
     }
-    let (geometry, bins) = geometry_and_bins(mesh, camera, width, height);
-    bands::visibility_bands(&geometry, &bins, width, &mut ids);
+    let geometry = geometry(mesh, camera, width, height);
+    bands::visibility_bands(&geometry, width, &mut ids);
     ids
 }
 
-/// The vertex and setup stages, then binning, as the test entry points run them (render culls the same way).
-fn geometry_and_bins(
-    mesh: &Mesh,
-    camera: &Camera,
-    width: u32,
-    height: u32,
-) -> (setup::Geometry, bands::Bins) {
+/// The vertex and setup stages (binning included) as the test entry points run them (render culls the same
+/// way).
+fn geometry(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> setup::Geometry {
     let verts = vertex::project_mesh(mesh, camera, width, height);
     let cull = if mesh.closed {
         setup::Cull::Back
     } else {
         setup::Cull::None
     };
-    let geometry = setup::setup(&verts, &mesh.indices, cull, width, height);
-    let bins = bands::Bins::new(&geometry, height, BAND_ROWS);
-    (geometry, bins)
+    setup::setup(&verts, &mesh.indices, cull, width, height, BAND_ROWS)
 }
 
 fn clamp_size(width: u32, height: u32) -> (u32, u32) {

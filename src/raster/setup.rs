@@ -91,6 +91,16 @@ impl RowPlanes {
         (self.e + self.a * (x - self.ox) as f32).max(Vec3A::ZERO)
     }
 
+    /// [`RowPlanes::raw`] at the four pixels `x..x + 4`, structure-of-arrays (`[λ_0/w, λ_1/w, λ_2/w]`, lane
+    /// `i` for pixel `x + i`): the same float operations per lane, so lane `i` equals `raw(x + i)` bit for bit.
+    #[inline(always)]
+    pub(crate) fn raw4(&self, x: i32) -> [Vec4; 3] {
+        let k = x - self.ox;
+        let k = Vec4::new(k as f32, (k + 1) as f32, (k + 2) as f32, (k + 3) as f32);
+        let (e, a) = (self.e.to_array(), self.a.to_array());
+        [0, 1, 2].map(|i| (Vec4::splat(e[i]) + Vec4::splat(a[i]) * k).max(Vec4::ZERO))
+    }
+
     /// The renormalised weights `λ` at the centre of pixel `x` (see [`PerspectivePlanes::weights`]).
     #[inline(always)]
     pub(crate) fn weights(&self, x: i32) -> Vec3A {
@@ -183,21 +193,60 @@ pub(crate) struct Chunk {
     pub pieces: Vec<Piece>,
     /// One shade record per drawn triangle.
     pub records: Vec<ShadeRecord>,
+    /// The chunk's pieces binned per band, in order (compressed rows: band `b` owns
+    /// `band_items[band_start[b]..band_start[b + 1]]`, indices into `pieces`). Binning here, inside the
+    /// parallel setup, leaves no serial pass between setup and the bands.
+    band_start: Vec<u32>,
+    band_items: Vec<u32>,
+}
+
+impl Chunk {
+    /// Lists every piece under each band of `rows` rows it touches (a counting sort, so in input order).
+    fn bin(&mut self, rows: u32, bands: usize) {
+        let span = |p: &Piece| (p.y0 as u32 / rows) as usize..=((p.y1 as u32 - 1) / rows) as usize;
+        let mut start = vec![0u32; bands + 1];
+        for p in &self.pieces {
+            for b in span(p) {
+                start[b + 1] += 1;
+            }
+        }
+        for b in 0..bands {
+            start[b + 1] += start[b];
+        }
+        let mut fill = start.clone();
+        let mut items = vec![0; start[bands] as usize];
+        for (i, p) in self.pieces.iter().enumerate() {
+            for b in span(p) {
+                items[fill[b] as usize] = i as u32;
+                fill[b] += 1;
+            }
+        }
+        self.band_start = start;
+        self.band_items = items;
+    }
+
+    /// The pieces touching band `b`, in input order.
+    #[inline]
+    fn band(&self, b: usize) -> impl Iterator<Item = &Piece> {
+        let items = match self.band_start.get(b..b + 2) {
+            Some(&[s, e]) => &self.band_items[s as usize..e as usize],
+            _ => &[],
+        };
+        items.iter().map(|&i| &self.pieces[i as usize])
+    }
 }
 
 /// Everything setup produced, in input order, kept in its chunks (no concatenation copy).
 ///
-/// A record id is `chunk << CHUNK_BITS | index` (a chunk has at most [`CHUNK`] records); a piece key is
-/// `chunk << 32 | index`.
+/// A record id is `chunk << CHUNK_BITS | index` (a chunk has at most [`CHUNK`] records).
 pub(crate) struct Geometry {
     /// Per chunk of triangles, in order.
     pub chunks: Vec<Chunk>,
     /// Triangles that produced at least one piece.
     pub drawn: usize,
+    /// Rows per band the pieces are binned by.
+    pub band_rows: u32,
 }
-
-/// Key of a piece in [`Geometry`].
-pub(crate) type PieceKey = u64;
 
 impl Geometry {
     /// The record with id `id`.
@@ -206,22 +255,26 @@ impl Geometry {
         &self.chunks[(id >> CHUNK_BITS) as usize].records[(id & (CHUNK as u32 - 1)) as usize]
     }
 
-    /// The piece with key `key`.
-    #[inline(always)]
-    pub(crate) fn piece(&self, key: PieceKey) -> &Piece {
-        &self.chunks[(key >> 32) as usize].pieces[key as u32 as usize]
+    /// Every piece touching band `b` (rows `b·band_rows..`), in input order.
+    #[inline]
+    pub(crate) fn band(&self, b: usize) -> impl Iterator<Item = &Piece> {
+        self.chunks.iter().flat_map(move |c| c.band(b))
     }
 }
 
-/// Sets up every triangle `indices[3t..3t+3]` over `verts` for a `width`×`height` image. Out-of-range indices
-/// and a trailing partial triangle are skipped; so are triangles beyond the 2³² − 1st (ids are `u32`).
+/// Sets up every triangle `indices[3t..3t+3]` over `verts` for a `width`×`height` image and bins the pieces
+/// into bands of `band_rows` rows. Out-of-range indices and a trailing partial triangle are skipped; so are
+/// triangles beyond the 2³² − 1st (ids are `u32`).
 pub(crate) fn setup(
     verts: &Vertices,
     indices: &[u32],
     cull: Cull,
     width: u32,
     height: u32,
+    band_rows: u32,
 ) -> Geometry {
+    let band_rows = band_rows.max(1);
+    let bands = height.div_ceil(band_rows) as usize;
     let triangles = (indices.len() / 3).min(u32::MAX as usize);
     let chunk = |c: usize| {
         let range = c * CHUNK..((c + 1) * CHUNK).min(triangles);
@@ -229,6 +282,8 @@ pub(crate) fn setup(
         let mut out = Chunk {
             pieces: Vec::with_capacity(range.len()),
             records: Vec::with_capacity(range.len()),
+            band_start: Vec::new(),
+            band_items: Vec::new(),
         };
         let base = (c << CHUNK_BITS) as u32;
         for t in range {
@@ -243,8 +298,14 @@ pub(crate) fn setup(
     } else {
         (0..n_chunks).into_par_iter().map(chunk).collect()
     };
+    let mut chunks = chunks;
+    chunks.par_iter_mut().for_each(|c| c.bin(band_rows, bands));
     let drawn = chunks.iter().map(|c| c.records.len()).sum();
-    Geometry { chunks, drawn }
+    Geometry {
+        chunks,
+        drawn,
+        band_rows,
+    }
 }
 
 /// Sets up one triangle, appending its pieces and its record (id `base | index`) to `out`.
@@ -260,7 +321,9 @@ fn triangle(
     base: u32,
     out: &mut Chunk,
 ) {
-    let Chunk { pieces, records } = out;
+    let Chunk {
+        pieces, records, ..
+    } = out;
     let n = verts.len();
     if idx.iter().any(|&i| i as usize >= n) {
         return;
