@@ -1,12 +1,16 @@
 //! Render benchmark: revolved meshes of 256 segments at 1024×1024 in each shading mode.
 //!
 //! `cargo bench --bench render`. Criterion reports the time per frame and, as its throughput, shaded pixels per
-//! second (`RenderStats::shaded_pixels` / time, printed as `Melem/s`). Two meshes: the revolved unit sphere (256
-//! segments × 128 profile steps, filling most of the frame) and the gallery vase (`profiles/vase.txt`, 256
-//! segments). The three modes go through `raster::render`, which lights with `PreparedLighting` (the scene's
-//! per-frame constants computed once; Phong rows lit four pixels at a time in SIMD lanes). `phong_distant`
-//! renders Phong through `render_with` and a scalar shader specialised to the scene (one directional light,
-//! distant viewer), lit pixel by pixel: the cost of the plain per-pixel path with cheap lighting.
+//! second (`RenderStats::shaded_pixels` / time, printed as `Melem/s`): a shaded pixel is a covered pixel of the
+//! final image, each lit exactly once (the background is not counted). Each mesh is rendered exactly as
+//! `revolve render PROFILE --width 1024 --height 1024 --segments 256` renders it: the default scene's framing
+//! (the mesh's enclosing sphere) and light rig (key, fill and rim, all directional; distant viewer). Two
+//! meshes: the revolved unit sphere (256 segments × 128 profile steps) and the gallery vase
+//! (`profiles/vase.txt`). The three modes go through `raster::render`, which lights with `PreparedLighting`
+//! (the scene's per-frame constants computed once; Phong rows lit four pixels at a time in SIMD lanes).
+//! `phong_distant` renders Phong through `render_with` and a scalar shader specialised to the scene
+//! (directional lights, distant viewer), lit pixel by pixel: the cost of the plain per-pixel path with cheap
+//! lighting.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -14,13 +18,11 @@ use std::path::Path;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
 use revolve::Mesh;
-use revolve::camera::{Camera, Projection};
 use revolve::profile::Shape;
 use revolve::raster::{self, RenderOptions, Shading, SurfaceShader};
 use revolve::revolve::{RevolveOptions, revolve};
-use revolve::shade::{
-    HALF_VECTOR_EPSILON, Light, LightKind, Lighting, Material, Viewer, specular_power,
-};
+use revolve::scene::Scene;
+use revolve::shade::{HALF_VECTOR_EPSILON, LightKind, Lighting, Viewer, specular_power};
 
 /// Blinn-Phong for directional lights and a distant viewer, with every per-light constant (half vector,
 /// light colour times reflectances) computed once per frame: the same result as [`Lighting::shade`] up to
@@ -108,38 +110,18 @@ fn vase() -> Mesh {
 }
 
 fn bench_render(c: &mut Criterion) {
-    let projection = Projection::Perspective {
-        fov_y_deg: Camera::DEFAULT_FOV_Y_DEG,
-    };
+    let mut scene = Scene::default();
+    scene.image.width = 1024;
+    scene.image.height = 1024;
     for (name, mesh) in [("sphere256", sphere()), ("vase256", vase())] {
-        let (lo, hi) = mesh.bounds().unwrap();
-        let (lo, hi) = (Vec3::from(lo), Vec3::from(hi));
-        let radius = if name == "sphere256" {
-            1.0
-        } else {
-            (hi - lo).length() / 2.0
-        };
-        let camera = Camera::framing((lo + hi) / 2.0, radius, projection);
-        let lighting = Lighting {
-            material: Material::default(),
-            ambient: Vec3::splat(0.15),
-            lights: vec![Light {
-                kind: LightKind::Directional {
-                    direction: Vec3::new(0.6, 0.8, 0.5).normalize(),
-                },
-                color: Vec3::ONE,
-            }],
-            viewer: Viewer::Distant(camera.toward_eye()),
-        };
+        let (camera, lighting, base) = scene.resolve_mesh(&mesh);
         let distant = DistantBlinnPhong::new(&lighting).unwrap();
         let mut group = c.benchmark_group(format!("render_1024/{name}"));
         group.sample_size(30);
         for mode in Shading::ALL {
             let opts = RenderOptions {
-                width: 1024,
-                height: 1024,
                 shading: mode,
-                ..Default::default()
+                ..base.clone()
             };
             let (_, stats) = raster::render(&mesh, &camera, &lighting, &opts);
             eprintln!("{name} {mode}: {stats:?}");
@@ -149,10 +131,8 @@ fn bench_render(c: &mut Criterion) {
             });
         }
         let opts = RenderOptions {
-            width: 1024,
-            height: 1024,
             shading: Shading::Phong,
-            ..Default::default()
+            ..base.clone()
         };
         let (_, stats) = raster::render_with(&mesh, &camera, &distant, &opts);
         group.throughput(Throughput::Elements(stats.shaded_pixels));

@@ -63,7 +63,7 @@ impl Scratch {
 /// Depth pass of one band starting at row `y0`: the nearest piece's record per pixel.
 fn depth_pass(g: &Geometry, band: usize, y0: i32, width: usize, s: &mut Scratch) {
     let y1 = y0 + s.rows() as i32;
-    for p in g.band(band) {
+    g.for_each_in_band(band, |p| {
         let d = p.depth;
         p.for_each_span(y0, y1, |y, xs, xe| {
             let r = (y - y0) as usize;
@@ -84,7 +84,7 @@ fn depth_pass(g: &Geometry, band: usize, y0: i32, width: usize, s: &mut Scratch)
                 k += 1.0;
             }
         });
-    }
+    });
 }
 
 /// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
@@ -346,14 +346,14 @@ pub(crate) fn count_bands(g: &Geometry, width: u32, counts: &mut [u32]) {
         .for_each(|(b, out)| {
             let y0 = (b * g.band_rows as usize) as i32;
             let y1 = y0 + (out.len() / w) as i32;
-            for p in g.band(b) {
+            g.for_each_in_band(b, |p| {
                 p.for_each_span(y0, y1, |y, xs, xe| {
                     let row = (y - y0) as usize * w;
                     for c in &mut out[row + xs as usize..row + xe as usize] {
                         *c += 1;
                     }
                 });
-            }
+            });
         });
 }
 

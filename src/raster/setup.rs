@@ -225,14 +225,16 @@ impl Chunk {
         self.band_items = items;
     }
 
-    /// The pieces touching band `b`, in input order.
-    #[inline]
-    fn band(&self, b: usize) -> impl Iterator<Item = &Piece> {
+    /// Calls `f` on every piece touching band `b`, in input order.
+    #[inline(always)]
+    fn for_each_in_band(&self, b: usize, f: &mut impl FnMut(&Piece)) {
         let items = match self.band_start.get(b..b + 2) {
             Some(&[s, e]) => &self.band_items[s as usize..e as usize],
             _ => &[],
         };
-        items.iter().map(|&i| &self.pieces[i as usize])
+        for &i in items {
+            f(&self.pieces[i as usize]);
+        }
     }
 }
 
@@ -255,10 +257,13 @@ impl Geometry {
         &self.chunks[(id >> CHUNK_BITS) as usize].records[(id & (CHUNK as u32 - 1)) as usize]
     }
 
-    /// Every piece touching band `b` (rows `b·band_rows..`), in input order.
-    #[inline]
-    pub(crate) fn band(&self, b: usize) -> impl Iterator<Item = &Piece> {
-        self.chunks.iter().flat_map(move |c| c.band(b))
+    /// Calls `f` on every piece touching band `b` (rows `b·band_rows..`), in input order. (Nested loops rather
+    /// than a flattening iterator, whose `next` the compiler does not inline.)
+    #[inline(always)]
+    pub(crate) fn for_each_in_band(&self, b: usize, mut f: impl FnMut(&Piece)) {
+        for c in &self.chunks {
+            c.for_each_in_band(b, &mut f);
+        }
     }
 }
 
