@@ -402,6 +402,55 @@ mod tests {
         (a, b, covered)
     }
 
+    /// The depth pass of every band, in a scrambled order through one reused [`Scratch`] (the short last band
+    /// first, so the buffers shrink and grow back), equals the pass with a fresh scratch per band: the partial
+    /// clearing (only within the last band's extents) leaves nothing behind, and every covered pixel lies
+    /// inside its row's extent.
+    #[test]
+    fn reused_scratch_equals_fresh_scratch() {
+        let profile = Shape::parse("torus").unwrap().profile(19);
+        let mut mesh = revolve(&profile, &RevolveOptions::default().with_segments(29))
+            .unwrap()
+            .0;
+        mesh.closed = false; // both sides: overlapping layers in the depth test
+        let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        let (w, h, rows) = (61u32, 53u32, 8usize); // a last band of 5 rows
+        let verts = vertex::project_mesh(&mesh, &camera, w, h);
+        let g = setup::setup(&verts, &mesh.indices, setup::Cull::None, w, h, rows as u32);
+        let wu = w as usize;
+        let bands = (h as usize).div_ceil(rows);
+        let band_rows = |b: usize| rows.min(h as usize - b * rows);
+        let fresh: Vec<(Vec<f32>, Vec<u32>)> = (0..bands)
+            .map(|b| {
+                let mut s = Scratch::new(wu, band_rows(b));
+                depth_pass(&g, b, (b * rows) as i32, wu, &mut s);
+                (s.z, s.id)
+            })
+            .collect();
+        let covered: usize = fresh
+            .iter()
+            .map(|(z, _)| z.iter().filter(|&&z| z < FAR).count())
+            .sum();
+        assert!(covered > 1000, "only {covered} pixels covered");
+        let mut s = Scratch::new(wu, rows);
+        let order = [bands - 1, 0, 3, 1, bands - 1, 2, 5, 4, 6, 0];
+        for b in order {
+            s.clear(band_rows(b));
+            depth_pass(&g, b, (b * rows) as i32, wu, &mut s);
+            let (z, id) = &fresh[b];
+            assert_eq!(s.z.len(), z.len(), "band {b}");
+            for (i, (&za, &zb)) in s.z.iter().zip(z).enumerate() {
+                assert_eq!(za.to_bits(), zb.to_bits(), "band {b} pixel {i}");
+                if zb < FAR {
+                    assert_eq!(s.id[i], id[i], "band {b} pixel {i}");
+                    let (lo, hi) = s.extent[i / wu];
+                    let x = (i % wu) as u32;
+                    assert!(lo <= x && x < hi, "band {b} pixel {i} outside {lo}..{hi}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn row_batched_phong_equals_pixel_by_pixel() {
         let profile = Shape::parse("sphere").unwrap().profile(17);
