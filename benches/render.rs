@@ -10,7 +10,8 @@
 //! (the scene's per-frame constants computed once; Phong rows lit four pixels at a time in SIMD lanes).
 //! `phong_distant` renders Phong through `render_with` and a scalar shader specialised to the scene
 //! (directional lights, distant viewer), lit pixel by pixel: the cost of the plain per-pixel path with cheap
-//! lighting.
+//! lighting. `phong_into` is Phong through `render_into` with the image reused from frame to frame (no
+//! allocation or zeroing of the 12 MB frame per call): the steady-state frame time of an animation.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -22,7 +23,9 @@ use revolve::profile::Shape;
 use revolve::raster::{self, RenderOptions, Shading, SurfaceShader};
 use revolve::revolve::{RevolveOptions, revolve};
 use revolve::scene::Scene;
-use revolve::shade::{HALF_VECTOR_EPSILON, LightKind, Lighting, Viewer, specular_power};
+use revolve::shade::{
+    HALF_VECTOR_EPSILON, LightKind, Lighting, PreparedLighting, Viewer, specular_power,
+};
 
 /// Blinn-Phong for directional lights and a distant viewer, with every per-light constant (half vector,
 /// light colour times reflectances) computed once per frame: the same result as [`Lighting::shade`] up to
@@ -138,6 +141,12 @@ fn bench_render(c: &mut Criterion) {
         group.throughput(Throughput::Elements(stats.shaded_pixels));
         group.bench_function("phong_distant", |b| {
             b.iter(|| raster::render_with(black_box(&mesh), &camera, &distant, black_box(&opts)))
+        });
+        // Steady-state frames: Phong through `render_into`, the image reused from frame to frame.
+        let prepared = PreparedLighting::new(&lighting);
+        let (mut image, _) = raster::render(&mesh, &camera, &lighting, &opts);
+        group.bench_function("phong_into", |b| {
+            b.iter(|| raster::render_into(&mut image, black_box(&mesh), &camera, &prepared, &opts))
         });
         group.finish();
     }

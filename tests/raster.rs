@@ -16,7 +16,7 @@ use revolve::raster::{
     self, NO_TRIANGLE, PerspectivePlanes, RenderOptions, RenderStats, Shading, SurfaceShader,
 };
 use revolve::revolve::{RevolveOptions, revolve};
-use revolve::shade::{Light, LightKind, Lighting, Material, Viewer};
+use revolve::shade::{Light, LightKind, Lighting, Material, PreparedLighting, Viewer};
 
 /// Largest per-channel difference (8-bit sRGB) a reference-image pixel may have.
 const IMAGE_CHANNEL_TOLERANCE: u8 = 2;
@@ -1093,6 +1093,37 @@ fn render_is_identical_for_any_thread_count() {
                 one.pixels == many.pixels,
                 "{mode}: {threads} threads differ from 1"
             );
+        }
+    }
+}
+
+/// `render_into` a reused image gives exactly `render`'s image and stats: into an image of the right size
+/// holding another frame, into one of another size, and again into itself (nothing from the previous frame
+/// survives where the new one shows background).
+#[test]
+fn render_into_a_reused_image_equals_render() {
+    let (vase, bowl) = (vase(40), bowl(40));
+    let mut img = Image::filled(3, 2, [f32::NAN; 3]);
+    for mode in Shading::ALL {
+        for (what, mesh) in [("vase", &vase), ("bowl", &bowl), ("vase again", &vase)] {
+            let cam = framing(mesh);
+            let light = lighting(&cam);
+            let prepared = PreparedLighting::new(&light);
+            for (w, h) in [(96, 80), (96, 80), (64, 90)] {
+                let o = opts(w, h, mode);
+                let (want, want_stats) = raster::render(mesh, &cam, &light, &o);
+                let stats = raster::render_into(&mut img, mesh, &cam, &prepared, &o);
+                assert_eq!(stats, want_stats, "{mode} {what} {w}x{h}");
+                assert!(
+                    want_stats.shaded_pixels > 500,
+                    "{mode} {what}: nothing drawn"
+                );
+                assert_eq!((img.width, img.height), (w, h));
+                assert!(
+                    img.pixels == want.pixels,
+                    "{mode} {what} {w}x{h}: images differ"
+                );
+            }
         }
     }
 }

@@ -111,9 +111,7 @@ fn resolve<M: Mode>(
             s.extent[r],
             |id, start, end, orow| {
                 let run = mode.begin(g.record(id), y);
-                for (px, o) in orow[start..end].iter_mut().enumerate() {
-                    *o = sanitize(mode.color(&run, (start + px) as i32)).to_array();
-                }
+                mode.write_run(&run, start, &mut orow[start..end]);
                 count += (end - start) as u64;
             },
         );

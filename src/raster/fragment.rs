@@ -18,8 +18,8 @@ use std::borrow::Cow;
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
-use super::Shading;
 use super::setup::{Geometry, RowPlanes, ShadeRecord};
+use super::{Shading, sanitize};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
 
@@ -291,6 +291,15 @@ pub(crate) trait Mode: Sync {
     fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run;
     /// The colour at column `x` of the run.
     fn color(&self, run: &Self::Run, x: i32) -> Vec3;
+
+    /// Writes the run's pixels `x0..x0 + out.len()` into `out`, each [`Mode::color`] made finite by
+    /// [`sanitize`] (what the write stage does to every colour).
+    #[inline(always)]
+    fn write_run(&self, run: &Self::Run, x0: usize, out: &mut [[f32; 3]]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = sanitize(self.color(run, (x0 + i) as i32)).to_array();
+        }
+    }
 }
 
 /// Faceted: the record's colour.
@@ -307,6 +316,12 @@ impl Mode for Faceted {
     #[inline(always)]
     fn color(&self, run: &Vec3, _x: i32) -> Vec3 {
         *run
+    }
+
+    /// One colour for the whole run: made finite once, then filled.
+    #[inline(always)]
+    fn write_run(&self, run: &Vec3, _x0: usize, out: &mut [[f32; 3]]) {
+        out.fill(sanitize(*run).to_array());
     }
 }
 

@@ -50,7 +50,8 @@
 //!
 //! Lighting enters only through [`SurfaceShader`] ([`Lighting`] implements it by calling [`Lighting::shade`];
 //! [`render`] uses [`PreparedLighting`], the same model with its per-frame constants computed once);
-//! a shader specialised for one scene goes to [`render_with`]. [`FrameShading`] is the per-frame shade stage on
+//! a shader specialised for one scene goes to [`render_with`], and [`render_into`] renders into an existing
+//! image, reusing its buffer from frame to frame. [`FrameShading`] is the per-frame shade stage on
 //! its own, for a renderer that finds visible surface points another way (a ray caster).
 
 mod bands;
@@ -232,22 +233,41 @@ pub fn render_with<S: SurfaceShader>(
     shader: &S,
     opts: &RenderOptions,
 ) -> (Image, RenderStats) {
+    let mut image = Image {
+        width: 0,
+        height: 0,
+        pixels: Vec::new(),
+    };
+    let stats = render_into(&mut image, mesh, camera, shader, opts);
+    (image, stats)
+}
+
+/// [`render_with`] into an existing image, reusing its pixel buffer when it already has the options' size
+/// (repeated frames: an animation, a viewer, a benchmark). The image takes the options' (clamped) size and
+/// every pixel is written; the result is exactly [`render_with`]'s.
+pub fn render_into<S: SurfaceShader>(
+    image: &mut Image,
+    mesh: &Mesh,
+    camera: &Camera,
+    shader: &S,
+    opts: &RenderOptions,
+) -> RenderStats {
     let (width, height) = clamp_size(opts.width, opts.height);
     let background = sanitize(opts.background);
     let mut stats = RenderStats {
         triangles: mesh.triangle_count(),
         ..RenderStats::default()
     };
-    if width == 0 || height == 0 {
-        return (Image::filled(width, height, background.to_array()), stats);
+    let n = width as usize * height as usize;
+    if image.pixels.len() != n {
+        // Zeroed memory comes straight from the allocator; the bands write every pixel (background included),
+        // so first-touch page faults happen in parallel.
+        image.pixels = vec![[0.0; 3]; n];
     }
-    // Zeroed memory comes straight from the allocator; the bands write every pixel (background included), so
-    // first-touch page faults happen in parallel.
-    let mut image = Image {
-        width,
-        height,
-        pixels: vec![[0.0; 3]; width as usize * height as usize],
-    };
+    (image.width, image.height) = (width, height);
+    if n == 0 {
+        return stats;
+    }
     let verts = vertex::project_mesh(mesh, camera, width, height);
     let cull = if mesh.closed {
         setup::Cull::Back
@@ -260,7 +280,7 @@ pub fn render_with<S: SurfaceShader>(
     shading.fill_flat_colors(&mut geometry);
     stats.shaded_pixels =
         bands::render_bands(&geometry, &shading, width, background, &mut image.pixels);
-    (image, stats)
+    stats
 }
 
 /// Per-pixel coverage counts (row-major, `width * height`) of screen-space triangles given in pixel units
