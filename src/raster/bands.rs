@@ -365,6 +365,16 @@ mod tests {
     use crate::revolve::{RevolveOptions, revolve};
     use crate::shade::{Light, LightKind, Lighting, Material, PreparedLighting, Viewer};
 
+    /// The revolved `shape` (`points` profile points, `segments` segments) drawn two-sided (not closed).
+    fn two_sided(shape: &str, points: usize, segments: u32) -> Mesh {
+        let profile = Shape::parse(shape).unwrap().profile(points);
+        let mut mesh = revolve(&profile, &RevolveOptions::default().with_segments(segments))
+            .unwrap()
+            .0;
+        mesh.closed = false;
+        mesh
+    }
+
     /// Every band resolved pixel by pixel ([`resolve`] with [`Phong`]) and row-batched ([`resolve_phong`]).
     fn both_ways<S: SurfaceShader>(
         mesh: &Mesh,
@@ -406,11 +416,7 @@ mod tests {
     /// inside its row's extent.
     #[test]
     fn reused_scratch_equals_fresh_scratch() {
-        let profile = Shape::parse("torus").unwrap().profile(19);
-        let mut mesh = revolve(&profile, &RevolveOptions::default().with_segments(29))
-            .unwrap()
-            .0;
-        mesh.closed = false; // both sides: overlapping layers in the depth test
+        let mesh = two_sided("torus", 19, 29); // overlapping layers in the depth test
         let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
         let (w, h, rows) = (61u32, 53u32, 8usize); // a last band of 5 rows
         let verts = vertex::project_mesh(&mesh, &camera, w, h);
@@ -451,11 +457,7 @@ mod tests {
 
     #[test]
     fn row_batched_phong_equals_pixel_by_pixel() {
-        let profile = Shape::parse("sphere").unwrap().profile(17);
-        let mut mesh = revolve(&profile, &RevolveOptions::default().with_segments(23))
-            .unwrap()
-            .0;
-        mesh.closed = false; // two-sided: back faces too
+        let mesh = two_sided("sphere", 17, 23); // back faces too
         let camera = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
         let light = |kind| Light {
             kind,
