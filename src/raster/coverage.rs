@@ -182,6 +182,10 @@ impl Piece {
         if y_start >= y_end {
             return;
         }
+        if self.x1 - self.x0 <= NARROW {
+            self.scan_narrow(y_start, y_end, f);
+            return;
+        }
         let width = i64::from(self.x1 - self.x0);
         let mut walks = self.edges.map(|e| Walk::new(e, e.at(self.x0, y_start)));
         for y in y_start..y_end {
@@ -202,6 +206,43 @@ impl Piece {
             }
             for w in &mut walks {
                 w.step();
+            }
+        }
+    }
+}
+
+/// Widest box (pixels) whose rows [`Piece::for_each_span`] tests pixel by pixel instead of walking the edges:
+/// a row of a thin sliver (most pieces of a finely revolved mesh, a pixel or two per row) then costs a few
+/// integer adds, with none of the edge walk's per-piece divisions.
+const NARROW: i32 = 4;
+
+impl Piece {
+    /// [`Piece::for_each_span`] for a box at most [`NARROW`] pixels wide: every pixel of each row is tested
+    /// with the exact edge functions (stepped by `a` along the row and `b` down the rows), and the row's run
+    /// runs from its first to its last covered pixel (covered pixels of a row are contiguous).
+    #[inline(always)]
+    fn scan_narrow(&self, y_start: i32, y_end: i32, mut f: impl FnMut(i32, i32, i32)) {
+        let w = self.x1 - self.x0;
+        let a = self.edges.map(|e| e.a());
+        let b = self.edges.map(|e| e.b());
+        let mut row = self.edges.map(|e| e.at(self.x0, y_start));
+        for y in y_start..y_end {
+            let (mut lo, mut hi) = (w, 0);
+            let mut v = row;
+            for k in 0..w {
+                if (v[0] | v[1] | v[2]) >= 0 {
+                    lo = lo.min(k);
+                    hi = k + 1;
+                }
+                for i in 0..3 {
+                    v[i] += a[i];
+                }
+            }
+            if hi > lo {
+                f(y, self.x0 + lo, self.x0 + hi);
+            }
+            for i in 0..3 {
+                row[i] += b[i];
             }
         }
     }
@@ -262,4 +303,55 @@ impl Walk {
 #[inline]
 fn min_max(a: i64, b: i64, c: i64) -> (i64, i64) {
     (a.min(b).min(c), a.max(b).max(c))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both row strategies of [`Piece::for_each_span`] — the pixel scan of narrow boxes and the edge walk of
+    /// wider ones — give exactly the pixels whose centres pass the three edge tests, for random triangles of
+    /// every width around [`NARROW`], both orientations, and bands that cut the box.
+    #[test]
+    fn spans_are_the_pixels_inside_all_three_edges() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |n: i64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % n as u64) as i64
+        };
+        let (mut narrow, mut wide, mut covered) = (0, 0, 0);
+        for _ in 0..20_000 {
+            // A box up to 3·NARROW pixels wide and 12 tall, at a sub-pixel offset, inside a 64×64 image.
+            let w = 1 + next(3 * i64::from(NARROW) * ONE);
+            let h = 1 + next(12 * ONE);
+            let (ox, oy) = (next(40 * ONE), next(40 * ONE));
+            let p = [0, 1, 2].map(|_| [ox + next(w), oy + next(h)]);
+            let positive = area(&p) > 0;
+            let Some(piece) = Piece::new(p, positive, 64, 64, 0) else {
+                continue;
+            };
+            if piece.x1 - piece.x0 <= NARROW {
+                narrow += 1;
+            } else {
+                wide += 1;
+            }
+            let (r0, r1) = (piece.y0 + next(3) as i32, piece.y1 - next(3) as i32);
+            let mut got = Vec::new();
+            piece.for_each_span(r0, r1, |y, xs, xe| got.extend((xs..xe).map(|x| (x, y))));
+            let mut want = Vec::new();
+            for y in piece.y0.max(r0)..piece.y1.min(r1) {
+                for x in piece.x0..piece.x1 {
+                    if piece.edges.iter().all(|e| e.at(x, y) >= 0) {
+                        want.push((x, y));
+                    }
+                }
+            }
+            assert_eq!(got, want, "triangle {p:?}");
+            covered += want.len();
+        }
+        assert!(narrow > 1000 && wide > 1000, "{narrow} narrow, {wide} wide");
+        assert!(covered > 20_000, "only {covered} pixels covered");
+    }
 }
