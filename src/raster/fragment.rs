@@ -398,7 +398,7 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
 
     /// [`Phong::surface`]'s blended normal at the four pixels `x..x + 4` of a run whose shader needs no
     /// point, structure-of-arrays (`[x, y, z]`, lane `i` for pixel `x + i`), lane for lane bit-identical to it.
-    /// Lanes past the run's end hold the plane's extrapolation: finite, and the caller drops them.
+    /// Lanes past the run's end hold the planes' extrapolation; the caller overwrites or drops them.
     #[inline(always)]
     pub(crate) fn normals4(&self, (planes, n, _): &<Self as Mode>::Run, x: i32) -> [Vec4; 3] {
         let [e0, e1, e2] = planes.raw4(x);
