@@ -169,8 +169,8 @@ impl Piece {
     /// Each edge bounds the run on one side: an edge whose value grows with x (`a > 0`) gives the first covered
     /// column `−⌊v/a⌋`, one whose value falls (`a < 0`) the last, `⌊v/|a|⌋`, where `v` is the edge's value at
     /// the box's first column. Row to row `v` grows by `b`, so the quotient and remainder are stepped exactly
-    /// (a DDA) instead of dividing per row; a horizontal edge (`a = 0`) just keeps or drops whole rows. There is
-    /// no per-pixel test.
+    /// (a DDA) instead of dividing per row; a horizontal edge (`a = 0`) just keeps or drops whole rows. Boxes at
+    /// most [`NARROW`] pixels wide skip the walk and test their pixels directly ([`Piece::scan_narrow`]).
     #[inline(always)]
     pub(crate) fn for_each_span(
         &self,

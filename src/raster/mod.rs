@@ -26,16 +26,16 @@
 //! 3. **bin**: each setup chunk lists its pieces per horizontal band of [`BAND_ROWS`] rows, in input order (in
 //!    parallel, as part of setup); a band walks the chunks' lists in chunk order.
 //! 4. **coverage** (`coverage.rs`): per band, per piece, per row, the span of pixel centres inside all three
-//!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; no per-pixel test). Two
-//!    triangles that share an edge cover each pixel centre on it exactly once.
+//!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; boxes at most a few
+//!    pixels wide test their pixels directly instead). Two triangles that share an edge cover each pixel
+//!    centre on it exactly once.
 //! 5. **depth** (`bands.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
 //!    winner's record id is kept, and each row's covered extent (first and last covered column) is noted. This
 //!    is a deferred design: nothing is shaded yet, so hidden surfaces cost no lighting.
 //! 6. **resolve** (`fragment.rs`): every covered pixel is shaded exactly once, run by run (a run is a stretch of
 //!    one row showing one triangle, whose vertex data is fetched once); outside a row's extent the background
-//!    is filled without reading the z-buffer. Phong collects a row's normals (four pixels at a time) and lights
-//!    the row four pixels at a time. Perspective-correct barycentrics come
-//!    from the triangle's homogeneous plane equations `e_i(x, y) = λ_i / w` (Olano & Greer), renormalised
+//!    is filled without reading the z-buffer. Phong collects a row's normals and lights the row, both four
+//!    pixels at a time. Perspective-correct barycentrics come from the triangle's homogeneous plane equations `e_i(x, y) = λ_i / w` (Olano & Greer), renormalised
 //!    `λ_i = e_i / Σ e_j`; the mode decides what they weight (nothing, vertex colours, or normals and positions)
 //!    and a [`SurfaceShader`] turns the result into a colour.
 //! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
@@ -268,13 +268,7 @@ pub fn render_into<S: SurfaceShader>(
     if n == 0 {
         return stats;
     }
-    let verts = vertex::project_mesh(mesh, camera, width, height);
-    let cull = if mesh.closed {
-        setup::Cull::Back
-    } else {
-        setup::Cull::None
-    };
-    let mut geometry = setup::setup(&verts, &mesh.indices, cull, width, height, BAND_ROWS);
+    let mut geometry = geometry(mesh, camera, width, height);
     stats.triangles_drawn = geometry.drawn;
     let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &geometry);
     shading.fill_flat_colors(&mut geometry);
@@ -336,8 +330,8 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
     ids
 }
 
-/// The vertex and setup stages (binning included) as the test entry points run them (render culls the same
-/// way).
+/// The vertex and setup stages (binning included), with back faces culled for closed meshes: what
+/// [`render_into`] and the test entry points draw.
 fn geometry(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> setup::Geometry {
     let verts = vertex::project_mesh(mesh, camera, width, height);
     let cull = if mesh.closed {
