@@ -35,9 +35,10 @@
 //! 6. **resolve** (`fragment.rs`): every covered pixel is shaded exactly once, run by run (a run is a stretch of
 //!    one row showing one triangle, whose vertex data is fetched once); outside a row's extent the background
 //!    is filled without reading the z-buffer. Phong collects a row's normals and lights the row, both four
-//!    pixels at a time. Perspective-correct barycentrics come from the triangle's homogeneous plane equations `e_i(x, y) = λ_i / w` (Olano & Greer), renormalised
-//!    `λ_i = e_i / Σ e_j`; the mode decides what they weight (nothing, vertex colours, or normals and positions)
-//!    and a [`SurfaceShader`] turns the result into a colour.
+//!    pixels at a time. Perspective-correct barycentrics come from the triangle's homogeneous plane equations
+//!    `e_i(x, y) = λ_i / w` (Olano & Greer), renormalised `λ_i = e_i / Σ e_j`; the mode decides what they
+//!    weight (nothing, vertex colours, or normals and positions) and a [`SurfaceShader`] turns the result into
+//!    a colour.
 //! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
 //!    image. Bands run in parallel with rayon; every value depends only on the pixel and the triangle, and
 //!    triangles are drawn in input order within a band, so the output is bit-identical for any thread count.
