@@ -1,12 +1,15 @@
-//! Binning and the per-band passes: depth (deferred: depth + record id), then resolve (shade each covered pixel
-//! once) and write. Bands run in parallel; within a band pieces are drawn in input order, and every value is a
-//! function of the pixel and the triangle only, so the image does not depend on the thread count.
+//! The per-band passes: setup of the band's own triangles, depth (deferred: depth + record id), then resolve
+//! (shade each covered pixel once) and write. Bands run in parallel; within a band pieces are drawn in input
+//! order, and every value is a function of the pixel and the triangle only, so the image depends neither on the
+//! thread count nor on the band height.
+
+use std::cell::RefCell;
 
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
-use super::setup::Geometry;
+use super::setup::{Band, Geometry};
 use super::{NO_TRIANGLE, Shading, sanitize};
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
@@ -24,6 +27,8 @@ struct Scratch {
     width: usize,
     /// Phong: one row's covered pixels, shaded four at a time once the row is walked.
     row: RowBuffer,
+    /// The band's own pieces and shade records.
+    band: Band,
 }
 
 impl Scratch {
@@ -35,6 +40,7 @@ impl Scratch {
             extent: vec![(u32::MAX, 0); rows],
             width,
             row: RowBuffer::new(width),
+            band: Band::default(),
         }
     }
 
@@ -60,20 +66,51 @@ impl Scratch {
     }
 }
 
-/// Depth pass of one band starting at row `y0`: the nearest piece's record per pixel.
-fn depth_pass(g: &Geometry, band: usize, y0: i32, width: usize, s: &mut Scratch) {
+thread_local! {
+    /// Each thread's band scratch, kept from frame to frame: a frame then allocates (and page-faults) none of
+    /// its z-buffer, id buffer, pieces or records. Holds about `8 · width · BAND_ROWS` bytes plus the largest
+    /// band's pieces and records per thread.
+    static SCRATCH: RefCell<Option<Scratch>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` on this thread's [`Scratch`] for bands of `rows` rows of `width` pixels, cleared for a band of
+/// `rows` rows (a fresh scratch if the thread's is in use, which only a re-entrant call could cause).
+fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R) -> R {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut slot) => {
+            let s = match &mut *slot {
+                Some(s) if s.width == width => s,
+                other => other.insert(Scratch::new(width, rows)),
+            };
+            s.clear(rows);
+            f(s)
+        }
+        Err(_) => f(&mut Scratch::new(width, rows)),
+    })
+}
+
+/// Depth pass of one band starting at row `y0` over the band's pieces: the nearest piece's record per pixel.
+fn depth_pass(s: &mut Scratch, y0: i32) {
     let y1 = y0 + s.rows() as i32;
-    g.for_each_in_band(band, |p| {
+    let width = s.width;
+    let Scratch {
+        z,
+        id,
+        extent,
+        band,
+        ..
+    } = s;
+    for p in &band.pieces {
         let d = p.depth;
         p.for_each_span(y0, y1, |y, xs, xe| {
             let r = (y - y0) as usize;
-            let e = &mut s.extent[r];
+            let e = &mut extent[r];
             *e = (e.0.min(xs as u32), e.1.max(xe as u32));
             let row = r * width;
             let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
             let range = row + xs as usize..row + xe as usize;
-            let zs = &mut s.z[range.clone()];
-            let ids = &mut s.id[range];
+            let zs = &mut z[range.clone()];
+            let ids = &mut id[range];
             let mut k = (xs - p.x0) as f32;
             for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
                 let z = zr + d.dzdx * k;
@@ -84,7 +121,7 @@ fn depth_pass(g: &Geometry, band: usize, y0: i32, width: usize, s: &mut Scratch)
                 k += 1.0;
             }
         });
-    });
+    }
 }
 
 /// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
@@ -92,7 +129,6 @@ fn depth_pass(g: &Geometry, band: usize, y0: i32, width: usize, s: &mut Scratch)
 /// so runs (and hence the output) do not depend on the banding.
 fn resolve<M: Mode>(
     s: &Scratch,
-    g: &Geometry,
     y0: i32,
     background: [f32; 3],
     out: &mut [[f32; 3]],
@@ -110,7 +146,7 @@ fn resolve<M: Mode>(
             background,
             s.extent[r],
             |id, start, end, orow| {
-                let run = mode.begin(g.record(id), y);
+                let run = mode.begin(s.band.record(id), y);
                 mode.write_run(&run, start, &mut orow[start..end]);
                 count += (end - start) as u64;
             },
@@ -224,7 +260,6 @@ impl RowBuffer {
 /// with [`Phong`] gives, bit for bit when `shade4` is exact per lane.
 fn resolve_phong<S: SurfaceShader>(
     s: &mut Scratch,
-    g: &Geometry,
     y0: i32,
     background: [f32; 3],
     out: &mut [[f32; 3]],
@@ -234,7 +269,12 @@ fn resolve_phong<S: SurfaceShader>(
     let w = s.width;
     let position = mode.position();
     let Scratch {
-        z, id, extent, row, ..
+        z,
+        id,
+        extent,
+        row,
+        band,
+        ..
     } = s;
     for (r, orow) in out.chunks_mut(w).enumerate() {
         let y = y0 + r as i32;
@@ -247,7 +287,7 @@ fn resolve_phong<S: SurfaceShader>(
             background,
             extent[r],
             |id, start, end, _| {
-                let run = mode.begin(g.record(id), y);
+                let run = mode.begin(band.record(id), y);
                 if position {
                     for px in start..end {
                         let (p, n) = mode.surface(&run, px as i32);
@@ -280,78 +320,82 @@ fn resolve_phong<S: SurfaceShader>(
     count
 }
 
-/// Depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded pixels.
+/// Setup, depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded
+/// pixels and of drawn triangles.
 pub(crate) fn render_bands<S: SurfaceShader>(
     g: &Geometry,
     shading: &FrameShading<'_, S>,
     width: u32,
     background: Vec3,
     pixels: &mut [[f32; 3]],
-) -> u64 {
+) -> (u64, usize) {
     let bg = background.to_array();
     let w = width as usize;
-    let band_len = w * g.band_rows as usize;
+    let rows = g.band_rows as usize;
     pixels
-        .par_chunks_mut(band_len)
+        .par_chunks_mut(w * rows)
         .enumerate()
-        .map_init(
-            || Scratch::new(w, g.band_rows as usize),
-            |s, (b, out)| {
-                s.clear(out.len() / w);
-                let y0 = (b * g.band_rows as usize) as i32;
-                depth_pass(g, b, y0, w, s);
-                match shading.mode() {
-                    Shading::Faceted => resolve(s, g, y0, bg, out, &Faceted),
-                    Shading::Gouraud => resolve(s, g, y0, bg, out, &Gouraud(shading)),
+        .map(|(b, out)| {
+            with_scratch(w, out.len() / w, |s| {
+                g.setup_band(b, &mut s.band);
+                shading.fill_flat_colors(&mut s.band.records);
+                let y0 = (b * rows) as i32;
+                depth_pass(s, y0);
+                let shaded = match shading.mode() {
+                    Shading::Faceted => resolve(s, y0, bg, out, &Faceted),
+                    Shading::Gouraud => resolve(s, y0, bg, out, &Gouraud(shading)),
                     Shading::Phong if shading.shader().batched() => {
-                        resolve_phong(s, g, y0, bg, out, &Phong(shading))
+                        resolve_phong(s, y0, bg, out, &Phong(shading))
                     }
-                    Shading::Phong => resolve(s, g, y0, bg, out, &Phong(shading)),
-                }
-            },
-        )
-        .sum()
+                    Shading::Phong => resolve(s, y0, bg, out, &Phong(shading)),
+                };
+                (shaded, s.band.drawn)
+            })
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
 /// The mesh triangle visible per pixel (the depth pass alone), into `ids`.
 pub(crate) fn visibility_bands(g: &Geometry, width: u32, ids: &mut [u32]) {
     let w = width as usize;
-    let band_len = w * g.band_rows as usize;
-    ids.par_chunks_mut(band_len).enumerate().for_each_init(
-        || Scratch::new(w, g.band_rows as usize),
-        |s, (b, out)| {
-            s.clear(out.len() / w);
-            let y0 = (b * g.band_rows as usize) as i32;
-            depth_pass(g, b, y0, w, s);
-            for (o, (&z, &id)) in out.iter_mut().zip(s.z.iter().zip(&s.id)) {
-                *o = if z < FAR {
-                    g.record(id).tri
-                } else {
-                    NO_TRIANGLE
-                };
-            }
-        },
-    );
+    let rows = g.band_rows as usize;
+    ids.par_chunks_mut(w * rows)
+        .enumerate()
+        .for_each(|(b, out)| {
+            with_scratch(w, out.len() / w, |s| {
+                g.setup_band(b, &mut s.band);
+                depth_pass(s, (b * rows) as i32);
+                for (o, (&z, &id)) in out.iter_mut().zip(s.z.iter().zip(&s.id)) {
+                    *o = if z < FAR {
+                        s.band.record(id).tri
+                    } else {
+                        NO_TRIANGLE
+                    };
+                }
+            })
+        });
 }
 
 /// Adds one per piece covering each pixel into `counts` (no depth test).
 pub(crate) fn count_bands(g: &Geometry, width: u32, counts: &mut [u32]) {
     let w = width as usize;
-    let band_len = w * g.band_rows as usize;
+    let rows = g.band_rows as usize;
     counts
-        .par_chunks_mut(band_len)
+        .par_chunks_mut(w * rows)
         .enumerate()
         .for_each(|(b, out)| {
-            let y0 = (b * g.band_rows as usize) as i32;
+            let y0 = (b * rows) as i32;
             let y1 = y0 + (out.len() / w) as i32;
-            g.for_each_in_band(b, |p| {
+            let mut band = Band::default();
+            g.setup_band(b, &mut band);
+            for p in &band.pieces {
                 p.for_each_span(y0, y1, |y, xs, xe| {
                     let row = (y - y0) as usize * w;
                     for c in &mut out[row + xs as usize..row + xe as usize] {
                         *c += 1;
                     }
                 });
-            });
+            }
         });
 }
 
@@ -383,7 +427,7 @@ mod tests {
     ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, u64) {
         let (w, h) = (97u32, 83u32); // not multiples of 4 or of the band height
         let verts = vertex::project_mesh(mesh, camera, w, h);
-        let g = setup::setup(&verts, &mesh.indices, setup::Cull::None, w, h, 8);
+        let g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 8);
         let shading = FrameShading::new(mesh, shader, Shading::Phong);
         let wu = w as usize;
         let band_len = wu * 8;
@@ -401,9 +445,10 @@ mod tests {
         {
             s.clear(oa.len() / wu);
             let y0 = (band * 8) as i32;
-            depth_pass(&g, band, y0, wu, &mut s);
-            let ca = resolve(&s, &g, y0, bg, oa, &Phong(&shading));
-            let cb = resolve_phong(&mut s, &g, y0, bg, ob, &Phong(&shading));
+            g.setup_band(band, &mut s.band);
+            depth_pass(&mut s, y0);
+            let ca = resolve(&s, y0, bg, oa, &Phong(&shading));
+            let cb = resolve_phong(&mut s, y0, bg, ob, &Phong(&shading));
             assert_eq!(ca, cb);
             covered += ca;
         }
@@ -420,14 +465,15 @@ mod tests {
         let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
         let (w, h, rows) = (61u32, 53u32, 8usize); // a last band of 5 rows
         let verts = vertex::project_mesh(&mesh, &camera, w, h);
-        let g = setup::setup(&verts, &mesh.indices, setup::Cull::None, w, h, rows as u32);
+        let g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, rows as u32);
         let wu = w as usize;
         let bands = (h as usize).div_ceil(rows);
         let band_rows = |b: usize| rows.min(h as usize - b * rows);
         let fresh: Vec<(Vec<f32>, Vec<u32>)> = (0..bands)
             .map(|b| {
                 let mut s = Scratch::new(wu, band_rows(b));
-                depth_pass(&g, b, (b * rows) as i32, wu, &mut s);
+                g.setup_band(b, &mut s.band);
+                depth_pass(&mut s, (b * rows) as i32);
                 (s.z, s.id)
             })
             .collect();
@@ -440,7 +486,8 @@ mod tests {
         let order = [bands - 1, 0, 3, 1, bands - 1, 2, 5, 4, 6, 0];
         for b in order {
             s.clear(band_rows(b));
-            depth_pass(&g, b, (b * rows) as i32, wu, &mut s);
+            g.setup_band(b, &mut s.band);
+            depth_pass(&mut s, (b * rows) as i32);
             let (z, id) = &fresh[b];
             assert_eq!(s.z.len(), z.len(), "band {b}");
             for (i, (&za, &zb)) in s.z.iter().zip(z).enumerate() {
@@ -455,15 +502,16 @@ mod tests {
         }
     }
 
-    #[test]
-    fn row_batched_phong_equals_pixel_by_pixel() {
-        let mesh = two_sided("sphere", 17, 23); // back faces too
-        let camera = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
-        let light = |kind| Light {
+    fn light(kind: LightKind) -> Light {
+        Light {
             kind,
             color: Vec3::new(1.0, 0.9, 0.8),
-        };
-        let distant = Lighting {
+        }
+    }
+
+    /// Two directional lights and a distant viewer.
+    fn distant_lighting(camera: &Camera) -> Lighting {
+        Lighting {
             material: Material::default(),
             ambient: Vec3::splat(0.1),
             lights: vec![
@@ -475,7 +523,80 @@ mod tests {
                 }),
             ],
             viewer: Viewer::Distant(camera.toward_eye()),
+        }
+    }
+
+    /// `mesh` through `camera` at 61×53 with bands of `rows` rows: pixels, shaded pixels, drawn triangles.
+    fn render_rows(
+        mesh: &Mesh,
+        camera: &Camera,
+        mode: Shading,
+        rows: u32,
+    ) -> (Vec<[f32; 3]>, (u64, usize)) {
+        let (w, h) = (61u32, 53u32);
+        let verts = vertex::project_mesh(mesh, camera, w, h);
+        let cull = if mesh.closed {
+            setup::Cull::Back
+        } else {
+            setup::Cull::None
         };
+        let g = setup::setup(verts, &mesh.indices, cull, w, h, rows);
+        let prepared = PreparedLighting::new(&distant_lighting(camera));
+        let shading = FrameShading::for_geometry(mesh, &prepared, mode, &g);
+        let mut px = vec![[f32::NAN; 3]; (w * h) as usize];
+        let counts = render_bands(&g, &shading, w, Vec3::splat(0.1), &mut px);
+        (px, counts)
+    }
+
+    /// The image and the counts do not depend on the band height: each band sets up its own triangles, a
+    /// triangle spanning several bands identically in each, a clipped one (listed under every band) too, and
+    /// every drawn triangle is counted in exactly one band. One band of the whole height is the reference.
+    #[test]
+    fn output_does_not_depend_on_the_band_height() {
+        let mut closed = revolve(
+            &Shape::parse("torus").unwrap().profile(19),
+            &RevolveOptions::default().with_segments(29),
+        )
+        .unwrap()
+        .0;
+        closed.closed = true;
+        let outside = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        // An eye just inside a two-sided sphere, looking along its wall: triangles cross the near plane and
+        // the guard band, so clipped polygons reach across many bands.
+        let grazing = Camera {
+            eye: Vec3::new(0.0, 0.0, 0.97),
+            target: Vec3::new(1.0, 0.1, 0.9),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y_deg: 90.0 },
+            near: 0.05,
+            far: 10.0,
+        };
+        let sphere = two_sided("sphere", 17, 23);
+        for (what, mesh, camera) in [
+            ("closed torus", &closed, &outside),
+            ("open torus", &two_sided("torus", 19, 29), &outside),
+            ("inside a sphere", &sphere, &grazing),
+        ] {
+            for mode in Shading::ALL {
+                let (want, want_counts) = render_rows(mesh, camera, mode, 53);
+                assert!(want_counts.0 > 500, "{what} {mode}: only {want_counts:?}");
+                for rows in [1, 5, 8, 32] {
+                    let (got, counts) = render_rows(mesh, camera, mode, rows);
+                    assert_eq!(counts, want_counts, "{what} {mode}, {rows} rows");
+                    for (i, (a, b)) in got.iter().zip(&want).enumerate() {
+                        let (a, b) = (a.map(f32::to_bits), b.map(f32::to_bits));
+                        assert_eq!(a, b, "{what} {mode}, {rows} rows, pixel {i}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn row_batched_phong_equals_pixel_by_pixel() {
+        let mesh = two_sided("sphere", 17, 23); // back faces too
+        let camera = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
+        let distant = distant_lighting(&camera);
         let mut local = distant.clone();
         local.viewer = Viewer::Local(camera.eye);
         local.lights.push(light(LightKind::Point {

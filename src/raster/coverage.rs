@@ -132,15 +132,8 @@ impl Piece {
         if a < 0 {
             p.swap(1, 2);
         }
-        let (lo_x, hi_x) = min_max(p[0][0], p[1][0], p[2][0]);
-        let (lo_y, hi_y) = min_max(p[0][1], p[1][1], p[2][1]);
-        // Pixel x is inside the box when lo <= ONE·x + HALF <= hi.
-        let first = |lo: i64| (lo - HALF + ONE - 1) >> SUBPIXEL_BITS;
-        let last = |hi: i64| (hi - HALF) >> SUBPIXEL_BITS;
-        let x0 = first(lo_x).max(0);
-        let x1 = (last(hi_x) + 1).min(i64::from(width));
-        let y0 = first(lo_y).max(0);
-        let y1 = (last(hi_y) + 1).min(i64::from(height));
+        let (x0, x1) = pixel_range(p.map(|v| v[0]), width);
+        let (y0, y1) = pixel_range(p.map(|v| v[1]), height);
         if x0 >= x1 || y0 >= y1 {
             return None;
         }
@@ -300,9 +293,15 @@ impl Walk {
     }
 }
 
-#[inline]
-fn min_max(a: i64, b: i64, c: i64) -> (i64, i64) {
-    (a.min(b).min(c), a.max(b).max(c))
+/// The pixels `first..last + 1` (clamped to `0..limit`) whose centres lie between the smallest and largest
+/// of three fixed-point coordinates: one axis of a triangle's pixel bounding box (empty when `first >= end`).
+#[inline(always)]
+pub(crate) fn pixel_range(c: [i64; 3], limit: u32) -> (i64, i64) {
+    let (lo, hi) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
+    // Pixel x is inside when lo <= ONE·x + HALF <= hi.
+    let first = (lo - HALF + ONE - 1) >> SUBPIXEL_BITS;
+    let last = (hi - HALF) >> SUBPIXEL_BITS;
+    (first.max(0), (last + 1).min(i64::from(limit)))
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ use std::borrow::Cow;
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
-use super::setup::{Geometry, RowPlanes, ShadeRecord};
+use super::setup::{Facing, Geometry, RowPlanes, ShadeRecord};
 use super::{Shading, sanitize};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
@@ -141,10 +141,14 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         if mode == Shading::Gouraud {
             let n = mesh.positions.len();
             let (mut front, mut back) = (vec![false; n], vec![false; n]);
-            for r in g.chunks.iter().flat_map(|c| &c.records) {
-                let used = if r.back { &mut back } else { &mut front };
-                for v in r.verts {
-                    used[v as usize] = true;
+            let tri = |t: u32| &mesh.indices[3 * t as usize..3 * t as usize + 3];
+            for k in g.kept() {
+                // A clipped triangle's facing is decided in setup: light its vertices both ways.
+                if k.facing != Facing::Back {
+                    tri(k.tri).iter().for_each(|&v| front[v as usize] = true);
+                }
+                if k.facing != Facing::Front {
+                    tri(k.tri).iter().for_each(|&v| back[v as usize] = true);
                 }
             }
             s.front = s.vertex_colors(1.0, Some(&front));
@@ -248,15 +252,13 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 
     /// Fills every record's faceted colour (faceted mode only; otherwise nothing to do).
-    pub(crate) fn fill_flat_colors(&self, g: &mut Geometry) {
+    pub(crate) fn fill_flat_colors(&self, records: &mut [ShadeRecord]) {
         if self.mode != Shading::Faceted {
             return;
         }
-        g.chunks.par_iter_mut().for_each(|c| {
-            for r in &mut c.records {
-                r.flat = self.faceted(r.verts, r.back).to_array();
-            }
-        });
+        for r in records {
+            r.flat = self.faceted(r.verts, r.back).to_array();
+        }
     }
 
     /// Gouraud: the vertex colours weighted by `l`.

@@ -5,26 +5,29 @@
 //! Data flows one way through small stages, each in its own file:
 //!
 //! ```text
-//! vertex ──▶ setup (+ clip, bin) ──▶ per band: coverage ─▶ depth ──▶ resolve (shade) ──▶ write
+//! vertex ──▶ bin ──▶ per band: setup (+ clip) ─▶ coverage ─▶ depth ──▶ resolve (shade) ──▶ write
 //! ```
 //!
 //! 1. **vertex** (`vertex.rs`): every position goes to homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one
 //!    matrix (glam's `view_projection` followed by the viewport), gets an outcode against the clip planes and,
 //!    when it is inside all of them, its snapped fixed-point position (shared by the ~6 triangles around it).
-//! 2. **setup** (`setup.rs`, `clip.rs`): per triangle, in parallel chunks. Triangles with a non-finite vertex or
-//!    an out-of-range index are skipped; triangles wholly outside one plane are rejected. A triangle touching a
-//!    plane is clipped in homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range),
-//!    far `z <= w`, a tiny `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with
-//!    Sutherland–Hodgman, so nothing behind the eye is ever drawn and every coordinate that reaches fixed point
-//!    is bounded. The far plane is clipped geometrically (not only depth-tested) so that depths stay in
-//!    `[0, 1]`. Vertices are snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, a clipped polygon is fanned
-//!    into pieces, and each piece gets three integer edge functions with the top-left rule folded into a bias.
-//!    The facing is the sign of the triangle's homogeneous 3×3 determinant (valid even across the eye plane),
-//!    which for an unclipped triangle is the sign of its exact snapped area; back faces of closed meshes are
-//!    culled, and a piece whose snapped area is zero or disagrees with the facing (a sliver folded over by
-//!    snapping) is dropped.
-//! 3. **bin**: each setup chunk lists its pieces per horizontal band of [`BAND_ROWS`] rows, in input order (in
-//!    parallel, as part of setup); a band walks the chunks' lists in chunk order.
+//! 2. **bin** (`setup.rs`): per triangle, in parallel chunks, the cheap tests on the vertex stage's exact values —
+//!    a non-finite vertex or an out-of-range index, wholly outside one clip plane, zero snapped area, a culled
+//!    back face, a pixel box with no pixel centre — and the triangle's index is listed, in input order, under
+//!    each horizontal band of [`BAND_ROWS`] rows its pixel box touches. A triangle touching a clip plane (rare)
+//!    is listed under every band.
+//! 3. **setup** (`setup.rs`, `clip.rs`): *sort-first*: each band sets up its own triangles right before drawing
+//!    them, so pieces and shade records stay in the core's cache instead of travelling through memory, and a
+//!    triangle spanning several bands is set up identically in each. A triangle touching a plane is clipped in
+//!    homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range), far `z <= w`, a tiny
+//!    `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with Sutherland–Hodgman, so
+//!    nothing behind the eye is ever drawn and every coordinate that reaches fixed point is bounded. The far
+//!    plane is clipped geometrically (not only depth-tested) so that depths stay in `[0, 1]`. Vertices are
+//!    snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, a clipped polygon is fanned into pieces, and each
+//!    piece gets three integer edge functions with the top-left rule folded into a bias. The facing is the sign
+//!    of the triangle's homogeneous 3×3 determinant (valid even across the eye plane), which for an unclipped
+//!    triangle is the sign of its exact snapped area; back faces of closed meshes are culled, and a piece whose
+//!    snapped area is zero or disagrees with the facing (a sliver folded over by snapping) is dropped.
 //! 4. **coverage** (`coverage.rs`): per band, per piece, per row, the span of pixel centres inside all three
 //!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; boxes at most a few
 //!    pixels wide test their pixels directly instead). Two triangles that share an edge cover each pixel
@@ -41,7 +44,9 @@
 //!    a colour.
 //! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
 //!    image. Bands run in parallel with rayon; every value depends only on the pixel and the triangle, and
-//!    triangles are drawn in input order within a band, so the output is bit-identical for any thread count.
+//!    triangles are drawn in input order within a band, so the output is bit-identical for any thread count
+//!    and any band height. Each thread keeps its band scratch (z-buffer, ids, pieces, records) from frame to
+//!    frame, so a frame allocates little beyond the bin lists.
 //!
 //! Clipping interpolates no attributes: a clipped vertex is a point of the original triangle, and the
 //! homogeneous plane equations of the *original* triangle give its perspective-correct barycentrics everywhere
@@ -269,11 +274,9 @@ pub fn render_into<S: SurfaceShader>(
     if n == 0 {
         return stats;
     }
-    let mut geometry = geometry(mesh, camera, width, height);
-    stats.triangles_drawn = geometry.drawn;
+    let geometry = geometry(mesh, camera, width, height);
     let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &geometry);
-    shading.fill_flat_colors(&mut geometry);
-    stats.shaded_pixels =
+    (stats.shaded_pixels, stats.triangles_drawn) =
         bands::render_bands(&geometry, &shading, width, background, &mut image.pixels);
     stats
 }
@@ -292,14 +295,7 @@ pub fn coverage(width: u32, height: u32, triangles: &[[[f32; 2]; 3]]) -> Vec<u32
     }
     let verts = vertex::from_screen(triangles, width, height);
     let indices: Vec<u32> = (0..verts.len() as u32).collect();
-    let geometry = setup::setup(
-        &verts,
-        &indices,
-        setup::Cull::None,
-        width,
-        height,
-        BAND_ROWS,
-    );
+    let geometry = setup::setup(verts, &indices, setup::Cull::None, width, height, BAND_ROWS);
     bands::count_bands(&geometry, width, &mut counts);
     counts
 }
@@ -333,14 +329,14 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
 
 /// The vertex and setup stages (binning included), with back faces culled for closed meshes: what
 /// [`render_into`] and the test entry points draw.
-fn geometry(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> setup::Geometry {
+fn geometry<'a>(mesh: &'a Mesh, camera: &Camera, width: u32, height: u32) -> setup::Geometry<'a> {
     let verts = vertex::project_mesh(mesh, camera, width, height);
     let cull = if mesh.closed {
         setup::Cull::Back
     } else {
         setup::Cull::None
     };
-    setup::setup(&verts, &mesh.indices, cull, width, height, BAND_ROWS)
+    setup::setup(verts, &mesh.indices, cull, width, height, BAND_ROWS)
 }
 
 fn clamp_size(width: u32, height: u32) -> (u32, u32) {

@@ -1,4 +1,8 @@
-//! Triangle setup: reject, cull, clip, snap, and build the coverage pieces and the shade record of each triangle.
+//! Binning and triangle setup: reject, cull, clip, snap, and build the coverage pieces and the shade record of
+//! each triangle.
+//!
+//! Binning ([`setup`]) makes the cheap decisions for every triangle and lists the survivors per band; a band then
+//! sets up its own triangles ([`Geometry::setup_band`]) just before drawing them.
 //!
 //! The common case — all three vertices inside every clip plane — is snapped directly and its facing is the sign
 //! of its snapped area. A triangle touching a clip plane is clipped first and its facing is the sign of its
@@ -6,14 +10,14 @@
 //! triangle's perspective planes ([`PerspectivePlanes`]) come from the *unclipped* homogeneous vertices, and a
 //! piece whose snapped area disagrees with the facing (a sliver folded by snapping) is dropped.
 //!
-//! Work is split into chunks of consecutive triangles that run in parallel; records and pieces keep the input
-//! order, so the result does not depend on the number of threads.
+//! Binning is split into chunks of consecutive triangles that run in parallel; every band list, and so every
+//! band's pieces and records, keeps the input order, so the result does not depend on the number of threads.
 
 use glam::{DVec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
-use super::coverage::{DepthPlane, Piece, area, snap};
+use super::coverage::{DepthPlane, Piece, area, pixel_range, snap};
 use super::vertex::{self, Vertices};
 
 /// Which faces setup drops.
@@ -25,10 +29,8 @@ pub(crate) enum Cull {
     Back,
 }
 
-/// log₂ of the triangles per parallel setup chunk.
-const CHUNK_BITS: u32 = 12;
-/// Triangles per parallel setup chunk (2¹²: with `u32` record ids that allows 2²⁰ chunks, every `u32` triangle).
-const CHUNK: usize = 1 << CHUNK_BITS;
+/// Triangles per parallel binning chunk.
+const CHUNK: usize = 1 << 12;
 
 /// Perspective-correct barycentric weights of one triangle over the image.
 ///
@@ -187,27 +189,157 @@ pub(crate) struct ShadeRecord {
     pub flat: [f32; 3],
 }
 
-/// The pieces and records of one run of [`CHUNK`] consecutive triangles.
-pub(crate) struct Chunk {
-    /// Coverage pieces; several per triangle only when it was clipped.
-    pub pieces: Vec<Piece>,
-    /// One shade record per drawn triangle.
-    pub records: Vec<ShadeRecord>,
-    /// The chunk's pieces binned per band, in order (compressed rows: band `b` owns
-    /// `band_items[band_start[b]..band_start[b + 1]]`, indices into `pieces`). Binning here, inside the
-    /// parallel setup, leaves no serial pass between setup and the bands.
+/// Which way a binned triangle faces, as far as binning can tell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Facing {
+    /// Toward the viewer (known from the snapped area of an unclipped triangle).
+    Front,
+    /// Away from the viewer (only kept when drawing two-sided).
+    Back,
+    /// Not decided yet: the triangle touches a clip plane and its facing is found in setup.
+    Unknown,
+}
+
+/// One triangle that survived binning: its index and facing (what Gouraud's choice of vertices to light needs).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Kept {
+    /// Mesh triangle index.
+    pub tri: u32,
+    /// Its facing.
+    pub facing: Facing,
+}
+
+/// The binned triangles of one run of [`CHUNK`] consecutive triangles.
+struct BinChunk {
+    /// Every triangle of the chunk that may draw something, in input order.
+    kept: Vec<Kept>,
+    /// Triangle indices per band, in input order (compressed rows: band `b` owns
+    /// `band_items[band_start[b]..band_start[b + 1]]`).
     band_start: Vec<u32>,
     band_items: Vec<u32>,
 }
 
-impl Chunk {
-    /// Lists every piece under each band of `rows` rows it touches (a counting sort, so in input order).
-    fn bin(&mut self, rows: u32, bands: usize) {
-        let span = |p: &Piece| (p.y0 as u32 / rows) as usize..=((p.y1 as u32 - 1) / rows) as usize;
+impl BinChunk {
+    /// The triangles of this chunk listed under band `b`, in input order.
+    #[inline(always)]
+    fn band(&self, b: usize) -> &[u32] {
+        match self.band_start.get(b..b + 2) {
+            Some(&[s, e]) => &self.band_items[s as usize..e as usize],
+            _ => &[],
+        }
+    }
+}
+
+/// A frame's geometry after the vertex stage and binning: every band sets up its own triangles from it
+/// ([`Geometry::setup_band`]), so pieces and shade records are made where they are used and never travel
+/// through memory between stages.
+pub(crate) struct Geometry<'a> {
+    verts: Vertices,
+    indices: &'a [u32],
+    cull: Cull,
+    width: u32,
+    height: u32,
+    /// Rows per band the triangles are binned by.
+    pub band_rows: u32,
+    chunks: Vec<BinChunk>,
+}
+
+/// The pieces and shade records one band set up (a piece's `record` indexes `records`), reused band to band.
+#[derive(Default)]
+pub(crate) struct Band {
+    /// Coverage pieces in input order; several per triangle only when it was clipped.
+    pub pieces: Vec<Piece>,
+    /// One shade record per triangle with a piece in the band.
+    pub records: Vec<ShadeRecord>,
+    /// Triangles whose first covered row lies in this band (each drawn triangle counts in exactly one band).
+    pub drawn: usize,
+}
+
+impl Band {
+    /// The record with id `id` (a piece's `record`).
+    #[inline(always)]
+    pub(crate) fn record(&self, id: u32) -> &ShadeRecord {
+        &self.records[id as usize]
+    }
+}
+
+impl Geometry<'_> {
+    /// Sets up, into `out`, every triangle binned under band `b` (rows `b·band_rows..`), in input order.
+    /// A triangle spanning several bands is set up in each of them, identically.
+    pub(crate) fn setup_band(&self, b: usize, out: &mut Band) {
+        out.pieces.clear();
+        out.records.clear();
+        out.drawn = 0;
+        let r0 = (b as u64 * u64::from(self.band_rows)).min(u64::from(self.height)) as i32;
+        let r1 = (i64::from(r0) + i64::from(self.band_rows)).min(i64::from(self.height)) as i32;
+        for c in &self.chunks {
+            for &t in c.band(b) {
+                let t = t as usize;
+                let idx = [
+                    self.indices[3 * t],
+                    self.indices[3 * t + 1],
+                    self.indices[3 * t + 2],
+                ];
+                let Some(y) = triangle(
+                    &self.verts,
+                    t as u32,
+                    idx,
+                    self.cull,
+                    (self.width, self.height),
+                    (r0, r1),
+                    out,
+                ) else {
+                    continue;
+                };
+                if (r0..r1).contains(&y) {
+                    out.drawn += 1;
+                }
+            }
+        }
+    }
+
+    /// Every triangle that survived binning, in input order.
+    pub(crate) fn kept(&self) -> impl Iterator<Item = &Kept> {
+        self.chunks.iter().flat_map(|c| &c.kept)
+    }
+}
+
+/// Bins every triangle `indices[3t..3t+3]` over `verts` for a `width`×`height` image into bands of
+/// `band_rows` rows. Triangles with an out-of-range index, a non-finite vertex, wholly outside one clip plane,
+/// with zero snapped area, culled, or with no pixel centre in their box are dropped here; so are a trailing
+/// partial triangle and triangles beyond the 2³² − 1st (ids are `u32`). An unclipped triangle is listed under
+/// the bands its pixel box touches; one touching a clip plane (rare: it crosses the near plane or the guard
+/// band) under every band, and each band's setup clips it.
+pub(crate) fn setup<'a>(
+    verts: Vertices,
+    indices: &'a [u32],
+    cull: Cull,
+    width: u32,
+    height: u32,
+    band_rows: u32,
+) -> Geometry<'a> {
+    let band_rows = band_rows.max(1);
+    let bands = height.div_ceil(band_rows) as usize;
+    let triangles = (indices.len() / 3).min(u32::MAX as usize);
+    let chunk = |c: usize| {
+        let range = c * CHUNK..((c + 1) * CHUNK).min(triangles);
+        let mut kept = Vec::with_capacity(range.len());
+        let mut span = Vec::with_capacity(range.len());
+        for t in range {
+            let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
+            if let Some((facing, b0, b1)) = bin(&verts, idx, cull, width, height, band_rows) {
+                kept.push(Kept {
+                    tri: t as u32,
+                    facing,
+                });
+                span.push((b0, b1));
+            }
+        }
+        // A counting sort of the kept triangles by band, so every band's list is in input order.
         let mut start = vec![0u32; bands + 1];
-        for p in &self.pieces {
-            for b in span(p) {
-                start[b + 1] += 1;
+        for &(b0, b1) in &span {
+            for b in b0..=b1 {
+                start[b as usize + 1] += 1;
             }
         }
         for b in 0..bands {
@@ -215,203 +347,174 @@ impl Chunk {
         }
         let mut fill = start.clone();
         let mut items = vec![0; start[bands] as usize];
-        for (i, p) in self.pieces.iter().enumerate() {
-            for b in span(p) {
-                items[fill[b] as usize] = i as u32;
-                fill[b] += 1;
+        for (k, &(b0, b1)) in kept.iter().zip(&span) {
+            for b in b0..=b1 {
+                items[fill[b as usize] as usize] = k.tri;
+                fill[b as usize] += 1;
             }
         }
-        self.band_start = start;
-        self.band_items = items;
-    }
-
-    /// Calls `f` on every piece touching band `b`, in input order.
-    #[inline(always)]
-    fn for_each_in_band(&self, b: usize, f: &mut impl FnMut(&Piece)) {
-        let items = match self.band_start.get(b..b + 2) {
-            Some(&[s, e]) => &self.band_items[s as usize..e as usize],
-            _ => &[],
-        };
-        for &i in items {
-            f(&self.pieces[i as usize]);
+        BinChunk {
+            kept,
+            band_start: start,
+            band_items: items,
         }
-    }
-}
-
-/// Everything setup produced, in input order, kept in its chunks (no concatenation copy).
-///
-/// A record id is `chunk << CHUNK_BITS | index` (a chunk has at most [`CHUNK`] records).
-pub(crate) struct Geometry {
-    /// Per chunk of triangles, in order.
-    pub chunks: Vec<Chunk>,
-    /// Triangles that produced at least one piece.
-    pub drawn: usize,
-    /// Rows per band the pieces are binned by.
-    pub band_rows: u32,
-}
-
-impl Geometry {
-    /// The record with id `id`.
-    #[inline(always)]
-    pub(crate) fn record(&self, id: u32) -> &ShadeRecord {
-        &self.chunks[(id >> CHUNK_BITS) as usize].records[(id & (CHUNK as u32 - 1)) as usize]
-    }
-
-    /// Calls `f` on every piece touching band `b` (rows `b·band_rows..`), in input order. (Nested loops rather
-    /// than a flattening iterator, whose `next` the compiler does not inline.)
-    #[inline(always)]
-    pub(crate) fn for_each_in_band(&self, b: usize, mut f: impl FnMut(&Piece)) {
-        for c in &self.chunks {
-            c.for_each_in_band(b, &mut f);
-        }
-    }
-}
-
-/// Sets up every triangle `indices[3t..3t+3]` over `verts` for a `width`×`height` image and bins the pieces
-/// into bands of `band_rows` rows. Out-of-range indices and a trailing partial triangle are skipped; so are
-/// triangles beyond the 2³² − 1st (ids are `u32`).
-pub(crate) fn setup(
-    verts: &Vertices,
-    indices: &[u32],
-    cull: Cull,
-    width: u32,
-    height: u32,
-    band_rows: u32,
-) -> Geometry {
-    let band_rows = band_rows.max(1);
-    let bands = height.div_ceil(band_rows) as usize;
-    let triangles = (indices.len() / 3).min(u32::MAX as usize);
-    let chunk = |c: usize| {
-        let range = c * CHUNK..((c + 1) * CHUNK).min(triangles);
-        // Most triangles give one piece at most; reserving that avoids regrowing (and copying) the vectors.
-        let mut out = Chunk {
-            pieces: Vec::with_capacity(range.len()),
-            records: Vec::with_capacity(range.len()),
-            band_start: Vec::new(),
-            band_items: Vec::new(),
-        };
-        let base = (c << CHUNK_BITS) as u32;
-        for t in range {
-            let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
-            triangle(verts, t as u32, idx, cull, width, height, base, &mut out);
-        }
-        out
     };
     let n_chunks = triangles.div_ceil(CHUNK);
-    let chunks: Vec<Chunk> = if n_chunks <= 1 {
+    let chunks: Vec<BinChunk> = if n_chunks <= 1 || bands == 0 {
         (0..n_chunks).map(chunk).collect()
     } else {
         (0..n_chunks).into_par_iter().map(chunk).collect()
     };
-    let mut chunks = chunks;
-    chunks.par_iter_mut().for_each(|c| c.bin(band_rows, bands));
-    let drawn = chunks.iter().map(|c| c.records.len()).sum();
     Geometry {
-        chunks,
-        drawn,
+        verts,
+        indices,
+        cull,
+        width,
+        height,
         band_rows,
+        chunks,
     }
 }
 
-/// Sets up one triangle, appending its pieces and its record (id `base | index`) to `out`.
-#[allow(clippy::too_many_arguments)]
+/// The binning test of one triangle: `None` when it cannot draw anything, else its facing and the first and
+/// last band (inclusive) it may cover. The tests are those [`triangle`] starts with, on the same exact
+/// fixed-point values, so binning drops nothing that setup would draw.
+#[inline]
+fn bin(
+    verts: &Vertices,
+    idx: [u32; 3],
+    cull: Cull,
+    width: u32,
+    height: u32,
+    band_rows: u32,
+) -> Option<(Facing, u32, u32)> {
+    let n = verts.len();
+    if idx.iter().any(|&i| i as usize >= n) {
+        return None;
+    }
+    let v = idx.map(|i| &verts.v[i as usize]);
+    let code = v.map(|v| v.code);
+    let any = code[0] | code[1] | code[2];
+    if any & INVALID != 0 || code[0] & code[1] & code[2] != 0 || height == 0 {
+        return None;
+    }
+    if any & CLIP_MASK != 0 {
+        return Some((Facing::Unknown, 0, (height - 1) / band_rows));
+    }
+    let s = v.map(|v| v.fixed.map(i64::from));
+    let a = area(&s);
+    let back = a > 0;
+    if a == 0 || (back && cull == Cull::Back) {
+        return None;
+    }
+    let (x0, x1) = pixel_range(s.map(|v| v[0]), width);
+    let (y0, y1) = pixel_range(s.map(|v| v[1]), height);
+    if x0 >= x1 || y0 >= y1 {
+        return None;
+    }
+    let facing = if back { Facing::Back } else { Facing::Front };
+    let rows = i64::from(band_rows);
+    Some((facing, (y0 / rows) as u32, ((y1 - 1) / rows) as u32))
+}
+
+/// Sets up one triangle, appending its pieces that touch rows `rows` (`r0..r1`) and its record (id: its index
+/// in `out.records`) to `out`. Returns the first row of the triangle's pixel box (over all its pieces, not only
+/// those in `rows`) when it drew anything.
 #[inline]
 fn triangle(
     verts: &Vertices,
     tri: u32,
     idx: [u32; 3],
     cull: Cull,
-    width: u32,
-    height: u32,
-    base: u32,
-    out: &mut Chunk,
-) {
-    let Chunk {
+    (width, height): (u32, u32),
+    (r0, r1): (i32, i32),
+    out: &mut Band,
+) -> Option<i32> {
+    let Band {
         pieces, records, ..
     } = out;
     let n = verts.len();
     if idx.iter().any(|&i| i as usize >= n) {
-        return;
+        return None;
     }
     let v = idx.map(|i| verts.v[i as usize]);
     let code = v.map(|v| v.code);
     let any = code[0] | code[1] | code[2];
     if any & INVALID != 0 || code[0] & code[1] & code[2] != 0 {
-        return; // a non-finite vertex, or wholly outside one plane
+        return None; // a non-finite vertex, or wholly outside one plane
     }
     let h = v.map(|v| v.pos);
     let z = h.map(|v| v.z);
-    let record = base | records.len() as u32;
+    let record = records.len() as u32;
     let back;
     let planes;
+    let first_row;
     if any & CLIP_MASK == 0 {
         // Wholly inside: snapped by the vertex stage; decide the facing on the exact snapped area.
         let s = v.map(|v| v.fixed.map(i64::from));
         let a = area(&s);
         back = a > 0;
         if a == 0 || (back && cull == Cull::Back) {
-            return;
+            return None;
         }
-        let Some(mut piece) = Piece::new(s, back, width, height, record) else {
-            return;
-        };
-        let Some(hom) = Homogeneous::new(h) else {
-            return;
-        };
+        let mut piece = Piece::new(s, back, width, height, record)?;
+        let hom = Homogeneous::new(h)?;
         if (hom.det > 0.0) != back {
-            return; // snapping folded a sliver over
+            return None; // snapping folded a sliver over
         }
         let (Some(p), Some(d)) = (
             hom.planes(piece.x0, piece.y0),
             hom.depth(z, piece.x0, piece.y0),
         ) else {
-            return;
+            return None;
         };
         planes = p;
         piece.depth = d;
+        first_row = piece.y0;
         pieces.push(piece);
     } else {
-        let Some(hom) = Homogeneous::new(h) else {
-            return;
-        };
+        let hom = Homogeneous::new(h)?;
         back = hom.det > 0.0;
         if back && cull == Cull::Back {
-            return;
+            return None;
         }
         let poly = clip::clip_triangle(h, any & CLIP_MASK, width as f32, height as f32);
         if poly.len < 3 {
-            return;
+            return None;
         }
         let mut s = [[0i64; 2]; MAX_POLY];
         for (dst, v) in s.iter_mut().zip(&poly.v[..poly.len]) {
             *dst = [snap(v.x / v.w), snap(v.y / v.w)];
         }
-        let first = pieces.len();
+        // Every piece counts for the triangle's box (so the planes' origin and the first row do not depend on
+        // the band); only those touching `rows` are kept.
+        let mut all = [None; MAX_POLY];
         for k in 1..poly.len - 1 {
-            if let Some(piece) = Piece::new([s[0], s[k], s[k + 1]], back, width, height, record) {
+            all[k] = Piece::new([s[0], s[k], s[k + 1]], back, width, height, record);
+        }
+        let all = all.into_iter().flatten();
+        let origin = all
+            .clone()
+            .map(|p| (p.x0, p.y0))
+            .reduce(|a, b| (a.0.min(b.0), a.1.min(b.1)));
+        let (ox, oy) = origin?;
+        let p = hom.planes(ox, oy)?;
+        let first = pieces.len();
+        for mut piece in all {
+            let Some(d) = hom.depth(z, piece.x0, piece.y0) else {
+                pieces.truncate(first);
+                return None;
+            };
+            piece.depth = d;
+            if piece.y0 < r1 && piece.y1 > r0 {
                 pieces.push(piece);
             }
         }
-        let mine = &mut pieces[first..];
-        let origin = mine
-            .iter()
-            .map(|p| (p.x0, p.y0))
-            .reduce(|a, b| (a.0.min(b.0), a.1.min(b.1)));
-        let Some((ox, oy)) = origin else { return };
-        let Some(p) = hom.planes(ox, oy) else {
-            pieces.truncate(first);
-            return;
-        };
-        for piece in mine.iter_mut() {
-            match hom.depth(z, piece.x0, piece.y0) {
-                Some(d) => piece.depth = d,
-                None => {
-                    pieces.truncate(first);
-                    return;
-                }
-            }
+        if pieces.len() == first {
+            return None;
         }
         planes = p;
+        first_row = oy;
     }
     records.push(ShadeRecord {
         planes,
@@ -420,4 +523,5 @@ fn triangle(
         back,
         flat: [0.0; 3],
     });
+    Some(first_row)
 }
