@@ -781,9 +781,42 @@ fn faceted_gives_one_colour_per_triangle() {
     }
 }
 
-/// Gouraud: the colour at a pixel is the perspective-correct blend of the three vertex lightings, so at a
-/// pixel whose centre is (nearly) a vertex it is that vertex's `shade()`: off by at most the other weights times
-/// the colour differences along the triangle.
+/// The perspective-correct weights the renderer interpolates with at the centre of pixel `(x, y)`, by the
+/// textbook formula `λ_i / w_i ÷ Σ λ_j / w_j`, with `λ` the screen-space barycentrics of the triangle's
+/// vertices *as snapped* to the 1/256-pixel grid (the triangle coverage draws). The projection repeats the
+/// vertex stage's f32 operations (viewport · view-projection, then the divide) so the snapped positions agree
+/// exactly.
+fn snapped_weights(cam: &Camera, p: [Vec3; 3], w: u32, h: u32, x: i32, y: i32) -> [f64; 3] {
+    let (hw, hh) = (0.5 * w as f32, 0.5 * h as f32);
+    let viewport = glam::Mat4::from_cols(
+        Vec4::new(hw, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, -hh, 0.0, 0.0),
+        Vec4::new(0.0, 0.0, 1.0, 0.0),
+        Vec4::new(hw, hh, 0.0, 1.0),
+    );
+    let m = viewport * cam.view_projection(w as f32 / h as f32);
+    let snap = |v: f32| {
+        let r = f64::from(v) * 256.0;
+        (r + 0.5f64.copysign(r)).trunc() / 256.0
+    };
+    let q = p.map(|p| m * p.extend(1.0));
+    let s = q.map(|q| [snap(q.x / q.w), snap(q.y / q.w)]);
+    let area = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    let c = [f64::from(x) + 0.5, f64::from(y) + 0.5];
+    let lw = [
+        area(c, s[1], s[2]) / f64::from(q[0].w),
+        area(s[0], c, s[2]) / f64::from(q[1].w),
+        area(s[0], s[1], c) / f64::from(q[2].w),
+    ];
+    let total: f64 = lw.iter().sum();
+    lw.map(|v| v / total)
+}
+
+/// Gouraud: the colour at a pixel is the perspective-correct blend of the three vertex lightings (weights of the
+/// snapped triangle, [`snapped_weights`], to 1e-4), so at a pixel whose centre is (nearly) a vertex it is that
+/// vertex's `shade()`: off by at most the other weights times the colour differences along the triangle.
 #[test]
 fn gouraud_at_a_vertex_pixel_equals_the_vertex_lighting() {
     let mesh = revolved_sphere(24, 13);
@@ -792,7 +825,6 @@ fn gouraud_at_a_vertex_pixel_equals_the_vertex_lighting() {
     let light = lighting(&cam);
     let (img, _) = raster::render(&mesh, &cam, &light, &opts(w, h, Shading::Gouraud));
     let ids = raster::visibility(&mesh, &cam, w, h);
-    let m = cam.view_projection(1.0);
     let vertex_color =
         |v: usize| light.shade(Vec3::from(mesh.positions[v]), Vec3::from(mesh.normals[v]));
     let mut near_vertex = 0;
@@ -802,10 +834,9 @@ fn gouraud_at_a_vertex_pixel_equals_the_vertex_lighting() {
             continue;
         }
         let vs = mesh.triangle(t as usize).map(|v| v as usize);
-        let clip = vs.map(|v| m * Vec3::from(mesh.positions[v]).extend(1.0));
-        let l = PerspectivePlanes::new(clip, w, h)
-            .unwrap()
-            .weights((i % w as usize) as i32, (i / w as usize) as i32);
+        let p = vs.map(|v| Vec3::from(mesh.positions[v]));
+        let (x, y) = ((i % w as usize) as i32, (i / w as usize) as i32);
+        let l = snapped_weights(&cam, p, w, h, x, y).map(|v| v as f32);
         let colors = vs.map(vertex_color);
         let blend: Vec3 = (0..3).map(|k| colors[k] * l[k]).sum();
         let got = Vec3::from(img.pixels[i]);

@@ -156,6 +156,20 @@ impl Piece {
         })
     }
 
+    /// The edge function opposite each vertex of the triangle in the order it was given to [`Piece::new`]
+    /// (`reordered`: its area was negative, so `new` swapped two vertices), as `[value at the centre of pixel
+    /// (x0, y0), change per pixel in x, in y]`. Each is positive inside and, up to the top-left bias of one unit,
+    /// the vertex's screen-space barycentric times the triangle's doubled fixed-point area.
+    #[inline]
+    pub(crate) fn opposite_edges(&self, reordered: bool) -> [[i64; 3]; 3] {
+        // Edge k runs from vertex k to vertex k + 1 of the stored order, so it is opposite vertex k + 2.
+        let order = if reordered { [1, 0, 2] } else { [1, 2, 0] };
+        order.map(|k| {
+            let e = self.edges[k];
+            [e.at(self.x0, self.y0), e.a(), e.b()]
+        })
+    }
+
     /// Calls `f(y, x_begin, x_end)` for every row `y` in `rows ∩ box` with the half-open run of covered pixels.
     /// Rows without a covered pixel are skipped. A triangle's covered pixels in one row are contiguous.
     ///

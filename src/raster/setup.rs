@@ -17,7 +17,7 @@ use glam::{DVec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
-use super::coverage::{DepthPlane, Piece, area, pixel_range, snap};
+use super::coverage::{DepthPlane, Piece, SUBPIXEL_BITS, area, pixel_range, snap};
 use super::vertex::{self, Vertices};
 
 /// Which faces setup drops.
@@ -417,6 +417,52 @@ fn bin(
     Some((facing, (y0 / rows) as u32, ((y1 - 1) / rows) as u32))
 }
 
+/// The perspective planes of an unclipped triangle from its snapped edge functions: `e_i = E_i / w_i`, where
+/// `E_i`, the edge function opposite vertex `i`, is its screen-space barycentric up to a common factor (the
+/// doubled area). Exact integer edges, one multiply per coefficient, no division; interpolation then agrees with
+/// the snapped triangle that coverage draws (a vertex's own pixel gets its attributes).
+#[inline(always)]
+fn snapped_planes(piece: &Piece, reordered: bool, inv_w: [f32; 3]) -> Option<PerspectivePlanes> {
+    let edges = piece.opposite_edges(reordered);
+    let mut e = [[0.0f32; 3]; 3];
+    for i in 0..3 {
+        let iw = f64::from(inv_w[i]);
+        e[i] = edges[i].map(|c| (c as f64 * iw) as f32);
+    }
+    e.iter().flatten().all(|v| v.is_finite()).then_some(PerspectivePlanes {
+        e,
+        ox: piece.x0,
+        oy: piece.y0,
+    })
+}
+
+/// The depth plane of an unclipped triangle: `z / w` is affine in screen space, so it is the plane through the
+/// snapped vertices `s` (signed doubled area `area`, nonzero) at depths `depth`, relative to pixel `(ox, oy)`.
+#[inline(always)]
+fn snapped_depth(
+    s: &[[i64; 2]; 3],
+    area: i64,
+    depth: [f64; 3],
+    ox: i32,
+    oy: i32,
+) -> Option<DepthPlane> {
+    let one = f64::from(1u32 << SUBPIXEL_BITS);
+    let d = |i: usize, k: usize| (s[i][k] - s[0][k]) as f64;
+    let (z1, z2) = (depth[1] - depth[0], depth[2] - depth[0]);
+    let inv = 1.0 / area as f64;
+    // The gradient per fixed-point unit solves [d1; d2]·g = [z1; z2]; times `one` per pixel.
+    let gx = (z1 * d(2, 1) - z2 * d(1, 1)) * inv;
+    let gy = (z2 * d(1, 0) - z1 * d(2, 0)) * inv;
+    let centre = |p: i32| f64::from(p) * one + one / 2.0;
+    let z0 = depth[0] + gx * (centre(ox) - s[0][0] as f64) + gy * (centre(oy) - s[0][1] as f64);
+    let [z0, dzdx, dzdy] = [z0, gx * one, gy * one].map(|v| v as f32);
+    (z0.is_finite() && dzdx.is_finite() && dzdy.is_finite()).then_some(DepthPlane {
+        z0,
+        dzdx,
+        dzdy,
+    })
+}
+
 /// Sets up one triangle, appending its pieces that touch rows `rows` (`r0..r1`) and its record (id: its index
 /// in `out.records`) to `out`. Returns the first row of the triangle's pixel box (over all its pieces, not only
 /// those in `rows`) when it drew anything.
@@ -458,18 +504,8 @@ fn triangle(
             return None;
         }
         let mut piece = Piece::new(s, back, width, height, record)?;
-        let hom = Homogeneous::new(h)?;
-        if (hom.det > 0.0) != back {
-            return None; // snapping folded a sliver over
-        }
-        let (Some(p), Some(d)) = (
-            hom.planes(piece.x0, piece.y0),
-            hom.depth(z, piece.x0, piece.y0),
-        ) else {
-            return None;
-        };
-        planes = p;
-        piece.depth = d;
+        planes = snapped_planes(&piece, a < 0, v.map(|v| v.inv_w))?;
+        piece.depth = snapped_depth(&s, a, v.map(|v| v.depth), piece.x0, piece.y0)?;
         first_row = piece.y0;
         pieces.push(piece);
     } else {

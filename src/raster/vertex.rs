@@ -18,9 +18,15 @@ use crate::mesh::Mesh;
 pub(crate) struct Projected {
     /// `(X·w, Y·w, z, w)`.
     pub pos: Vec4,
+    /// Depth `z / w` (in `[0, 1]`) when the vertex is inside every clip plane (else 0), divided in f64 so the
+    /// depth planes of the triangles around it are as exact as the f32 inputs allow.
+    pub depth: f64,
     /// Pixel position snapped to fixed point when the vertex is inside every clip plane (else 0). Below 2²⁸
     /// in magnitude, so `i32` holds it.
     pub fixed: [i32; 2],
+    /// `1 / w` when the vertex is inside every clip plane (else 0): what perspective-correct interpolation
+    /// divides the screen-space barycentrics by.
+    pub inv_w: f32,
     /// Clip-plane outcode; [`clip::INVALID`] marks a non-finite vertex.
     pub code: u16,
 }
@@ -30,12 +36,23 @@ impl Projected {
     #[inline]
     fn new(pos: Vec4, width: f32, height: f32) -> Projected {
         let code = clip::outcode(pos, width, height);
-        let fixed = if code & CLIP_MASK == 0 && code & clip::INVALID == 0 {
-            [snap(pos.x / pos.w) as i32, snap(pos.y / pos.w) as i32]
+        if code & CLIP_MASK == 0 && code & clip::INVALID == 0 {
+            Projected {
+                pos,
+                depth: f64::from(pos.z) / f64::from(pos.w),
+                fixed: [snap(pos.x / pos.w) as i32, snap(pos.y / pos.w) as i32],
+                inv_w: 1.0 / pos.w,
+                code,
+            }
         } else {
-            [0, 0]
-        };
-        Projected { pos, fixed, code }
+            Projected {
+                pos,
+                depth: 0.0,
+                fixed: [0, 0],
+                inv_w: 0.0,
+                code,
+            }
+        }
     }
 }
 
