@@ -173,8 +173,8 @@ fn for_each_run(
     } else {
         (0, 0)
     };
-    orow[..lo].fill(background);
-    orow[hi..].fill(background);
+    fill_pixels(&mut orow[..lo], background);
+    fill_pixels(&mut orow[hi..], background);
     let mut x = lo;
     while x < hi {
         if zrow[x] >= FAR {
@@ -190,6 +190,18 @@ fn for_each_run(
         }
         run(id, start, x, orow);
     }
+}
+
+/// Sets every pixel of `out` to `c`, four pixels (three 16-byte stores) at a time: `slice::fill` stores a
+/// 12-byte pixel as two scalar writes, and the background fill of a large image is a visible part of a frame.
+#[inline]
+pub(crate) fn fill_pixels(out: &mut [[f32; 3]], c: [f32; 3]) {
+    let quad = [c; 4];
+    let (quads, rest) = out.as_chunks_mut::<4>();
+    for q in quads {
+        *q = quad;
+    }
+    rest.fill(c);
 }
 
 /// A row's covered pixels for Phong, structure-of-arrays: columns, points and blended normals (x, y, z apart;

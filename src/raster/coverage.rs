@@ -164,10 +164,11 @@ impl Piece {
     pub(crate) fn opposite_edges(&self, reordered: bool) -> [[i64; 3]; 3] {
         // Edge k runs from vertex k to vertex k + 1 of the stored order, so it is opposite vertex k + 2.
         let order = if reordered { [1, 0, 2] } else { [1, 2, 0] };
-        order.map(|k| {
+        let edge = |k: usize| {
             let e = self.edges[k];
             [e.at(self.x0, self.y0), e.a(), e.b()]
-        })
+        };
+        [edge(order[0]), edge(order[1]), edge(order[2])]
     }
 
     /// Calls `f(y, x_begin, x_end)` for every row `y` in `rows ∩ box` with the half-open run of covered pixels.
@@ -194,7 +195,13 @@ impl Piece {
             return;
         }
         let width = i64::from(self.x1 - self.x0);
-        let mut walks = self.edges.map(|e| Walk::new(e, e.at(self.x0, y_start)));
+        // Written out rather than `self.edges.map(..)`, which the compiler leaves as a call.
+        let walk = |e: Edge| Walk::new(e, e.at(self.x0, y_start));
+        let mut walks = [
+            walk(self.edges[0]),
+            walk(self.edges[1]),
+            walk(self.edges[2]),
+        ];
         for y in y_start..y_end {
             let (mut lo, mut hi) = (0i64, width);
             for w in &walks {
@@ -287,12 +294,21 @@ impl Walk {
             -1 => Side::Right,
             _ => Side::Flat,
         };
+        // Floor division with one hardware divide each (`div_euclid` and `rem_euclid` would divide twice).
+        let (q, r) = floor_div(v, m);
+        // `b / m = dx / |dy|` (both carry the factor ONE), so the row step divides the small `i32` extents.
+        let (dq, dr) = if e.dy == 0 {
+            (b, 0)
+        } else {
+            let (q, r) = floor_div(i64::from(e.dx), i64::from(e.dy).abs());
+            (q, r * ONE)
+        };
         Walk {
-            q: v.div_euclid(m),
-            r: v.rem_euclid(m),
+            q,
+            r,
             m,
-            dq: b.div_euclid(m),
-            dr: b.rem_euclid(m),
+            dq,
+            dr,
             side,
         }
     }
@@ -305,6 +321,13 @@ impl Walk {
         self.r = r - carry * self.m;
         self.q += self.dq + carry;
     }
+}
+
+/// `(⌊v / m⌋, v mod m)` with the remainder in `0..m`, for `m > 0`.
+#[inline(always)]
+fn floor_div(v: i64, m: i64) -> (i64, i64) {
+    let (q, r) = (v / m, v % m);
+    if r < 0 { (q - 1, r + m) } else { (q, r) }
 }
 
 /// The pixels `first..last + 1` (clamped to `0..limit`) whose centres lie between the smallest and largest

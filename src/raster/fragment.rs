@@ -323,7 +323,7 @@ impl Mode for Faceted {
     /// One colour for the whole run: made finite once, then filled.
     #[inline(always)]
     fn write_run(&self, run: &Vec3, _x0: usize, out: &mut [[f32; 3]]) {
-        out.fill(sanitize(*run).to_array());
+        super::bands::fill_pixels(out, sanitize(*run).to_array());
     }
 }
 

@@ -429,11 +429,14 @@ fn snapped_planes(piece: &Piece, reordered: bool, inv_w: [f32; 3]) -> Option<Per
         let iw = f64::from(inv_w[i]);
         e[i] = edges[i].map(|c| (c as f64 * iw) as f32);
     }
-    e.iter().flatten().all(|v| v.is_finite()).then_some(PerspectivePlanes {
-        e,
-        ox: piece.x0,
-        oy: piece.y0,
-    })
+    e.iter()
+        .flatten()
+        .all(|v| v.is_finite())
+        .then_some(PerspectivePlanes {
+            e,
+            ox: piece.x0,
+            oy: piece.y0,
+        })
 }
 
 /// The depth plane of an unclipped triangle: `z / w` is affine in screen space, so it is the plane through the
