@@ -1,0 +1,60 @@
+//! Renders the render benchmark's frame over and over and prints the frame times: a harness to run under a
+//! profiler (`perf record`), where criterion's statistics get in the way.
+//!
+//! Run: `cargo run --release --example frames -- [vase|sphere] [faceted|gouraud|phong] [FRAMES]` (defaults:
+//! vase, phong, 200). The frame is the bench's: 1024×1024, 256 segments, the default scene's framing and light
+//! rig, rendered with `raster::render_into` into one reused image. `RAYON_NUM_THREADS=1` gives a single-core
+//! profile.
+
+use std::path::Path;
+use std::time::Instant;
+
+use revolve::profile::{Profile, Shape};
+use revolve::raster::{self, RenderOptions, Shading};
+use revolve::revolve::{RevolveOptions, revolve};
+use revolve::scene::Scene;
+use revolve::shade::PreparedLighting;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let profile: Profile = match args.first().map(String::as_str).unwrap_or("vase") {
+        "sphere" => Shape::parse("sphere")?.profile(129),
+        "vase" => revolve::profile::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt"),
+        )?,
+        other => return Err(format!("unknown mesh {other:?}: expected vase or sphere").into()),
+    };
+    let shading: Shading = args.get(1).map_or(Ok(Shading::Phong), |s| s.parse())?;
+    let frames: usize = args.get(2).map_or(Ok(200), |s| s.parse())?;
+    let frames = frames.max(1);
+
+    let opts = RevolveOptions::default().with_segments(256).with_uvs(false);
+    let (mesh, _) = revolve(&profile, &opts)?;
+    let mut scene = Scene::default();
+    scene.image.width = 1024;
+    scene.image.height = 1024;
+    let (camera, lighting, base) = scene.resolve_mesh(&mesh);
+    let opts = RenderOptions { shading, ..base };
+    let prepared = PreparedLighting::new(&lighting);
+
+    let (mut image, stats) = raster::render(&mesh, &camera, &lighting, &opts);
+    let mut ms: Vec<f64> = (0..frames)
+        .map(|_| {
+            let t = Instant::now();
+            raster::render_into(&mut image, &mesh, &camera, &prepared, &opts);
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    let median = ms[ms.len() / 2];
+    println!(
+        "{shading}: {} triangles, {} drawn, {} shaded px; {frames} frames: min {:.2} ms, median {median:.2} ms \
+         ({:.1} M shaded px/s at the median)",
+        stats.triangles,
+        stats.triangles_drawn,
+        stats.shaded_pixels,
+        ms[0],
+        stats.shaded_pixels as f64 / median / 1e3,
+    );
+    Ok(())
+}
