@@ -306,8 +306,11 @@ fn resolve_phong<S: SurfaceShader>(
                         row.push(px, Some(p), n);
                     }
                 } else {
-                    for px in (start..end).step_by(4) {
+                    // A plain loop: `step_by` costs a few dozen instructions per run here, and runs are short.
+                    let mut px = start;
+                    while px < end {
                         row.push4(px, (end - px).min(4), mode.normals4(&run, px as i32));
+                        px += 4;
                     }
                 }
             },
