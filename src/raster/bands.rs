@@ -587,10 +587,34 @@ mod tests {
             far: 10.0,
         };
         let sphere = two_sided("sphere", 17, 23);
+        // A floor wholly in front of the eye plane reaching from inside the near plane to beyond the far one:
+        // clipped triangles binned by their projected vertices' rows, not under every band.
+        let (near, far) = (-0.02, -8.0);
+        let floor = Mesh {
+            positions: vec![
+                [-1.0, -0.3, near],
+                [1.0, -0.3, near],
+                [1.5, -0.3, far],
+                [-1.5, -0.3, far],
+            ],
+            normals: vec![[0.0, 1.0, 0.0]; 4],
+            uvs: vec![],
+            indices: vec![0, 1, 2, 0, 2, 3],
+            closed: false,
+        };
+        let ahead = Camera {
+            eye: Vec3::ZERO,
+            target: Vec3::new(0.0, -0.1, -1.0),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y_deg: 60.0 },
+            near: 0.05,
+            far: 6.0,
+        };
         for (what, mesh, camera) in [
             ("closed torus", &closed, &outside),
             ("open torus", &two_sided("torus", 19, 29), &outside),
             ("inside a sphere", &sphere, &grazing),
+            ("floor through the near and far planes", &floor, &ahead),
         ] {
             for mode in Shading::ALL {
                 let (want, want_counts) = render_rows(mesh, camera, mode, 53);

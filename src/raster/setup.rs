@@ -308,8 +308,9 @@ impl Geometry<'_> {
 /// `band_rows` rows. Triangles with an out-of-range index, a non-finite vertex, wholly outside one clip plane,
 /// with zero snapped area, culled, or with no pixel centre in their box are dropped here; so are a trailing
 /// partial triangle and triangles beyond the 2³² − 1st (ids are `u32`). An unclipped triangle is listed under
-/// the bands its pixel box touches; one touching a clip plane (rare: it crosses the near plane or the guard
-/// band) under every band, and each band's setup clips it.
+/// the bands its pixel box touches; one touching a clip plane (rare: it crosses the near or far plane or the
+/// guard band) under the bands its projected vertices span when it lies in front of the eye, under every band
+/// when it reaches behind the eye, and each band's setup clips it.
 pub(crate) fn setup<'a>(
     verts: Vertices,
     indices: &'a [u32],
@@ -399,7 +400,22 @@ fn bin(
         return None;
     }
     if any & CLIP_MASK != 0 {
-        return Some((Facing::Unknown, 0, (height - 1) / band_rows));
+        let last = (height - 1) / band_rows;
+        // In front of the eye plane (every w > 0) the clipped polygon, a part of the triangle, projects inside
+        // the projected vertices' y range; a pixel of margin covers the rounding of the divides. Otherwise
+        // (a vertex at or behind the eye) its projection is unbounded: every band.
+        let w = v.map(|v| v.pos.w);
+        if !(w[0] > 0.0 && w[1] > 0.0 && w[2] > 0.0) {
+            return Some((Facing::Unknown, 0, last));
+        }
+        let y = v.map(|v| v.pos.y / v.pos.w);
+        let (lo, hi) = (y[0].min(y[1]).min(y[2]), y[0].max(y[1]).max(y[2]));
+        // `as` saturates (NaN to 0), so extreme values clamp to the image's bands.
+        let band = |y: f32| ((y / band_rows as f32).floor().max(0.0) as u32).min(last);
+        if hi < -1.0 || lo > height as f32 + 1.0 {
+            return None; // wholly above or below the image
+        }
+        return Some((Facing::Unknown, band(lo - 1.0), band(hi + 1.0)));
     }
     let s = v.map(|v| v.fixed.map(i64::from));
     let a = area(&s);
