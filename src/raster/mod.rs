@@ -24,10 +24,11 @@
 //!    nothing behind the eye is ever drawn and every coordinate that reaches fixed point is bounded. The far
 //!    plane is clipped geometrically (not only depth-tested) so that depths stay in `[0, 1]`. Vertices are
 //!    snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, a clipped polygon is fanned into pieces, and each
-//!    piece gets three integer edge functions with the top-left rule folded into a bias. The facing is the sign
-//!    of the triangle's homogeneous 3×3 determinant (valid even across the eye plane), which for an unclipped
-//!    triangle is the sign of its exact snapped area; back faces of closed meshes are culled, and a piece whose
-//!    snapped area is zero or disagrees with the facing (a sliver folded over by snapping) is dropped.
+//!    piece gets three integer edge functions with the top-left rule folded into a bias. An unclipped
+//!    triangle's facing is the sign of its exact snapped area (the triangle coverage draws); a clipped one's is
+//!    the sign of its homogeneous 3×3 determinant (valid even across the eye plane), and a piece of it whose
+//!    snapped area is zero or disagrees (a sliver folded over by snapping) is dropped. Back faces of closed
+//!    meshes are culled.
 //! 4. **coverage** (`coverage.rs`): per band, per piece, per row, the span of pixel centres inside all three
 //!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; boxes at most a few
 //!    pixels wide test their pixels directly instead). Two triangles that share an edge cover each pixel
@@ -38,10 +39,12 @@
 //! 6. **resolve** (`fragment.rs`): every covered pixel is shaded exactly once, run by run (a run is a stretch of
 //!    one row showing one triangle, whose vertex data is fetched once); outside a row's extent the background
 //!    is filled without reading the z-buffer. Phong collects a row's normals and lights the row, both four
-//!    pixels at a time. Perspective-correct barycentrics come from the triangle's homogeneous plane equations
-//!    `e_i(x, y) = λ_i / w` (Olano & Greer), renormalised `λ_i = e_i / Σ e_j`; the mode decides what they
-//!    weight (nothing, vertex colours, or normals and positions) and a [`SurfaceShader`] turns the result into
-//!    a colour.
+//!    pixels at a time. Perspective-correct barycentrics come from plane equations `e_i(x, y) = λ_i / w`
+//!    (up to a common factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i / w_i`,
+//!    its exact edge function opposite vertex `i` over that vertex's `w` (the snapped triangle's own
+//!    barycentrics, so interpolation agrees with coverage); for a clipped one, the homogeneous plane equations
+//!    of the unclipped triangle (Olano & Greer). The mode decides what they weight (nothing, vertex colours,
+//!    or normals and positions) and a [`SurfaceShader`] turns the result into a colour.
 //! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
 //!    image. Bands run in parallel with rayon; every value depends only on the pixel and the triangle, and
 //!    triangles are drawn in input order within a band, so the output is bit-identical for any thread count

@@ -4,11 +4,13 @@
 //! Binning ([`setup`]) makes the cheap decisions for every triangle and lists the survivors per band; a band then
 //! sets up its own triangles ([`Geometry::setup_band`]) just before drawing them.
 //!
-//! The common case — all three vertices inside every clip plane — is snapped directly and its facing is the sign
-//! of its snapped area. A triangle touching a clip plane is clipped first and its facing is the sign of its
-//! homogeneous determinant (valid across the eye plane); its polygon is fanned into pieces. Either way the
-//! triangle's perspective planes ([`PerspectivePlanes`]) come from the *unclipped* homogeneous vertices, and a
-//! piece whose snapped area disagrees with the facing (a sliver folded by snapping) is dropped.
+//! The common case — all three vertices inside every clip plane — is snapped by the vertex stage; its facing
+//! is the sign of its exact snapped area, and its perspective planes and depth plane are those of the snapped
+//! triangle (from its integer edge functions and the vertices' `1/w` and `z/w`). A triangle touching a clip
+//! plane is clipped first and its facing is the sign of its homogeneous determinant (valid across the eye
+//! plane); its polygon is fanned into pieces, a piece whose snapped area disagrees with the facing (a sliver
+//! folded by snapping) is dropped, and its planes ([`PerspectivePlanes`]) come from the *unclipped*
+//! homogeneous vertices.
 //!
 //! Binning is split into chunks of consecutive triangles that run in parallel; every band list, and so every
 //! band's pieces and records, keeps the input order, so the result does not depend on the number of threads.
@@ -18,7 +20,7 @@ use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
 use super::coverage::{DepthPlane, Piece, SUBPIXEL_BITS, area, pixel_range, snap};
-use super::vertex::{self, Vertices};
+use super::vertex::{self, Projected, Vertices};
 
 /// Which faces setup drops.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -377,9 +379,48 @@ pub(crate) fn setup<'a>(
     }
 }
 
+/// What the exact tests on the vertex stage's values decide about a triangle; binning and setup both start
+/// with [`classify`], so binning drops nothing that setup would draw.
+enum Class {
+    /// Inside every clip plane: the snapped vertices, their signed doubled area (nonzero) and the facing.
+    Unclipped {
+        s: [[i64; 2]; 3],
+        area: i64,
+        back: bool,
+    },
+    /// Touching a clip plane (outcodes `any`): clipped in setup, where its facing is decided.
+    Clipped { any: u16 },
+}
+
+/// The triangle with vertex indices `idx`, its vertices and its [`Class`]; `None` when it cannot draw anything
+/// (an out-of-range index, a non-finite vertex, wholly outside one clip plane, zero snapped area, or a culled
+/// back face).
+#[inline(always)]
+fn classify(verts: &Vertices, idx: [u32; 3], cull: Cull) -> Option<([Projected; 3], Class)> {
+    let n = verts.len();
+    if idx.iter().any(|&i| i as usize >= n) {
+        return None;
+    }
+    let v = idx.map(|i| verts.v[i as usize]);
+    let any = v[0].code | v[1].code | v[2].code;
+    if any & INVALID != 0 || v[0].code & v[1].code & v[2].code != 0 {
+        return None;
+    }
+    if any & CLIP_MASK != 0 {
+        return Some((v, Class::Clipped { any }));
+    }
+    // Wholly inside: snapped by the vertex stage; decide the facing on the exact snapped area.
+    let s = v.map(|v| v.fixed.map(i64::from));
+    let area = area(&s);
+    let back = area > 0;
+    if area == 0 || (back && cull == Cull::Back) {
+        return None;
+    }
+    Some((v, Class::Unclipped { s, area, back }))
+}
+
 /// The binning test of one triangle: `None` when it cannot draw anything, else its facing and the first and
-/// last band (inclusive) it may cover. The tests are those [`triangle`] starts with, on the same exact
-/// fixed-point values, so binning drops nothing that setup would draw.
+/// last band (inclusive) it may cover.
 #[inline]
 fn bin(
     verts: &Vertices,
@@ -389,17 +430,11 @@ fn bin(
     height: u32,
     band_rows: u32,
 ) -> Option<(Facing, u32, u32)> {
-    let n = verts.len();
-    if idx.iter().any(|&i| i as usize >= n) {
+    if height == 0 {
         return None;
     }
-    let v = idx.map(|i| &verts.v[i as usize]);
-    let code = v.map(|v| v.code);
-    let any = code[0] | code[1] | code[2];
-    if any & INVALID != 0 || code[0] & code[1] & code[2] != 0 || height == 0 {
-        return None;
-    }
-    if any & CLIP_MASK != 0 {
+    let (v, class) = classify(verts, idx, cull)?;
+    let Class::Unclipped { s, back, .. } = class else {
         let last = (height - 1) / band_rows;
         // In front of the eye plane (every w > 0) the clipped polygon, a part of the triangle, projects inside
         // the projected vertices' y range; a pixel of margin covers the rounding of the divides. Otherwise
@@ -416,13 +451,7 @@ fn bin(
             return None; // wholly above or below the image
         }
         return Some((Facing::Unknown, band(lo - 1.0), band(hi + 1.0)));
-    }
-    let s = v.map(|v| v.fixed.map(i64::from));
-    let a = area(&s);
-    let back = a > 0;
-    if a == 0 || (back && cull == Cull::Back) {
-        return None;
-    }
+    };
     let (x0, x1) = pixel_range(s.map(|v| v[0]), width);
     let (y0, y1) = pixel_range(s.map(|v| v[1]), height);
     if x0 >= x1 || y0 >= y1 {
@@ -498,79 +527,63 @@ fn triangle(
     let Band {
         pieces, records, ..
     } = out;
-    let n = verts.len();
-    if idx.iter().any(|&i| i as usize >= n) {
-        return None;
-    }
-    let v = idx.map(|i| verts.v[i as usize]);
-    let code = v.map(|v| v.code);
-    let any = code[0] | code[1] | code[2];
-    if any & INVALID != 0 || code[0] & code[1] & code[2] != 0 {
-        return None; // a non-finite vertex, or wholly outside one plane
-    }
-    let h = v.map(|v| v.pos);
-    let z = h.map(|v| v.z);
+    let (v, class) = classify(verts, idx, cull)?;
     let record = records.len() as u32;
-    let back;
-    let planes;
-    let first_row;
-    if any & CLIP_MASK == 0 {
-        // Wholly inside: snapped by the vertex stage; decide the facing on the exact snapped area.
-        let s = v.map(|v| v.fixed.map(i64::from));
-        let a = area(&s);
-        back = a > 0;
-        if a == 0 || (back && cull == Cull::Back) {
-            return None;
+    let (back, planes, first_row) = match class {
+        Class::Unclipped { s, area, back } => {
+            let mut piece = Piece::new(s, back, width, height, record)?;
+            let planes = snapped_planes(&piece, area < 0, v.map(|v| v.inv_w))?;
+            piece.depth = snapped_depth(&s, area, v.map(|v| v.depth), piece.x0, piece.y0)?;
+            let first_row = piece.y0;
+            pieces.push(piece);
+            (back, planes, first_row)
         }
-        let mut piece = Piece::new(s, back, width, height, record)?;
-        planes = snapped_planes(&piece, a < 0, v.map(|v| v.inv_w))?;
-        piece.depth = snapped_depth(&s, a, v.map(|v| v.depth), piece.x0, piece.y0)?;
-        first_row = piece.y0;
-        pieces.push(piece);
-    } else {
-        let hom = Homogeneous::new(h)?;
-        back = hom.det > 0.0;
-        if back && cull == Cull::Back {
-            return None;
-        }
-        let poly = clip::clip_triangle(h, any & CLIP_MASK, width as f32, height as f32);
-        if poly.len < 3 {
-            return None;
-        }
-        let mut s = [[0i64; 2]; MAX_POLY];
-        for (dst, v) in s.iter_mut().zip(&poly.v[..poly.len]) {
-            *dst = [snap(v.x / v.w), snap(v.y / v.w)];
-        }
-        // Every piece counts for the triangle's box (so the planes' origin and the first row do not depend on
-        // the band); only those touching `rows` are kept.
-        let mut all = [None; MAX_POLY];
-        for k in 1..poly.len - 1 {
-            all[k] = Piece::new([s[0], s[k], s[k + 1]], back, width, height, record);
-        }
-        let all = all.into_iter().flatten();
-        let origin = all
-            .clone()
-            .map(|p| (p.x0, p.y0))
-            .reduce(|a, b| (a.0.min(b.0), a.1.min(b.1)));
-        let (ox, oy) = origin?;
-        let p = hom.planes(ox, oy)?;
-        let first = pieces.len();
-        for mut piece in all {
-            let Some(d) = hom.depth(z, piece.x0, piece.y0) else {
-                pieces.truncate(first);
+        Class::Clipped { any } => {
+            let h = v.map(|v| v.pos);
+            let z = h.map(|v| v.z);
+            let hom = Homogeneous::new(h)?;
+            let back = hom.det > 0.0;
+            if back && cull == Cull::Back {
                 return None;
-            };
-            piece.depth = d;
-            if piece.y0 < r1 && piece.y1 > r0 {
-                pieces.push(piece);
             }
+            let poly = clip::clip_triangle(h, any & CLIP_MASK, width as f32, height as f32);
+            if poly.len < 3 {
+                return None;
+            }
+            let mut s = [[0i64; 2]; MAX_POLY];
+            for (dst, v) in s.iter_mut().zip(&poly.v[..poly.len]) {
+                *dst = [snap(v.x / v.w), snap(v.y / v.w)];
+            }
+            // Every piece counts for the triangle's box (so the planes' origin and the first row do not
+            // depend on the band); only those touching `rows` are kept.
+            let mut all = [None; MAX_POLY];
+            for k in 1..poly.len - 1 {
+                all[k] = Piece::new([s[0], s[k], s[k + 1]], back, width, height, record);
+            }
+            let all = all.into_iter().flatten();
+            let origin = all
+                .clone()
+                .map(|p| (p.x0, p.y0))
+                .reduce(|a, b| (a.0.min(b.0), a.1.min(b.1)));
+            let (ox, oy) = origin?;
+            let planes = hom.planes(ox, oy)?;
+            let first = pieces.len();
+            for mut piece in all {
+                let Some(d) = hom.depth(z, piece.x0, piece.y0) else {
+                    pieces.truncate(first);
+                    return None;
+                };
+                piece.depth = d;
+                if piece.y0 < r1 && piece.y1 > r0 {
+                    pieces.push(piece);
+                }
+            }
+            if pieces.len() == first {
+                return None;
+            }
+            (back, planes, oy)
         }
-        if pieces.len() == first {
-            return None;
-        }
-        planes = p;
-        first_row = oy;
-    }
+    };
     records.push(ShadeRecord {
         planes,
         verts: idx,
