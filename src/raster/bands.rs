@@ -306,7 +306,7 @@ fn resolve_phong<S: SurfaceShader>(
                         row.push(px, Some(p), n);
                     }
                 } else {
-                    // A plain loop: `step_by` costs a few dozen instructions per run here, and runs are short.
+                    // A plain loop: `step_by`'s bookkeeping costs a few instructions per run, and runs are short.
                     let mut px = start;
                     while px < end {
                         row.push4(px, (end - px).min(4), mode.normals4(&run, px as i32));
