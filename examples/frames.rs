@@ -25,7 +25,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         other => return Err(format!("unknown mesh {other:?}: expected vase or sphere").into()),
     };
     let shading: Shading = args.get(1).map_or(Ok(Shading::Phong), |s| s.parse())?;
-    let frames: usize = args.get(2).map_or(Ok(200), |s| s.parse())?;
+    let frames: usize = args.get(2).map_or(Ok(200), |s| {
+        s.parse()
+            .map_err(|e| format!("frame count {s:?} is not a whole number: {e}"))
+    })?;
     let frames = frames.max(1);
 
     let opts = RevolveOptions::default().with_segments(256).with_uvs(false);

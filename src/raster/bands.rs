@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Band, Geometry};
-use super::{NO_TRIANGLE, Shading, sanitize};
+use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
 const FAR: f32 = 1.0;
@@ -190,18 +190,6 @@ fn for_each_run(
         }
         run(id, start, x, orow);
     }
-}
-
-/// Sets every pixel of `out` to `c`, four pixels (three 16-byte stores) at a time: `slice::fill` stores a
-/// 12-byte pixel as two scalar writes, and the background fill of a large image is a visible part of a frame.
-#[inline]
-pub(crate) fn fill_pixels(out: &mut [[f32; 3]], c: [f32; 3]) {
-    let quad = [c; 4];
-    let (quads, rest) = out.as_chunks_mut::<4>();
-    for q in quads {
-        *q = quad;
-    }
-    rest.fill(c);
 }
 
 /// A row's covered pixels for Phong, structure-of-arrays: columns, points and blended normals (x, y, z apart;

@@ -19,7 +19,7 @@ use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::setup::{Facing, Geometry, RowPlanes, ShadeRecord};
-use super::{Shading, sanitize};
+use super::{Shading, fill_pixels, sanitize};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
 
@@ -323,7 +323,7 @@ impl Mode for Faceted {
     /// One colour for the whole run: made finite once, then filled.
     #[inline(always)]
     fn write_run(&self, run: &Vec3, _x0: usize, out: &mut [[f32; 3]]) {
-        super::bands::fill_pixels(out, sanitize(*run).to_array());
+        fill_pixels(out, sanitize(*run).to_array());
     }
 }
 

@@ -362,3 +362,15 @@ pub(crate) fn sanitize(c: Vec3) -> Vec3 {
     };
     Vec3::new(f(c.x), f(c.y), f(c.z))
 }
+
+/// Sets every pixel of `out` to `c`, four pixels (three 16-byte stores) at a time: `slice::fill` stores a
+/// 12-byte pixel as two scalar writes, and the background fill of a large image is a visible part of a frame.
+#[inline]
+pub(crate) fn fill_pixels(out: &mut [[f32; 3]], c: [f32; 3]) {
+    let quad = [c; 4];
+    let (quads, rest) = out.as_chunks_mut::<4>();
+    for q in quads {
+        *q = quad;
+    }
+    rest.fill(c);
+}

@@ -36,22 +36,21 @@ impl Projected {
     #[inline]
     fn new(pos: Vec4, width: f32, height: f32) -> Projected {
         let code = clip::outcode(pos, width, height);
-        if code & CLIP_MASK == 0 && code & clip::INVALID == 0 {
-            Projected {
-                pos,
-                depth: f64::from(pos.z) / f64::from(pos.w),
-                fixed: [snap(pos.x / pos.w) as i32, snap(pos.y / pos.w) as i32],
-                inv_w: 1.0 / pos.w,
-                code,
-            }
+        let (depth, fixed, inv_w) = if code & CLIP_MASK == 0 && code & clip::INVALID == 0 {
+            (
+                f64::from(pos.z) / f64::from(pos.w),
+                [snap(pos.x / pos.w) as i32, snap(pos.y / pos.w) as i32],
+                1.0 / pos.w,
+            )
         } else {
-            Projected {
-                pos,
-                depth: 0.0,
-                fixed: [0, 0],
-                inv_w: 0.0,
-                code,
-            }
+            (0.0, [0, 0], 0.0)
+        };
+        Projected {
+            pos,
+            depth,
+            fixed,
+            inv_w,
+            code,
         }
     }
 }
