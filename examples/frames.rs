@@ -1,8 +1,10 @@
 //! Renders the render benchmark's frame over and over and prints the frame times: a harness to run under a
 //! profiler (`perf record`), where criterion's statistics get in the way.
 //!
-//! Run: `cargo run --release --example frames -- [vase|sphere] [faceted|gouraud|phong] [FRAMES]` (defaults:
-//! vase, phong, 200). The frame is the bench's: 1024×1024, 256 segments, the default scene's framing and light
+//! Run: `cargo run --release --example frames -- [vase|sphere|empty] [faceted|gouraud|phong] [FRAMES]`
+//! (defaults: vase, phong, 200). `empty` is the vase's frame with every triangle removed: the cost of a frame
+//! that draws nothing (vertex stage, bands, and writing the background into all 1024² pixels), the floor under
+//! every other figure. The frame is the bench's: 1024×1024, 256 segments, the default scene's framing and light
 //! rig, rendered with `raster::render_into` into one reused image. `RAYON_NUM_THREADS=1` gives a single-core
 //! profile.
 
@@ -17,12 +19,15 @@ use revolve::shade::PreparedLighting;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let profile: Profile = match args.first().map(String::as_str).unwrap_or("vase") {
+    let which = args.first().map(String::as_str).unwrap_or("vase");
+    let profile: Profile = match which {
         "sphere" => Shape::parse("sphere")?.profile(129),
-        "vase" => revolve::profile::load(
+        "vase" | "empty" => revolve::profile::load(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt"),
         )?,
-        other => return Err(format!("unknown mesh {other:?}: expected vase or sphere").into()),
+        other => {
+            return Err(format!("unknown mesh {other:?}: expected vase, sphere or empty").into());
+        }
     };
     let shading: Shading = args.get(1).map_or(Ok(Shading::Phong), |s| s.parse())?;
     let frames: usize = args.get(2).map_or(Ok(200), |s| {
@@ -32,11 +37,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let frames = frames.max(1);
 
     let opts = RevolveOptions::default().with_segments(256).with_uvs(false);
-    let (mesh, _) = revolve(&profile, &opts)?;
+    let (mut mesh, _) = revolve(&profile, &opts)?;
     let mut scene = Scene::default();
     scene.image.width = 1024;
     scene.image.height = 1024;
     let (camera, lighting, base) = scene.resolve_mesh(&mesh);
+    if which == "empty" {
+        mesh.indices.clear(); // after framing, so the camera is the vase's
+    }
     let opts = RenderOptions { shading, ..base };
     let prepared = PreparedLighting::new(&lighting);
 

@@ -8,7 +8,7 @@ use std::cell::RefCell;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::fragment::{Faceted, FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
+use super::fragment::{FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Band, Geometry};
 use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
 
@@ -148,6 +148,46 @@ fn resolve<M: Mode>(
             |id, start, end, orow| {
                 let run = mode.begin(s.band.record(id), y);
                 mode.write_run(&run, start, &mut orow[start..end]);
+                count += (end - start) as u64;
+            },
+        );
+    }
+    count
+}
+
+/// [`resolve`] for faceted shading: each run is filled with its record's colour, which is lit the first time
+/// the record shows in the band (so a triangle hidden everywhere is never lit, and a visible one once per band
+/// it shows in). Lighting depends only on the triangle, so the output does not depend on the banding.
+fn resolve_faceted<S: SurfaceShader>(
+    s: &mut Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    shading: &FrameShading<'_, S>,
+) -> u64 {
+    let mut count = 0;
+    let w = s.width;
+    let Scratch {
+        z,
+        id,
+        extent,
+        band,
+        ..
+    } = s;
+    for (r, orow) in out.chunks_mut(w).enumerate() {
+        let (zrow, irow) = (&z[r * w..(r + 1) * w], &id[r * w..(r + 1) * w]);
+        for_each_run(
+            zrow,
+            irow,
+            orow,
+            background,
+            extent[r],
+            |id, start, end, orow| {
+                let record = &mut band.records[id as usize];
+                let color = match record.flat {
+                    Some(c) => c,
+                    None => *record.flat.insert(shading.flat_color(record)),
+                };
+                fill_pixels(&mut orow[start..end], color);
                 count += (end - start) as u64;
             },
         );
@@ -341,11 +381,10 @@ pub(crate) fn render_bands<S: SurfaceShader>(
         .map(|(b, out)| {
             with_scratch(w, out.len() / w, |s| {
                 g.setup_band(b, &mut s.band);
-                shading.fill_flat_colors(&mut s.band.records);
                 let y0 = (b * rows) as i32;
                 depth_pass(s, y0);
                 let shaded = match shading.mode() {
-                    Shading::Faceted => resolve(s, y0, bg, out, &Faceted),
+                    Shading::Faceted => resolve_faceted(s, bg, out, shading),
                     Shading::Gouraud => resolve(s, y0, bg, out, &Gouraud(shading)),
                     Shading::Phong if shading.shader().batched() => {
                         resolve_phong(s, y0, bg, out, &Phong(shading))

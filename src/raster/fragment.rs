@@ -1,6 +1,7 @@
 //! The shade stage: what colour a visible surface point gets, per mode (SPEC §6), set up once per frame.
 //!
-//! - **faceted**: the geometric face normal, lit once at the centroid ([`FrameShading::fill_flat_colors`]).
+//! - **faceted**: the geometric face normal, lit once at the centroid ([`FrameShading::flat_color`]), and only
+//!   for a triangle that is visible somewhere (the resolve stage lights a record the first time it shows it).
 //! - **Gouraud**: each vertex lit once per frame (the rasterizer lights only the vertices of triangles it draws);
 //!   per pixel the three colours are weighted by the perspective-correct barycentrics.
 //! - **Phong**: per pixel the vertex normals are weighted, renormalised and lit; the world position is
@@ -19,7 +20,7 @@ use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::setup::{Facing, Geometry, RowPlanes, ShadeRecord};
-use super::{Shading, fill_pixels, sanitize};
+use super::{Shading, sanitize};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
 
@@ -251,14 +252,11 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             .shade((a + b + c) / 3.0, if back { -n } else { n })
     }
 
-    /// Fills every record's faceted colour (faceted mode only; otherwise nothing to do).
-    pub(crate) fn fill_flat_colors(&self, records: &mut [ShadeRecord]) {
-        if self.mode != Shading::Faceted {
-            return;
-        }
-        for r in records {
-            r.flat = self.faceted(r.verts, r.back).to_array();
-        }
+    /// The faceted colour of a record's triangle, made finite by [`sanitize`] (what the write stage does to
+    /// every colour); the resolve stage asks for it once per visible record.
+    #[inline]
+    pub(crate) fn flat_color(&self, r: &ShadeRecord) -> [f32; 3] {
+        sanitize(self.faceted(r.verts, r.back)).to_array()
     }
 
     /// Gouraud: the vertex colours weighted by `l`.
@@ -301,29 +299,6 @@ pub(crate) trait Mode: Sync {
         for (i, o) in out.iter_mut().enumerate() {
             *o = sanitize(self.color(run, (x0 + i) as i32)).to_array();
         }
-    }
-}
-
-/// Faceted: the record's colour.
-pub(crate) struct Faceted;
-
-impl Mode for Faceted {
-    type Run = Vec3;
-
-    #[inline(always)]
-    fn begin(&self, r: &ShadeRecord, _y: i32) -> Vec3 {
-        Vec3::from(r.flat)
-    }
-
-    #[inline(always)]
-    fn color(&self, run: &Vec3, _x: i32) -> Vec3 {
-        *run
-    }
-
-    /// One colour for the whole run: made finite once, then filled.
-    #[inline(always)]
-    fn write_run(&self, run: &Vec3, _x0: usize, out: &mut [[f32; 3]]) {
-        fill_pixels(out, sanitize(*run).to_array());
     }
 }
 

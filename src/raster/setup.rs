@@ -187,8 +187,9 @@ pub(crate) struct ShadeRecord {
     pub tri: u32,
     /// True when the triangle faces away from the viewer (only for two-sided drawing): normals are flipped.
     pub back: bool,
-    /// The faceted colour (filled by the shade stage when the mode is faceted).
-    pub flat: [f32; 3],
+    /// The faceted colour, filled (faceted mode only) by the resolve stage the first time the record shows in
+    /// a pixel, so hidden triangles are never lit.
+    pub flat: Option<[f32; 3]>,
 }
 
 /// Which way a binned triangle faces, as far as binning can tell.
@@ -589,7 +590,7 @@ fn triangle(
         verts: idx,
         tri,
         back,
-        flat: [0.0; 3],
+        flat: None,
     });
     Some(first_row)
 }
