@@ -12,6 +12,8 @@
 //! (directional lights, distant viewer), lit pixel by pixel: the cost of the plain per-pixel path with cheap
 //! lighting. `phong_into` is Phong through `render_into` with the image reused from frame to frame (no
 //! allocation or zeroing of the 12 MB frame per call): the steady-state frame time of an animation.
+//! `render_1024/floor/background_only_into` renders the vase's frame with its triangles removed: what a frame
+//! costs before any triangle (its throughput counts all 1024² image pixels).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -150,6 +152,21 @@ fn bench_render(c: &mut Criterion) {
         });
         group.finish();
     }
+    // The floor under every figure above: the vase's frame with no triangle, through `render_into` (vertex
+    // stage, bands, and the background written into all 1024² pixels). Its throughput counts the image's
+    // pixels, not shaded ones (there are none).
+    let mut empty = vase();
+    let (camera, lighting, base) = scene.resolve_mesh(&empty);
+    empty.indices.clear();
+    let prepared = PreparedLighting::new(&lighting);
+    let (mut image, _) = raster::render(&empty, &camera, &lighting, &base);
+    let mut group = c.benchmark_group("render_1024/floor");
+    group.sample_size(30);
+    group.throughput(Throughput::Elements(1024 * 1024));
+    group.bench_function("background_only_into", |b| {
+        b.iter(|| raster::render_into(&mut image, black_box(&empty), &camera, &prepared, &base))
+    });
+    group.finish();
 }
 
 criterion_group!(benches, bench_render);
