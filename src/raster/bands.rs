@@ -8,6 +8,8 @@ use std::cell::RefCell;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
+use super::coverage::STAMP;
+use super::depth::{self, DepthRows};
 use super::fragment::{FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Band, Geometry};
 use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
@@ -35,8 +37,8 @@ impl Scratch {
     /// Scratch for bands of `rows` rows of `width` pixels.
     fn new(width: usize, rows: usize) -> Scratch {
         Scratch {
-            z: vec![FAR; width * rows],
-            id: vec![0; width * rows],
+            z: vec![FAR; width * rows + STAMP as usize],
+            id: vec![0; width * rows + STAMP as usize],
             extent: vec![(u32::MAX, 0); rows],
             width,
             row: RowBuffer::new(width),
@@ -55,14 +57,21 @@ impl Scratch {
             *e = (u32::MAX, 0);
         }
         // A band's row count only differs for the image's last band; rows added back are at `FAR` already.
-        self.z.resize(w * rows, FAR);
-        self.id.resize(w * rows, 0);
+        self.z.resize(w * rows + STAMP as usize, FAR);
+        self.id.resize(w * rows + STAMP as usize, 0);
         self.extent.resize(rows, (u32::MAX, 0));
     }
 
-    /// Rows in the current band.
-    fn rows(&self) -> usize {
-        self.extent.len()
+    /// The buffers the depth pass of the band starting at row `y0` writes.
+    #[cfg(test)]
+    fn depth_rows(&mut self, y0: i32) -> DepthRows<'_> {
+        DepthRows {
+            z: &mut self.z,
+            id: &mut self.id,
+            extent: &mut self.extent,
+            width: self.width,
+            y0,
+        }
     }
 }
 
@@ -89,39 +98,25 @@ fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R)
     })
 }
 
-/// Depth pass of one band starting at row `y0` over the band's pieces: the nearest piece's record per pixel.
+/// Depth pass of one band starting at row `y0` over the band's pieces (`depth.rs`): the nearest piece's record
+/// per pixel, and each row's covered extent.
 fn depth_pass(s: &mut Scratch, y0: i32) {
-    let y1 = y0 + s.rows() as i32;
-    let width = s.width;
     let Scratch {
         z,
         id,
         extent,
+        width,
         band,
         ..
     } = s;
-    for p in &band.pieces {
-        let d = p.depth;
-        p.for_each_span(y0, y1, |y, xs, xe| {
-            let r = (y - y0) as usize;
-            let e = &mut extent[r];
-            *e = (e.0.min(xs as u32), e.1.max(xe as u32));
-            let row = r * width;
-            let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
-            let range = row + xs as usize..row + xe as usize;
-            let zs = &mut z[range.clone()];
-            let ids = &mut id[range];
-            let mut k = (xs - p.x0) as f32;
-            for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
-                let z = zr + d.dzdx * k;
-                if z < *zb {
-                    *zb = z;
-                    *id = p.record;
-                }
-                k += 1.0;
-            }
-        });
-    }
+    let mut rows = DepthRows {
+        z,
+        id,
+        extent,
+        width: *width,
+        y0,
+    };
+    depth::depth_pass(&band.pieces, &mut rows);
 }
 
 /// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
@@ -541,6 +536,78 @@ mod tests {
                     assert!(lo <= x && x < hi, "band {b} pixel {i} outside {lo}..{hi}");
                 }
             }
+        }
+    }
+
+    /// The stamp's depth pass (where the CPU has one) equals the span-by-span pass bit for bit — depths, record
+    /// ids and row extents — on meshes of small triangles in overlapping layers: seen from outside, from inside
+    /// across the near plane, and cut by the image's right and bottom edges (stamp lanes past the image, the
+    /// last row's padding).
+    #[test]
+    fn stamped_depth_pass_equals_the_span_pass() {
+        let torus = two_sided("torus", 41, 97);
+        let sphere = two_sided("sphere", 33, 71);
+        let outside = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        let grazing = Camera {
+            eye: Vec3::new(0.0, 0.0, 0.97),
+            target: Vec3::new(1.0, 0.1, 0.9),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y_deg: 90.0 },
+            near: 0.05,
+            far: 10.0,
+        };
+        // Looking past the torus's centre so it runs off the right and bottom edges.
+        let off_centre = Camera {
+            eye: Vec3::new(0.0, 0.4, 2.2),
+            target: Vec3::new(-0.6, 0.5, 0.0),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y_deg: 50.0 },
+            near: 0.05,
+            far: 10.0,
+        };
+        let (mut stamped, mut pieces) = (0usize, 0usize);
+        for (what, mesh, camera, (w, h)) in [
+            ("torus", &torus, &outside, (203u32, 157u32)),
+            ("inside a sphere", &sphere, &grazing, (131, 97)),
+            ("torus off the edges", &torus, &off_centre, (181, 123)),
+        ] {
+            let verts = vertex::project_mesh(mesh, camera, w, h);
+            let g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 16);
+            let wu = w as usize;
+            let mut covered = 0;
+            for b in 0..(h as usize).div_ceil(16) {
+                let rows = 16.min(h as usize - 16 * b);
+                let y0 = (16 * b) as i32;
+                let mut spans = Scratch::new(wu, rows);
+                g.setup_band(b, &mut spans.band);
+                let pieces_here = std::mem::take(&mut spans.band.pieces);
+                depth::spans_only(&pieces_here, &mut spans.depth_rows(y0));
+                let mut st = Scratch::new(wu, rows);
+                depth::depth_pass(&pieces_here, &mut st.depth_rows(y0));
+                pieces += pieces_here.len();
+                stamped += pieces_here
+                    .iter()
+                    .filter(|p| {
+                        p.stamp_edges(p.y0.max(y0), p.y1.min(y0 + rows as i32))
+                            .is_some()
+                    })
+                    .count();
+                assert_eq!(st.extent, spans.extent, "{what}, band {b}");
+                for (i, (za, zb)) in st.z.iter().zip(&spans.z).enumerate() {
+                    assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
+                    if *zb < FAR {
+                        assert_eq!(st.id[i], spans.id[i], "{what}, band {b}, pixel {i}");
+                        covered += 1;
+                    }
+                }
+            }
+            assert!(covered > 5000, "{what}: only {covered} pixels covered");
+        }
+        if depth::has_stamp() {
+            assert!(
+                stamped * 2 > pieces,
+                "only {stamped} of {pieces} pieces stamped"
+            );
         }
     }
 

@@ -262,6 +262,49 @@ impl Piece {
     }
 }
 
+/// Lanes of a depth stamp: the widest box (pixels) the depth pass may test a whole row of at once.
+pub(crate) const STAMP: i32 = 8;
+
+/// One edge of a piece over a stamp, in exact `i32`: its value at the centre of the stamp's first pixel, and its
+/// change per pixel in x (`a`) and per row (`b`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StampEdge {
+    /// Value at the first lane of the first row.
+    pub v: i32,
+    /// Change per lane.
+    pub a: i32,
+    /// Change per row.
+    pub b: i32,
+}
+
+impl Piece {
+    /// The edges over the rectangle of [`STAMP`] pixels from the box's first column by rows `y_start..y_end`,
+    /// or `None` when the box is wider than [`STAMP`] or an edge's value somewhere in that rectangle may not fit
+    /// in `i32`. Edge functions are affine, so `|v| + 7·|a| + (rows − 1)·|b|` bounds them over the whole
+    /// rectangle; below `2³¹` every lane, every row and every step between them is exact in `i32`.
+    #[inline(always)]
+    pub(crate) fn stamp_edges(&self, y_start: i32, y_end: i32) -> Option<[StampEdge; 3]> {
+        if self.x1 - self.x0 > STAMP {
+            return None;
+        }
+        let rows = i64::from(y_end - y_start - 1);
+        let mut out = [StampEdge { v: 0, a: 0, b: 0 }; 3];
+        for (o, e) in out.iter_mut().zip(&self.edges) {
+            let (v, a, b) = (e.at(self.x0, y_start), e.a(), e.b());
+            let bound = v.abs() + i64::from(STAMP - 1) * a.abs() + rows * b.abs();
+            if bound > i64::from(i32::MAX) {
+                return None;
+            }
+            *o = StampEdge {
+                v: v as i32,
+                a: a as i32,
+                b: b as i32,
+            };
+        }
+        Some(out)
+    }
+}
+
 /// Which side of a row's run an edge bounds.
 #[derive(Clone, Copy)]
 enum Side {

@@ -33,9 +33,12 @@
 //!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; boxes at most a few
 //!    pixels wide test their pixels directly instead). Two triangles that share an edge cover each pixel
 //!    centre on it exactly once.
-//! 5. **depth** (`bands.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
+//! 5. **depth** (`depth.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
 //!    winner's record id is kept, and each row's covered extent (first and last covered column) is noted. This
-//!    is a deferred design: nothing is shaded yet, so hidden surfaces cost no lighting.
+//!    is a deferred design: nothing is shaded yet, so hidden surfaces cost no lighting. On x86-64 CPUs with
+//!    AVX2 (detected at run time) a piece at most eight pixels wide is tested a row of eight pixels at a time
+//!    (the *stamp*: exact `i32` edge functions and the same float depths, so the result is bit for bit the
+//!    span-by-span pass's); this is the crate's only `unsafe` code.
 //! 6. **resolve** (`fragment.rs`): every covered pixel is shaded exactly once, run by run (a run is a stretch of
 //!    one row showing one triangle, whose vertex data is fetched once); outside a row's extent the background
 //!    is filled without reading the z-buffer. Phong collects a row's normals and lights the row, both four
@@ -66,6 +69,7 @@
 mod bands;
 mod clip;
 mod coverage;
+mod depth;
 mod fragment;
 mod setup;
 mod vertex;

@@ -1,0 +1,181 @@
+//! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
+//! the winner's record id kept, and each row's covered extent noted.
+//!
+//! Pieces are drawn in the band's order (input order), so the winner of a tie is the earlier piece. A piece is
+//! drawn one of two ways, with the same result bit for bit:
+//!
+//! - **spans** (any CPU, any piece): [`Piece::for_each_span`] gives each row's run of covered pixels, whose
+//!   depths are tested one by one;
+//! - **the stamp** (x86-64 with AVX2, detected at run time; pieces whose box is at most [`STAMP`] pixels wide,
+//!   nineteen in twenty on a finely revolved mesh): each row of the box is tested eight pixels at once,
+//!   branch-free. The three edge functions are eight `i32` lanes (exact: [`Piece::stamp_edges`] refuses a
+//!   piece whose values could leave `i32`), the depths eight `f32` lanes made by the spans' float operations
+//!   in the same order (`z = (z0 + dzdy·(y − y0)) + dzdx·(x − x0)`), so every depth, winner and extent equals
+//!   the spans'. Lanes that are not covered or fail the test are written back unchanged: a stamp's row may run
+//!   past the band's right edge into the next row (or, on the last row, into the buffers' padding of
+//!   [`STAMP`] values), which no other thread touches.
+//!
+//! This file holds the crate's only `unsafe` code: the call into the AVX2 function after the run-time check,
+//! and the stamp's unaligned eight-lane loads and stores, each inside a slice bounds-checked once per piece.
+
+#![allow(unsafe_code)]
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+
+use super::coverage::{Piece, STAMP};
+
+/// The z-buffer, record ids and row extents one band's depth pass writes.
+pub(crate) struct DepthRows<'a> {
+    /// Depths, `width` per row, followed by [`STAMP`] values of padding.
+    pub z: &'a mut [f32],
+    /// Record ids, laid out as `z`.
+    pub id: &'a mut [u32],
+    /// Per row: the columns `lo..hi` every covered pixel lies in (`lo >= hi`: none).
+    pub extent: &'a mut [(u32, u32)],
+    /// Pixels per row.
+    pub width: usize,
+    /// The band's first row.
+    pub y0: i32,
+}
+
+/// True when this CPU can run the stamp (x86-64 with AVX2).
+#[inline]
+pub(crate) fn has_stamp() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The depth pass of `pieces` into `t`: stamps where the CPU has them ([`has_stamp`]), spans otherwise.
+pub(crate) fn depth_pass(pieces: &[Piece], t: &mut DepthRows<'_>) {
+    #[cfg(target_arch = "x86_64")]
+    if has_stamp() {
+        // SAFETY: the CPU has AVX2 (checked just above), the only requirement of `stamped_avx2`.
+        unsafe { stamped_avx2(pieces, t) };
+        return;
+    }
+    spans_only(pieces, t);
+}
+
+/// The depth pass with spans alone (what [`depth_pass`] does on a CPU without the stamp).
+pub(crate) fn spans_only(pieces: &[Piece], t: &mut DepthRows<'_>) {
+    draw(pieces, t, |_, _, _, _| false);
+}
+
+/// [`depth_pass`] with stamps: compiled for AVX2 as a whole, so the stamp is inlined into the piece loop.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn stamped_avx2(pieces: &[Piece], t: &mut DepthRows<'_>) {
+    draw(pieces, t, |p, ys, ye, t| stamp_avx2(p, ys, ye, t));
+}
+
+/// Draws every piece, in order: by `stamp(piece, first row, end row, t)` when it returns true, else by spans.
+#[inline(always)]
+fn draw(
+    pieces: &[Piece],
+    t: &mut DepthRows<'_>,
+    mut stamp: impl FnMut(&Piece, i32, i32, &mut DepthRows<'_>) -> bool,
+) {
+    let (y0, width) = (t.y0, t.width);
+    let y1 = y0 + t.extent.len() as i32;
+    for p in pieces {
+        let (ys, ye) = (p.y0.max(y0), p.y1.min(y1));
+        if ys >= ye || stamp(p, ys, ye, t) {
+            continue;
+        }
+        let d = p.depth;
+        p.for_each_span(ys, ye, |y, xs, xe| {
+            let r = (y - y0) as usize;
+            let e = &mut t.extent[r];
+            *e = (e.0.min(xs as u32), e.1.max(xe as u32));
+            let row = r * width;
+            let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
+            let range = row + xs as usize..row + xe as usize;
+            let zs = &mut t.z[range.clone()];
+            let ids = &mut t.id[range];
+            let mut k = (xs - p.x0) as f32;
+            for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
+                let z = zr + d.dzdx * k;
+                if z < *zb {
+                    *zb = z;
+                    *id = p.record;
+                }
+                k += 1.0;
+            }
+        });
+    }
+}
+
+/// Draws piece `p` over rows `y_start..y_end` (inside both its box and the band) into `t` with a stamp;
+/// false, with nothing drawn, when the piece does not fit one.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn stamp_avx2(p: &Piece, y_start: i32, y_end: i32, t: &mut DepthRows<'_>) -> bool {
+    const LANES: usize = STAMP as usize;
+    let Some(edges) = p.stamp_edges(y_start, y_end) else {
+        return false;
+    };
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let at_lanes = |v: i32, a: i32| {
+        _mm256_add_epi32(
+            _mm256_set1_epi32(v),
+            _mm256_mullo_epi32(_mm256_set1_epi32(a), lane),
+        )
+    };
+    let mut e = edges.map(|e| at_lanes(e.v, e.a));
+    let b = edges.map(|e| _mm256_set1_epi32(e.b));
+    // All ones in lanes past the box (which may lie past the image's right edge): or-ed into the edge values,
+    // it makes their sign negative, i.e. not covered.
+    let past = _mm256_cmpgt_epi32(lane, _mm256_set1_epi32(p.x1 - p.x0 - 1));
+    let d = p.depth;
+    let dz = _mm256_mul_ps(_mm256_set1_ps(d.dzdx), _mm256_cvtepi32_ps(lane));
+    let record = _mm256_castsi256_ps(_mm256_set1_epi32(p.record as i32));
+    // The piece's rows of the buffers, bounds-checked once: row `k` of the stamp starts at `k · width`.
+    let (r0, rows) = ((y_start - t.y0) as usize, (y_end - y_start) as usize);
+    let first = r0 * t.width + p.x0 as usize;
+    let len = (rows - 1) * t.width + LANES;
+    let zs = &mut t.z[first..first + len];
+    let ids = &mut t.id[first..first + len];
+    let (zp, ip) = (zs.as_mut_ptr(), ids.as_mut_ptr().cast::<f32>());
+    let x0 = p.x0 as u32;
+    let mut zr_row = (y_start - p.y0) as f32;
+    for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
+        let zr = d.z0 + d.dzdy * zr_row;
+        let z = _mm256_add_ps(_mm256_set1_ps(zr), dz);
+        // Sign bit set: some edge is negative there, or the lane is past the box.
+        let outside = _mm256_or_si256(_mm256_or_si256(e[0], e[1]), _mm256_or_si256(e[2], past));
+        // SAFETY: `k · width + LANES <= len`, so the eight lanes lie inside `zs` and `ids`; unaligned access
+        // is allowed.
+        unsafe {
+            let (zb, ib) = (
+                _mm256_loadu_ps(zp.add(k * t.width)),
+                _mm256_loadu_ps(ip.add(k * t.width)),
+            );
+            // `andnot` keeps the less-than mask where `outside`'s sign is clear; `blendv` reads sign bits only.
+            let pass = _mm256_andnot_ps(
+                _mm256_castsi256_ps(outside),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(z, zb),
+            );
+            _mm256_storeu_ps(zp.add(k * t.width), _mm256_blendv_ps(zb, z, pass));
+            _mm256_storeu_ps(ip.add(k * t.width), _mm256_blendv_ps(ib, record, pass));
+        }
+        let covered = !_mm256_movemask_ps(_mm256_castsi256_ps(outside)) as u32 & 0xff;
+        if covered != 0 {
+            let lo = x0 + covered.trailing_zeros();
+            let hi = x0 + 32 - covered.leading_zeros();
+            *ext = (ext.0.min(lo), ext.1.max(hi));
+        }
+        for (e, b) in e.iter_mut().zip(&b) {
+            *e = _mm256_add_epi32(*e, *b);
+        }
+        zr_row += 1.0;
+    }
+    true
+}
