@@ -565,7 +565,7 @@ mod tests {
             near: 0.05,
             far: 10.0,
         };
-        let (mut stamped, mut pieces) = (0usize, 0usize);
+        let (mut stamped, mut two_halves, mut pieces) = (0usize, 0usize, 0usize);
         for (what, mesh, camera, (w, h)) in [
             ("torus", &torus, &outside, (203u32, 157u32)),
             ("inside a sphere", &sphere, &grazing, (131, 97)),
@@ -585,13 +585,14 @@ mod tests {
                 let mut st = Scratch::new(wu, rows);
                 depth::depth_pass(&pieces_here, &mut st.depth_rows(y0));
                 pieces += pieces_here.len();
-                stamped += pieces_here
-                    .iter()
-                    .filter(|p| {
-                        p.stamp_edges(p.y0.max(y0), p.y1.min(y0 + rows as i32))
-                            .is_some()
-                    })
-                    .count();
+                for p in &pieces_here {
+                    if p.stamp_edges(p.y0.max(y0), p.y1.min(y0 + rows as i32))
+                        .is_some()
+                    {
+                        stamped += 1;
+                        two_halves += usize::from(p.x1 - p.x0 > 8);
+                    }
+                }
                 assert_eq!(st.extent, spans.extent, "{what}, band {b}");
                 for (i, (za, zb)) in st.z.iter().zip(&spans.z).enumerate() {
                     assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
@@ -607,6 +608,10 @@ mod tests {
             assert!(
                 stamped * 2 > pieces,
                 "only {stamped} of {pieces} pieces stamped"
+            );
+            assert!(
+                two_halves > 100,
+                "only {two_halves} pieces stamped in two halves"
             );
         }
     }

@@ -262,8 +262,9 @@ impl Piece {
     }
 }
 
-/// Lanes of a depth stamp: the widest box (pixels) the depth pass may test a whole row of at once.
-pub(crate) const STAMP: i32 = 8;
+/// The widest box (pixels) the depth pass may test a whole row of at once with a stamp (two halves of eight
+/// lanes).
+pub(crate) const STAMP: i32 = 16;
 
 /// One edge of a piece over a stamp, in exact `i32`: its value at the centre of the stamp's first pixel, and its
 /// change per pixel in x (`a`) and per row (`b`).
@@ -281,7 +282,8 @@ impl Piece {
     /// The edges over the rectangle of [`STAMP`] pixels from the box's first column by rows `y_start..y_end`,
     /// or `None` when the box is wider than [`STAMP`] or an edge's value somewhere in that rectangle may not fit
     /// in `i32`. Edge functions are affine, so `|v| + 7·|a| + (rows − 1)·|b|` bounds them over the whole
-    /// rectangle; below `2³¹` every lane, every row and every step between them is exact in `i32`.
+    /// rectangle (`STAMP − 1 = 15`); below `2³¹` every lane, every row and every step between them is exact in
+    /// `i32`.
     #[inline(always)]
     pub(crate) fn stamp_edges(&self, y_start: i32, y_end: i32) -> Option<[StampEdge; 3]> {
         if self.x1 - self.x0 > STAMP {

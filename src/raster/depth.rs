@@ -6,28 +6,28 @@
 //!
 //! - **spans** (any CPU, any piece): [`Piece::for_each_span`] gives each row's run of covered pixels, whose
 //!   depths are tested one by one;
-//! - **the stamp** (x86-64 with AVX2, detected at run time; pieces whose box is at most [`STAMP`] pixels wide,
-//!   nineteen in twenty on a finely revolved mesh): each row of the box is tested eight pixels at once,
-//!   branch-free. The three edge functions are eight `i32` lanes (exact: [`Piece::stamp_edges`] refuses a
-//!   piece whose values could leave `i32`), the depths eight `f32` lanes made by the spans' float operations
+//! - **the stamp** (x86-64 with AVX2, detected at run time; pieces whose box is at most [`STAMP`](super::coverage::STAMP) pixels wide,
+//!   all but a few in a thousand on a finely revolved mesh): each row of the box is tested eight or sixteen
+//!   pixels at once, branch-free. The three edge functions are `i32` lanes (exact: [`Piece::stamp_edges`] refuses a
+//!   piece whose values could leave `i32`), the depths `f32` lanes made by the spans' float operations
 //!   in the same order (`z = (z0 + dzdy·(y − y0)) + dzdx·(x − x0)`), so every depth, winner and extent equals
 //!   the spans'. Lanes that are not covered or fail the test are written back unchanged: a stamp's row may run
 //!   past the band's right edge into the next row (or, on the last row, into the buffers' padding of
-//!   [`STAMP`] values), which no other thread touches.
+//!   [`STAMP`](super::coverage::STAMP) values), which no other thread touches.
 //!
 //! This file holds the crate's only `unsafe` code: the call into the AVX2 function after the run-time check,
-//! and the stamp's unaligned eight-lane loads and stores, each inside a slice bounds-checked once per piece.
+//! and the stamp's unaligned loads and stores of eight lanes, each inside a slice bounds-checked once per piece.
 
 #![allow(unsafe_code)]
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
-use super::coverage::{Piece, STAMP};
+use super::coverage::{Piece, StampEdge};
 
 /// The z-buffer, record ids and row extents one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {
-    /// Depths, `width` per row, followed by [`STAMP`] values of padding.
+    /// Depths, `width` per row, followed by [`STAMP`](super::coverage::STAMP) values of padding.
     pub z: &'a mut [f32],
     /// Record ids, laid out as `z`.
     pub id: &'a mut [u32],
@@ -112,70 +112,95 @@ fn draw(
     }
 }
 
-/// Draws piece `p` over rows `y_start..y_end` (inside both its box and the band) into `t` with a stamp;
-/// false, with nothing drawn, when the piece does not fit one.
+/// Draws piece `p` over rows `y_start..y_end` (inside both its box and the band) into `t` with a stamp of one
+/// or two halves of eight lanes; false, with nothing drawn, when the piece does not fit one.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
 fn stamp_avx2(p: &Piece, y_start: i32, y_end: i32, t: &mut DepthRows<'_>) -> bool {
-    const LANES: usize = STAMP as usize;
     let Some(edges) = p.stamp_edges(y_start, y_end) else {
         return false;
     };
-    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    let at_lanes = |v: i32, a: i32| {
-        _mm256_add_epi32(
-            _mm256_set1_epi32(v),
-            _mm256_mullo_epi32(_mm256_set1_epi32(a), lane),
-        )
-    };
-    let mut e = edges.map(|e| at_lanes(e.v, e.a));
+    if p.x1 - p.x0 <= 8 {
+        stamp_halves::<1>(p, edges, y_start, y_end, t);
+    } else {
+        stamp_halves::<2>(p, edges, y_start, y_end, t);
+    }
+    true
+}
+
+/// [`stamp_avx2`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn stamp_halves<const H: usize>(
+    p: &Piece,
+    edges: [StampEdge; 3],
+    y_start: i32,
+    y_end: i32,
+    t: &mut DepthRows<'_>,
+) {
+    let lane: [__m256i; H] = std::array::from_fn(|h| {
+        let o = 8 * h as i32;
+        _mm256_setr_epi32(o, o + 1, o + 2, o + 3, o + 4, o + 5, o + 6, o + 7)
+    });
+    let mut e: [[__m256i; H]; 3] = edges.map(|e| {
+        let (v, a) = (_mm256_set1_epi32(e.v), _mm256_set1_epi32(e.a));
+        lane.map(|l| _mm256_add_epi32(v, _mm256_mullo_epi32(a, l)))
+    });
     let b = edges.map(|e| _mm256_set1_epi32(e.b));
     // All ones in lanes past the box (which may lie past the image's right edge): or-ed into the edge values,
     // it makes their sign negative, i.e. not covered.
-    let past = _mm256_cmpgt_epi32(lane, _mm256_set1_epi32(p.x1 - p.x0 - 1));
+    let last = _mm256_set1_epi32(p.x1 - p.x0 - 1);
+    let past = lane.map(|l| _mm256_cmpgt_epi32(l, last));
     let d = p.depth;
-    let dz = _mm256_mul_ps(_mm256_set1_ps(d.dzdx), _mm256_cvtepi32_ps(lane));
+    let dzdx = _mm256_set1_ps(d.dzdx);
+    let dz = lane.map(|l| _mm256_mul_ps(dzdx, _mm256_cvtepi32_ps(l)));
     let record = _mm256_castsi256_ps(_mm256_set1_epi32(p.record as i32));
     // The piece's rows of the buffers, bounds-checked once: row `k` of the stamp starts at `k · width`.
     let (r0, rows) = ((y_start - t.y0) as usize, (y_end - y_start) as usize);
     let first = r0 * t.width + p.x0 as usize;
-    let len = (rows - 1) * t.width + LANES;
+    let len = (rows - 1) * t.width + 8 * H;
     let zs = &mut t.z[first..first + len];
     let ids = &mut t.id[first..first + len];
     let (zp, ip) = (zs.as_mut_ptr(), ids.as_mut_ptr().cast::<f32>());
     let x0 = p.x0 as u32;
-    let mut zr_row = (y_start - p.y0) as f32;
+    let mut row_dy = (y_start - p.y0) as f32;
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
-        let zr = d.z0 + d.dzdy * zr_row;
-        let z = _mm256_add_ps(_mm256_set1_ps(zr), dz);
-        // Sign bit set: some edge is negative there, or the lane is past the box.
-        let outside = _mm256_or_si256(_mm256_or_si256(e[0], e[1]), _mm256_or_si256(e[2], past));
-        // SAFETY: `k · width + LANES <= len`, so the eight lanes lie inside `zs` and `ids`; unaligned access
-        // is allowed.
-        unsafe {
-            let (zb, ib) = (
-                _mm256_loadu_ps(zp.add(k * t.width)),
-                _mm256_loadu_ps(ip.add(k * t.width)),
+        let zr = _mm256_set1_ps(d.z0 + d.dzdy * row_dy);
+        let mut covered = 0u32;
+        for h in 0..H {
+            let z = _mm256_add_ps(zr, dz[h]);
+            // Sign bit set: some edge is negative there, or the lane is past the box.
+            let outside = _mm256_or_si256(
+                _mm256_or_si256(e[0][h], e[1][h]),
+                _mm256_or_si256(e[2][h], past[h]),
             );
-            // `andnot` keeps the less-than mask where `outside`'s sign is clear; `blendv` reads sign bits only.
-            let pass = _mm256_andnot_ps(
-                _mm256_castsi256_ps(outside),
-                _mm256_cmp_ps::<_CMP_LT_OQ>(z, zb),
-            );
-            _mm256_storeu_ps(zp.add(k * t.width), _mm256_blendv_ps(zb, z, pass));
-            _mm256_storeu_ps(ip.add(k * t.width), _mm256_blendv_ps(ib, record, pass));
+            let at = k * t.width + 8 * h;
+            // SAFETY: `at + 8 <= (rows − 1) · width + 8·H = len`, so the eight lanes lie inside `zs` and `ids`;
+            // unaligned access is allowed.
+            unsafe {
+                let (zb, ib) = (_mm256_loadu_ps(zp.add(at)), _mm256_loadu_ps(ip.add(at)));
+                // `andnot` keeps the less-than mask where `outside`'s sign is clear; `blendv` reads sign bits.
+                let pass = _mm256_andnot_ps(
+                    _mm256_castsi256_ps(outside),
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(z, zb),
+                );
+                _mm256_storeu_ps(zp.add(at), _mm256_blendv_ps(zb, z, pass));
+                _mm256_storeu_ps(ip.add(at), _mm256_blendv_ps(ib, record, pass));
+            }
+            covered |= (!_mm256_movemask_ps(_mm256_castsi256_ps(outside)) as u32 & 0xff) << (8 * h);
         }
-        let covered = !_mm256_movemask_ps(_mm256_castsi256_ps(outside)) as u32 & 0xff;
         if covered != 0 {
             let lo = x0 + covered.trailing_zeros();
             let hi = x0 + 32 - covered.leading_zeros();
             *ext = (ext.0.min(lo), ext.1.max(hi));
         }
         for (e, b) in e.iter_mut().zip(&b) {
-            *e = _mm256_add_epi32(*e, *b);
+            for e in e.iter_mut() {
+                *e = _mm256_add_epi32(*e, *b);
+            }
         }
-        zr_row += 1.0;
+        row_dy += 1.0;
     }
-    true
 }
