@@ -9,9 +9,9 @@ use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::coverage::STAMP;
-use super::depth::{self, DepthRows};
+use super::depth::{self, DepthRows, SinkPass};
 use super::fragment::{FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
-use super::setup::{Band, Geometry};
+use super::setup::{Band, Geometry, PieceSink};
 use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
@@ -98,9 +98,23 @@ fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R)
     })
 }
 
-/// Depth pass of one band starting at row `y0` over the band's pieces (`depth.rs`): the nearest piece's record
-/// per pixel, and each row's covered extent.
-fn depth_pass(s: &mut Scratch, y0: i32) {
+/// Setup and depth pass of band `b` starting at row `y0`: setup hands each piece to the depth pass
+/// (`depth.rs`) as it is made, which draws it (the nearest piece's record per pixel, and each row's covered
+/// extent) or finds it hidden.
+fn setup_and_depth(s: &mut Scratch, g: &Geometry, b: usize, y0: i32) {
+    /// Setup of one band, driving the depth sink.
+    struct Setup<'s, 'g, 'i> {
+        g: &'s Geometry<'i>,
+        b: usize,
+        band: &'g mut Band,
+    }
+    impl SinkPass for Setup<'_, '_, '_> {
+        type Out = ();
+        #[inline(always)]
+        fn run<K: PieceSink>(self, sink: &mut K) {
+            self.g.setup_band(self.b, self.band, sink);
+        }
+    }
     let Scratch {
         z,
         id,
@@ -109,14 +123,14 @@ fn depth_pass(s: &mut Scratch, y0: i32) {
         band,
         ..
     } = s;
-    let mut rows = DepthRows {
+    let rows = DepthRows {
         z,
         id,
         extent,
         width: *width,
         y0,
     };
-    depth::depth_pass(&band.pieces, &mut rows);
+    depth::with_sink(rows, Setup { g, b, band });
 }
 
 /// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
@@ -375,9 +389,8 @@ pub(crate) fn render_bands<S: SurfaceShader>(
         .enumerate()
         .map(|(b, out)| {
             with_scratch(w, out.len() / w, |s| {
-                g.setup_band(b, &mut s.band);
                 let y0 = (b * rows) as i32;
-                depth_pass(s, y0);
+                setup_and_depth(s, g, b, y0);
                 let shaded = match shading.mode() {
                     Shading::Faceted => resolve_faceted(s, bg, out, shading),
                     Shading::Gouraud => resolve(s, y0, bg, out, &Gouraud(shading)),
@@ -400,8 +413,7 @@ pub(crate) fn visibility_bands(g: &Geometry, width: u32, ids: &mut [u32]) {
         .enumerate()
         .for_each(|(b, out)| {
             with_scratch(w, out.len() / w, |s| {
-                g.setup_band(b, &mut s.band);
-                depth_pass(s, (b * rows) as i32);
+                setup_and_depth(s, g, b, (b * rows) as i32);
                 for (o, (&z, &id)) in out.iter_mut().zip(s.z.iter().zip(&s.id)) {
                     *o = if z < FAR {
                         s.band.record(id).tri
@@ -423,9 +435,9 @@ pub(crate) fn count_bands(g: &Geometry, width: u32, counts: &mut [u32]) {
         .for_each(|(b, out)| {
             let y0 = (b * rows) as i32;
             let y1 = y0 + (out.len() / w) as i32;
-            let mut band = Band::default();
-            g.setup_band(b, &mut band);
-            for p in &band.pieces {
+            let mut pieces = Vec::new();
+            g.setup_band(b, &mut Band::default(), &mut pieces);
+            for p in &pieces {
                 p.for_each_span(y0, y1, |y, xs, xe| {
                     let row = (y - y0) as usize * w;
                     for c in &mut out[row + xs as usize..row + xe as usize] {
@@ -482,8 +494,7 @@ mod tests {
         {
             s.clear(oa.len() / wu);
             let y0 = (band * 8) as i32;
-            g.setup_band(band, &mut s.band);
-            depth_pass(&mut s, y0);
+            setup_and_depth(&mut s, &g, band, y0);
             let ca = resolve(&s, y0, bg, oa, &Phong(&shading));
             let cb = resolve_phong(&mut s, y0, bg, ob, &Phong(&shading));
             assert_eq!(ca, cb);
@@ -509,8 +520,7 @@ mod tests {
         let fresh: Vec<(Vec<f32>, Vec<u32>)> = (0..bands)
             .map(|b| {
                 let mut s = Scratch::new(wu, band_rows(b));
-                g.setup_band(b, &mut s.band);
-                depth_pass(&mut s, (b * rows) as i32);
+                setup_and_depth(&mut s, &g, b, (b * rows) as i32);
                 (s.z, s.id)
             })
             .collect();
@@ -523,8 +533,7 @@ mod tests {
         let order = [bands - 1, 0, 3, 1, bands - 1, 2, 5, 4, 6, 0];
         for b in order {
             s.clear(band_rows(b));
-            g.setup_band(b, &mut s.band);
-            depth_pass(&mut s, (b * rows) as i32);
+            setup_and_depth(&mut s, &g, b, (b * rows) as i32);
             let (z, id) = &fresh[b];
             assert_eq!(s.z.len(), z.len(), "band {b}");
             for (i, (&za, &zb)) in s.z.iter().zip(z).enumerate() {
@@ -535,6 +544,144 @@ mod tests {
                     let x = (i % wu) as u32;
                     assert!(lo <= x && x < hi, "band {b} pixel {i} outside {lo}..{hi}");
                 }
+            }
+        }
+    }
+
+    /// Hiding a piece whose box is already nearer everywhere changes nothing: per pixel the same depth, the
+    /// same triangle and the same row extents as drawing every piece, with the stamps' test (where the CPU
+    /// has it) and with the scalar one. The vase, drawn outside wall first, hides most of its inside wall.
+    #[test]
+    fn hiding_pieces_changes_no_pixel() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt");
+        let profile = crate::profile::load(&path).unwrap();
+        let (vase, _) = revolve(&profile, &RevolveOptions::default().with_segments(64)).unwrap();
+        let camera = Camera::framing(
+            Vec3::new(0.0, 0.15, 0.0),
+            0.17,
+            Projection::Perspective { fov_y_deg: 40.0 },
+        );
+        // Two-sided too: back faces drawn as well, some before the faces in front of them.
+        let mut open = vase.clone();
+        open.closed = false;
+        // Two parallel grids facing the eye, the far one drawn first, `gap` apart in depth, flat or tilted: every
+        // near piece is in front of depths already drawn, by a gap from clearly resolved down to a few f32
+        // steps of depth, so a floor that is not a true lower bound would hide visible pieces.
+        let layers = |gap: f32, tilt: f32| {
+            let n = 24;
+            let grid = |dz: f32| {
+                (0..=n).flat_map(move |j| {
+                    (0..=n).map(move |i| {
+                        let (x, y) = (
+                            -0.12 + 0.24 * i as f32 / n as f32,
+                            0.03 + 0.24 * j as f32 / n as f32,
+                        );
+                        [x, y, tilt * x - dz]
+                    })
+                })
+            };
+            let positions: Vec<[f32; 3]> = grid(gap).chain(grid(0.0)).collect();
+            let quads = |base: u32| {
+                (0..n).flat_map(move |j| {
+                    (0..n).flat_map(move |i| {
+                        let k = base + j * (n + 1) + i;
+                        [k, k + 1, k + n + 2, k, k + n + 2, k + n + 1]
+                    })
+                })
+            };
+            Mesh {
+                normals: vec![[0.0, 0.0, 1.0]; positions.len()],
+                indices: quads(0).chain(quads((n + 1) * (n + 1))).collect(),
+                positions,
+                uvs: vec![],
+                closed: false,
+            }
+        };
+        let grids = [
+            (1e-2, 0.0),
+            (1e-5, 0.0),
+            (3e-7, 0.0),
+            (1e-3, 0.7),
+            (1e-6, 0.7),
+        ]
+        .map(|(g, t)| layers(g, t));
+        let scenes = [
+            ("vase", &vase, setup::Cull::Back),
+            ("two-sided vase", &open, setup::Cull::None),
+            ("grids 1e-2 apart", &grids[0], setup::Cull::None),
+            ("grids 1e-5 apart", &grids[1], setup::Cull::None),
+            ("grids 3e-7 apart", &grids[2], setup::Cull::None),
+            ("tilted grids 1e-3 apart", &grids[3], setup::Cull::None),
+            ("tilted grids 1e-6 apart", &grids[4], setup::Cull::None),
+        ];
+        for (what, mesh, cull) in scenes {
+            let (mut all_records, mut kept_records) = (0usize, 0usize);
+            let (w, h, rows) = (173u32, 211u32, 16usize);
+            let verts = vertex::project_mesh(mesh, &camera, w, h);
+            let g = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
+            let wu = w as usize;
+            let mut covered = 0;
+            for b in 0..(h as usize).div_ceil(rows) {
+                let n = rows.min(h as usize - rows * b);
+                let y0 = (rows * b) as i32;
+                // Every piece drawn, none hidden.
+                let mut pieces = Vec::new();
+                let mut every = Band::default();
+                g.setup_band(b, &mut every, &mut pieces);
+                let mut want = Scratch::new(wu, n);
+                depth::spans_only(&pieces, want.depth_rows(y0));
+                for scalar in [false, true] {
+                    let mut got = Scratch::new(wu, n);
+                    if scalar {
+                        let Scratch {
+                            z,
+                            id,
+                            extent,
+                            band,
+                            ..
+                        } = &mut got;
+                        let t = DepthRows {
+                            z,
+                            id,
+                            extent,
+                            width: wu,
+                            y0,
+                        };
+                        struct Setup<'a, 'b, 'i>(&'a Geometry<'i>, usize, &'b mut Band);
+                        impl SinkPass for Setup<'_, '_, '_> {
+                            type Out = ();
+                            fn run<K: PieceSink>(self, sink: &mut K) {
+                                self.0.setup_band(self.1, self.2, sink);
+                            }
+                        }
+                        depth::with_spans_sink(t, Setup(&g, b, band));
+                    } else {
+                        setup_and_depth(&mut got, &g, b, y0);
+                    }
+                    assert_eq!(got.band.drawn, every.drawn, "{what}, band {b}");
+                    assert_eq!(got.extent, want.extent, "{what}, band {b}");
+                    for (i, (za, zb)) in got.z.iter().zip(&want.z).enumerate() {
+                        assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
+                        if *zb < FAR {
+                            let (ta, tb) =
+                                (got.band.record(got.id[i]).tri, every.record(want.id[i]).tri);
+                            assert_eq!(ta, tb, "{what}, band {b}, pixel {i}");
+                            covered += usize::from(!scalar);
+                        }
+                    }
+                    all_records += every.records.len();
+                    kept_records += got.band.records.len();
+                }
+            }
+            assert!(covered > 10_000, "{what}: only {covered} pixels covered");
+            // A third or more of the vase's records are never made: their triangles were hidden in every band
+            // they touch.
+            if what.contains("vase") {
+                let ratio = kept_records as f64 / all_records as f64;
+                assert!(
+                    ratio < 2.0 / 3.0,
+                    "{what}: {kept_records} of {all_records} records kept"
+                );
             }
         }
     }
@@ -578,12 +725,12 @@ mod tests {
             for b in 0..(h as usize).div_ceil(16) {
                 let rows = 16.min(h as usize - 16 * b);
                 let y0 = (16 * b) as i32;
+                let mut pieces_here = Vec::new();
+                g.setup_band(b, &mut Band::default(), &mut pieces_here);
                 let mut spans = Scratch::new(wu, rows);
-                g.setup_band(b, &mut spans.band);
-                let pieces_here = std::mem::take(&mut spans.band.pieces);
-                depth::spans_only(&pieces_here, &mut spans.depth_rows(y0));
+                depth::spans_only(&pieces_here, spans.depth_rows(y0));
                 let mut st = Scratch::new(wu, rows);
-                depth::depth_pass(&pieces_here, &mut st.depth_rows(y0));
+                depth::depth_pass(&pieces_here, st.depth_rows(y0));
                 pieces += pieces_here.len();
                 for p in &pieces_here {
                     if p.stamp_edges(p.y0.max(y0), p.y1.min(y0 + rows as i32))

@@ -24,6 +24,7 @@
 use std::arch::x86_64::*;
 
 use super::coverage::{Piece, StampEdge};
+use super::setup::PieceSink;
 
 /// The z-buffer, record ids and row extents one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {
@@ -52,64 +53,194 @@ pub(crate) fn has_stamp() -> bool {
     }
 }
 
-/// The depth pass of `pieces` into `t`: stamps where the CPU has them ([`has_stamp`]), spans otherwise.
-pub(crate) fn depth_pass(pieces: &[Piece], t: &mut DepthRows<'_>) {
+/// The depth pass as a [`PieceSink`]: setup hands over the band's pieces one at a time, in input order, and
+/// each is drawn straight away; an unclipped piece whose whole box is already nearer is hidden. `AVX2`: with
+/// the stamp, which only [`with_sink`] makes, after the run-time check.
+pub(crate) struct DepthSink<'a, const AVX2: bool> {
+    rows: DepthRows<'a>,
+}
+
+/// A band's pass over the depth sink ([`with_sink`]): generic in the sink, so that the sink's drawing is
+/// compiled into it.
+pub(crate) trait SinkPass {
+    /// What the pass returns.
+    type Out;
+    /// Runs the pass, handing pieces to `sink`.
+    fn run<K: PieceSink>(self, sink: &mut K) -> Self::Out;
+}
+
+/// Runs `pass` with the depth sink over `rows`: the stamp's sink, and the whole pass compiled for AVX2, where
+/// the CPU has it ([`has_stamp`]); the spans' sink otherwise.
+pub(crate) fn with_sink<P: SinkPass>(rows: DepthRows<'_>, pass: P) -> P::Out {
     #[cfg(target_arch = "x86_64")]
     if has_stamp() {
-        // SAFETY: the CPU has AVX2 (checked just above), the only requirement of `stamped_avx2`.
-        unsafe { stamped_avx2(pieces, t) };
-        return;
+        // SAFETY: the CPU has AVX2 (checked just above), the only requirement of `run_avx2`.
+        return unsafe { run_avx2(rows, pass) };
     }
-    spans_only(pieces, t);
+    pass.run(&mut DepthSink::<false> { rows })
 }
 
-/// The depth pass with spans alone (what [`depth_pass`] does on a CPU without the stamp).
-pub(crate) fn spans_only(pieces: &[Piece], t: &mut DepthRows<'_>) {
-    draw(pieces, t, |_, _, _, _| false);
-}
-
-/// [`depth_pass`] with stamps: compiled for AVX2 as a whole, so the stamp is inlined into the piece loop.
+/// [`with_sink`] with the stamp's sink, compiled for AVX2 as a whole so the stamp is inlined into setup's loop.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn stamped_avx2(pieces: &[Piece], t: &mut DepthRows<'_>) {
-    draw(pieces, t, |p, ys, ye, t| stamp_avx2(p, ys, ye, t));
+fn run_avx2<P: SinkPass>(rows: DepthRows<'_>, pass: P) -> P::Out {
+    pass.run(&mut DepthSink::<true> { rows })
 }
 
-/// Draws every piece, in order: by `stamp(piece, first row, end row, t)` when it returns true, else by spans.
-#[inline(always)]
-fn draw(
-    pieces: &[Piece],
-    t: &mut DepthRows<'_>,
-    mut stamp: impl FnMut(&Piece, i32, i32, &mut DepthRows<'_>) -> bool,
-) {
-    let (y0, width) = (t.y0, t.width);
-    let y1 = y0 + t.extent.len() as i32;
-    for p in pieces {
-        let (ys, ye) = (p.y0.max(y0), p.y1.min(y1));
-        if ys >= ye || stamp(p, ys, ye, t) {
-            continue;
-        }
-        let d = p.depth;
-        p.for_each_span(ys, ye, |y, xs, xe| {
-            let r = (y - y0) as usize;
-            let e = &mut t.extent[r];
-            *e = (e.0.min(xs as u32), e.1.max(xe as u32));
-            let row = r * width;
-            let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
-            let range = row + xs as usize..row + xe as usize;
-            let zs = &mut t.z[range.clone()];
-            let ids = &mut t.id[range];
-            let mut k = (xs - p.x0) as f32;
-            for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
-                let z = zr + d.dzdx * k;
-                if z < *zb {
-                    *zb = z;
-                    *id = p.record;
-                }
-                k += 1.0;
-            }
-        });
+impl PieceSink for DepthSink<'_, false> {
+    #[inline(always)]
+    fn hidden(&mut self, piece: &Piece, z_floor: f32) -> bool {
+        self.rows
+            .band_rows(piece)
+            .is_some_and(|(ys, ye)| hidden(piece, ys, ye, z_floor, &self.rows))
     }
+
+    #[inline(always)]
+    fn draw(&mut self, piece: &Piece) {
+        if let Some((ys, ye)) = self.rows.band_rows(piece) {
+            draw_spans(piece, ys, ye, &mut self.rows);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl PieceSink for DepthSink<'_, true> {
+    #[inline(always)]
+    fn hidden(&mut self, piece: &Piece, z_floor: f32) -> bool {
+        let Some((ys, ye)) = self.rows.band_rows(piece) else {
+            return false;
+        };
+        // SAFETY: a `DepthSink<true>` exists only inside `run_avx2`, called once the CPU is known to have AVX2.
+        unsafe { hidden_avx2(piece, ys, ye, z_floor, &self.rows) }
+    }
+
+    #[inline(always)]
+    fn draw(&mut self, piece: &Piece) {
+        let Some((ys, ye)) = self.rows.band_rows(piece) else {
+            return;
+        };
+        // SAFETY: as in `hidden`.
+        if !unsafe { stamp_avx2(piece, ys, ye, &mut self.rows) } {
+            draw_spans(piece, ys, ye, &mut self.rows);
+        }
+    }
+}
+
+impl DepthRows<'_> {
+    /// The rows `ys..ye` of `piece`'s box inside the band, or `None` when there are none.
+    #[inline(always)]
+    fn band_rows(&self, piece: &Piece) -> Option<(i32, i32)> {
+        let y1 = self.y0 + self.extent.len() as i32;
+        let (ys, ye) = (piece.y0.max(self.y0), piece.y1.min(y1));
+        (ys < ye).then_some((ys, ye))
+    }
+}
+
+/// Draws `pieces` in order into `t` with stamps where the CPU has them (the pass setup drives, minus hiding).
+#[cfg(test)]
+pub(crate) fn depth_pass(pieces: &[Piece], t: DepthRows<'_>) {
+    struct Draw<'p>(&'p [Piece]);
+    impl SinkPass for Draw<'_> {
+        type Out = ();
+        fn run<K: PieceSink>(self, sink: &mut K) {
+            self.0.iter().for_each(|p| sink.draw(p));
+        }
+    }
+    with_sink(t, Draw(pieces));
+}
+
+/// [`with_sink`] with the spans' sink whatever the CPU (hiding tested without AVX2).
+#[cfg(test)]
+pub(crate) fn with_spans_sink<P: SinkPass>(rows: DepthRows<'_>, pass: P) -> P::Out {
+    pass.run(&mut DepthSink::<false> { rows })
+}
+
+/// Draws `pieces` in order into `t` by spans alone (what the pass does on a CPU without the stamp).
+#[cfg(test)]
+pub(crate) fn spans_only(pieces: &[Piece], t: DepthRows<'_>) {
+    let mut sink = DepthSink::<false> { rows: t };
+    pieces.iter().for_each(|p| sink.draw(p));
+}
+
+/// Whether every pixel of `p`'s box in rows `ys..ye` holds a depth at or below `z_floor`.
+#[inline(always)]
+fn hidden(p: &Piece, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
+    (ys..ye).all(|y| {
+        let at = (y - t.y0) as usize * t.width;
+        t.z[at + p.x0 as usize..at + p.x1 as usize]
+            .iter()
+            .all(|&z| z <= z_floor)
+    })
+}
+
+/// Draws `p` over rows `ys..ye` (inside both its box and the band) into `t`, row span by row span.
+#[inline(always)]
+fn draw_spans(p: &Piece, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
+    let (y0, width) = (t.y0, t.width);
+    let d = p.depth;
+    p.for_each_span(ys, ye, |y, xs, xe| {
+        let r = (y - y0) as usize;
+        let e = &mut t.extent[r];
+        *e = (e.0.min(xs as u32), e.1.max(xe as u32));
+        let row = r * width;
+        let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
+        let range = row + xs as usize..row + xe as usize;
+        let zs = &mut t.z[range.clone()];
+        let ids = &mut t.id[range];
+        let mut k = (xs - p.x0) as f32;
+        for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
+            let z = zr + d.dzdx * k;
+            if z < *zb {
+                *zb = z;
+                *id = p.record;
+            }
+            k += 1.0;
+        }
+    });
+}
+
+/// [`hidden`] with AVX2: a box at most 16 pixels wide is tested a row of one or two halves of eight lanes at
+/// a time (lanes past the box count as hidden); a wider one goes to [`hidden`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn hidden_avx2(p: &Piece, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
+    let w = p.x1 - p.x0;
+    if w > 16 {
+        return hidden(p, ys, ye, z_floor, t);
+    }
+    let floor = _mm256_set1_ps(z_floor);
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let past =
+        |h: i32| _mm256_castsi256_ps(_mm256_cmpgt_epi32(lane, _mm256_set1_epi32(w - 1 - 8 * h)));
+    let (past0, past1) = (past(0), past(1));
+    let halves = if w > 8 { 2 } else { 1 };
+    let (r0, rows) = ((ys - t.y0) as usize, (ye - ys) as usize);
+    let first = r0 * t.width + p.x0 as usize;
+    let zs = &t.z[first..first + (rows - 1) * t.width + 8 * halves];
+    let zp = zs.as_ptr();
+    for k in 0..rows {
+        let at = k * t.width;
+        // SAFETY: `at + 8·halves <= zs.len()`, so the lanes lie inside `zs`; unaligned loads are allowed.
+        let (z0, z1) = unsafe {
+            (
+                _mm256_loadu_ps(zp.add(at)),
+                if halves == 2 {
+                    _mm256_loadu_ps(zp.add(at + 8))
+                } else {
+                    floor
+                },
+            )
+        };
+        let le = _mm256_and_ps(
+            _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(z0, floor), past0),
+            _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(z1, floor), past1),
+        );
+        if _mm256_movemask_ps(le) != 0xff {
+            return false;
+        }
+    }
+    true
 }
 
 /// Draws piece `p` over rows `y_start..y_end` (inside both its box and the band) into `t` with a stamp of one

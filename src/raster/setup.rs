@@ -247,12 +247,10 @@ pub(crate) struct Geometry<'a> {
     chunks: Vec<BinChunk>,
 }
 
-/// The pieces and shade records one band set up (a piece's `record` indexes `records`), reused band to band.
+/// The shade records one band set up (a piece's `record` indexes `records`), reused band to band.
 #[derive(Default)]
 pub(crate) struct Band {
-    /// Coverage pieces in input order; several per triangle only when it was clipped.
-    pub pieces: Vec<Piece>,
-    /// One shade record per triangle with a piece in the band.
+    /// One shade record per triangle with a piece drawn in the band.
     pub records: Vec<ShadeRecord>,
     /// Triangles whose first covered row lies in this band (each drawn triangle counts in exactly one band).
     pub drawn: usize,
@@ -266,11 +264,36 @@ impl Band {
     }
 }
 
+/// Where a band's pieces go as they are set up, one at a time in input order: the depth pass draws each
+/// straight away, so a later piece can be tested against the depths drawn so far.
+pub(crate) trait PieceSink {
+    /// Whether `piece`, of an unclipped triangle, can draw nothing: every pixel of its box in the band already
+    /// holds a depth at or below `z_floor`, a lower bound of the depth the piece has at every pixel it covers
+    /// (see [`depth_floor`]). A hidden piece is neither drawn nor given a shade record (its triangle still
+    /// counts as drawn). The default hides nothing.
+    #[inline(always)]
+    fn hidden(&mut self, piece: &Piece, z_floor: f32) -> bool {
+        let _ = (piece, z_floor);
+        false
+    }
+
+    /// Takes `piece`, which shows in the band.
+    fn draw(&mut self, piece: &Piece);
+}
+
+/// Keeps every piece, hiding none (coverage counting and tests).
+impl PieceSink for Vec<Piece> {
+    fn draw(&mut self, piece: &Piece) {
+        self.push(*piece);
+    }
+}
+
 impl Geometry<'_> {
-    /// Sets up, into `out`, every triangle binned under band `b` (rows `b·band_rows..`), in input order.
-    /// A triangle spanning several bands is set up in each of them, identically.
-    pub(crate) fn setup_band(&self, b: usize, out: &mut Band) {
-        out.pieces.clear();
+    /// Sets up every triangle binned under band `b` (rows `b·band_rows..`), in input order: its pieces go to
+    /// `sink`, its shade record to `out`. A triangle spanning several bands is set up in each of them,
+    /// identically.
+    #[inline(always)]
+    pub(crate) fn setup_band(&self, b: usize, out: &mut Band, sink: &mut impl PieceSink) {
         out.records.clear();
         out.drawn = 0;
         let r0 = (b as u64 * u64::from(self.band_rows)).min(u64::from(self.height)) as i32;
@@ -291,6 +314,7 @@ impl Geometry<'_> {
                     (self.width, self.height),
                     (r0, r1),
                     out,
+                    sink,
                 ) else {
                     continue;
                 };
@@ -512,10 +536,33 @@ fn snapped_depth(
     })
 }
 
-/// Sets up one triangle, appending its pieces that touch rows `rows` (`r0..r1`) and its record (id: its index
-/// in `out.records`) to `out`. Returns the first row of the triangle's pixel box (over all its pieces, not only
-/// those in `rows`) when it drew anything.
-#[inline]
+/// Relative margin of [`depth_floor`]: the depth pass evaluates `(z0 + dzdy·dy) + dzdx·dx` in `f32` from
+/// coefficients rounded to `f32`, at most five roundings of relative size 2⁻²⁴ of values bounded by
+/// `S = |z0| + |dzdx|·width + |dzdy|·height + 1` (the box's), so its error stays below `5·2⁻²⁴·S < 2⁻²¹·S`;
+/// twice that also covers the floor's own rounding to `f32`.
+const DEPTH_FLOOR_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
+
+/// A lower bound of the depth the depth pass computes at any pixel `piece` covers: the exact depth plane
+/// through the snapped vertices is at least the least vertex depth inside the triangle, less
+/// [`DEPTH_FLOOR_MARGIN`] for the `f32` evaluation of the piece's depth plane.
+#[inline(always)]
+fn depth_floor(piece: &Piece, depth: [f64; 3]) -> f32 {
+    let d = piece.depth;
+    let (w, h) = (
+        f64::from(piece.x1 - piece.x0),
+        f64::from(piece.y1 - piece.y0),
+    );
+    let size =
+        f64::from(d.z0).abs() + f64::from(d.dzdx).abs() * w + f64::from(d.dzdy).abs() * h + 1.0;
+    (depth[0].min(depth[1]).min(depth[2]) - size * DEPTH_FLOOR_MARGIN) as f32
+}
+
+/// Sets up one triangle: its pieces that touch rows `rows` (`r0..r1`) go to `sink`, and its record (id: its
+/// index in `out.records`) to `out` unless its piece was hidden. Returns the first row of the triangle's
+/// pixel box (over all its pieces, not only those in `rows`) when it drew anything or was hidden; hiding
+/// depends on the band, so it is decided after everything that decides whether the triangle counts.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn triangle(
     verts: &Vertices,
     tri: u32,
@@ -524,19 +571,26 @@ fn triangle(
     (width, height): (u32, u32),
     (r0, r1): (i32, i32),
     out: &mut Band,
+    sink: &mut impl PieceSink,
 ) -> Option<i32> {
-    let Band {
-        pieces, records, ..
-    } = out;
+    let records = &mut out.records;
     let (v, class) = classify(verts, idx, cull)?;
     let record = records.len() as u32;
     let (back, planes, first_row) = match class {
         Class::Unclipped { s, area, back } => {
             let mut piece = Piece::new(s, back, width, height, record)?;
-            let planes = snapped_planes(&piece, area < 0, v.map(|v| v.inv_w))?;
-            piece.depth = snapped_depth(&s, area, v.map(|v| v.depth), piece.x0, piece.y0)?;
+            let depth = v.map(|v| v.depth);
+            piece.depth = snapped_depth(&s, area, depth, piece.x0, piece.y0)?;
             let first_row = piece.y0;
-            pieces.push(piece);
+            if sink.hidden(&piece, depth_floor(&piece, depth)) {
+                return Some(first_row);
+            }
+            // A triangle whose planes overflow `f32` (a vertex almost on the eye plane) counts as drawn but
+            // draws nothing, whether or not it is hidden: the count does not depend on the band.
+            let Some(planes) = snapped_planes(&piece, area < 0, v.map(|v| v.inv_w)) else {
+                return Some(first_row);
+            };
+            sink.draw(&piece);
             (back, planes, first_row)
         }
         Class::Clipped { any } => {
@@ -568,18 +622,20 @@ fn triangle(
                 .reduce(|a, b| (a.0.min(b.0), a.1.min(b.1)));
             let (ox, oy) = origin?;
             let planes = hom.planes(ox, oy)?;
-            let first = pieces.len();
-            for mut piece in all {
-                let Some(d) = hom.depth(z, piece.x0, piece.y0) else {
-                    pieces.truncate(first);
-                    return None;
-                };
-                piece.depth = d;
+            // Every piece's depth plane first: one that is not finite drops the whole triangle.
+            let mut kept = [None; MAX_POLY];
+            for (k, mut piece) in all.enumerate() {
+                piece.depth = hom.depth(z, piece.x0, piece.y0)?;
                 if piece.y0 < r1 && piece.y1 > r0 {
-                    pieces.push(piece);
+                    kept[k] = Some(piece);
                 }
             }
-            if pieces.len() == first {
+            let mut any = false;
+            for piece in kept.iter().flatten() {
+                sink.draw(piece);
+                any = true;
+            }
+            if !any {
                 return None;
             }
             (back, planes, oy)
