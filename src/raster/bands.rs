@@ -605,19 +605,36 @@ mod tests {
             (1e-6, 0.7),
         ]
         .map(|(g, t)| layers(g, t));
+        // Straight at the grids: a flat grid's depth is the same at every pixel, so only the gap tells the
+        // layers apart.
+        let ahead = Camera {
+            eye: Vec3::new(0.0, 0.15, 0.5),
+            target: Vec3::new(0.0, 0.15, 0.0),
+            ..camera
+        };
         let scenes = [
-            ("vase", &vase, setup::Cull::Back),
-            ("two-sided vase", &open, setup::Cull::None),
-            ("grids 1e-2 apart", &grids[0], setup::Cull::None),
-            ("grids 1e-5 apart", &grids[1], setup::Cull::None),
-            ("grids 3e-7 apart", &grids[2], setup::Cull::None),
-            ("tilted grids 1e-3 apart", &grids[3], setup::Cull::None),
-            ("tilted grids 1e-6 apart", &grids[4], setup::Cull::None),
+            ("vase", &vase, setup::Cull::Back, &camera),
+            ("two-sided vase", &open, setup::Cull::None, &camera),
+            ("grids 1e-2 apart", &grids[0], setup::Cull::None, &ahead),
+            ("grids 1e-5 apart", &grids[1], setup::Cull::None, &ahead),
+            ("grids 3e-7 apart", &grids[2], setup::Cull::None, &ahead),
+            (
+                "tilted grids 1e-3 apart",
+                &grids[3],
+                setup::Cull::None,
+                &ahead,
+            ),
+            (
+                "tilted grids 1e-6 apart",
+                &grids[4],
+                setup::Cull::None,
+                &ahead,
+            ),
         ];
-        for (what, mesh, cull) in scenes {
+        for (what, mesh, cull, camera) in scenes {
             let (mut all_records, mut kept_records) = (0usize, 0usize);
             let (w, h, rows) = (173u32, 211u32, 16usize);
-            let verts = vertex::project_mesh(mesh, &camera, w, h);
+            let verts = vertex::project_mesh(mesh, camera, w, h);
             let g = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
             let wu = w as usize;
             let mut covered = 0;
