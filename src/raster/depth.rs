@@ -1,22 +1,28 @@
 //! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
 //! the winner's record id kept, and each row's covered extent noted.
 //!
-//! Pieces are drawn in the band's order (input order), so the winner of a tie is the earlier piece. A piece is
-//! drawn one of two ways, with the same result bit for bit:
+//! Setup hands the band's pieces over one at a time, in input order ([`DepthSink`]), so the winner of a tie
+//! is the earlier piece. Before an unclipped triangle's piece is set up in full, setup asks whether it is
+//! hidden: whether every pixel of its box in the band already holds a depth at or below a lower bound of the
+//! piece's depth (its *floor*, see `setup.rs`). Such a piece cannot pass a single test, so it is dropped.
+//!
+//! A piece is drawn one of two ways, with the same result bit for bit:
 //!
 //! - **spans** (any CPU, any piece): [`Piece::for_each_span`] gives each row's run of covered pixels, whose
 //!   depths are tested one by one;
-//! - **the stamp** (x86-64 with AVX2, detected at run time; pieces whose box is at most [`STAMP`](super::coverage::STAMP) pixels wide,
-//!   all but a few in a thousand on a finely revolved mesh): each row of the box is tested eight or sixteen
-//!   pixels at once, branch-free. The three edge functions are `i32` lanes (exact: [`Piece::stamp_edges`] refuses a
-//!   piece whose values could leave `i32`), the depths `f32` lanes made by the spans' float operations
-//!   in the same order (`z = (z0 + dzdy·(y − y0)) + dzdx·(x − x0)`), so every depth, winner and extent equals
-//!   the spans'. Lanes that are not covered or fail the test are written back unchanged: a stamp's row may run
-//!   past the band's right edge into the next row (or, on the last row, into the buffers' padding of
-//!   [`STAMP`](super::coverage::STAMP) values), which no other thread touches.
+//! - **the stamp** (x86-64 with AVX2, detected at run time; pieces whose box is at most
+//!   [`STAMP`](super::coverage::STAMP) pixels wide, all but a few in a thousand on a finely revolved mesh):
+//!   each row of the box is tested eight or sixteen pixels at once, branch-free. The three edge functions are
+//!   `i32` lanes (exact: [`Piece::stamp_edges`] refuses a piece whose values could leave `i32`), the depths
+//!   `f32` lanes made by the spans' float operations in the same order (`z = (z0 + dzdy·(y − y0)) +
+//!   dzdx·(x − x0)`), so every depth, winner and extent equals the spans'. Lanes that are not covered or fail
+//!   the test are written back unchanged: a stamp's row may run past the band's right edge into the next row
+//!   (or, on the last row, into the buffers' padding of [`STAMP`](super::coverage::STAMP) values), which no
+//!   other thread touches. The hidden test reads its box the same way.
 //!
-//! This file holds the crate's only `unsafe` code: the call into the AVX2 function after the run-time check,
-//! and the stamp's unaligned loads and stores of eight lanes, each inside a slice bounds-checked once per piece.
+//! This file holds the crate's only `unsafe` code: the call into the AVX2 pass after the run-time check, the
+//! AVX2 functions called from the sink only that pass makes, and the unaligned loads and stores of eight
+//! lanes, each inside a slice bounds-checked once per piece.
 
 #![allow(unsafe_code)]
 

@@ -16,9 +16,14 @@
 //!    back face, a pixel box with no pixel centre — and the triangle's index is listed, in input order, under
 //!    each horizontal band of [`BAND_ROWS`] rows its pixel box touches. A triangle touching a clip plane (rare)
 //!    is listed under every band.
-//! 3. **setup** (`setup.rs`, `clip.rs`): *sort-first*: each band sets up its own triangles right before drawing
-//!    them, so pieces and shade records stay in the core's cache instead of travelling through memory, and a
-//!    triangle spanning several bands is set up identically in each. A triangle touching a plane is clipped in
+//! 3. **setup** (`setup.rs`, `clip.rs`): *sort-first*: each band sets up its own triangles, in input order,
+//!    and hands each piece straight to the depth pass, so pieces never travel through memory and a triangle
+//!    spanning several bands is set up identically in each. Before an unclipped triangle's perspective planes
+//!    and shade record are made, the depth pass is asked whether its piece is *hidden*: every pixel of its box
+//!    in the band already holds a depth at or below a proven lower bound of the piece's own depth (the least
+//!    vertex depth less the `f32` evaluation's error bound). A hidden piece could not win a single depth test,
+//!    so dropping it changes no pixel; on the vase it drops most of the inside wall, drawn after the outside
+//!    wall in front of it. A triangle touching a plane is clipped in
 //!    homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range), far `z <= w`, a tiny
 //!    `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with Sutherland–Hodgman, so
 //!    nothing behind the eye is ever drawn and every coordinate that reaches fixed point is bounded. The far
@@ -36,9 +41,9 @@
 //! 5. **depth** (`depth.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
 //!    winner's record id is kept, and each row's covered extent (first and last covered column) is noted. This
 //!    is a deferred design: nothing is shaded yet, so hidden surfaces cost no lighting. On x86-64 CPUs with
-//!    AVX2 (detected at run time) a piece at most eight pixels wide is tested a row of eight pixels at a time
-//!    (the *stamp*: exact `i32` edge functions and the same float depths, so the result is bit for bit the
-//!    span-by-span pass's); this is the crate's only `unsafe` code.
+//!    AVX2 (detected at run time) a piece at most sixteen pixels wide is tested a row of eight or sixteen
+//!    pixels at a time (the *stamp*: exact `i32` edge functions and the same float depths, so the result is
+//!    bit for bit the span-by-span pass's), and so is the hidden test; this is the crate's only `unsafe` code.
 //! 6. **resolve** (`fragment.rs`): every covered pixel is shaded exactly once, run by run (a run is a stretch of
 //!    one row showing one triangle, whose vertex data is fetched once); outside a row's extent the background
 //!    is filled without reading the z-buffer. Phong collects a row's normals and lights the row, both four
