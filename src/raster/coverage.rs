@@ -108,6 +108,36 @@ pub(crate) struct Piece {
     pub record: u32,
 }
 
+/// A triangle's pixel bounding box inside the image: the columns `x0..x1` and rows `y0..y1` whose pixel
+/// centres lie between its vertices' least and greatest coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct PixelBox {
+    /// First column (inclusive).
+    pub x0: i32,
+    /// Last column + 1.
+    pub x1: i32,
+    /// First row (inclusive).
+    pub y0: i32,
+    /// Last row + 1.
+    pub y1: i32,
+}
+
+impl PixelBox {
+    /// The box of fixed-point triangle `p` in a `width`×`height` image, or `None` when it holds no pixel
+    /// centre of the image.
+    #[inline(always)]
+    pub(crate) fn of(p: &[[i64; 2]; 3], width: u32, height: u32) -> Option<PixelBox> {
+        let (x0, x1) = pixel_range(p.map(|v| v[0]), width);
+        let (y0, y1) = pixel_range(p.map(|v| v[1]), height);
+        (x0 < x1 && y0 < y1).then_some(PixelBox {
+            x0: x0 as i32,
+            x1: x1 as i32,
+            y0: y0 as i32,
+            y1: y1 as i32,
+        })
+    }
+}
+
 /// The signed doubled area of fixed-point triangle `p` (positive when y-down clockwise on screen).
 #[inline]
 pub(crate) fn area(p: &[[i64; 2]; 3]) -> i64 {
@@ -119,7 +149,7 @@ impl Piece {
     /// orientation is not the wanted one (`area > 0` for `positive`, `< 0` otherwise), or its bounding box holds no
     /// pixel centre of the image. The depth plane is left flat at 0 for the caller to fill.
     pub(crate) fn new(
-        mut p: [[i64; 2]; 3],
+        p: [[i64; 2]; 3],
         positive: bool,
         width: u32,
         height: u32,
@@ -129,31 +159,38 @@ impl Piece {
         if a == 0 || (a > 0) != positive {
             return None;
         }
+        Some(Piece::in_box(
+            p,
+            a,
+            PixelBox::of(&p, width, height)?,
+            record,
+        ))
+    }
+
+    /// [`Piece::new`] for a triangle whose signed doubled area `a` (nonzero, of the wanted orientation) and
+    /// box `b` are known.
+    #[inline(always)]
+    pub(crate) fn in_box(mut p: [[i64; 2]; 3], a: i64, b: PixelBox, record: u32) -> Piece {
         if a < 0 {
             p.swap(1, 2);
         }
-        let (x0, x1) = pixel_range(p.map(|v| v[0]), width);
-        let (y0, y1) = pixel_range(p.map(|v| v[1]), height);
-        if x0 >= x1 || y0 >= y1 {
-            return None;
-        }
-        Some(Piece {
+        Piece {
             edges: [
                 Edge::new(p[0], p[1]),
                 Edge::new(p[1], p[2]),
                 Edge::new(p[2], p[0]),
             ],
-            x0: x0 as i32,
-            x1: x1 as i32,
-            y0: y0 as i32,
-            y1: y1 as i32,
+            x0: b.x0,
+            x1: b.x1,
+            y0: b.y0,
+            y1: b.y1,
             depth: DepthPlane {
                 z0: 0.0,
                 dzdx: 0.0,
                 dzdy: 0.0,
             },
             record,
-        })
+        }
     }
 
     /// The edge function opposite each vertex of the triangle in the order it was given to [`Piece::new`]

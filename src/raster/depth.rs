@@ -29,7 +29,7 @@
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
-use super::coverage::{Piece, StampEdge};
+use super::coverage::{Piece, PixelBox, StampEdge};
 use super::setup::PieceSink;
 
 /// The z-buffer, record ids and row extents one band's depth pass writes.
@@ -95,15 +95,15 @@ fn run_avx2<P: SinkPass>(rows: DepthRows<'_>, pass: P) -> P::Out {
 
 impl PieceSink for DepthSink<'_, false> {
     #[inline(always)]
-    fn hidden(&mut self, piece: &Piece, z_floor: f32) -> bool {
+    fn hidden(&mut self, b: &PixelBox, z_floor: f32) -> bool {
         self.rows
-            .band_rows(piece)
-            .is_some_and(|(ys, ye)| hidden(piece, ys, ye, z_floor, &self.rows))
+            .band_rows(b.y0, b.y1)
+            .is_some_and(|(ys, ye)| hidden(b, ys, ye, z_floor, &self.rows))
     }
 
     #[inline(always)]
     fn draw(&mut self, piece: &Piece) {
-        if let Some((ys, ye)) = self.rows.band_rows(piece) {
+        if let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) {
             draw_spans(piece, ys, ye, &mut self.rows);
         }
     }
@@ -112,17 +112,17 @@ impl PieceSink for DepthSink<'_, false> {
 #[cfg(target_arch = "x86_64")]
 impl PieceSink for DepthSink<'_, true> {
     #[inline(always)]
-    fn hidden(&mut self, piece: &Piece, z_floor: f32) -> bool {
-        let Some((ys, ye)) = self.rows.band_rows(piece) else {
+    fn hidden(&mut self, b: &PixelBox, z_floor: f32) -> bool {
+        let Some((ys, ye)) = self.rows.band_rows(b.y0, b.y1) else {
             return false;
         };
         // SAFETY: a `DepthSink<true>` exists only inside `run_avx2`, called once the CPU is known to have AVX2.
-        unsafe { hidden_avx2(piece, ys, ye, z_floor, &self.rows) }
+        unsafe { hidden_avx2(b, ys, ye, z_floor, &self.rows) }
     }
 
     #[inline(always)]
     fn draw(&mut self, piece: &Piece) {
-        let Some((ys, ye)) = self.rows.band_rows(piece) else {
+        let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) else {
             return;
         };
         // SAFETY: as in `hidden`.
@@ -133,11 +133,11 @@ impl PieceSink for DepthSink<'_, true> {
 }
 
 impl DepthRows<'_> {
-    /// The rows `ys..ye` of `piece`'s box inside the band, or `None` when there are none.
+    /// The rows `ys..ye` of a box's rows `y0..y1` inside the band, or `None` when there are none.
     #[inline(always)]
-    fn band_rows(&self, piece: &Piece) -> Option<(i32, i32)> {
-        let y1 = self.y0 + self.extent.len() as i32;
-        let (ys, ye) = (piece.y0.max(self.y0), piece.y1.min(y1));
+    fn band_rows(&self, y0: i32, y1: i32) -> Option<(i32, i32)> {
+        let end = self.y0 + self.extent.len() as i32;
+        let (ys, ye) = (y0.max(self.y0), y1.min(end));
         (ys < ye).then_some((ys, ye))
     }
 }
@@ -168,9 +168,9 @@ pub(crate) fn spans_only(pieces: &[Piece], t: DepthRows<'_>) {
     pieces.iter().for_each(|p| sink.draw(p));
 }
 
-/// Whether every pixel of `p`'s box in rows `ys..ye` holds a depth at or below `z_floor`.
+/// Whether every pixel of box `p` in rows `ys..ye` holds a depth at or below `z_floor`.
 #[inline(always)]
-fn hidden(p: &Piece, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
+fn hidden(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
     (ys..ye).all(|y| {
         let at = (y - t.y0) as usize * t.width;
         t.z[at + p.x0 as usize..at + p.x1 as usize]
@@ -210,7 +210,7 @@ fn draw_spans(p: &Piece, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn hidden_avx2(p: &Piece, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
+fn hidden_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
     let w = p.x1 - p.x0;
     if w > 16 {
         return hidden(p, ys, ye, z_floor, t);

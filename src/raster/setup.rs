@@ -19,7 +19,7 @@ use glam::{DVec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
-use super::coverage::{DepthPlane, Piece, SUBPIXEL_BITS, area, pixel_range, snap};
+use super::coverage::{DepthPlane, Piece, PixelBox, SUBPIXEL_BITS, area, pixel_range, snap};
 use super::vertex::{self, Projected, Vertices};
 
 /// Which faces setup drops.
@@ -267,13 +267,13 @@ impl Band {
 /// Where a band's pieces go as they are set up, one at a time in input order: the depth pass draws each
 /// straight away, so a later piece can be tested against the depths drawn so far.
 pub(crate) trait PieceSink {
-    /// Whether `piece`, of an unclipped triangle, can draw nothing: every pixel of its box in the band already
-    /// holds a depth at or below `z_floor`, a lower bound of the depth the piece has at every pixel it covers
-    /// (see [`depth_floor`]). A hidden piece is neither drawn nor given a shade record (its triangle still
-    /// counts as drawn). The default hides nothing.
+    /// Whether the piece of an unclipped triangle with pixel box `b` can draw nothing: every pixel of `b` in
+    /// the band already holds a depth at or below `z_floor`, a lower bound of the depth the piece has at every
+    /// pixel it covers (see [`depth_floor`]). A hidden piece is never made, drawn or given a shade record (its
+    /// triangle still counts as drawn). The default hides nothing.
     #[inline(always)]
-    fn hidden(&mut self, piece: &Piece, z_floor: f32) -> bool {
-        let _ = (piece, z_floor);
+    fn hidden(&mut self, b: &PixelBox, z_floor: f32) -> bool {
+        let _ = (b, z_floor);
         false
     }
 
@@ -542,16 +542,12 @@ fn snapped_depth(
 /// twice that also covers the floor's own rounding to `f32`.
 const DEPTH_FLOOR_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
 
-/// A lower bound of the depth the depth pass computes at any pixel `piece` covers: the exact depth plane
-/// through the snapped vertices is at least the least vertex depth inside the triangle, less
-/// [`DEPTH_FLOOR_MARGIN`] for the `f32` evaluation of the piece's depth plane.
+/// A lower bound of the depth the depth pass computes at any pixel a triangle with box `b` and depth plane `d`
+/// (relative to the box's corner) covers: the exact depth plane through the snapped vertices is at least the
+/// least vertex depth inside the triangle, less [`DEPTH_FLOOR_MARGIN`] for the `f32` evaluation of `d`.
 #[inline(always)]
-fn depth_floor(piece: &Piece, depth: [f64; 3]) -> f32 {
-    let d = piece.depth;
-    let (w, h) = (
-        f64::from(piece.x1 - piece.x0),
-        f64::from(piece.y1 - piece.y0),
-    );
+fn depth_floor(b: &PixelBox, d: &DepthPlane, depth: [f64; 3]) -> f32 {
+    let (w, h) = (f64::from(b.x1 - b.x0), f64::from(b.y1 - b.y0));
     let size =
         f64::from(d.z0).abs() + f64::from(d.dzdx).abs() * w + f64::from(d.dzdy).abs() * h + 1.0;
     (depth[0].min(depth[1]).min(depth[2]) - size * DEPTH_FLOOR_MARGIN) as f32
@@ -578,13 +574,16 @@ fn triangle(
     let record = records.len() as u32;
     let (back, planes, first_row) = match class {
         Class::Unclipped { s, area, back } => {
-            let mut piece = Piece::new(s, back, width, height, record)?;
+            // The box and depth plane first: the hidden test needs only them.
+            let b = PixelBox::of(&s, width, height)?;
             let depth = v.map(|v| v.depth);
-            piece.depth = snapped_depth(&s, area, depth, piece.x0, piece.y0)?;
-            let first_row = piece.y0;
-            if sink.hidden(&piece, depth_floor(&piece, depth)) {
+            let plane = snapped_depth(&s, area, depth, b.x0, b.y0)?;
+            let first_row = b.y0;
+            if sink.hidden(&b, depth_floor(&b, &plane, depth)) {
                 return Some(first_row);
             }
+            let mut piece = Piece::in_box(s, area, b, record);
+            piece.depth = plane;
             // A triangle whose planes overflow `f32` (a vertex almost on the eye plane) counts as drawn but
             // draws nothing, whether or not it is hidden: the count does not depend on the band.
             let Some(planes) = snapped_planes(&piece, area < 0, v.map(|v| v.inv_w)) else {
