@@ -62,8 +62,35 @@ fn distance(v: Vec4, k: usize, width: f32, height: f32) -> f32 {
 }
 
 /// Outcode of `v`: one bit per plane it is outside of (NaN counts as outside), [`INVALID`] if not finite.
+///
+/// The eleven distances — the seven clip planes' ([`distance`]) and the four image edges' — are computed
+/// three lanes-of-four at a time, each lane with the float operations of its scalar formula (`x + G·w` as
+/// `x − (−G·w)`, exact), and "outside" is "not `>= 0`", so NaN is outside.
 #[inline]
 pub(crate) fn outcode(v: Vec4, width: f32, height: f32) -> u16 {
+    if !v.is_finite() {
+        return INVALID;
+    }
+    let (x, y, z, w) = (v.x, v.y, v.z, v.w);
+    let gw = GUARD_BAND * w;
+    // Near, far, w, guard left.
+    let d1 = Vec4::new(z, w, w, x) - Vec4::new(0.0, z, W_MIN, -gw);
+    // Guard right, guard top, guard bottom; image left.
+    let d2 = Vec4::new(width + GUARD_BAND, 0.0, height + GUARD_BAND, 0.0) * w
+        + Vec4::new(0.0, y, 0.0, x)
+        - Vec4::new(x, -gw, y, 0.0);
+    // Image right, top, bottom (the last lane is never outside).
+    let d3 = Vec4::new(width * w, y, height * w, 0.0) - Vec4::new(x, 0.0, y, 0.0);
+    let out = |d: Vec4| (!d.cmpge(Vec4::ZERO).bitmask() & 0xf) as u16;
+    let (m1, m2, m3) = (out(d1), out(d2), out(d3));
+    m1 | (m2 & 0b111) << 4
+        | (m2 >> 3) << VIEW.trailing_zeros()
+        | (m3 & 0b111) << (VIEW.trailing_zeros() + 1)
+}
+
+/// [`outcode`] plane by plane, as the table above reads: the reference the lane version is tested against.
+#[cfg(test)]
+fn outcode_by_plane(v: Vec4, width: f32, height: f32) -> u16 {
     if !v.is_finite() {
         return INVALID;
     }
@@ -83,7 +110,7 @@ pub(crate) fn outcode(v: Vec4, width: f32, height: f32) -> u16 {
 }
 
 /// Whether a plane distance means outside; NaN counts as outside.
-#[inline]
+#[cfg(test)]
 fn outside(d: f32) -> bool {
     d < 0.0 || d.is_nan()
 }
@@ -154,4 +181,70 @@ pub(crate) fn clip_triangle(tri: [Vec4; 3], mask: u16, width: f32, height: f32) 
 fn intersect(inside: Vec4, d_in: f32, outside: Vec4, d_out: f32) -> Vec4 {
     let t = d_in / (d_in - d_out);
     inside + (outside - inside) * t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lane outcode equals the plane-by-plane one for vertices on, just off and far off every plane,
+    /// signed zeros, and non-finite values, in images of several sizes.
+    #[test]
+    fn lane_outcode_equals_plane_by_plane() {
+        let (w, h) = (97.0f32, 61.0f32);
+        let mut values = vec![
+            0.0,
+            -0.0,
+            1e-20,
+            -1e-20,
+            1e-30,
+            0.5,
+            1.0,
+            -1.0,
+            3.0,
+            w,
+            h,
+            w + 0.5,
+            h - 0.5,
+        ];
+        values.extend([
+            GUARD_BAND,
+            -GUARD_BAND,
+            (w + GUARD_BAND),
+            1e6,
+            -1e6,
+            f32::MAX,
+            f32::MIN_POSITIVE,
+        ]);
+        values.extend([f32::NAN, f32::INFINITY, f32::NEG_INFINITY]);
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..200 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            values.push(((state >> 11) as f64 / (1u64 << 53) as f64 * 400.0 - 150.0) as f32);
+        }
+        let mut outside = 0;
+        for (size_w, size_h) in [(w, h), (1.0, 1.0), (4096.0, 3.0)] {
+            for &x in &values {
+                for &y in values.iter().step_by(3) {
+                    for &wv in values.iter().step_by(5) {
+                        for z in [0.0, -0.0, -1e-7, 0.3 * wv, wv, wv * 1.0001, f32::NAN] {
+                            let v = Vec4::new(x, y, z, wv);
+                            let (a, b) = (
+                                outcode(v, size_w, size_h),
+                                outcode_by_plane(v, size_w, size_h),
+                            );
+                            assert_eq!(a, b, "{v:?} in {size_w}x{size_h}");
+                            outside += usize::from(a != 0 && a != INVALID);
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            outside > 10_000,
+            "only {outside} vertices outside some plane"
+        );
+    }
 }
