@@ -220,7 +220,8 @@ pub struct RenderStats {
     /// Triangles submitted.
     pub triangles: usize,
     /// Triangles that reached the rasterizer after culling, clipping and the image-bounds test (a clipped
-    /// triangle counts once however many pieces it became).
+    /// triangle counts once however many pieces it became; one found hidden behind nearer triangles before it
+    /// was set up in full counts too).
     pub triangles_drawn: usize,
     /// Pixels covered in the final image, each shaded exactly once.
     pub shaded_pixels: u64,
