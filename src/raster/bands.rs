@@ -62,16 +62,16 @@ impl Scratch {
         self.extent.resize(rows, (u32::MAX, 0));
     }
 
-    /// The buffers the depth pass of the band starting at row `y0` writes.
-    #[cfg(test)]
-    fn depth_rows(&mut self, y0: i32) -> DepthRows<'_> {
-        DepthRows {
+    /// The buffers the depth pass of the band starting at row `y0` writes, and the band's records.
+    fn depth_rows(&mut self, y0: i32) -> (DepthRows<'_>, &mut Band) {
+        let rows = DepthRows {
             z: &mut self.z,
             id: &mut self.id,
             extent: &mut self.extent,
             width: self.width,
             y0,
-        }
+        };
+        (rows, &mut self.band)
     }
 }
 
@@ -102,35 +102,23 @@ fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R)
 /// (`depth.rs`) as it is made, which draws it (the nearest piece's record per pixel, and each row's covered
 /// extent) or finds it hidden.
 fn setup_and_depth(s: &mut Scratch, g: &Geometry, b: usize, y0: i32) {
-    /// Setup of one band, driving the depth sink.
-    struct Setup<'s, 'g, 'i> {
-        g: &'s Geometry<'i>,
-        b: usize,
-        band: &'g mut Band,
+    let (rows, band) = s.depth_rows(y0);
+    depth::with_sink(rows, BandSetup { g, b, band });
+}
+
+/// The setup of band `b` into `band`, driving a depth sink ([`depth::with_sink`]).
+struct BandSetup<'s, 'g, 'i> {
+    g: &'s Geometry<'i>,
+    b: usize,
+    band: &'g mut Band,
+}
+
+impl SinkPass for BandSetup<'_, '_, '_> {
+    type Out = ();
+    #[inline(always)]
+    fn run<K: PieceSink>(self, sink: &mut K) {
+        self.g.setup_band(self.b, self.band, sink);
     }
-    impl SinkPass for Setup<'_, '_, '_> {
-        type Out = ();
-        #[inline(always)]
-        fn run<K: PieceSink>(self, sink: &mut K) {
-            self.g.setup_band(self.b, self.band, sink);
-        }
-    }
-    let Scratch {
-        z,
-        id,
-        extent,
-        width,
-        band,
-        ..
-    } = s;
-    let rows = DepthRows {
-        z,
-        id,
-        extent,
-        width: *width,
-        y0,
-    };
-    depth::with_sink(rows, Setup { g, b, band });
 }
 
 /// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
@@ -458,6 +446,19 @@ mod tests {
     use crate::revolve::{RevolveOptions, revolve};
     use crate::shade::{Light, LightKind, Lighting, Material, PreparedLighting, Viewer};
 
+    /// An eye just inside a sphere of radius 1 about the origin, looking along its wall with a wide field of
+    /// view: its triangles cross the near plane and the guard band.
+    fn grazing_camera() -> Camera {
+        Camera {
+            eye: Vec3::new(0.0, 0.0, 0.97),
+            target: Vec3::new(1.0, 0.1, 0.9),
+            up: Vec3::Y,
+            projection: Projection::Perspective { fov_y_deg: 90.0 },
+            near: 0.05,
+            far: 10.0,
+        }
+    }
+
     /// The revolved `shape` (`points` profile points, `segments` segments) drawn two-sided (not closed).
     fn two_sided(shape: &str, points: usize, segments: u32) -> Mesh {
         let profile = Shape::parse(shape).unwrap().profile(points);
@@ -646,32 +647,12 @@ mod tests {
                 let mut every = Band::default();
                 g.setup_band(b, &mut every, &mut pieces);
                 let mut want = Scratch::new(wu, n);
-                depth::spans_only(&pieces, want.depth_rows(y0));
+                depth::spans_only(&pieces, want.depth_rows(y0).0);
                 for scalar in [false, true] {
                     let mut got = Scratch::new(wu, n);
                     if scalar {
-                        let Scratch {
-                            z,
-                            id,
-                            extent,
-                            band,
-                            ..
-                        } = &mut got;
-                        let t = DepthRows {
-                            z,
-                            id,
-                            extent,
-                            width: wu,
-                            y0,
-                        };
-                        struct Setup<'a, 'b, 'i>(&'a Geometry<'i>, usize, &'b mut Band);
-                        impl SinkPass for Setup<'_, '_, '_> {
-                            type Out = ();
-                            fn run<K: PieceSink>(self, sink: &mut K) {
-                                self.0.setup_band(self.1, self.2, sink);
-                            }
-                        }
-                        depth::with_spans_sink(t, Setup(&g, b, band));
+                        let (rows, band) = got.depth_rows(y0);
+                        depth::with_spans_sink(rows, BandSetup { g: &g, b, band });
                     } else {
                         setup_and_depth(&mut got, &g, b, y0);
                     }
@@ -712,14 +693,7 @@ mod tests {
         let torus = two_sided("torus", 41, 97);
         let sphere = two_sided("sphere", 33, 71);
         let outside = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
-        let grazing = Camera {
-            eye: Vec3::new(0.0, 0.0, 0.97),
-            target: Vec3::new(1.0, 0.1, 0.9),
-            up: Vec3::Y,
-            projection: Projection::Perspective { fov_y_deg: 90.0 },
-            near: 0.05,
-            far: 10.0,
-        };
+        let grazing = grazing_camera();
         // Looking past the torus's centre so it runs off the right and bottom edges.
         let off_centre = Camera {
             eye: Vec3::new(0.0, 0.4, 2.2),
@@ -745,9 +719,9 @@ mod tests {
                 let mut pieces_here = Vec::new();
                 g.setup_band(b, &mut Band::default(), &mut pieces_here);
                 let mut spans = Scratch::new(wu, rows);
-                depth::spans_only(&pieces_here, spans.depth_rows(y0));
+                depth::spans_only(&pieces_here, spans.depth_rows(y0).0);
                 let mut st = Scratch::new(wu, rows);
-                depth::depth_pass(&pieces_here, st.depth_rows(y0));
+                depth::depth_pass(&pieces_here, st.depth_rows(y0).0);
                 pieces += pieces_here.len();
                 for p in &pieces_here {
                     if p.stamp_edges(p.y0.max(y0), p.y1.min(y0 + rows as i32))
@@ -841,14 +815,7 @@ mod tests {
         let outside = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
         // An eye just inside a two-sided sphere, looking along its wall: triangles cross the near plane and
         // the guard band, so clipped polygons reach across many bands.
-        let grazing = Camera {
-            eye: Vec3::new(0.0, 0.0, 0.97),
-            target: Vec3::new(1.0, 0.1, 0.9),
-            up: Vec3::Y,
-            projection: Projection::Perspective { fov_y_deg: 90.0 },
-            near: 0.05,
-            far: 10.0,
-        };
+        let grazing = grazing_camera();
         let sphere = two_sided("sphere", 17, 23);
         // A floor wholly in front of the eye plane reaching from inside the near plane to beyond the far one:
         // clipped triangles binned by their projected vertices' rows, not under every band.
