@@ -318,8 +318,8 @@ pub(crate) struct StampEdge {
 impl Piece {
     /// The edges over the rectangle of [`STAMP`] pixels from the box's first column by rows `y_start..y_end`,
     /// or `None` when the box is wider than [`STAMP`] or an edge's value somewhere in that rectangle may not fit
-    /// in `i32`. Edge functions are affine, so `|v| + 7·|a| + (rows − 1)·|b|` bounds them over the whole
-    /// rectangle (`STAMP − 1 = 15`); below `2³¹` every lane, every row and every step between them is exact in
+    /// in `i32`. Edge functions are affine, so `|v| + (STAMP − 1)·|a| + (rows − 1)·|b|` bounds them over
+    /// the whole rectangle; below `2³¹` every lane, every row and every step between them is exact in
     /// `i32`.
     #[inline(always)]
     pub(crate) fn stamp_edges(&self, y_start: i32, y_end: i32) -> Option<[StampEdge; 3]> {
