@@ -1,5 +1,5 @@
-//! The per-band passes: setup of the band's own triangles, depth (deferred: depth + record id), then resolve
-//! (shade each covered pixel once) and write. Bands run in parallel; within a band pieces are drawn in input
+//! The per-band passes: setup of the band's own triangles, depth (deferred: depth + record id, and the blended
+//! normal for Phong without a surface point), then resolve (shade each covered pixel once) and write. Bands run in parallel; within a band pieces are drawn in input
 //! order, and every value is a function of the pixel and the triangle only, so the image depends neither on the
 //! thread count nor on the band height.
 
@@ -8,11 +8,17 @@ use std::cell::RefCell;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::coverage::STAMP;
+use super::coverage::{Piece, STAMP};
 use super::depth::{self, DepthRows, SinkPass};
 use super::fragment::{FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Band, Geometry, PieceSink};
 use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
+
+/// Padding columns after each row of the band buffers. Without them a 1024-pixel row is exactly 4 KiB, so the
+/// same pixel of consecutive rows (and of the z, id and normal buffers, which the allocator hands out at the same
+/// offset in a page) shares its address's low 12 bits, and x86 cores stall a load behind an unrelated store
+/// to such an address ("4K aliasing"). With 32 columns (128 bytes) rows and buffers sit at different offsets.
+const PITCH_PAD: usize = 32;
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
 const FAR: f32 = 1.0;
@@ -24,9 +30,14 @@ const FAR: f32 = 1.0;
 struct Scratch {
     z: Vec<f32>,
     id: Vec<u32>,
+    /// Blended normals per pixel (x, y, z apart), laid out as `z`: empty unless the frame interpolates normal
+    /// planes, sized on first use. Read only where the z-buffer was written.
+    n: [Vec<f32>; 3],
     /// Per row of the band: the columns `lo..hi` every covered pixel lies in (`lo >= hi`: none).
     extent: Vec<(u32, u32)>,
     width: usize,
+    /// Distance between rows in the buffers: `width` + [`PITCH_PAD`].
+    pitch: usize,
     /// Phong: one row's covered pixels, shaded four at a time once the row is walked.
     row: RowBuffer,
     /// The band's own pieces and shade records.
@@ -36,11 +47,14 @@ struct Scratch {
 impl Scratch {
     /// Scratch for bands of `rows` rows of `width` pixels.
     fn new(width: usize, rows: usize) -> Scratch {
+        let pitch = width + PITCH_PAD;
         Scratch {
-            z: vec![FAR; width * rows + STAMP as usize],
-            id: vec![0; width * rows + STAMP as usize],
+            z: vec![FAR; pitch * rows + STAMP as usize],
+            id: vec![0; pitch * rows + STAMP as usize],
+            n: [Vec::new(), Vec::new(), Vec::new()],
             extent: vec![(u32::MAX, 0); rows],
             width,
+            pitch,
             row: RowBuffer::new(width),
             band: Band::default(),
         }
@@ -49,7 +63,7 @@ impl Scratch {
     /// Readies the scratch for a band of `rows` rows (at most the rows it was made for): the z-buffer back to
     /// [`FAR`] where the previous band wrote it, every extent empty.
     fn clear(&mut self, rows: usize) {
-        let w = self.width;
+        let w = self.pitch;
         for (r, e) in self.extent.iter_mut().enumerate() {
             if e.0 < e.1 {
                 self.z[r * w + e.0 as usize..r * w + e.1 as usize].fill(FAR);
@@ -59,16 +73,30 @@ impl Scratch {
         // A band's row count only differs for the image's last band; rows added back are at `FAR` already.
         self.z.resize(w * rows + STAMP as usize, FAR);
         self.id.resize(w * rows + STAMP as usize, 0);
+        for n in self.n.iter_mut().filter(|n| !n.is_empty()) {
+            n.resize(w * rows + STAMP as usize, 0.0);
+        }
         self.extent.resize(rows, (u32::MAX, 0));
     }
 
-    /// The buffers the depth pass of the band starting at row `y0` writes, and the band's records.
-    fn depth_rows(&mut self, y0: i32) -> (DepthRows<'_>, &mut Band) {
+    /// The buffers the depth pass of the band starting at row `y0` writes, normals too when `normals`, and the
+    /// band's records.
+    fn depth_rows(&mut self, y0: i32, normals: bool) -> (DepthRows<'_>, &mut Band) {
+        if normals && self.n[0].len() != self.z.len() {
+            self.n = std::array::from_fn(|_| vec![0.0; self.z.len()]);
+        }
+        let [n0, n1, n2] = &mut self.n;
+        let n = if normals {
+            [&mut n0[..], &mut n1[..], &mut n2[..]]
+        } else {
+            [&mut [][..], &mut [][..], &mut [][..]]
+        };
         let rows = DepthRows {
             z: &mut self.z,
             id: &mut self.id,
+            n,
             extent: &mut self.extent,
-            width: self.width,
+            pitch: self.pitch,
             y0,
         };
         (rows, &mut self.band)
@@ -77,8 +105,8 @@ impl Scratch {
 
 thread_local! {
     /// Each thread's band scratch, kept from frame to frame: a frame then allocates (and page-faults) none of
-    /// its z-buffer, id buffer, pieces or records. Holds about `8 · width · BAND_ROWS` bytes plus the largest
-    /// band's pieces and records per thread.
+    /// its z-buffer, id and normal buffers, pieces or records. Holds about `8 · (width + PITCH_PAD) ·
+    /// BAND_ROWS` bytes (20 with normals) plus the largest band's records per thread.
     static SCRATCH: RefCell<Option<Scratch>> = const { RefCell::new(None) };
 }
 
@@ -102,7 +130,7 @@ fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R)
 /// (`depth.rs`) as it is made, which draws it (the nearest piece's record per pixel, and each row's covered
 /// extent) or finds it hidden.
 fn setup_and_depth(s: &mut Scratch, g: &Geometry, b: usize, y0: i32) {
-    let (rows, band) = s.depth_rows(y0);
+    let (rows, band) = s.depth_rows(y0, g.has_normals());
     depth::with_sink(rows, BandSetup { g, b, band });
 }
 
@@ -132,10 +160,10 @@ fn resolve<M: Mode>(
     mode: &M,
 ) -> u64 {
     let mut count = 0;
-    let w = s.width;
+    let (w, p) = (s.width, s.pitch);
     for (r, orow) in out.chunks_mut(w).enumerate() {
         let y = y0 + r as i32;
-        let (zrow, irow) = (&s.z[r * w..(r + 1) * w], &s.id[r * w..(r + 1) * w]);
+        let (zrow, irow) = (&s.z[r * p..r * p + w], &s.id[r * p..r * p + w]);
         for_each_run(
             zrow,
             irow,
@@ -162,7 +190,7 @@ fn resolve_faceted<S: SurfaceShader>(
     shading: &FrameShading<'_, S>,
 ) -> u64 {
     let mut count = 0;
-    let w = s.width;
+    let (w, p) = (s.width, s.pitch);
     let Scratch {
         z,
         id,
@@ -171,7 +199,7 @@ fn resolve_faceted<S: SurfaceShader>(
         ..
     } = s;
     for (r, orow) in out.chunks_mut(w).enumerate() {
-        let (zrow, irow) = (&z[r * w..(r + 1) * w], &id[r * w..(r + 1) * w]);
+        let (zrow, irow) = (&z[r * p..r * p + w], &id[r * p..r * p + w]);
         for_each_run(
             zrow,
             irow,
@@ -229,9 +257,9 @@ fn for_each_run(
     }
 }
 
-/// A row's covered pixels for Phong, structure-of-arrays: columns, points and blended normals (x, y, z apart;
-/// normalised four at a time just before lighting). Sized once for a whole row (plus padding), so pixels
-/// are stored by index; points are stored only when the shader needs them (otherwise they stay zero).
+/// A row's covered pixels for Phong with a surface point, structure-of-arrays: columns, points and blended
+/// normals (x, y, z apart; normalised four at a time just before lighting). Sized once for a whole row (plus
+/// padding), so pixels are stored by index.
 struct RowBuffer {
     len: usize,
     x: Vec<u32>,
@@ -252,31 +280,14 @@ impl RowBuffer {
     }
 
     #[inline(always)]
-    fn push(&mut self, x: usize, p: Option<Vec3>, n: Vec3) {
+    fn push(&mut self, x: usize, p: Vec3, n: Vec3) {
         let i = self.len;
         self.x[i] = x as u32;
         for k in 0..3 {
             self.n[k][i] = n[k];
-        }
-        if let Some(p) = p {
-            for k in 0..3 {
-                self.p[k][i] = p[k];
-            }
+            self.p[k][i] = p[k];
         }
         self.len = i + 1;
-    }
-
-    /// Stores the normals of pixels `x..x + count` (`count <= 4`) from four lanes; lanes past `count` are
-    /// written too and overwritten by the next store or dropped.
-    #[inline(always)]
-    fn push4(&mut self, x: usize, count: usize, n: [Vec4; 3]) {
-        let i = self.len;
-        for (k, n) in n.into_iter().enumerate() {
-            n.write_to_slice(&mut self.n[k][i..i + 4]);
-        }
-        let xs = x as u32;
-        self.x[i..i + 4].copy_from_slice(&[xs, xs + 1, xs + 2, xs + 3]);
-        self.len = i + count;
     }
 
     /// Pads points and normals to a multiple of 4 with copies of the last pixel (whose colours are dropped).
@@ -291,8 +302,8 @@ impl RowBuffer {
     }
 }
 
-/// [`resolve`] for Phong: each row's runs are walked first, collecting every covered pixel's surface point
-/// and normal, then the row is lit four pixels at a time ([`SurfaceShader::shade4`], whose lanes equal
+/// [`resolve`] for Phong with a shader that needs the surface point: each row's runs are walked first,
+/// collecting every covered pixel's surface point and normal, then the row is lit four pixels at a time ([`SurfaceShader::shade4`], whose lanes equal
 /// `shade`; a row's last group is padded with copies of its last pixel). The colours are those `resolve`
 /// with [`Phong`] gives, bit for bit when `shade4` is exact per lane.
 fn resolve_phong<S: SurfaceShader>(
@@ -303,8 +314,7 @@ fn resolve_phong<S: SurfaceShader>(
     mode: &Phong<'_, '_, S>,
 ) -> u64 {
     let mut count = 0;
-    let w = s.width;
-    let position = mode.position();
+    let (w, p) = (s.width, s.pitch);
     let Scratch {
         z,
         id,
@@ -315,7 +325,7 @@ fn resolve_phong<S: SurfaceShader>(
     } = s;
     for (r, orow) in out.chunks_mut(w).enumerate() {
         let y = y0 + r as i32;
-        let (zrow, irow) = (&z[r * w..(r + 1) * w], &id[r * w..(r + 1) * w]);
+        let (zrow, irow) = (&z[r * p..r * p + w], &id[r * p..r * p + w]);
         row.len = 0;
         for_each_run(
             zrow,
@@ -325,18 +335,9 @@ fn resolve_phong<S: SurfaceShader>(
             extent[r],
             |id, start, end, _| {
                 let run = mode.begin(band.record(id), y);
-                if position {
-                    for px in start..end {
-                        let (p, n) = mode.surface(&run, px as i32);
-                        row.push(px, Some(p), n);
-                    }
-                } else {
-                    // A plain loop: `step_by`'s bookkeeping costs a few instructions per run, and runs are short.
-                    let mut px = start;
-                    while px < end {
-                        row.push4(px, (end - px).min(4), mode.normals4(&run, px as i32));
-                        px += 4;
-                    }
+                for px in start..end {
+                    let (p, n) = mode.surface(&run, px as i32);
+                    row.push(px, p, n);
                 }
             },
         );
@@ -354,6 +355,58 @@ fn resolve_phong<S: SurfaceShader>(
             for (i, &px) in xs.iter().enumerate() {
                 let v = Vec3::new(r[i], gr[i], b[i]);
                 orow[px as usize] = if finite { v } else { sanitize(v) }.to_array();
+            }
+        }
+    }
+    count
+}
+
+/// [`resolve`] for Phong when the frame interpolates normal planes (a shader that needs no surface point): the
+/// depth pass left every covered pixel's blended normal in the scratch, so each row is lit four pixels at a
+/// time straight from those buffers ([`SurfaceShader::shade4`] of [`unit4`] normals), with no runs and no
+/// records. `resolve` with [`Phong`] blends the same planes pixel by pixel with the same float operations, so
+/// the colours are its colours, bit for bit when `shade4` is exact per lane.
+fn resolve_normals<S: SurfaceShader>(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    shader: &S,
+) -> u64 {
+    let mut count = 0;
+    let (w, p) = (s.width, s.pitch);
+    let far = Vec4::splat(FAR);
+    for (r, orow) in out.chunks_mut(w).enumerate() {
+        let (lo, hi) = match s.extent[r] {
+            (lo, hi) if lo < hi => (lo as usize, hi as usize),
+            _ => (0, 0),
+        };
+        fill_pixels(&mut orow[..lo], background);
+        fill_pixels(&mut orow[hi..], background);
+        let mut x = lo;
+        while x < hi {
+            // Four lanes from the row's pixel `x` on: the buffers' padding of `STAMP` values holds the last
+            // row's overrun; lanes past `hi` (covered or not) are dropped.
+            let at = r * p + x;
+            let o = &mut orow[x..hi.min(x + 4)];
+            x += 4;
+            let covered = Vec4::from_slice(&s.z[at..at + 4]).cmplt(far).bitmask();
+            if covered == 0 {
+                fill_pixels(o, background);
+                continue;
+            }
+            let n = s.n.each_ref().map(|v| Vec4::from_slice(&v[at..at + 4]));
+            let c = shader.shade4([Vec4::ZERO; 3], unit4(n));
+            // Fast path: a finite sum in every lane means every channel is finite (what `sanitize` tests).
+            let finite = (c[0] + c[1] + c[2]).is_finite_mask().all();
+            let [cr, cg, cb] = c.map(|v| v.to_array());
+            for (i, px) in o.iter_mut().enumerate() {
+                *px = if covered & (1 << i) != 0 {
+                    count += 1;
+                    let v = Vec3::new(cr[i], cg[i], cb[i]);
+                    if finite { v } else { sanitize(v) }.to_array()
+                } else {
+                    background
+                };
             }
         }
     }
@@ -382,6 +435,9 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 let shaded = match shading.mode() {
                     Shading::Faceted => resolve_faceted(s, bg, out, shading),
                     Shading::Gouraud => resolve(s, y0, bg, out, &Gouraud(shading)),
+                    Shading::Phong if g.has_normals() && shading.shader().batched() => {
+                        resolve_normals(s, bg, out, shading.shader())
+                    }
                     Shading::Phong if shading.shader().batched() => {
                         resolve_phong(s, y0, bg, out, &Phong(shading))
                     }
@@ -402,12 +458,16 @@ pub(crate) fn visibility_bands(g: &Geometry, width: u32, ids: &mut [u32]) {
         .for_each(|(b, out)| {
             with_scratch(w, out.len() / w, |s| {
                 setup_and_depth(s, g, b, (b * rows) as i32);
-                for (o, (&z, &id)) in out.iter_mut().zip(s.z.iter().zip(&s.id)) {
-                    *o = if z < FAR {
-                        s.band.record(id).tri
-                    } else {
-                        NO_TRIANGLE
-                    };
+                for (r, orow) in out.chunks_mut(w).enumerate() {
+                    let at = r * s.pitch;
+                    let (zrow, irow) = (&s.z[at..at + w], &s.id[at..at + w]);
+                    for (o, (&z, &id)) in orow.iter_mut().zip(zrow.iter().zip(irow)) {
+                        *o = if z < FAR {
+                            s.band.record(id).tri
+                        } else {
+                            NO_TRIANGLE
+                        };
+                    }
                 }
             })
         });
@@ -423,7 +483,7 @@ pub(crate) fn count_bands(g: &Geometry, width: u32, counts: &mut [u32]) {
         .for_each(|(b, out)| {
             let y0 = (b * rows) as i32;
             let y1 = y0 + (out.len() / w) as i32;
-            let mut pieces = Vec::new();
+            let mut pieces: Vec<Piece> = Vec::new();
             g.setup_band(b, &mut Band::default(), &mut pieces);
             for p in &pieces {
                 p.for_each_span(y0, y1, |y, xs, xe| {
@@ -469,7 +529,9 @@ mod tests {
         mesh
     }
 
-    /// Every band resolved pixel by pixel ([`resolve`] with [`Phong`]) and row-batched ([`resolve_phong`]).
+    /// Every band resolved pixel by pixel ([`resolve`] with [`Phong`]) and as the render resolves it: from the
+    /// depth pass's normals ([`resolve_normals`]) when the shader needs no point and lights four at once,
+    /// row-batched ([`resolve_phong`]) otherwise.
     fn both_ways<S: SurfaceShader>(
         mesh: &Mesh,
         camera: &Camera,
@@ -477,8 +539,11 @@ mod tests {
     ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, u64) {
         let (w, h) = (97u32, 83u32); // not multiples of 4 or of the band height
         let verts = vertex::project_mesh(mesh, camera, w, h);
-        let g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 8);
+        let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 8);
         let shading = FrameShading::new(mesh, shader, Shading::Phong);
+        if shading.normal_planes() {
+            g.interpolate_normals(mesh);
+        }
         let wu = w as usize;
         let band_len = wu * 8;
         let bg = [0.25, 0.5, 0.75];
@@ -497,7 +562,11 @@ mod tests {
             let y0 = (band * 8) as i32;
             setup_and_depth(&mut s, &g, band, y0);
             let ca = resolve(&s, y0, bg, oa, &Phong(&shading));
-            let cb = resolve_phong(&mut s, y0, bg, ob, &Phong(&shading));
+            let cb = if g.has_normals() && shader.batched() {
+                resolve_normals(&s, bg, ob, shader)
+            } else {
+                resolve_phong(&mut s, y0, bg, ob, &Phong(&shading))
+            };
             assert_eq!(ca, cb);
             covered += ca;
         }
@@ -541,8 +610,8 @@ mod tests {
                 assert_eq!(za.to_bits(), zb.to_bits(), "band {b} pixel {i}");
                 if zb < FAR {
                     assert_eq!(s.id[i], id[i], "band {b} pixel {i}");
-                    let (lo, hi) = s.extent[i / wu];
-                    let x = (i % wu) as u32;
+                    let (lo, hi) = s.extent[i / s.pitch];
+                    let x = (i % s.pitch) as u32;
                     assert!(lo <= x && x < hi, "band {b} pixel {i} outside {lo}..{hi}");
                 }
             }
@@ -636,7 +705,8 @@ mod tests {
             let (mut all_records, mut kept_records) = (0usize, 0usize);
             let (w, h, rows) = (173u32, 211u32, 16usize);
             let verts = vertex::project_mesh(mesh, camera, w, h);
-            let g = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
+            let mut g = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
+            g.interpolate_normals(mesh);
             let wu = w as usize;
             let mut covered = 0;
             for b in 0..(h as usize).div_ceil(rows) {
@@ -647,11 +717,11 @@ mod tests {
                 let mut every = Band::default();
                 g.setup_band(b, &mut every, &mut pieces);
                 let mut want = Scratch::new(wu, n);
-                depth::spans_only(&pieces, want.depth_rows(y0).0);
+                depth::spans_only(&pieces, want.depth_rows(y0, true).0);
                 for scalar in [false, true] {
                     let mut got = Scratch::new(wu, n);
                     if scalar {
-                        let (rows, band) = got.depth_rows(y0);
+                        let (rows, band) = got.depth_rows(y0, true);
                         depth::with_spans_sink(rows, BandSetup { g: &g, b, band });
                     } else {
                         setup_and_depth(&mut got, &g, b, y0);
@@ -664,6 +734,8 @@ mod tests {
                             let (ta, tb) =
                                 (got.band.record(got.id[i]).tri, every.record(want.id[i]).tri);
                             assert_eq!(ta, tb, "{what}, band {b}, pixel {i}");
+                            let normal = |s: &Scratch| s.n.each_ref().map(|n| n[i].to_bits());
+                            assert_eq!(normal(&got), normal(&want), "{what}, band {b}, pixel {i}");
                             covered += usize::from(!scalar);
                         }
                     }
@@ -685,7 +757,7 @@ mod tests {
     }
 
     /// The stamp's depth pass (where the CPU has one) equals the span-by-span pass bit for bit — depths, record
-    /// ids and row extents — on meshes of small triangles in overlapping layers: seen from outside, from inside
+    /// ids, blended normals and row extents — on meshes of small triangles in overlapping layers: seen from outside, from inside
     /// across the near plane, and cut by the image's right and bottom edges (stamp lanes past the image, the
     /// last row's padding).
     #[test]
@@ -710,7 +782,8 @@ mod tests {
             ("torus off the edges", &torus, &off_centre, (181, 123)),
         ] {
             let verts = vertex::project_mesh(mesh, camera, w, h);
-            let g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 16);
+            let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 16);
+            g.interpolate_normals(mesh);
             let wu = w as usize;
             let mut covered = 0;
             for b in 0..(h as usize).div_ceil(16) {
@@ -718,12 +791,17 @@ mod tests {
                 let y0 = (16 * b) as i32;
                 let mut pieces_here = Vec::new();
                 g.setup_band(b, &mut Band::default(), &mut pieces_here);
+                // Half the pieces without normal planes: the stamp without normals too.
+                for (p, n) in pieces_here.iter_mut().step_by(2) {
+                    *n = None;
+                    p.record |= 1 << 31; // marks them; ids are compared, not looked up
+                }
                 let mut spans = Scratch::new(wu, rows);
-                depth::spans_only(&pieces_here, spans.depth_rows(y0).0);
+                depth::spans_only(&pieces_here, spans.depth_rows(y0, true).0);
                 let mut st = Scratch::new(wu, rows);
-                depth::depth_pass(&pieces_here, st.depth_rows(y0).0);
+                depth::depth_pass(&pieces_here, st.depth_rows(y0, true).0);
                 pieces += pieces_here.len();
-                for p in &pieces_here {
+                for (p, _) in &pieces_here {
                     if p.stamp_edges(p.y0.max(y0), p.y1.min(y0 + rows as i32))
                         .is_some()
                     {
@@ -736,6 +814,8 @@ mod tests {
                     assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
                     if *zb < FAR {
                         assert_eq!(st.id[i], spans.id[i], "{what}, band {b}, pixel {i}");
+                        let normal = |s: &Scratch| s.n.each_ref().map(|n| n[i].to_bits());
+                        assert_eq!(normal(&st), normal(&spans), "{what}, band {b}, pixel {i}");
                         covered += 1;
                     }
                 }
@@ -861,8 +941,11 @@ mod tests {
         }
     }
 
+    /// The render's Phong resolves equal the pixel-by-pixel one bit for bit: straight from the depth pass's
+    /// normals (directional lights, distant viewer) and row-batched (a local viewer and a point light), with
+    /// the prepared lighting and the general one.
     #[test]
-    fn row_batched_phong_equals_pixel_by_pixel() {
+    fn resolved_phong_equals_pixel_by_pixel() {
         let mesh = two_sided("sphere", 17, 23); // back faces too
         let camera = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
         let distant = distant_lighting(&camera);

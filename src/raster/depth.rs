@@ -1,5 +1,6 @@
 //! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
-//! the winner's record id kept, and each row's covered extent noted.
+//! the winner's record id kept (and its blended normal, when the frame interpolates
+//! [`NormalPlanes`]), and each row's covered extent noted.
 //!
 //! Setup hands the band's pieces over one at a time, in input order ([`DepthSink`]), so the winner of a tie
 //! is the earlier piece. Before an unclipped triangle's piece is set up in full, setup asks whether it is
@@ -15,10 +16,11 @@
 //!   each row of the box is tested eight or sixteen pixels at once, branch-free. The three edge functions are
 //!   `i32` lanes (exact: [`Piece::stamp_edges`] refuses a piece whose values could leave `i32`), the depths
 //!   `f32` lanes made by the spans' float operations in the same order (`z = (z0 + dzdy·(y − y0)) +
-//!   dzdx·(x − x0)`), so every depth, winner and extent equals the spans'. Lanes that are not covered or fail
-//!   the test are written back unchanged: a stamp's row may run past the band's right edge into the next row
-//!   (or, on the last row, into the buffers' padding of [`STAMP`](super::coverage::STAMP) values), which no
-//!   other thread touches. The hidden test reads its box the same way.
+//!   dzdx·(x − x0)`), so every depth, winner and extent equals the spans'; normals likewise (the operations of
+//!   [`NormalRow::at`](super::setup::NormalRow::at)). Lanes that are not covered or fail the test are written
+//!   back unchanged: a stamp's row may run past the image's right edge into the row's padding columns (or, on
+//!   the last row, into the buffers' padding of [`STAMP`](super::coverage::STAMP) values), which no other
+//!   thread touches. The hidden test reads its box the same way.
 //!
 //! This file holds the crate's only `unsafe` code: the call into the AVX2 pass after the run-time check, the
 //! AVX2 functions called from the sink only that pass makes, and the unaligned loads and stores of eight
@@ -30,18 +32,21 @@
 use std::arch::x86_64::*;
 
 use super::coverage::{Piece, PixelBox, StampEdge};
-use super::setup::PieceSink;
+use super::setup::{NormalPlanes, PieceSink};
 
 /// The z-buffer, record ids and row extents one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {
-    /// Depths, `width` per row, followed by [`STAMP`](super::coverage::STAMP) values of padding.
+    /// Depths, a row every `pitch` values, followed by [`STAMP`](super::coverage::STAMP) values of padding.
     pub z: &'a mut [f32],
     /// Record ids, laid out as `z`.
     pub id: &'a mut [u32],
+    /// The winning piece's blended normal per pixel, one buffer per component laid out as `z`, written for
+    /// pieces drawn with [`NormalPlanes`]; empty when the frame has none.
+    pub n: [&'a mut [f32]; 3],
     /// Per row: the columns `lo..hi` every covered pixel lies in (`lo >= hi`: none).
     pub extent: &'a mut [(u32, u32)],
-    /// Pixels per row.
-    pub width: usize,
+    /// Distance between rows: the image width and some padding columns (see `bands.rs`).
+    pub pitch: usize,
     /// The band's first row.
     pub y0: i32,
 }
@@ -102,9 +107,9 @@ impl PieceSink for DepthSink<'_, false> {
     }
 
     #[inline(always)]
-    fn draw(&mut self, piece: &Piece) {
+    fn draw(&mut self, piece: &Piece, normal: Option<&NormalPlanes>) {
         if let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) {
-            draw_spans(piece, ys, ye, &mut self.rows);
+            draw_spans(piece, normal, ys, ye, &mut self.rows);
         }
     }
 }
@@ -121,13 +126,13 @@ impl PieceSink for DepthSink<'_, true> {
     }
 
     #[inline(always)]
-    fn draw(&mut self, piece: &Piece) {
+    fn draw(&mut self, piece: &Piece, normal: Option<&NormalPlanes>) {
         let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) else {
             return;
         };
         // SAFETY: as in `hidden`.
-        if !unsafe { stamp_avx2(piece, ys, ye, &mut self.rows) } {
-            draw_spans(piece, ys, ye, &mut self.rows);
+        if !unsafe { stamp_avx2(piece, normal, ys, ye, &mut self.rows) } {
+            draw_spans(piece, normal, ys, ye, &mut self.rows);
         }
     }
 }
@@ -144,12 +149,12 @@ impl DepthRows<'_> {
 
 /// Draws `pieces` in order into `t` with stamps where the CPU has them (the pass setup drives, minus hiding).
 #[cfg(test)]
-pub(crate) fn depth_pass(pieces: &[Piece], t: DepthRows<'_>) {
-    struct Draw<'p>(&'p [Piece]);
+pub(crate) fn depth_pass(pieces: &[(Piece, Option<NormalPlanes>)], t: DepthRows<'_>) {
+    struct Draw<'p>(&'p [(Piece, Option<NormalPlanes>)]);
     impl SinkPass for Draw<'_> {
         type Out = ();
         fn run<K: PieceSink>(self, sink: &mut K) {
-            self.0.iter().for_each(|p| sink.draw(p));
+            self.0.iter().for_each(|(p, n)| sink.draw(p, n.as_ref()));
         }
     }
     with_sink(t, Draw(pieces));
@@ -163,42 +168,58 @@ pub(crate) fn with_spans_sink<P: SinkPass>(rows: DepthRows<'_>, pass: P) -> P::O
 
 /// Draws `pieces` in order into `t` by spans alone (what the pass does on a CPU without the stamp).
 #[cfg(test)]
-pub(crate) fn spans_only(pieces: &[Piece], t: DepthRows<'_>) {
+pub(crate) fn spans_only(pieces: &[(Piece, Option<NormalPlanes>)], t: DepthRows<'_>) {
     let mut sink = DepthSink::<false> { rows: t };
-    pieces.iter().for_each(|p| sink.draw(p));
+    pieces.iter().for_each(|(p, n)| sink.draw(p, n.as_ref()));
+}
+
+/// Keeps every piece with its normal planes, hiding none (tests of the depth pass).
+#[cfg(test)]
+impl PieceSink for Vec<(Piece, Option<NormalPlanes>)> {
+    fn draw(&mut self, piece: &Piece, normal: Option<&NormalPlanes>) {
+        self.push((*piece, normal.copied()));
+    }
 }
 
 /// Whether every pixel of box `p` in rows `ys..ye` holds a depth at or below `z_floor`.
 #[inline(always)]
 fn hidden(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
     (ys..ye).all(|y| {
-        let at = (y - t.y0) as usize * t.width;
+        let at = (y - t.y0) as usize * t.pitch;
         t.z[at + p.x0 as usize..at + p.x1 as usize]
             .iter()
             .all(|&z| z <= z_floor)
     })
 }
 
-/// Draws `p` over rows `ys..ye` (inside both its box and the band) into `t`, row span by row span.
+/// Draws `p` over rows `ys..ye` (inside both its box and the band) into `t`, row span by row span, with its
+/// blended normal where it wins when `normal` is given.
 #[inline(always)]
-fn draw_spans(p: &Piece, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
-    let (y0, width) = (t.y0, t.width);
+fn draw_spans(p: &Piece, normal: Option<&NormalPlanes>, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
+    let (y0, pitch) = (t.y0, t.pitch);
     let d = p.depth;
     p.for_each_span(ys, ye, |y, xs, xe| {
         let r = (y - y0) as usize;
         let e = &mut t.extent[r];
         *e = (e.0.min(xs as u32), e.1.max(xe as u32));
-        let row = r * width;
+        let row = r * pitch;
         let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
         let range = row + xs as usize..row + xe as usize;
         let zs = &mut t.z[range.clone()];
-        let ids = &mut t.id[range];
+        let ids = &mut t.id[range.clone()];
         let mut k = (xs - p.x0) as f32;
-        for (zb, id) in zs.iter_mut().zip(ids.iter_mut()) {
+        let nrow = normal.map(|n| n.row(y));
+        for (i, (zb, id)) in zs.iter_mut().zip(ids.iter_mut()).enumerate() {
             let z = zr + d.dzdx * k;
             if z < *zb {
                 *zb = z;
                 *id = p.record;
+                if let Some(nrow) = &nrow {
+                    let n = nrow.at(xs + i as i32);
+                    for (buf, v) in t.n.iter_mut().zip(n) {
+                        buf[range.start + i] = v;
+                    }
+                }
             }
             k += 1.0;
         }
@@ -222,11 +243,11 @@ fn hidden_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) 
     let (past0, past1) = (past(0), past(1));
     let halves = if w > 8 { 2 } else { 1 };
     let (r0, rows) = ((ys - t.y0) as usize, (ye - ys) as usize);
-    let first = r0 * t.width + p.x0 as usize;
-    let zs = &t.z[first..first + (rows - 1) * t.width + 8 * halves];
+    let first = r0 * t.pitch + p.x0 as usize;
+    let zs = &t.z[first..first + (rows - 1) * t.pitch + 8 * halves];
     let zp = zs.as_ptr();
     for k in 0..rows {
-        let at = k * t.width;
+        let at = k * t.pitch;
         // SAFETY: `at + 8·halves <= zs.len()`, so the lanes lie inside `zs`; unaligned loads are allowed.
         let (z0, z1) = unsafe {
             (
@@ -254,24 +275,37 @@ fn hidden_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn stamp_avx2(p: &Piece, y_start: i32, y_end: i32, t: &mut DepthRows<'_>) -> bool {
+fn stamp_avx2(
+    p: &Piece,
+    normal: Option<&NormalPlanes>,
+    y_start: i32,
+    y_end: i32,
+    t: &mut DepthRows<'_>,
+) -> bool {
     let Some(edges) = p.stamp_edges(y_start, y_end) else {
         return false;
     };
-    if p.x1 - p.x0 <= 8 {
-        stamp_halves::<1>(p, edges, y_start, y_end, t);
-    } else {
-        stamp_halves::<2>(p, edges, y_start, y_end, t);
+    match (p.x1 - p.x0 <= 8, normal) {
+        (true, None) => {
+            stamp_halves::<1, false>(p, &NormalPlanes::default(), edges, y_start, y_end, t)
+        }
+        (false, None) => {
+            stamp_halves::<2, false>(p, &NormalPlanes::default(), edges, y_start, y_end, t)
+        }
+        (true, Some(n)) => stamp_halves::<1, true>(p, n, edges, y_start, y_end, t),
+        (false, Some(n)) => stamp_halves::<2, true>(p, n, edges, y_start, y_end, t),
     }
     true
 }
 
-/// [`stamp_avx2`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`.
+/// [`stamp_avx2`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`; with `N`, `normal` is written
+/// where the piece wins, each lane made as [`NormalRow::at`](super::setup::NormalRow::at) makes it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn stamp_halves<const H: usize>(
+fn stamp_halves<const H: usize, const N: bool>(
     p: &Piece,
+    normal: &NormalPlanes,
     edges: [StampEdge; 3],
     y_start: i32,
     y_end: i32,
@@ -294,17 +328,36 @@ fn stamp_halves<const H: usize>(
     let dzdx = _mm256_set1_ps(d.dzdx);
     let dz = lane.map(|l| _mm256_mul_ps(dzdx, _mm256_cvtepi32_ps(l)));
     let record = _mm256_castsi256_ps(_mm256_set1_epi32(p.record as i32));
-    // The piece's rows of the buffers, bounds-checked once: row `k` of the stamp starts at `k · width`.
+    // The piece's rows of the buffers, bounds-checked once: row `k` of the stamp starts at `k · pitch`.
     let (r0, rows) = ((y_start - t.y0) as usize, (y_end - y_start) as usize);
-    let first = r0 * t.width + p.x0 as usize;
-    let len = (rows - 1) * t.width + 8 * H;
+    let first = r0 * t.pitch + p.x0 as usize;
+    let len = (rows - 1) * t.pitch + 8 * H;
     let zs = &mut t.z[first..first + len];
     let ids = &mut t.id[first..first + len];
     let (zp, ip) = (zs.as_mut_ptr(), ids.as_mut_ptr().cast::<f32>());
+    // The normal buffers' rows, bounded as `zs` (empty slices without `N`); lane values `dx·(x − ox)`.
+    let np: [*mut f32; 3] = if N {
+        let [a, b, c] = &mut t.n;
+        [a, b, c].map(|buf| buf[first..first + len].as_mut_ptr())
+    } else {
+        [std::ptr::null_mut(); 3]
+    };
+    let ndx: [[__m256; H]; 3] = std::array::from_fn(|c| {
+        let dx = _mm256_set1_ps(normal.dx[c]);
+        lane.map(|l| {
+            let k = _mm256_add_epi32(l, _mm256_set1_epi32(p.x0 - normal.ox));
+            _mm256_mul_ps(dx, _mm256_cvtepi32_ps(k))
+        })
+    });
     let x0 = p.x0 as u32;
     let mut row_dy = (y_start - p.y0) as f32;
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
         let zr = _mm256_set1_ps(d.z0 + d.dzdy * row_dy);
+        let nrow = if N {
+            normal.row(y_start + k as i32).n.map(|v| _mm256_set1_ps(v))
+        } else {
+            [_mm256_setzero_ps(); 3]
+        };
         let mut covered = 0u32;
         for h in 0..H {
             let z = _mm256_add_ps(zr, dz[h]);
@@ -313,8 +366,8 @@ fn stamp_halves<const H: usize>(
                 _mm256_or_si256(e[0][h], e[1][h]),
                 _mm256_or_si256(e[2][h], past[h]),
             );
-            let at = k * t.width + 8 * h;
-            // SAFETY: `at + 8 <= (rows − 1) · width + 8·H = len`, so the eight lanes lie inside `zs` and `ids`;
+            let at = k * t.pitch + 8 * h;
+            // SAFETY: `at + 8 <= (rows − 1) · pitch + 8·H = len`, so the eight lanes lie inside `zs` and `ids`;
             // unaligned access is allowed.
             unsafe {
                 let (zb, ib) = (_mm256_loadu_ps(zp.add(at)), _mm256_loadu_ps(ip.add(at)));
@@ -325,6 +378,14 @@ fn stamp_halves<const H: usize>(
                 );
                 _mm256_storeu_ps(zp.add(at), _mm256_blendv_ps(zb, z, pass));
                 _mm256_storeu_ps(ip.add(at), _mm256_blendv_ps(ib, record, pass));
+                if N {
+                    // SAFETY: each normal buffer's slice has `zs`'s bounds.
+                    for c in 0..3 {
+                        let nb = _mm256_loadu_ps(np[c].add(at));
+                        let n = _mm256_add_ps(nrow[c], ndx[c][h]);
+                        _mm256_storeu_ps(np[c].add(at), _mm256_blendv_ps(nb, n, pass));
+                    }
+                }
             }
             covered |= (!_mm256_movemask_ps(_mm256_castsi256_ps(outside)) as u32 & 0xff) << (8 * h);
         }

@@ -19,7 +19,7 @@ use std::borrow::Cow;
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
-use super::setup::{Facing, Geometry, RowPlanes, ShadeRecord};
+use super::setup::{Facing, Geometry, NormalRow, RowPlanes, ShadeRecord, vertex_normals};
 use super::{Shading, sanitize};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
@@ -162,19 +162,11 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
 
     /// The stage without Gouraud's vertex colours.
     fn bare(mesh: &'a Mesh, shader: &'a S, mode: Shading) -> FrameShading<'a, S> {
-        let n = mesh.positions.len();
-        let normals: Cow<'a, [[f32; 3]]> = if mesh.normals.len() >= n {
-            Cow::Borrowed(&mesh.normals[..n])
-        } else {
-            let mut v = mesh.normals.clone();
-            v.resize(n, [0.0; 3]);
-            Cow::Owned(v)
-        };
         FrameShading {
             mode,
             shader,
             mesh,
-            normals,
+            normals: vertex_normals(mesh),
             front: Vec::new(),
             back: Vec::new(),
             position: shader.needs_position(),
@@ -184,6 +176,14 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// The mode this stage shades in.
     pub fn mode(&self) -> Shading {
         self.mode
+    }
+
+    /// Whether the frame needs each triangle's [`NormalPlanes`](super::setup::NormalPlanes) (Phong without a
+    /// surface point): then setup blends the vertex normals once per triangle
+    /// ([`Geometry::interpolate_normals`]), the depth pass writes the winner's normal per pixel, and no pixel
+    /// needs its weights.
+    pub(crate) fn normal_planes(&self) -> bool {
+        self.mode == Shading::Phong && !self.position
     }
 
     /// The shader this stage lights with.
@@ -324,34 +324,45 @@ impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
     }
 }
 
-/// Phong: normals (turned toward the viewer once per run) blended and renormalised per pixel, positions too
-/// when the shader needs them.
-///
-/// Without positions the `λ_i / w` values are used unnormalised: the normal's renormalisation removes the
-/// common factor `Σ λ_j / w`, so the division is skipped (the result is the same up to rounding).
+/// Phong: with a surface point (the shader needs it), the normals (turned toward the viewer once per run) and
+/// points blended by the perspective-correct weights per pixel; without one, the record's
+/// [`NormalPlanes`](super::setup::NormalPlanes) evaluated per pixel, as the depth pass writes them.
 pub(crate) struct Phong<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
 
+/// What one Phong run shares: the weights' planes and the vertex normals and points (with a surface point), or
+/// the blended normal's planes along the row (without).
+pub(crate) enum PhongRun {
+    /// The shader needs the point.
+    Weighted {
+        planes: RowPlanes,
+        n: [Vec3A; 3],
+        p: [Vec3A; 3],
+    },
+    /// Normals only.
+    Normal(NormalRow),
+}
+
 impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
-    type Run = (RowPlanes, [Vec3A; 3], [Vec3A; 3]);
+    type Run = PhongRun;
 
     #[inline(always)]
-    fn begin(&self, r: &ShadeRecord, y: i32) -> Self::Run {
+    fn begin(&self, r: &ShadeRecord, y: i32) -> PhongRun {
         let s = self.0;
+        if !s.position {
+            return PhongRun::Normal(r.normal.row(y));
+        }
         let sign = if r.back { -1.0 } else { 1.0 };
-        let n = r
-            .verts
-            .map(|i| sign * Vec3A::from_array(s.normals[i as usize]));
-        let p = if s.position {
-            r.verts
-                .map(|i| Vec3A::from_array(s.mesh.positions[i as usize]))
-        } else {
-            [Vec3A::ZERO; 3]
-        };
-        (r.planes.row(y), n, p)
+        PhongRun::Weighted {
+            planes: r.planes.row(y),
+            n: r.verts
+                .map(|i| sign * Vec3A::from_array(s.normals[i as usize])),
+            p: r.verts
+                .map(|i| Vec3A::from_array(s.mesh.positions[i as usize])),
+        }
     }
 
     #[inline(always)]
-    fn color(&self, run: &Self::Run, x: i32) -> Vec3 {
+    fn color(&self, run: &PhongRun, x: i32) -> Vec3 {
         let (p, n) = self.surface(run, x);
         self.0.shader.shade(p, unit(n.into()))
     }
@@ -361,34 +372,16 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
     /// The point (zero when the shader does not need it) and the blended normal, *not yet normalised*
     /// ([`unit`] or [`unit4`] does that), at column `x` of the run.
     #[inline(always)]
-    pub(crate) fn surface(&self, (planes, n, p): &<Self as Mode>::Run, x: i32) -> (Vec3, Vec3) {
-        if self.0.position {
-            let l = planes.weights(x);
-            let normal = n[0] * l.x + n[1] * l.y + n[2] * l.z;
-            let position = p[0] * l.x + p[1] * l.y + p[2] * l.z;
-            (Vec3::from(position), Vec3::from(normal))
-        } else {
-            let e = planes.raw(x);
-            (Vec3::ZERO, Vec3::from(n[0] * e.x + n[1] * e.y + n[2] * e.z))
+    pub(crate) fn surface(&self, run: &PhongRun, x: i32) -> (Vec3, Vec3) {
+        match run {
+            PhongRun::Weighted { planes, n, p } => {
+                let l = planes.weights(x);
+                let normal = n[0] * l.x + n[1] * l.y + n[2] * l.z;
+                let position = p[0] * l.x + p[1] * l.y + p[2] * l.z;
+                (Vec3::from(position), Vec3::from(normal))
+            }
+            PhongRun::Normal(row) => (Vec3::ZERO, Vec3::from_array(row.at(x))),
         }
-    }
-
-    /// [`Phong::surface`]'s blended normal at the four pixels `x..x + 4` of a run whose shader needs no
-    /// point, structure-of-arrays (`[x, y, z]`, lane `i` for pixel `x + i`), lane for lane bit-identical to it.
-    /// Lanes past the run's end hold the planes' extrapolation; the caller overwrites or drops them.
-    #[inline(always)]
-    pub(crate) fn normals4(&self, (planes, n, _): &<Self as Mode>::Run, x: i32) -> [Vec4; 3] {
-        let [e0, e1, e2] = planes.raw4(x);
-        let (n0, n1, n2) = (n[0].to_array(), n[1].to_array(), n[2].to_array());
-        // `n[0] * e.x + n[1] * e.y + n[2] * e.z` per component, as `surface` computes it.
-        [0, 1, 2]
-            .map(|k| Vec4::splat(n0[k]) * e0 + Vec4::splat(n1[k]) * e1 + Vec4::splat(n2[k]) * e2)
-    }
-
-    /// Whether [`Phong::surface`] interpolates the point (the shader needs it).
-    #[inline(always)]
-    pub(crate) fn position(&self) -> bool {
-        self.0.position
     }
 
     /// The shader, for lighting four surface points at once.

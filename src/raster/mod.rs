@@ -287,8 +287,11 @@ pub fn render_into<S: SurfaceShader>(
     if n == 0 {
         return stats;
     }
-    let geometry = geometry(mesh, camera, width, height);
+    let mut geometry = geometry(mesh, camera, width, height);
     let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &geometry);
+    if shading.normal_planes() {
+        geometry.interpolate_normals(mesh);
+    }
     (stats.shaded_pixels, stats.triangles_drawn) =
         bands::render_bands(&geometry, &shading, width, background, &mut image.pixels);
     stats

@@ -15,12 +15,15 @@
 //! Binning is split into chunks of consecutive triangles that run in parallel; every band list, and so every
 //! band's pieces and records, keeps the input order, so the result does not depend on the number of threads.
 
+use std::borrow::Cow;
+
 use glam::{DVec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
 use super::coverage::{DepthPlane, Piece, PixelBox, SUBPIXEL_BITS, area, pixel_range, snap};
 use super::vertex::{self, Projected, Vertices};
+use crate::mesh::Mesh;
 
 /// Which faces setup drops.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,16 +98,6 @@ impl RowPlanes {
         (self.e + self.a * (x - self.ox) as f32).max(Vec3A::ZERO)
     }
 
-    /// [`RowPlanes::raw`] at the four pixels `x..x + 4`, structure-of-arrays (`[λ_0/w, λ_1/w, λ_2/w]`, lane
-    /// `i` for pixel `x + i`): the same float operations per lane, so lane `i` equals `raw(x + i)` bit for bit.
-    #[inline(always)]
-    pub(crate) fn raw4(&self, x: i32) -> [Vec4; 3] {
-        let k = x - self.ox;
-        let k = Vec4::new(k as f32, (k + 1) as f32, (k + 2) as f32, (k + 3) as f32);
-        let (e, a) = (self.e.to_array(), self.a.to_array());
-        [0, 1, 2].map(|i| (Vec4::splat(e[i]) + Vec4::splat(a[i]) * k).max(Vec4::ZERO))
-    }
-
     /// The renormalised weights `λ` at the centre of pixel `x` (see [`PerspectivePlanes::weights`]).
     #[inline(always)]
     pub(crate) fn weights(&self, x: i32) -> Vec3A {
@@ -115,6 +108,76 @@ impl RowPlanes {
         } else {
             Vec3A::splat(1.0 / 3.0)
         }
+    }
+}
+
+/// The blended vertex normal `Σ_i e_i·N_i` of a triangle (the `e_i = λ_i / w` of its [`PerspectivePlanes`],
+/// `N_i` its vertex normals, turned over for a back face): affine in pixel space, so each component is a plane,
+/// relative to the perspective planes' origin pixel. Phong without a surface point needs only this vector's
+/// direction (the common factor `Σ e_j` that would make it the perspective-correct blend is positive, and the
+/// renormalisation removes it), so the depth pass can write it per pixel and the resolve light it as it is.
+///
+/// Every user evaluates it with the same float operations — [`NormalPlanes::row`], then
+/// [`NormalRow::at`] — so the stamp, the spans and the pixel-by-pixel resolve agree bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct NormalPlanes {
+    /// Per component, the value at the centre of the origin pixel.
+    pub n: [f32; 3],
+    /// Per component, the change per pixel in x.
+    pub dx: [f32; 3],
+    /// Per component, the change per pixel in y.
+    pub dy: [f32; 3],
+    /// Origin pixel column.
+    pub ox: i32,
+    /// Origin pixel row.
+    pub oy: i32,
+}
+
+impl NormalPlanes {
+    /// The blend of `normals` (one per vertex, in the planes' vertex order) over `p`.
+    #[inline(always)]
+    pub(crate) fn new(p: &PerspectivePlanes, normals: [Vec3A; 3]) -> NormalPlanes {
+        let blend = |c: usize| {
+            (normals[0] * p.e[0][c] + normals[1] * p.e[1][c] + normals[2] * p.e[2][c]).to_array()
+        };
+        NormalPlanes {
+            n: blend(0),
+            dx: blend(1),
+            dy: blend(2),
+            ox: p.ox,
+            oy: p.oy,
+        }
+    }
+
+    /// The planes along row `y`: `n + dy·(y − oy)` per component.
+    #[inline(always)]
+    pub(crate) fn row(&self, y: i32) -> NormalRow {
+        let k = (y - self.oy) as f32;
+        NormalRow {
+            n: [0, 1, 2].map(|c| self.n[c] + self.dy[c] * k),
+            dx: self.dx,
+            ox: self.ox,
+        }
+    }
+}
+
+/// [`NormalPlanes`] along one row.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NormalRow {
+    /// Per component, the value at column `ox`.
+    pub n: [f32; 3],
+    /// Per component, the change per pixel.
+    pub dx: [f32; 3],
+    /// Origin pixel column.
+    pub ox: i32,
+}
+
+impl NormalRow {
+    /// The blended normal (not normalised) at the centre of pixel `x`: `n + dx·(x − ox)` per component.
+    #[inline(always)]
+    pub(crate) fn at(&self, x: i32) -> [f32; 3] {
+        let k = (x - self.ox) as f32;
+        [0, 1, 2].map(|c| self.n[c] + self.dx[c] * k)
     }
 }
 
@@ -187,6 +250,8 @@ pub(crate) struct ShadeRecord {
     pub tri: u32,
     /// True when the triangle faces away from the viewer (only for two-sided drawing): normals are flipped.
     pub back: bool,
+    /// The blended normal, when the frame interpolates normal planes ([`Geometry::normals`]); zero otherwise.
+    pub normal: NormalPlanes,
     /// The faceted colour, filled (faceted mode only) by the resolve stage the first time the record shows in
     /// a pixel, so hidden triangles are never lit.
     pub flat: Option<[f32; 3]>,
@@ -245,6 +310,9 @@ pub(crate) struct Geometry<'a> {
     /// Rows per band the triangles are binned by.
     pub band_rows: u32,
     chunks: Vec<BinChunk>,
+    /// Vertex normals (one per vertex) when every drawn triangle gets [`NormalPlanes`] (Phong without a surface
+    /// point), set by [`Geometry::interpolate_normals`].
+    normals: Option<Cow<'a, [[f32; 3]]>>,
 }
 
 /// The shade records one band set up (a piece's `record` indexes `records`), reused band to band.
@@ -277,18 +345,43 @@ pub(crate) trait PieceSink {
         false
     }
 
-    /// Takes `piece`, which shows in the band.
-    fn draw(&mut self, piece: &Piece);
+    /// Takes `piece`, which shows in the band, with its triangle's blended normal when the frame interpolates
+    /// them (the depth pass then writes it wherever the piece wins).
+    fn draw(&mut self, piece: &Piece, normal: Option<&NormalPlanes>);
 }
 
 /// Keeps every piece, hiding none (coverage counting and tests).
 impl PieceSink for Vec<Piece> {
-    fn draw(&mut self, piece: &Piece) {
+    fn draw(&mut self, piece: &Piece, _: Option<&NormalPlanes>) {
         self.push(*piece);
     }
 }
 
-impl Geometry<'_> {
+/// `mesh`'s vertex normals, one per position: padded with zeros when it has fewer normals than positions (a
+/// zero normal lights as the ambient term alone).
+pub(crate) fn vertex_normals(mesh: &Mesh) -> Cow<'_, [[f32; 3]]> {
+    let n = mesh.positions.len();
+    if mesh.normals.len() >= n {
+        Cow::Borrowed(&mesh.normals[..n])
+    } else {
+        let mut v = mesh.normals.clone();
+        v.resize(n, [0.0; 3]);
+        Cow::Owned(v)
+    }
+}
+
+impl<'a> Geometry<'a> {
+    /// Gives every drawn triangle [`NormalPlanes`] blending `mesh`'s vertex normals (the mesh the geometry was
+    /// made from), so the depth pass can write each pixel's normal.
+    pub(crate) fn interpolate_normals(&mut self, mesh: &'a Mesh) {
+        self.normals = Some(vertex_normals(mesh));
+    }
+
+    /// Whether triangles get [`NormalPlanes`] ([`Geometry::interpolate_normals`]).
+    pub(crate) fn has_normals(&self) -> bool {
+        self.normals.is_some()
+    }
+
     /// Sets up every triangle binned under band `b` (rows `b·band_rows..`), in input order: its pieces go to
     /// `sink`, its shade record to `out`. A triangle spanning several bands is set up in each of them,
     /// identically.
@@ -308,6 +401,7 @@ impl Geometry<'_> {
                 ];
                 let Some(y) = triangle(
                     &self.verts,
+                    self.normals.as_deref(),
                     t as u32,
                     idx,
                     self.cull,
@@ -401,6 +495,7 @@ pub(crate) fn setup<'a>(
         height,
         band_rows,
         chunks,
+        normals: None,
     }
 }
 
@@ -553,6 +648,22 @@ fn depth_floor(b: &PixelBox, d: &DepthPlane, depth: [f64; 3]) -> f32 {
     (depth[0].min(depth[1]).min(depth[2]) - size * DEPTH_FLOOR_MARGIN) as f32
 }
 
+/// The [`NormalPlanes`] of the triangle with vertices `idx` (in range: `classify` checked them against the
+/// positions, which `normals` matches) over `planes`, turned over for a back face.
+#[inline(always)]
+fn blend_normals(
+    normals: &[[f32; 3]],
+    idx: [u32; 3],
+    back: bool,
+    planes: &PerspectivePlanes,
+) -> NormalPlanes {
+    let sign = if back { -1.0 } else { 1.0 };
+    NormalPlanes::new(
+        planes,
+        idx.map(|i| sign * Vec3A::from_array(normals[i as usize])),
+    )
+}
+
 /// Sets up one triangle: its pieces that touch rows `rows` (`r0..r1`) go to `sink`, and its record (id: its
 /// index in `out.records`) to `out` unless its piece was hidden. Returns the first row of the triangle's
 /// pixel box (over all its pieces, not only those in `rows`) when it drew anything or was hidden; hiding
@@ -561,6 +672,7 @@ fn depth_floor(b: &PixelBox, d: &DepthPlane, depth: [f64; 3]) -> f32 {
 #[allow(clippy::too_many_arguments)]
 fn triangle(
     verts: &Vertices,
+    normals: Option<&[[f32; 3]]>,
     tri: u32,
     idx: [u32; 3],
     cull: Cull,
@@ -572,7 +684,7 @@ fn triangle(
     let records = &mut out.records;
     let (v, class) = classify(verts, idx, cull)?;
     let record = records.len() as u32;
-    let (back, planes, first_row) = match class {
+    let (back, planes, first_row, normal) = match class {
         Class::Unclipped { s, area, back } => {
             // The box and depth plane first: the hidden test needs only them.
             let b = PixelBox::of(&s, width, height)?;
@@ -589,8 +701,9 @@ fn triangle(
             let Some(planes) = snapped_planes(&piece, area < 0, v.map(|v| v.inv_w)) else {
                 return Some(first_row);
             };
-            sink.draw(&piece);
-            (back, planes, first_row)
+            let normal = normals.map(|ns| blend_normals(ns, idx, back, &planes));
+            sink.draw(&piece, normal.as_ref());
+            (back, planes, first_row, normal)
         }
         Class::Clipped { any } => {
             let h = v.map(|v| v.pos);
@@ -629,15 +742,16 @@ fn triangle(
                     kept[k] = Some(piece);
                 }
             }
+            let normal = normals.map(|ns| blend_normals(ns, idx, back, &planes));
             let mut any = false;
             for piece in kept.iter().flatten() {
-                sink.draw(piece);
+                sink.draw(piece, normal.as_ref());
                 any = true;
             }
             if !any {
                 return None;
             }
-            (back, planes, oy)
+            (back, planes, oy, normal)
         }
     };
     records.push(ShadeRecord {
@@ -645,6 +759,7 @@ fn triangle(
         verts: idx,
         tri,
         back,
+        normal: normal.unwrap_or_default(),
         flat: None,
     });
     Some(first_row)
