@@ -14,6 +14,9 @@
 //! frame (the half vectors of directional lights under a distant viewer, the exponent's kind); the rasterizer's
 //! [`crate::raster::render`] shades through it. It equals [`Lighting::shade`] up to float rounding.
 
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+
 use glam::{Vec3, Vec4};
 
 /// Surface reflectance, all colours linear RGB in [0, 1].
@@ -210,6 +213,41 @@ impl Exponent {
             }
             Exponent::General(n) => c.powf(n),
         }
+    }
+
+    /// [`Exponent::power`] of eight values at once in AVX2 lanes, lane for lane bit-identical to it: the integer
+    /// path runs `power4`'s `f64` products on two halves of four lanes, anything else goes lane by lane.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn power8(self, c: __m256) -> __m256 {
+        let Exponent::Integer(mut e) = self else {
+            let halves = [_mm256_castps256_ps128(c), _mm256_extractf128_ps::<1>(c)]
+                .map(|h| Vec4::from(h).to_array().map(|c| self.power(c)));
+            return _mm256_set_m128(
+                Vec4::from_array(halves[1]).into(),
+                Vec4::from_array(halves[0]).into(),
+            );
+        };
+        // `f32::clamp(0, 1)`: the bound first, as `max`/`min` return their second operand for a NaN (which stays
+        // NaN, as in `power`) and for equal zeros (so −0 stays −0).
+        let c = _mm256_min_ps(_mm256_set1_ps(1.0), _mm256_max_ps(_mm256_setzero_ps(), c));
+        let mut b = [
+            _mm256_cvtps_pd(_mm256_castps256_ps128(c)),
+            _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(c)),
+        ];
+        let mut r = [_mm256_set1_pd(1.0); 2];
+        loop {
+            if e & 1 != 0 {
+                r = [_mm256_mul_pd(r[0], b[0]), _mm256_mul_pd(r[1], b[1])];
+            }
+            e >>= 1;
+            if e == 0 {
+                break;
+            }
+            b = [_mm256_mul_pd(b[0], b[0]), _mm256_mul_pd(b[1], b[1])];
+        }
+        _mm256_set_m128(_mm256_cvtpd_ps(r[1]), _mm256_cvtpd_ps(r[0]))
     }
 
     /// [`Exponent::power`] of four values at once, lane for lane bit-identical to it (the integer path runs
@@ -421,6 +459,69 @@ impl PreparedLighting {
         [r, g, b]
     }
 
+    /// Whether [`PreparedLighting::shade8`] can light this frame: only directional lights and a distant viewer
+    /// (the common scene).
+    pub(crate) fn lights_in_lanes(&self) -> bool {
+        self.all_distant
+    }
+
+    /// [`PreparedLighting::shade4`] of eight unit normals at once in AVX2 lanes (`n[0]` the eight x, and so on;
+    /// the point does not matter), for lighting that [`PreparedLighting::lights_in_lanes`]: lane `i`
+    /// bit-identical to `shade` of normal `i`, the same float operations in the same order (no fused
+    /// multiply-adds) and the integer exponent's `f64` powering in four-lane halves.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) fn shade8(&self, n: [__m256; 3]) -> [__m256; 3] {
+        let [nx, ny, nz] = n;
+        // `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right.
+        let dot = |v: Vec3| {
+            let xy = _mm256_add_ps(
+                _mm256_mul_ps(nx, _mm256_set1_ps(v.x)),
+                _mm256_mul_ps(ny, _mm256_set1_ps(v.y)),
+            );
+            _mm256_add_ps(xy, _mm256_mul_ps(nz, _mm256_set1_ps(v.z)))
+        };
+        let mut c = [self.base.x, self.base.y, self.base.z].map(|b| _mm256_set1_ps(b));
+        for light in &self.lights {
+            let PreparedLight::DistantHalf {
+                direction: l,
+                half: h,
+                half_len: hl,
+                color,
+            } = *light
+            else {
+                continue; // not reached: `all_distant`
+            };
+            let nl = dot(l);
+            // `shade` skips a light only where `N·L <= 0`: "not less or equal" is true for NaN, as there.
+            let lit = _mm256_cmp_ps::<_CMP_NLE_UQ>(nl, _mm256_setzero_ps());
+            if _mm256_movemask_ps(lit) == 0 {
+                continue;
+            }
+            let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
+                self.exponent
+                    .power8(_mm256_div_ps(dot(h), _mm256_set1_ps(hl)))
+            } else {
+                _mm256_setzero_ps()
+            };
+            let (kd, ks) = (self.diffuse, self.specular);
+            for (c, (i, d, s)) in c.iter_mut().zip([
+                (color.x, kd.x, ks.x),
+                (color.y, kd.y, ks.y),
+                (color.z, kd.z, ks.z),
+            ]) {
+                let ds = _mm256_add_ps(
+                    _mm256_mul_ps(_mm256_set1_ps(d), nl),
+                    _mm256_mul_ps(_mm256_set1_ps(s), spec),
+                );
+                // Unlit lanes add +0, as `shade` skips the light there (`c + 0 == c`).
+                *c = _mm256_add_ps(*c, _mm256_and_ps(_mm256_mul_ps(_mm256_set1_ps(i), ds), lit));
+            }
+        }
+        c
+    }
+
     /// [`Lighting::shade`] at world point `p` with unit normal `n`, up to float rounding.
     #[inline]
     pub fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
@@ -550,6 +651,22 @@ mod tests {
         assert_eq!(Exponent::Zero.power(0.0), 1.0);
     }
 
+    /// [`PreparedLighting::shade8`] of eight normals, colour per lane.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn shade8_lanes(prepared: &PreparedLighting, n: [Vec3; 8]) -> [[f32; 3]; 8] {
+        let lanes = |k: usize| {
+            let v = n.map(|n| n[k]);
+            _mm256_setr_ps(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7])
+        };
+        let c = prepared.shade8([lanes(0), lanes(1), lanes(2)]).map(|v| {
+            let (lo, hi) = (_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+            let (lo, hi) = (Vec4::from(lo).to_array(), Vec4::from(hi).to_array());
+            [lo, hi].concat()
+        });
+        std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
+    }
+
     #[test]
     fn prepared_matches_general_path() {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
@@ -642,6 +759,35 @@ mod tests {
                             [r[i], g[i], b[i]].map(f32::to_bits),
                             prepared.shade(ps[i], ns[i]).to_array().map(f32::to_bits),
                             "scene {scene} lane {i}"
+                        );
+                    }
+                }
+                #[cfg(target_arch = "x86_64")]
+                if checked % 8 == 7
+                    && prepared.lights_in_lanes()
+                    && std::arch::is_x86_feature_detected!("avx2")
+                {
+                    // Eight lanes at once (the point does not matter here): identical bits, NaN, zero and
+                    // negative-zero normals included.
+                    let odd = if scene % 13 == 0 { Vec3::NAN } else { -n };
+                    let ns = [
+                        n,
+                        rng.unit(),
+                        odd,
+                        Vec3::ZERO,
+                        rng.unit(),
+                        Vec3::new(0.0, -0.0, 0.0),
+                        -n,
+                        rng.unit(),
+                    ];
+                    // SAFETY: the CPU has AVX2 (checked above), the only requirement of `shade8_lanes`.
+                    #[allow(unsafe_code)]
+                    let got = unsafe { shade8_lanes(&prepared, ns) };
+                    for (i, (got, n)) in got.iter().zip(ns).enumerate() {
+                        assert_eq!(
+                            got.map(f32::to_bits),
+                            prepared.shade(Vec3::ZERO, n).to_array().map(f32::to_bits),
+                            "scene {scene} lane {i} of eight"
                         );
                     }
                 }

@@ -13,6 +13,7 @@ use super::depth::{self, DepthRows, SinkPass};
 use super::fragment::{FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Band, Geometry, PieceSink};
 use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
+use crate::shade::PreparedLighting;
 
 /// Padding columns after each row of the band buffers. Without them a 1024-pixel row is exactly 4 KiB, so the
 /// same pixel of consecutive rows (and of the z, id and normal buffers, which the allocator hands out at the same
@@ -366,7 +367,28 @@ fn resolve_phong<S: SurfaceShader>(
 /// time straight from those buffers ([`SurfaceShader::shade4`] of [`unit4`] normals), with no runs and no
 /// records. `resolve` with [`Phong`] blends the same planes pixel by pixel with the same float operations, so
 /// the colours are its colours, bit for bit when `shade4` is exact per lane.
+///
+/// A [`PreparedLighting`] of directional lights under a distant viewer is lit eight pixels at a time in AVX2
+/// lanes where the CPU has them ([`resolve_normals8`]); everything else four at a time.
 fn resolve_normals<S: SurfaceShader>(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    shader: &S,
+) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(lighting) = shader.as_prepared().filter(|l| l.lights_in_lanes())
+        && depth::has_stamp()
+    {
+        // SAFETY: the CPU has AVX2 (`has_stamp` checks it), the only requirement of `resolve_normals8`.
+        #[allow(unsafe_code)]
+        return unsafe { resolve_normals8(s, background, out, lighting) };
+    }
+    resolve_normals4(s, background, out, shader)
+}
+
+/// [`resolve_normals`] four pixels at a time through [`SurfaceShader::shade4`].
+fn resolve_normals4<S: SurfaceShader>(
     s: &Scratch,
     background: [f32; 3],
     out: &mut [[f32; 3]],
@@ -403,6 +425,82 @@ fn resolve_normals<S: SurfaceShader>(
                 *px = if covered & (1 << i) != 0 {
                     count += 1;
                     let v = Vec3::new(cr[i], cg[i], cb[i]);
+                    if finite { v } else { sanitize(v) }.to_array()
+                } else {
+                    background
+                };
+            }
+        }
+    }
+    count
+}
+
+/// [`resolve_normals`] eight pixels at a time in AVX2 lanes ([`PreparedLighting::shade8`]), for lighting that
+/// [`PreparedLighting::lights_in_lanes`]: the normalisation is [`unit4`]'s operations, so every colour equals
+/// [`resolve_normals4`]'s bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn resolve_normals8(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    lighting: &PreparedLighting,
+) -> u64 {
+    use std::arch::x86_64::*;
+    // Eight lanes from `v[at..]` (two four-lane loads: no `unsafe` pointer load needed).
+    let load8 = |v: &[f32], at: usize| {
+        let (lo, hi) = (Vec4::from_slice(&v[at..]), Vec4::from_slice(&v[at + 4..]));
+        _mm256_set_m128(hi.into(), lo.into())
+    };
+    let halves = |v: __m256| {
+        let (lo, hi) = (_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+        [Vec4::from(lo).to_array(), Vec4::from(hi).to_array()]
+    };
+    let mut count = 0;
+    let (w, p) = (s.width, s.pitch);
+    let far = _mm256_set1_ps(FAR);
+    for (r, orow) in out.chunks_mut(w).enumerate() {
+        let (lo, hi) = match s.extent[r] {
+            (lo, hi) if lo < hi => (lo as usize, hi as usize),
+            _ => (0, 0),
+        };
+        fill_pixels(&mut orow[..lo], background);
+        fill_pixels(&mut orow[hi..], background);
+        let mut x = lo;
+        while x < hi {
+            // As in `resolve_normals4`, with eight lanes (the padding holds `STAMP` = 16 values).
+            let at = r * p + x;
+            let o = &mut orow[x..hi.min(x + 8)];
+            x += 8;
+            let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(load8(&s.z, at), far));
+            if covered == 0 {
+                fill_pixels(o, background);
+                continue;
+            }
+            let n = [0, 1, 2].map(|k| load8(&s.n[k], at));
+            // `unit4`: `(x·x + y·y) + z·z`, kept where it is normal and finite, then `1 / sqrt` and products.
+            let d = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
+                _mm256_mul_ps(n[2], n[2]),
+            );
+            let ok = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(d, _mm256_set1_ps(f32::MIN_POSITIVE)),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(d, _mm256_set1_ps(f32::INFINITY)),
+            );
+            let scale = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
+            let c = lighting.shade8(n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok)));
+            // Fast path: a finite sum in every lane means every channel is finite (what `sanitize` tests).
+            let sum = _mm256_add_ps(_mm256_add_ps(c[0], c[1]), c[2]);
+            let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
+            let finite = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(
+                magnitude,
+                _mm256_set1_ps(f32::INFINITY),
+            )) == 0xff;
+            let [r, g, b] = c.map(halves);
+            for (i, px) in o.iter_mut().enumerate() {
+                *px = if covered & (1 << i) != 0 {
+                    count += 1;
+                    let v = Vec3::new(r[i / 4][i % 4], g[i / 4][i % 4], b[i / 4][i % 4]);
                     if finite { v } else { sanitize(v) }.to_array()
                 } else {
                     background
@@ -563,7 +661,18 @@ mod tests {
             setup_and_depth(&mut s, &g, band, y0);
             let ca = resolve(&s, y0, bg, oa, &Phong(&shading));
             let cb = if g.has_normals() && shader.batched() {
-                resolve_normals(&s, bg, ob, shader)
+                // Four lanes at a time too, where the render takes eight.
+                let mut four = vec![[2.0; 3]; ob.len()];
+                assert_eq!(resolve_normals4(&s, bg, &mut four, shader), ca);
+                let c = resolve_normals(&s, bg, ob, shader);
+                for (i, (p4, p)) in four.iter().zip(ob.iter()).enumerate() {
+                    assert_eq!(
+                        p4.map(f32::to_bits),
+                        p.map(f32::to_bits),
+                        "band {band} pixel {i}"
+                    );
+                }
+                c
             } else {
                 resolve_phong(&mut s, y0, bg, ob, &Phong(&shading))
             };

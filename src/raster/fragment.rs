@@ -56,6 +56,13 @@ pub trait SurfaceShader: Sync {
         false
     }
 
+    /// This shader as a [`PreparedLighting`], if it is one. The Phong resolve then lights eight pixels at once
+    /// in AVX2 lanes where the CPU has them (`PreparedLighting::shade8`, lane for lane equal to `shade`);
+    /// any other shader is lit four at a time through [`SurfaceShader::shade4`].
+    fn as_prepared(&self) -> Option<&PreparedLighting> {
+        None
+    }
+
     /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
     /// not interpolate positions and passes `Vec3::ZERO`.
     fn needs_position(&self) -> bool {
@@ -91,6 +98,10 @@ impl SurfaceShader for PreparedLighting {
 
     fn batched(&self) -> bool {
         true
+    }
+
+    fn as_prepared(&self) -> Option<&PreparedLighting> {
+        Some(self)
     }
 
     fn needs_position(&self) -> bool {
