@@ -23,6 +23,8 @@ pub mod compare;
 pub mod export;
 pub mod image;
 pub mod import;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 pub mod mesh;
 pub mod output;
 pub mod profile;

@@ -19,6 +19,9 @@ use std::arch::x86_64::*;
 
 use glam::{Vec3, Vec4};
 
+#[cfg(target_arch = "x86_64")]
+use crate::lanes;
+
 /// Surface reflectance, all colours linear RGB in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
@@ -222,12 +225,7 @@ impl Exponent {
     #[inline]
     fn power8(self, c: __m256) -> __m256 {
         let Exponent::Integer(mut e) = self else {
-            let halves = [_mm256_castps256_ps128(c), _mm256_extractf128_ps::<1>(c)]
-                .map(|h| Vec4::from(h).to_array().map(|c| self.power(c)));
-            return _mm256_set_m128(
-                Vec4::from_array(halves[1]).into(),
-                Vec4::from_array(halves[0]).into(),
-            );
+            return lanes::load8(&lanes::to_array8(c).map(|c| self.power(c)));
         };
         // `f32::clamp(0, 1)`: the bound first, as `max`/`min` return their second operand for a NaN (which stays
         // NaN, as in `power`) and for equal zeros (so −0 stays −0).
@@ -248,6 +246,39 @@ impl Exponent {
             b = [_mm256_mul_pd(b[0], b[0]), _mm256_mul_pd(b[1], b[1])];
         }
         _mm256_set_m128(_mm256_cvtpd_ps(r[1]), _mm256_cvtpd_ps(r[0]))
+    }
+
+    /// [`Exponent::power8`] of sixteen values at once in AVX-512 lanes (two halves of eight `f64` lanes).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn power16(self, c: __m512) -> __m512 {
+        let Exponent::Integer(mut e) = self else {
+            return lanes::load16(&lanes::to_array16(c).map(|c| self.power(c)));
+        };
+        // As in `power8`.
+        let c = _mm512_min_ps(_mm512_set1_ps(1.0), _mm512_max_ps(_mm512_setzero_ps(), c));
+        let mut b = [
+            _mm512_cvtps_pd(_mm512_castps512_ps256(c)),
+            _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
+                _mm512_castps_pd(c),
+            ))),
+        ];
+        let mut r = [_mm512_set1_pd(1.0); 2];
+        loop {
+            if e & 1 != 0 {
+                r = [_mm512_mul_pd(r[0], b[0]), _mm512_mul_pd(r[1], b[1])];
+            }
+            e >>= 1;
+            if e == 0 {
+                break;
+            }
+            b = [_mm512_mul_pd(b[0], b[0]), _mm512_mul_pd(b[1], b[1])];
+        }
+        // The two halves of eight `f32`, joined as two halves of four `f64`-sized lanes.
+        let (lo, hi) = (_mm512_cvtpd_ps(r[0]), _mm512_cvtpd_ps(r[1]));
+        let lo = _mm512_castpd256_pd512(_mm256_castps_pd(lo));
+        _mm512_castpd_ps(_mm512_insertf64x4::<1>(lo, _mm256_castps_pd(hi)))
     }
 
     /// [`Exponent::power`] of four values at once, lane for lane bit-identical to it (the integer path runs
@@ -522,6 +553,61 @@ impl PreparedLighting {
         c
     }
 
+    /// [`PreparedLighting::shade8`] of sixteen unit normals at once in AVX-512 lanes: the same operations line
+    /// for line, the lit lanes kept in a mask register.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub(crate) fn shade16(&self, n: [__m512; 3]) -> [__m512; 3] {
+        let [nx, ny, nz] = n;
+        // `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right.
+        let dot = |v: Vec3| {
+            let xy = _mm512_add_ps(
+                _mm512_mul_ps(nx, _mm512_set1_ps(v.x)),
+                _mm512_mul_ps(ny, _mm512_set1_ps(v.y)),
+            );
+            _mm512_add_ps(xy, _mm512_mul_ps(nz, _mm512_set1_ps(v.z)))
+        };
+        let mut c = [self.base.x, self.base.y, self.base.z].map(|b| _mm512_set1_ps(b));
+        for light in &self.lights {
+            let PreparedLight::DistantHalf {
+                direction: l,
+                half: h,
+                half_len: hl,
+                color,
+            } = *light
+            else {
+                continue; // not reached: `all_distant`
+            };
+            let nl = dot(l);
+            // `shade` skips a light only where `N·L <= 0`: "not less or equal" is true for NaN, as there.
+            let lit = _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(nl, _mm512_setzero_ps());
+            if lit == 0 {
+                continue;
+            }
+            let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
+                self.exponent
+                    .power16(_mm512_div_ps(dot(h), _mm512_set1_ps(hl)))
+            } else {
+                _mm512_setzero_ps()
+            };
+            let (kd, ks) = (self.diffuse, self.specular);
+            for (c, (i, d, s)) in c.iter_mut().zip([
+                (color.x, kd.x, ks.x),
+                (color.y, kd.y, ks.y),
+                (color.z, kd.z, ks.z),
+            ]) {
+                let ds = _mm512_add_ps(
+                    _mm512_mul_ps(_mm512_set1_ps(d), nl),
+                    _mm512_mul_ps(_mm512_set1_ps(s), spec),
+                );
+                // Unlit lanes add +0, as `shade` skips the light there (`c + 0 == c`).
+                *c = _mm512_add_ps(*c, _mm512_maskz_mul_ps(lit, _mm512_set1_ps(i), ds));
+            }
+        }
+        c
+    }
+
     /// [`Lighting::shade`] at world point `p` with unit normal `n`, up to float rounding.
     #[inline]
     pub fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
@@ -655,15 +741,21 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn shade8_lanes(prepared: &PreparedLighting, n: [Vec3; 8]) -> [[f32; 3]; 8] {
-        let lanes = |k: usize| {
-            let v = n.map(|n| n[k]);
-            _mm256_setr_ps(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7])
-        };
-        let c = prepared.shade8([lanes(0), lanes(1), lanes(2)]).map(|v| {
-            let (lo, hi) = (_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
-            let (lo, hi) = (Vec4::from(lo).to_array(), Vec4::from(hi).to_array());
-            [lo, hi].concat()
-        });
+        let axis = |k: usize| lanes::load8(&n.map(|n| n[k]));
+        let c = prepared
+            .shade8([axis(0), axis(1), axis(2)])
+            .map(|v| lanes::to_array8(v));
+        std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
+    }
+
+    /// [`PreparedLighting::shade16`] of sixteen normals, colour per lane.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn shade16_lanes(prepared: &PreparedLighting, n: [Vec3; 16]) -> [[f32; 3]; 16] {
+        let axis = |k: usize| lanes::load16(&n.map(|n| n[k]));
+        let c = prepared
+            .shade16([axis(0), axis(1), axis(2)])
+            .map(|v| lanes::to_array16(v));
         std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
     }
 
@@ -789,6 +881,31 @@ mod tests {
                             prepared.shade(Vec3::ZERO, n).to_array().map(f32::to_bits),
                             "scene {scene} lane {i} of eight"
                         );
+                    }
+                    if std::arch::is_x86_feature_detected!("avx512f") {
+                        // Sixteen lanes: these eight normals, then eight more.
+                        let more = [
+                            rng.unit(),
+                            -ns[1],
+                            ns[4] * 3.0,
+                            Vec3::X,
+                            rng.unit(),
+                            ns[7],
+                            odd,
+                            -ns[4],
+                        ];
+                        let ns: [Vec3; 16] =
+                            std::array::from_fn(|i| if i < 8 { ns[i] } else { more[i - 8] });
+                        // SAFETY: the CPU has AVX-512F (checked just above).
+                        #[allow(unsafe_code)]
+                        let got = unsafe { shade16_lanes(&prepared, ns) };
+                        for (i, (got, n)) in got.iter().zip(ns).enumerate() {
+                            assert_eq!(
+                                got.map(f32::to_bits),
+                                prepared.shade(Vec3::ZERO, n).to_array().map(f32::to_bits),
+                                "scene {scene} lane {i} of sixteen"
+                            );
+                        }
                     }
                 }
                 if !local {

@@ -13,6 +13,8 @@ use super::depth::{self, DepthRows, SinkPass};
 use super::fragment::{FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Band, Geometry, PieceSink};
 use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes;
 use crate::shade::PreparedLighting;
 
 /// Padding columns after each row of the band buffers. Without them a 1024-pixel row is exactly 4 KiB, so the
@@ -363,13 +365,14 @@ fn resolve_phong<S: SurfaceShader>(
 }
 
 /// [`resolve`] for Phong when the frame interpolates normal planes (a shader that needs no surface point): the
-/// depth pass left every covered pixel's blended normal in the scratch, so each row is lit four pixels at a
-/// time straight from those buffers ([`SurfaceShader::shade4`] of [`unit4`] normals), with no runs and no
-/// records. `resolve` with [`Phong`] blends the same planes pixel by pixel with the same float operations, so
-/// the colours are its colours, bit for bit when `shade4` is exact per lane.
+/// depth pass left every covered pixel's blended normal in the scratch, so each row is lit a group of pixels at
+/// a time straight from those buffers, with no runs and no records. `resolve` with [`Phong`] blends the same
+/// planes pixel by pixel with the same float operations, so the colours are its colours, bit for bit when the
+/// shader's lanes are exact.
 ///
-/// A [`PreparedLighting`] of directional lights under a distant viewer is lit eight pixels at a time in AVX2
-/// lanes where the CPU has them ([`resolve_normals8`]); everything else four at a time.
+/// A [`PreparedLighting`] of directional lights under a distant viewer is lit sixteen pixels at a time in
+/// AVX-512 lanes or eight in AVX2 lanes where the CPU has them ([`PreparedLighting::shade16`], `shade8`);
+/// anything else four at a time through [`SurfaceShader::shade4`].
 fn resolve_normals<S: SurfaceShader>(
     s: &Scratch,
     background: [f32; 3],
@@ -377,26 +380,35 @@ fn resolve_normals<S: SurfaceShader>(
     shader: &S,
 ) -> u64 {
     #[cfg(target_arch = "x86_64")]
-    if let Some(lighting) = shader.as_prepared().filter(|l| l.lights_in_lanes())
-        && depth::has_stamp()
-    {
-        // SAFETY: the CPU has AVX2 (`has_stamp` checks it), the only requirement of `resolve_normals8`.
-        #[allow(unsafe_code)]
-        return unsafe { resolve_normals8(s, background, out, lighting) };
+    if let Some(lighting) = shader.as_prepared().filter(|l| l.lights_in_lanes()) {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F (checked just above), the only requirement of `resolve_normals16`.
+            #[allow(unsafe_code)]
+            return unsafe { resolve_normals16(s, background, out, lighting) };
+        }
+        if depth::has_stamp() {
+            // SAFETY: the CPU has AVX2 (`has_stamp` checks it), the only requirement of `resolve_normals8`.
+            #[allow(unsafe_code)]
+            return unsafe { resolve_normals8(s, background, out, lighting) };
+        }
     }
     resolve_normals4(s, background, out, shader)
 }
 
-/// [`resolve_normals`] four pixels at a time through [`SurfaceShader::shade4`].
-fn resolve_normals4<S: SurfaceShader>(
+/// The rows of a band for [`resolve_normals`], `N` pixels at a time: `background` outside each row's extent,
+/// and inside it, for each group of `N` pixels from the extent's first, `group(at, out)` with `at` the group's
+/// first index in the scratch buffers (whose `N` values lie inside them: rows are padded by [`PITCH_PAD`] and
+/// the buffers by [`STAMP`], both at least 16) and `out` the group's pixels (lanes past the extent are not
+/// there), which writes them and returns how many it shaded.
+#[inline(always)]
+fn for_each_group<const N: usize>(
     s: &Scratch,
     background: [f32; 3],
     out: &mut [[f32; 3]],
-    shader: &S,
+    mut group: impl FnMut(usize, &mut [[f32; 3]]) -> u64,
 ) -> u64 {
     let mut count = 0;
     let (w, p) = (s.width, s.pitch);
-    let far = Vec4::splat(FAR);
     for (r, orow) in out.chunks_mut(w).enumerate() {
         let (lo, hi) = match s.extent[r] {
             (lo, hi) if lo < hi => (lo as usize, hi as usize),
@@ -406,33 +418,56 @@ fn resolve_normals4<S: SurfaceShader>(
         fill_pixels(&mut orow[hi..], background);
         let mut x = lo;
         while x < hi {
-            // Four lanes from the row's pixel `x` on: the buffers' padding of `STAMP` values holds the last
-            // row's overrun; lanes past `hi` (covered or not) are dropped.
-            let at = r * p + x;
-            let o = &mut orow[x..hi.min(x + 4)];
-            x += 4;
-            let covered = Vec4::from_slice(&s.z[at..at + 4]).cmplt(far).bitmask();
-            if covered == 0 {
-                fill_pixels(o, background);
-                continue;
-            }
-            let n = s.n.each_ref().map(|v| Vec4::from_slice(&v[at..at + 4]));
-            let c = shader.shade4([Vec4::ZERO; 3], unit4(n));
-            // Fast path: a finite sum in every lane means every channel is finite (what `sanitize` tests).
-            let finite = (c[0] + c[1] + c[2]).is_finite_mask().all();
-            let [cr, cg, cb] = c.map(|v| v.to_array());
-            for (i, px) in o.iter_mut().enumerate() {
-                *px = if covered & (1 << i) != 0 {
-                    count += 1;
-                    let v = Vec3::new(cr[i], cg[i], cb[i]);
-                    if finite { v } else { sanitize(v) }.to_array()
-                } else {
-                    background
-                };
-            }
+            count += group(r * p + x, &mut orow[x..hi.min(x + N)]);
+            x += N;
         }
     }
     count
+}
+
+/// Writes one group's pixels: lane `i` of `rgb` where bit `i` of `covered` is set, `background` elsewhere;
+/// each colour made finite by [`sanitize`] unless `finite` says every lane already is. Returns the shaded count.
+#[inline(always)]
+fn write_group<const N: usize>(
+    out: &mut [[f32; 3]],
+    covered: u32,
+    rgb: [[f32; N]; 3],
+    finite: bool,
+    background: [f32; 3],
+) -> u64 {
+    let mut count = 0;
+    for (i, px) in out.iter_mut().enumerate() {
+        *px = if covered & (1 << i) != 0 {
+            count += 1;
+            let v = Vec3::new(rgb[0][i], rgb[1][i], rgb[2][i]);
+            if finite { v } else { sanitize(v) }.to_array()
+        } else {
+            background
+        };
+    }
+    count
+}
+
+/// [`resolve_normals`] four pixels at a time through [`SurfaceShader::shade4`] of [`unit4`] normals.
+fn resolve_normals4<S: SurfaceShader>(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    shader: &S,
+) -> u64 {
+    let far = Vec4::splat(FAR);
+    for_each_group::<4>(s, background, out, |at, o| {
+        let covered = Vec4::from_slice(&s.z[at..]).cmplt(far).bitmask();
+        if covered == 0 {
+            fill_pixels(o, background);
+            return 0;
+        }
+        let n = s.n.each_ref().map(|v| Vec4::from_slice(&v[at..]));
+        let c = shader.shade4([Vec4::ZERO; 3], unit4(n));
+        // Fast path: a finite sum in every lane means every channel is finite (what `sanitize` tests).
+        let finite = (c[0] + c[1] + c[2]).is_finite_mask().all();
+        write_group(o, covered, c.map(|v| v.to_array()), finite, background)
+    })
 }
 
 /// [`resolve_normals`] eight pixels at a time in AVX2 lanes ([`PreparedLighting::shade8`]), for lighting that
@@ -447,68 +482,74 @@ fn resolve_normals8(
     lighting: &PreparedLighting,
 ) -> u64 {
     use std::arch::x86_64::*;
-    // Eight lanes from `v[at..]` (two four-lane loads: no `unsafe` pointer load needed).
-    let load8 = |v: &[f32], at: usize| {
-        let (lo, hi) = (Vec4::from_slice(&v[at..]), Vec4::from_slice(&v[at + 4..]));
-        _mm256_set_m128(hi.into(), lo.into())
-    };
-    let halves = |v: __m256| {
-        let (lo, hi) = (_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
-        [Vec4::from(lo).to_array(), Vec4::from(hi).to_array()]
-    };
-    let mut count = 0;
-    let (w, p) = (s.width, s.pitch);
     let far = _mm256_set1_ps(FAR);
-    for (r, orow) in out.chunks_mut(w).enumerate() {
-        let (lo, hi) = match s.extent[r] {
-            (lo, hi) if lo < hi => (lo as usize, hi as usize),
-            _ => (0, 0),
-        };
-        fill_pixels(&mut orow[..lo], background);
-        fill_pixels(&mut orow[hi..], background);
-        let mut x = lo;
-        while x < hi {
-            // As in `resolve_normals4`, with eight lanes (the padding holds `STAMP` = 16 values).
-            let at = r * p + x;
-            let o = &mut orow[x..hi.min(x + 8)];
-            x += 8;
-            let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(load8(&s.z, at), far));
-            if covered == 0 {
-                fill_pixels(o, background);
-                continue;
-            }
-            let n = [0, 1, 2].map(|k| load8(&s.n[k], at));
-            // `unit4`: `(x·x + y·y) + z·z`, kept where it is normal and finite, then `1 / sqrt` and products.
-            let d = _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
-                _mm256_mul_ps(n[2], n[2]),
-            );
-            let ok = _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(d, _mm256_set1_ps(f32::MIN_POSITIVE)),
-                _mm256_cmp_ps::<_CMP_LT_OQ>(d, _mm256_set1_ps(f32::INFINITY)),
-            );
-            let scale = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
-            let c = lighting.shade8(n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok)));
-            // Fast path: a finite sum in every lane means every channel is finite (what `sanitize` tests).
-            let sum = _mm256_add_ps(_mm256_add_ps(c[0], c[1]), c[2]);
-            let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
-            let finite = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(
-                magnitude,
-                _mm256_set1_ps(f32::INFINITY),
-            )) == 0xff;
-            let [r, g, b] = c.map(halves);
-            for (i, px) in o.iter_mut().enumerate() {
-                *px = if covered & (1 << i) != 0 {
-                    count += 1;
-                    let v = Vec3::new(r[i / 4][i % 4], g[i / 4][i % 4], b[i / 4][i % 4]);
-                    if finite { v } else { sanitize(v) }.to_array()
-                } else {
-                    background
-                };
-            }
+    for_each_group::<8>(s, background, out, |at, o| {
+        let covered = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
+        let covered = _mm256_movemask_ps(covered) as u32;
+        if covered == 0 {
+            fill_pixels(o, background);
+            return 0;
         }
-    }
-    count
+        let n = s.n.each_ref().map(|v| lanes::load8(&v[at..]));
+        // `unit4`: `(x·x + y·y) + z·z`, kept where it is normal and finite, then `1 / sqrt` and products.
+        let d = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
+            _mm256_mul_ps(n[2], n[2]),
+        );
+        let ok = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(d, _mm256_set1_ps(f32::MIN_POSITIVE)),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(d, _mm256_set1_ps(f32::INFINITY)),
+        );
+        let scale = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
+        let c = lighting.shade8(n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok)));
+        // Every lane finite: `|r + g + b| < ∞` (false for NaN), as in `resolve_normals4`.
+        let sum = _mm256_add_ps(_mm256_add_ps(c[0], c[1]), c[2]);
+        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
+        let below = _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY));
+        let finite = _mm256_movemask_ps(below) == 0xff;
+        write_group(
+            o,
+            covered,
+            c.map(|v| lanes::to_array8(v)),
+            finite,
+            background,
+        )
+    })
+}
+
+/// [`resolve_normals8`] sixteen pixels at a time in AVX-512 lanes ([`PreparedLighting::shade16`]), line for
+/// line the same operations with masks in mask registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn resolve_normals16(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    lighting: &PreparedLighting,
+) -> u64 {
+    use std::arch::x86_64::*;
+    let far = _mm512_set1_ps(FAR);
+    for_each_group::<16>(s, background, out, |at, o| {
+        let covered = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(lanes::load16(&s.z[at..]), far);
+        if covered == 0 {
+            fill_pixels(o, background);
+            return 0;
+        }
+        let n = s.n.each_ref().map(|v| lanes::load16(&v[at..]));
+        let d = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(n[0], n[0]), _mm512_mul_ps(n[1], n[1])),
+            _mm512_mul_ps(n[2], n[2]),
+        );
+        let ok = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(d, _mm512_set1_ps(f32::MIN_POSITIVE))
+            & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(d, _mm512_set1_ps(f32::INFINITY));
+        let scale = _mm512_div_ps(_mm512_set1_ps(1.0), _mm512_sqrt_ps(d));
+        let c = lighting.shade16(n.map(|c| _mm512_maskz_mul_ps(ok, c, scale)));
+        let sum = _mm512_add_ps(_mm512_add_ps(c[0], c[1]), c[2]);
+        let below =
+            _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(sum), _mm512_set1_ps(f32::INFINITY));
+        let rgb = c.map(|v| lanes::to_array16(v));
+        write_group(o, u32::from(covered), rgb, below == 0xffff, background)
+    })
 }
 
 /// Setup, depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded
@@ -661,16 +702,26 @@ mod tests {
             setup_and_depth(&mut s, &g, band, y0);
             let ca = resolve(&s, y0, bg, oa, &Phong(&shading));
             let cb = if g.has_normals() && shader.batched() {
-                // Four lanes at a time too, where the render takes eight.
-                let mut four = vec![[2.0; 3]; ob.len()];
-                assert_eq!(resolve_normals4(&s, bg, &mut four, shader), ca);
+                // Every width the CPU has, besides the one the render takes.
+                let mut widths = vec![vec![[2.0; 3]; ob.len()]];
+                assert_eq!(resolve_normals4(&s, bg, &mut widths[0], shader), ca);
+                #[cfg(target_arch = "x86_64")]
+                if let Some(lighting) = shader.as_prepared().filter(|l| l.lights_in_lanes())
+                    && depth::has_stamp()
+                {
+                    let mut eight = vec![[3.0; 3]; ob.len()];
+                    // SAFETY: the CPU has AVX2 (`has_stamp` checks it).
+                    #[allow(unsafe_code)]
+                    let c = unsafe { resolve_normals8(&s, bg, &mut eight, lighting) };
+                    assert_eq!(c, ca);
+                    widths.push(eight);
+                }
                 let c = resolve_normals(&s, bg, ob, shader);
-                for (i, (p4, p)) in four.iter().zip(ob.iter()).enumerate() {
-                    assert_eq!(
-                        p4.map(f32::to_bits),
-                        p.map(f32::to_bits),
-                        "band {band} pixel {i}"
-                    );
+                for other in &widths {
+                    for (i, (px, p)) in other.iter().zip(ob.iter()).enumerate() {
+                        let (px, p) = (px.map(f32::to_bits), p.map(f32::to_bits));
+                        assert_eq!(px, p, "band {band} pixel {i}");
+                    }
                 }
                 c
             } else {
