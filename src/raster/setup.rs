@@ -578,8 +578,8 @@ fn bin(
         return None;
     }
     let facing = if back { Facing::Back } else { Facing::Front };
-    let rows = i64::from(band_rows);
-    Some((facing, (y0 / rows) as u32, ((y1 - 1) / rows) as u32))
+    // `0 <= y0 < y1 <= height < 2³²`: a `u32` division, much cheaper than an `i64` one.
+    Some((facing, y0 as u32 / band_rows, (y1 - 1) as u32 / band_rows))
 }
 
 /// The perspective planes of an unclipped triangle from its snapped edge functions: `e_i = E_i / w_i`, where
