@@ -216,7 +216,7 @@ fn draw_spans(p: &Piece, normal: Option<&NormalPlanes>, ys: i32, ye: i32, t: &mu
                 *zb = z;
                 *id = p.record;
                 if let Some(nrow) = &nrow {
-                    let n = nrow.at(xs + i as i32);
+                    let n = nrow.at(xs + i as i32).to_array();
                     for (buf, v) in t.n.iter_mut().zip(n) {
                         buf[range.start + i] = v;
                     }
@@ -355,7 +355,11 @@ fn stamp_halves<const H: usize, const N: bool>(
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
         let zr = _mm256_set1_ps(d.z0 + d.dzdy * row_dy);
         let nrow = if N {
-            normal.row(y_start + k as i32).n.map(|v| _mm256_set1_ps(v))
+            normal
+                .row(y_start + k as i32)
+                .n
+                .to_array()
+                .map(|v| _mm256_set1_ps(v))
         } else {
             [_mm256_setzero_ps(); 3]
         };

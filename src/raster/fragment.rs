@@ -391,7 +391,7 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
                 let position = p[0] * l.x + p[1] * l.y + p[2] * l.z;
                 (Vec3::from(position), Vec3::from(normal))
             }
-            PhongRun::Normal(row) => (Vec3::ZERO, Vec3::from_array(row.at(x))),
+            PhongRun::Normal(row) => (Vec3::ZERO, Vec3::from(row.at(x))),
         }
     }
 

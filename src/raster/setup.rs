@@ -121,12 +121,12 @@ impl RowPlanes {
 /// [`NormalRow::at`] — so the stamp, the spans and the pixel-by-pixel resolve agree bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct NormalPlanes {
-    /// Per component, the value at the centre of the origin pixel.
-    pub n: [f32; 3],
+    /// Per component (SIMD lanes x, y, z), the value at the centre of the origin pixel.
+    pub n: Vec3A,
     /// Per component, the change per pixel in x.
-    pub dx: [f32; 3],
+    pub dx: Vec3A,
     /// Per component, the change per pixel in y.
-    pub dy: [f32; 3],
+    pub dy: Vec3A,
     /// Origin pixel column.
     pub ox: i32,
     /// Origin pixel row.
@@ -137,9 +137,8 @@ impl NormalPlanes {
     /// The blend of `normals` (one per vertex, in the planes' vertex order) over `p`.
     #[inline(always)]
     pub(crate) fn new(p: &PerspectivePlanes, normals: [Vec3A; 3]) -> NormalPlanes {
-        let blend = |c: usize| {
-            (normals[0] * p.e[0][c] + normals[1] * p.e[1][c] + normals[2] * p.e[2][c]).to_array()
-        };
+        let blend =
+            |c: usize| normals[0] * p.e[0][c] + normals[1] * p.e[1][c] + normals[2] * p.e[2][c];
         NormalPlanes {
             n: blend(0),
             dx: blend(1),
@@ -152,22 +151,22 @@ impl NormalPlanes {
     /// The planes along row `y`: `n + dy·(y − oy)` per component.
     #[inline(always)]
     pub(crate) fn row(&self, y: i32) -> NormalRow {
-        let k = (y - self.oy) as f32;
         NormalRow {
-            n: [0, 1, 2].map(|c| self.n[c] + self.dy[c] * k),
+            n: self.n + self.dy * (y - self.oy) as f32,
             dx: self.dx,
             ox: self.ox,
         }
     }
 }
 
-/// [`NormalPlanes`] along one row.
+/// [`NormalPlanes`] along one row. Its vectors are SIMD lanes (`Vec3A`), stored and loaded whole: three `f32`
+/// written apart and read back as one vector would stall the load on every run (a failed store forward).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct NormalRow {
     /// Per component, the value at column `ox`.
-    pub n: [f32; 3],
+    pub n: Vec3A,
     /// Per component, the change per pixel.
-    pub dx: [f32; 3],
+    pub dx: Vec3A,
     /// Origin pixel column.
     pub ox: i32,
 }
@@ -175,9 +174,8 @@ pub(crate) struct NormalRow {
 impl NormalRow {
     /// The blended normal (not normalised) at the centre of pixel `x`: `n + dx·(x − ox)` per component.
     #[inline(always)]
-    pub(crate) fn at(&self, x: i32) -> [f32; 3] {
-        let k = (x - self.ox) as f32;
-        [0, 1, 2].map(|c| self.n[c] + self.dx[c] * k)
+    pub(crate) fn at(&self, x: i32) -> Vec3A {
+        self.n + self.dx * (x - self.ox) as f32
     }
 }
 
