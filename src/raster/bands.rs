@@ -14,8 +14,7 @@ use super::fragment::{FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
 use super::setup::{Band, Geometry, PieceSink};
 use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
 #[cfg(target_arch = "x86_64")]
-use crate::lanes;
-use crate::shade::PreparedLighting;
+use crate::{lanes, shade::PreparedLighting};
 
 /// Padding columns after each row of the band buffers. Without them a 1024-pixel row is exactly 4 KiB, so the
 /// same pixel of consecutive rows (and of the z, id and normal buffers, which the allocator hands out at the same
