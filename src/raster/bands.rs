@@ -1,7 +1,7 @@
 //! The per-band passes: setup of the band's own triangles, depth (deferred: depth + record id, and the blended
-//! normal for Phong without a surface point), then resolve (shade each covered pixel once) and write. Bands run in parallel; within a band pieces are drawn in input
-//! order, and every value is a function of the pixel and the triangle only, so the image depends neither on the
-//! thread count nor on the band height.
+//! normal for Phong without a surface point), then resolve (shade each covered pixel once) and write. Bands run
+//! in parallel; within a band pieces are drawn in input order, and every value is a function of the pixel and
+//! the triangle only, so the image depends neither on the thread count nor on the band height.
 
 use std::cell::RefCell;
 
@@ -17,9 +17,10 @@ use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
 use crate::{lanes, shade::PreparedLighting};
 
 /// Padding columns after each row of the band buffers. Without them a 1024-pixel row is exactly 4 KiB, so the
-/// same pixel of consecutive rows (and of the z, id and normal buffers, which the allocator hands out at the same
-/// offset in a page) shares its address's low 12 bits, and x86 cores stall a load behind an unrelated store
-/// to such an address ("4K aliasing"). With 32 columns (128 bytes) rows and buffers sit at different offsets.
+/// same pixel of consecutive rows shares its address's low 12 bits, and x86 cores stall a load behind an
+/// unrelated store to such an address ("4K aliasing"): a stamp stores a row and loads the next. With 32
+/// columns (128 bytes) consecutive rows sit at different offsets (measured: 5% of a vase frame). The z, id and
+/// normal buffers still start at the same offset in a page; moving them apart measured no gain.
 const PITCH_PAD: usize = 32;
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
@@ -305,9 +306,9 @@ impl RowBuffer {
 }
 
 /// [`resolve`] for Phong with a shader that needs the surface point: each row's runs are walked first,
-/// collecting every covered pixel's surface point and normal, then the row is lit four pixels at a time ([`SurfaceShader::shade4`], whose lanes equal
-/// `shade`; a row's last group is padded with copies of its last pixel). The colours are those `resolve`
-/// with [`Phong`] gives, bit for bit when `shade4` is exact per lane.
+/// collecting every covered pixel's surface point and normal, then the row is lit four pixels at a time
+/// ([`SurfaceShader::shade4`], whose lanes equal `shade`; a row's last group is padded with copies of its last
+/// pixel). The colours are those `resolve` with [`Phong`] gives, bit for bit when `shade4` is exact per lane.
 fn resolve_phong<S: SurfaceShader>(
     s: &mut Scratch,
     y0: i32,

@@ -56,9 +56,9 @@ pub trait SurfaceShader: Sync {
         false
     }
 
-    /// This shader as a [`PreparedLighting`], if it is one. The Phong resolve then lights eight pixels at once
-    /// in AVX2 lanes where the CPU has them (`PreparedLighting::shade8`, lane for lane equal to `shade`);
-    /// any other shader is lit four at a time through [`SurfaceShader::shade4`].
+    /// This shader as a [`PreparedLighting`], if it is one. The Phong resolve then lights sixteen pixels at once
+    /// in AVX-512 lanes or eight in AVX2 lanes where the CPU has them (lane for lane equal to `shade`); any
+    /// other shader is lit four at a time through [`SurfaceShader::shade4`].
     fn as_prepared(&self) -> Option<&PreparedLighting> {
         None
     }
