@@ -45,6 +45,8 @@ struct Scratch {
     row: RowBuffer,
     /// The band's own pieces and shade records.
     band: Band,
+    /// Faceted: each record's colour, by record id.
+    flat: Vec<[f32; 3]>,
 }
 
 impl Scratch {
@@ -60,6 +62,7 @@ impl Scratch {
             pitch,
             row: RowBuffer::new(width),
             band: Band::default(),
+            flat: Vec::new(),
         }
     }
 
@@ -183,9 +186,10 @@ fn resolve<M: Mode>(
     count
 }
 
-/// [`resolve`] for faceted shading: each run is filled with its record's colour, which is lit the first time
-/// the record shows in the band (so a triangle hidden everywhere is never lit, and a visible one once per band
-/// it shows in). Lighting depends only on the triangle, so the output does not depend on the banding.
+/// [`resolve`] for faceted shading: each run is filled with its record's colour. Every record of the band is
+/// lit first, four at a time ([`FrameShading::flat_colors`]); the hidden test has already dropped most
+/// triangles that would show nowhere. Lighting depends only on the triangle, so the output does not depend on
+/// the banding.
 fn resolve_faceted<S: SurfaceShader>(
     s: &mut Scratch,
     background: [f32; 3],
@@ -199,8 +203,10 @@ fn resolve_faceted<S: SurfaceShader>(
         id,
         extent,
         band,
+        flat,
         ..
     } = s;
+    shading.flat_colors(&band.records, flat);
     for (r, orow) in out.chunks_mut(w).enumerate() {
         let (zrow, irow) = (&z[r * p..r * p + w], &id[r * p..r * p + w]);
         for_each_run(
@@ -210,12 +216,7 @@ fn resolve_faceted<S: SurfaceShader>(
             background,
             extent[r],
             |id, start, end, orow| {
-                let record = &mut band.records[id as usize];
-                let color = match record.flat {
-                    Some(c) => c,
-                    None => *record.flat.insert(shading.flat_color(record)),
-                };
-                fill_pixels(&mut orow[start..end], color);
+                fill_pixels(&mut orow[start..end], flat[id as usize]);
                 count += (end - start) as u64;
             },
         );

@@ -1,7 +1,7 @@
 //! The shade stage: what colour a visible surface point gets, per mode (SPEC §6), set up once per frame.
 //!
-//! - **faceted**: the geometric face normal, lit once at the centroid ([`FrameShading::flat_color`]), and only
-//!   for a triangle that is visible somewhere (the resolve stage lights a record the first time it shows it).
+//! - **faceted**: the geometric face normal, lit once at the centroid: every triangle a band draws, four at a
+//!   time ([`FrameShading::flat_colors`]), before the band is resolved.
 //! - **Gouraud**: each vertex lit once per frame (the rasterizer lights only the vertices of triangles it draws);
 //!   per pixel the three colours are weighted by the perspective-correct barycentrics.
 //! - **Phong**: per pixel the vertex normals are weighted, renormalised and lit; the world position is
@@ -204,25 +204,39 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
 
     /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black).
     fn vertex_colors(&self, sign: f32, used: Option<&[bool]>) -> Vec<Vec3> {
-        let one = |(i, (p, m)): (usize, (&[f32; 3], &[f32; 3]))| {
-            if used.is_some_and(|u| !u[i]) {
-                return Vec3::ZERO;
+        let n = self.mesh.positions.len();
+        // Four vertices at a time through `shade4` (whose lanes equal `shade`); a short last group repeats its
+        // last vertex, and a group with no used vertex is not lit at all.
+        type Group<'m> = (usize, (&'m [[f32; 3]], &'m [[f32; 3]]));
+        let four = |(g, (ps, ms)): Group<'_>| -> [Vec3; 4] {
+            let is_used = |i: usize| used.is_none_or(|u| u[4 * g + i]);
+            if !(0..ps.len()).any(is_used) {
+                return [Vec3::ZERO; 4];
             }
-            self.shader
-                .shade(Vec3::from(*p), sign * Vec3::from(*m).normalize_or_zero())
+            let at = |i: usize| i.min(ps.len() - 1);
+            let p: [Vec3; 4] = std::array::from_fn(|i| Vec3::from(ps[at(i)]));
+            let m: [Vec3; 4] =
+                std::array::from_fn(|i| sign * Vec3::from(ms[at(i)]).normalize_or_zero());
+            let c = lanes4(self.shader, p, m);
+            std::array::from_fn(|i| {
+                if i < ps.len() && is_used(i) {
+                    c[i]
+                } else {
+                    Vec3::ZERO
+                }
+            })
         };
-        if self.mesh.positions.len() < PARALLEL_MIN {
-            self.mesh
-                .positions
-                .iter()
-                .zip(self.normals.iter())
-                .enumerate()
-                .map(one)
-                .collect()
+        let normals = &self.normals[..n];
+        let groups: Vec<[Vec3; 4]> = if n < PARALLEL_MIN {
+            let pairs = self.mesh.positions.chunks(4).zip(normals.chunks(4));
+            pairs.enumerate().map(four).collect()
         } else {
-            let pairs = self.mesh.positions.par_iter().zip(self.normals.par_iter());
-            pairs.enumerate().with_min_len(512).map(one).collect()
-        }
+            let pairs = self.mesh.positions.par_chunks(4).zip(normals.par_chunks(4));
+            pairs.enumerate().with_min_len(128).map(four).collect()
+        };
+        let mut colors = groups.into_flattened();
+        colors.truncate(n);
+        colors
     }
 
     /// The colour of mesh triangle `tri` at the point with barycentric weights `lambda` (summing to 1), seen
@@ -257,17 +271,31 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
 
     /// Faceted colour of the triangle `verts`: the face normal (turned over when `back`) lit at the centroid.
     fn faceted(&self, verts: [u32; 3], back: bool) -> Vec3 {
-        let [a, b, c] = verts.map(|i| Vec3::from(self.mesh.positions[i as usize]));
-        let n = (b - a).cross(c - a).normalize_or_zero();
-        self.shader
-            .shade((a + b + c) / 3.0, if back { -n } else { n })
+        let (p, n) = self.face(verts, back);
+        self.shader.shade(p, n)
     }
 
-    /// The faceted colour of a record's triangle, made finite by [`sanitize`] (what the write stage does to
-    /// every colour); the resolve stage asks for it once per visible record.
-    #[inline]
-    pub(crate) fn flat_color(&self, r: &ShadeRecord) -> [f32; 3] {
-        sanitize(self.faceted(r.verts, r.back)).to_array()
+    /// The centroid and unit face normal (turned over when `back`) of the triangle `verts`: where and with
+    /// what normal faceted shading lights it.
+    #[inline(always)]
+    fn face(&self, verts: [u32; 3], back: bool) -> (Vec3, Vec3) {
+        let [a, b, c] = verts.map(|i| Vec3::from(self.mesh.positions[i as usize]));
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        ((a + b + c) / 3.0, if back { -n } else { n })
+    }
+
+    /// The faceted colour of each record's triangle into `out` (by record id), made finite by [`sanitize`]
+    /// (what the write stage does to every colour), four triangles at a time through `shade4` (whose lanes
+    /// equal `shade`, so each is [`FrameShading::color`]'s faceted colour).
+    pub(crate) fn flat_colors(&self, records: &[ShadeRecord], out: &mut Vec<[f32; 3]>) {
+        out.clear();
+        for group in records.chunks(4) {
+            let at = |i: usize| &group[i.min(group.len() - 1)];
+            let faces: [(Vec3, Vec3); 4] =
+                std::array::from_fn(|i| self.face(at(i).verts, at(i).back));
+            let c = lanes4(self.shader, faces.map(|f| f.0), faces.map(|f| f.1));
+            out.extend(c[..group.len()].iter().map(|&c| sanitize(c).to_array()));
+        }
     }
 
     /// Gouraud: the vertex colours weighted by `l`.
@@ -402,6 +430,15 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
     }
 }
 
+/// [`SurfaceShader::shade4`] of four points and unit normals given one by one: the colours of the four lanes,
+/// each equal to `shade` of its point and normal.
+#[inline(always)]
+fn lanes4<S: SurfaceShader>(shader: &S, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4] {
+    let soa = |v: [Vec3; 4]| [0, 1, 2].map(|k| Vec4::from_array(v.map(|v| v[k])));
+    let [r, g, b] = shader.shade4(soa(p), soa(n)).map(|v| v.to_array());
+    std::array::from_fn(|i| Vec3::new(r[i], g[i], b[i]))
+}
+
 /// [`unit`] of four vectors in structure-of-arrays form (`[x, y, z]` lanes), lane for lane bit-identical to
 /// it: the same `(x·x + y·y) + z·z`, square root, reciprocal and products.
 #[inline(always)]
@@ -422,5 +459,115 @@ fn unit(v: Vec3A) -> Vec3 {
         Vec3::from(v * (1.0 / d.sqrt()))
     } else {
         Vec3::ZERO
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{Camera, Projection};
+    use crate::profile::Shape;
+    use crate::raster::coverage::Piece;
+    use crate::raster::setup::{self, Band, Cull};
+    use crate::raster::vertex;
+    use crate::revolve::{RevolveOptions, revolve};
+    use crate::shade::{Light, LightKind, Material};
+
+    /// Directional lights and a distant viewer, and the same with a local viewer and a point light.
+    fn lightings(camera: &Camera) -> [Lighting; 2] {
+        let distant = Lighting {
+            material: Material::default(),
+            ambient: Vec3::splat(0.1),
+            lights: vec![Light {
+                kind: LightKind::Directional {
+                    direction: Vec3::new(0.6, 0.8, 0.5).normalize(),
+                },
+                color: Vec3::new(1.0, 0.9, 0.8),
+            }],
+            viewer: Viewer::Distant(camera.toward_eye()),
+        };
+        let mut local = distant.clone();
+        local.viewer = Viewer::Local(camera.eye);
+        local.lights.push(Light {
+            kind: LightKind::Point {
+                position: Vec3::new(2.0, 3.0, 2.5),
+                attenuation: [1.0, 0.0, 0.02],
+            },
+            color: Vec3::ONE,
+        });
+        [distant, local]
+    }
+
+    /// Lighting vertices (Gouraud) and faces (faceted) four at a time gives each exactly the colour `shade`
+    /// gives it one by one: with the prepared and the general lighting, distant and local, every vertex or
+    /// every third one (a vertex count that is not a multiple of four), both sides, and every record of every
+    /// band of a two-sided torus (back faces included).
+    #[test]
+    fn batched_vertex_and_face_colours_equal_shade() {
+        let mut mesh = revolve(
+            &Shape::parse("torus").unwrap().profile(13),
+            &RevolveOptions::default().with_segments(10),
+        )
+        .unwrap()
+        .0;
+        mesh.closed = false;
+        let n = mesh.positions.len();
+        assert_ne!(
+            n % 4,
+            0,
+            "{n} vertices: pick a size with a short last group"
+        );
+        let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        let used: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
+        let bits = |c: Vec3| c.to_array().map(f32::to_bits);
+        let mut faces = 0;
+        for lighting in lightings(&camera) {
+            let prepared = PreparedLighting::new(&lighting);
+            let shaders: [&dyn Fn(Vec3, Vec3) -> Vec3; 2] =
+                [&|p, n| prepared.shade(p, n), &|p, n| lighting.shade(p, n)];
+            let stages = (
+                FrameShading::new(&mesh, &prepared, Shading::Gouraud),
+                FrameShading::new(&mesh, &lighting, Shading::Gouraud),
+            );
+            for (k, shade) in shaders.iter().enumerate() {
+                for sign in [1.0, -1.0] {
+                    for mask in [None, Some(&used[..])] {
+                        let got = if k == 0 {
+                            stages.0.vertex_colors(sign, mask)
+                        } else {
+                            stages.1.vertex_colors(sign, mask)
+                        };
+                        assert_eq!(got.len(), n);
+                        for (i, c) in got.iter().enumerate() {
+                            let want = if mask.is_some_and(|u| !u[i]) {
+                                Vec3::ZERO
+                            } else {
+                                let m = Vec3::from(mesh.normals[i]).normalize_or_zero();
+                                shade(Vec3::from(mesh.positions[i]), sign * m)
+                            };
+                            assert_eq!(bits(*c), bits(want), "vertex {i}, sign {sign}");
+                        }
+                    }
+                }
+            }
+            // Faces: every band's records, lit four at a time, against `faceted` one by one.
+            let (w, h, rows) = (61u32, 53u32, 16u32);
+            let verts = vertex::project_mesh(&mesh, &camera, w, h);
+            let g = setup::setup(verts, &mesh.indices, Cull::None, w, h, rows);
+            let stage = FrameShading::new(&mesh, &prepared, Shading::Faceted);
+            let (mut band, mut out) = (Band::default(), Vec::new());
+            for b in 0..h.div_ceil(rows) as usize {
+                let mut pieces: Vec<Piece> = Vec::new();
+                g.setup_band(b, &mut band, &mut pieces);
+                stage.flat_colors(&band.records, &mut out);
+                assert_eq!(out.len(), band.records.len());
+                for (r, c) in band.records.iter().zip(&out) {
+                    let want = sanitize(stage.faceted(r.verts, r.back));
+                    assert_eq!(c.map(f32::to_bits), bits(want), "triangle {}", r.tri);
+                    faces += usize::from(r.back);
+                }
+            }
+        }
+        assert!(faces > 20, "only {faces} back faces lit");
     }
 }

@@ -250,9 +250,6 @@ pub(crate) struct ShadeRecord {
     pub back: bool,
     /// The blended normal, when the frame interpolates normal planes ([`Geometry::normals`]); zero otherwise.
     pub normal: NormalPlanes,
-    /// The faceted colour, filled (faceted mode only) by the resolve stage the first time the record shows in
-    /// a pixel, so hidden triangles are never lit.
-    pub flat: Option<[f32; 3]>,
 }
 
 /// Which way a binned triangle faces, as far as binning can tell.
@@ -758,7 +755,6 @@ fn triangle(
         tri,
         back,
         normal: normal.unwrap_or_default(),
-        flat: None,
     });
     Some(first_row)
 }
