@@ -186,10 +186,10 @@ fn resolve<M: Mode>(
     count
 }
 
-/// [`resolve`] for faceted shading: each run is filled with its record's colour. Every record of the band is
-/// lit first, four at a time ([`FrameShading::flat_colors`]); the hidden test has already dropped most
-/// triangles that would show nowhere. Lighting depends only on the triangle, so the output does not depend on
-/// the banding.
+/// [`resolve`] for faceted shading: each covered pixel takes its record's colour from a table, with no runs to
+/// find. Every record of the band is lit first, four at a time ([`FrameShading::flat_colors`]); the hidden test
+/// has already dropped most triangles that would show nowhere. Lighting depends only on the triangle, so the
+/// output does not depend on the banding.
 fn resolve_faceted<S: SurfaceShader>(
     s: &mut Scratch,
     background: [f32; 3],
@@ -208,18 +208,22 @@ fn resolve_faceted<S: SurfaceShader>(
     } = s;
     shading.flat_colors(&band.records, flat);
     for (r, orow) in out.chunks_mut(w).enumerate() {
-        let (zrow, irow) = (&z[r * p..r * p + w], &id[r * p..r * p + w]);
-        for_each_run(
-            zrow,
-            irow,
-            orow,
-            background,
-            extent[r],
-            |id, start, end, orow| {
-                fill_pixels(&mut orow[start..end], flat[id as usize]);
-                count += (end - start) as u64;
-            },
-        );
+        let (lo, hi) = match extent[r] {
+            (lo, hi) if lo < hi => (lo as usize, hi as usize),
+            _ => (0, 0),
+        };
+        fill_pixels(&mut orow[..lo], background);
+        fill_pixels(&mut orow[hi..], background);
+        let (zrow, irow) = (&z[r * p + lo..r * p + hi], &id[r * p + lo..r * p + hi]);
+        for ((o, &z), &id) in orow[lo..hi].iter_mut().zip(zrow).zip(irow) {
+            let covered = z < FAR;
+            count += u64::from(covered);
+            *o = if covered {
+                flat[id as usize]
+            } else {
+                background
+            };
+        }
     }
     count
 }
