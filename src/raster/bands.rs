@@ -1023,6 +1023,87 @@ mod tests {
         }
     }
 
+    /// [`distant_lighting`] with a local viewer and a point light besides.
+    fn local_lighting(camera: &Camera) -> Lighting {
+        let mut local = distant_lighting(camera);
+        local.viewer = Viewer::Local(camera.eye);
+        local.lights.push(light(LightKind::Point {
+            position: Vec3::new(2.0, 3.0, 2.5),
+            attenuation: [1.0, 0.0, 0.02],
+        }));
+        local
+    }
+
+    /// Lighting vertices (Gouraud) and faces (faceted) four at a time gives each exactly the colour `shade`
+    /// gives it one by one: with the prepared and the general lighting, distant and local, every vertex or
+    /// every third one (a vertex count that is not a multiple of four), both sides, and every record of every
+    /// band of a two-sided torus (back faces included).
+    #[test]
+    fn batched_vertex_and_face_colours_equal_shade() {
+        let mesh = two_sided("torus", 13, 10);
+        let n = mesh.positions.len();
+        assert_ne!(
+            n % 4,
+            0,
+            "{n} vertices: pick a size with a short last group"
+        );
+        let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        let used: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
+        let bits = |c: Vec3| c.to_array().map(f32::to_bits);
+        let mut back_faces = 0;
+        for lighting in [distant_lighting(&camera), local_lighting(&camera)] {
+            let prepared = PreparedLighting::new(&lighting);
+            let stages = (
+                FrameShading::new(&mesh, &prepared, Shading::Gouraud),
+                FrameShading::new(&mesh, &lighting, Shading::Gouraud),
+            );
+            for general in [false, true] {
+                for sign in [1.0, -1.0] {
+                    for mask in [None, Some(&used[..])] {
+                        let got = if general {
+                            stages.1.vertex_colors(sign, mask)
+                        } else {
+                            stages.0.vertex_colors(sign, mask)
+                        };
+                        assert_eq!(got.len(), n);
+                        for (i, c) in got.iter().enumerate() {
+                            let want = if mask.is_some_and(|u| !u[i]) {
+                                Vec3::ZERO
+                            } else {
+                                let p = Vec3::from(mesh.positions[i]);
+                                let m = sign * Vec3::from(mesh.normals[i]).normalize_or_zero();
+                                if general {
+                                    lighting.shade(p, m)
+                                } else {
+                                    prepared.shade(p, m)
+                                }
+                            };
+                            assert_eq!(bits(*c), bits(want), "vertex {i}, sign {sign}");
+                        }
+                    }
+                }
+            }
+            // Faces: every band's records, lit four at a time, against `faceted` one by one.
+            let (w, h, rows) = (61u32, 53u32, 16u32);
+            let verts = vertex::project_mesh(&mesh, &camera, w, h);
+            let g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, rows);
+            let stage = FrameShading::new(&mesh, &prepared, Shading::Faceted);
+            let (mut band, mut out) = (Band::default(), Vec::new());
+            for b in 0..h.div_ceil(rows) as usize {
+                let mut pieces: Vec<Piece> = Vec::new();
+                g.setup_band(b, &mut band, &mut pieces);
+                stage.flat_colors(&band.records, &mut out);
+                assert_eq!(out.len(), band.records.len());
+                for (r, c) in band.records.iter().zip(&out) {
+                    let want = sanitize(stage.faceted(r.verts, r.back));
+                    assert_eq!(c.map(f32::to_bits), bits(want), "triangle {}", r.tri);
+                    back_faces += usize::from(r.back);
+                }
+            }
+        }
+        assert!(back_faces > 20, "only {back_faces} back faces lit");
+    }
+
     /// `mesh` through `camera` at 61×53 with bands of `rows` rows: pixels, shaded pixels, drawn triangles.
     fn render_rows(
         mesh: &Mesh,
@@ -1113,13 +1194,7 @@ mod tests {
     fn resolved_phong_equals_pixel_by_pixel() {
         let mesh = two_sided("sphere", 17, 23); // back faces too
         let camera = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
-        let distant = distant_lighting(&camera);
-        let mut local = distant.clone();
-        local.viewer = Viewer::Local(camera.eye);
-        local.lights.push(light(LightKind::Point {
-            position: Vec3::new(2.0, 3.0, 2.5),
-            attenuation: [1.0, 0.0, 0.02],
-        }));
+        let (distant, local) = (distant_lighting(&camera), local_lighting(&camera));
         for lighting in [&distant, &local] {
             let prepared = PreparedLighting::new(lighting);
             for (a, b, covered) in [

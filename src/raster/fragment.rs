@@ -203,7 +203,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 
     /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black).
-    fn vertex_colors(&self, sign: f32, used: Option<&[bool]>) -> Vec<Vec3> {
+    pub(crate) fn vertex_colors(&self, sign: f32, used: Option<&[bool]>) -> Vec<Vec3> {
         let n = self.mesh.positions.len();
         // Four vertices at a time through `shade4` (whose lanes equal `shade`); a short last group repeats its
         // last vertex, and a group with no used vertex is not lit at all.
@@ -270,7 +270,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 
     /// Faceted colour of the triangle `verts`: the face normal (turned over when `back`) lit at the centroid.
-    fn faceted(&self, verts: [u32; 3], back: bool) -> Vec3 {
+    pub(crate) fn faceted(&self, verts: [u32; 3], back: bool) -> Vec3 {
         let (p, n) = self.face(verts, back);
         self.shader.shade(p, n)
     }
@@ -459,115 +459,5 @@ fn unit(v: Vec3A) -> Vec3 {
         Vec3::from(v * (1.0 / d.sqrt()))
     } else {
         Vec3::ZERO
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::camera::{Camera, Projection};
-    use crate::profile::Shape;
-    use crate::raster::coverage::Piece;
-    use crate::raster::setup::{self, Band, Cull};
-    use crate::raster::vertex;
-    use crate::revolve::{RevolveOptions, revolve};
-    use crate::shade::{Light, LightKind, Material};
-
-    /// Directional lights and a distant viewer, and the same with a local viewer and a point light.
-    fn lightings(camera: &Camera) -> [Lighting; 2] {
-        let distant = Lighting {
-            material: Material::default(),
-            ambient: Vec3::splat(0.1),
-            lights: vec![Light {
-                kind: LightKind::Directional {
-                    direction: Vec3::new(0.6, 0.8, 0.5).normalize(),
-                },
-                color: Vec3::new(1.0, 0.9, 0.8),
-            }],
-            viewer: Viewer::Distant(camera.toward_eye()),
-        };
-        let mut local = distant.clone();
-        local.viewer = Viewer::Local(camera.eye);
-        local.lights.push(Light {
-            kind: LightKind::Point {
-                position: Vec3::new(2.0, 3.0, 2.5),
-                attenuation: [1.0, 0.0, 0.02],
-            },
-            color: Vec3::ONE,
-        });
-        [distant, local]
-    }
-
-    /// Lighting vertices (Gouraud) and faces (faceted) four at a time gives each exactly the colour `shade`
-    /// gives it one by one: with the prepared and the general lighting, distant and local, every vertex or
-    /// every third one (a vertex count that is not a multiple of four), both sides, and every record of every
-    /// band of a two-sided torus (back faces included).
-    #[test]
-    fn batched_vertex_and_face_colours_equal_shade() {
-        let mut mesh = revolve(
-            &Shape::parse("torus").unwrap().profile(13),
-            &RevolveOptions::default().with_segments(10),
-        )
-        .unwrap()
-        .0;
-        mesh.closed = false;
-        let n = mesh.positions.len();
-        assert_ne!(
-            n % 4,
-            0,
-            "{n} vertices: pick a size with a short last group"
-        );
-        let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
-        let used: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
-        let bits = |c: Vec3| c.to_array().map(f32::to_bits);
-        let mut faces = 0;
-        for lighting in lightings(&camera) {
-            let prepared = PreparedLighting::new(&lighting);
-            let shaders: [&dyn Fn(Vec3, Vec3) -> Vec3; 2] =
-                [&|p, n| prepared.shade(p, n), &|p, n| lighting.shade(p, n)];
-            let stages = (
-                FrameShading::new(&mesh, &prepared, Shading::Gouraud),
-                FrameShading::new(&mesh, &lighting, Shading::Gouraud),
-            );
-            for (k, shade) in shaders.iter().enumerate() {
-                for sign in [1.0, -1.0] {
-                    for mask in [None, Some(&used[..])] {
-                        let got = if k == 0 {
-                            stages.0.vertex_colors(sign, mask)
-                        } else {
-                            stages.1.vertex_colors(sign, mask)
-                        };
-                        assert_eq!(got.len(), n);
-                        for (i, c) in got.iter().enumerate() {
-                            let want = if mask.is_some_and(|u| !u[i]) {
-                                Vec3::ZERO
-                            } else {
-                                let m = Vec3::from(mesh.normals[i]).normalize_or_zero();
-                                shade(Vec3::from(mesh.positions[i]), sign * m)
-                            };
-                            assert_eq!(bits(*c), bits(want), "vertex {i}, sign {sign}");
-                        }
-                    }
-                }
-            }
-            // Faces: every band's records, lit four at a time, against `faceted` one by one.
-            let (w, h, rows) = (61u32, 53u32, 16u32);
-            let verts = vertex::project_mesh(&mesh, &camera, w, h);
-            let g = setup::setup(verts, &mesh.indices, Cull::None, w, h, rows);
-            let stage = FrameShading::new(&mesh, &prepared, Shading::Faceted);
-            let (mut band, mut out) = (Band::default(), Vec::new());
-            for b in 0..h.div_ceil(rows) as usize {
-                let mut pieces: Vec<Piece> = Vec::new();
-                g.setup_band(b, &mut band, &mut pieces);
-                stage.flat_colors(&band.records, &mut out);
-                assert_eq!(out.len(), band.records.len());
-                for (r, c) in band.records.iter().zip(&out) {
-                    let want = sanitize(stage.faceted(r.verts, r.back));
-                    assert_eq!(c.map(f32::to_bits), bits(want), "triangle {}", r.tri);
-                    faces += usize::from(r.back);
-                }
-            }
-        }
-        assert!(faces > 20, "only {faces} back faces lit");
     }
 }
