@@ -85,9 +85,9 @@ impl Scratch {
         self.extent.resize(rows, (u32::MAX, 0));
     }
 
-    /// The buffers the depth pass of the band starting at row `y0` writes, normals too when `normals`, and the
-    /// band's records.
-    fn depth_rows(&mut self, y0: i32, normals: bool) -> (DepthRows<'_>, &mut Band) {
+    /// The buffers the depth pass of the band starting at row `y0` writes (normals too when `normals`, record
+    /// ids only when `ids`), and the band's records.
+    fn depth_rows(&mut self, y0: i32, normals: bool, ids: bool) -> (DepthRows<'_>, &mut Band) {
         if normals && self.n[0].len() != self.z.len() {
             self.n = std::array::from_fn(|_| vec![0.0; self.z.len()]);
         }
@@ -100,6 +100,7 @@ impl Scratch {
         let rows = DepthRows {
             z: &mut self.z,
             id: &mut self.id,
+            ids,
             n,
             extent: &mut self.extent,
             pitch: self.pitch,
@@ -136,7 +137,7 @@ fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R)
 /// (`depth.rs`) as it is made, which draws it (the nearest piece's record per pixel, and each row's covered
 /// extent) or finds it hidden.
 fn setup_and_depth(s: &mut Scratch, g: &Geometry, b: usize, y0: i32) {
-    let (rows, band) = s.depth_rows(y0, g.has_normals());
+    let (rows, band) = s.depth_rows(y0, g.has_normals(), g.has_records());
     depth::with_sink(rows, BandSetup { g, b, band });
 }
 
@@ -579,7 +580,7 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 let shaded = match shading.mode() {
                     Shading::Faceted => resolve_faceted(s, bg, out, shading),
                     Shading::Gouraud => resolve(s, y0, bg, out, &Gouraud(shading)),
-                    Shading::Phong if g.has_normals() && shading.shader().batched() => {
+                    Shading::Phong if g.has_normals() => {
                         resolve_normals(s, bg, out, shading.shader())
                     }
                     Shading::Phong if shading.shader().batched() => {
@@ -686,7 +687,7 @@ mod tests {
         let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 8);
         let shading = FrameShading::new(mesh, shader, Shading::Phong);
         if shading.normal_planes() {
-            g.interpolate_normals(mesh);
+            g.interpolate_normals(mesh, true);
         }
         let wu = w as usize;
         let band_len = wu * 8;
@@ -706,7 +707,7 @@ mod tests {
             let y0 = (band * 8) as i32;
             setup_and_depth(&mut s, &g, band, y0);
             let ca = resolve(&s, y0, bg, oa, &Phong(&shading));
-            let cb = if g.has_normals() && shader.batched() {
+            let cb = if g.has_normals() {
                 // Every width the CPU has, besides the one the render takes.
                 let mut widths = vec![vec![[2.0; 3]; ob.len()]];
                 assert_eq!(resolve_normals4(&s, bg, &mut widths[0], shader), ca);
@@ -785,7 +786,8 @@ mod tests {
 
     /// Hiding a piece whose box is already nearer everywhere changes nothing: per pixel the same depth, the
     /// same triangle and the same row extents as drawing every piece, with the stamps' test (where the CPU
-    /// has it) and with the scalar one. The vase, drawn outside wall first, hides most of its inside wall.
+    /// has it) and with the scalar one, and as the render draws (no records, no record ids) the same depths
+    /// and normals. The vase, drawn outside wall first, hides most of its inside wall.
     #[test]
     fn hiding_pieces_changes_no_pixel() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt");
@@ -871,7 +873,11 @@ mod tests {
             let (w, h, rows) = (173u32, 211u32, 16usize);
             let verts = vertex::project_mesh(mesh, camera, w, h);
             let mut g = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
-            g.interpolate_normals(mesh);
+            g.interpolate_normals(mesh, true);
+            // As the render sets it up: normals, and neither records nor record ids.
+            let verts = vertex::project_mesh(mesh, camera, w, h);
+            let mut bare = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
+            bare.interpolate_normals(mesh, false);
             let wu = w as usize;
             let mut covered = 0;
             for b in 0..(h as usize).div_ceil(rows) {
@@ -882,11 +888,11 @@ mod tests {
                 let mut every = Band::default();
                 g.setup_band(b, &mut every, &mut pieces);
                 let mut want = Scratch::new(wu, n);
-                depth::spans_only(&pieces, want.depth_rows(y0, true).0);
+                depth::spans_only(&pieces, want.depth_rows(y0, true, true).0);
                 for scalar in [false, true] {
                     let mut got = Scratch::new(wu, n);
                     if scalar {
-                        let (rows, band) = got.depth_rows(y0, true);
+                        let (rows, band) = got.depth_rows(y0, true, true);
                         depth::with_spans_sink(rows, BandSetup { g: &g, b, band });
                     } else {
                         setup_and_depth(&mut got, &g, b, y0);
@@ -906,6 +912,21 @@ mod tests {
                     }
                     all_records += every.records.len();
                     kept_records += got.band.records.len();
+                }
+                let mut got = Scratch::new(wu, n);
+                setup_and_depth(&mut got, &bare, b, y0);
+                assert!(
+                    got.band.records.is_empty(),
+                    "{what}, band {b}: records made"
+                );
+                assert_eq!(got.band.drawn, every.drawn, "{what}, band {b}");
+                assert_eq!(got.extent, want.extent, "{what}, band {b}");
+                for (i, (za, zb)) in got.z.iter().zip(&want.z).enumerate() {
+                    assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
+                    let normal = |s: &Scratch| s.n.each_ref().map(|n| n[i].to_bits());
+                    if *zb < FAR {
+                        assert_eq!(normal(&got), normal(&want), "{what}, band {b}, pixel {i}");
+                    }
                 }
             }
             assert!(covered > 10_000, "{what}: only {covered} pixels covered");
@@ -948,7 +969,7 @@ mod tests {
         ] {
             let verts = vertex::project_mesh(mesh, camera, w, h);
             let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 16);
-            g.interpolate_normals(mesh);
+            g.interpolate_normals(mesh, true);
             let wu = w as usize;
             let mut covered = 0;
             for b in 0..(h as usize).div_ceil(16) {
@@ -962,9 +983,9 @@ mod tests {
                     p.record |= 1 << 31; // marks them; ids are compared, not looked up
                 }
                 let mut spans = Scratch::new(wu, rows);
-                depth::spans_only(&pieces_here, spans.depth_rows(y0, true).0);
+                depth::spans_only(&pieces_here, spans.depth_rows(y0, true, true).0);
                 let mut st = Scratch::new(wu, rows);
-                depth::depth_pass(&pieces_here, st.depth_rows(y0, true).0);
+                depth::depth_pass(&pieces_here, st.depth_rows(y0, true, true).0);
                 pieces += pieces_here.len();
                 for (p, _) in &pieces_here {
                     if p.stamp_edges(p.y0.max(y0), p.y1.min(y0 + rows as i32))
@@ -1118,9 +1139,9 @@ mod tests {
         } else {
             setup::Cull::None
         };
-        let g = setup::setup(verts, &mesh.indices, cull, w, h, rows);
+        let mut g = setup::setup(verts, &mesh.indices, cull, w, h, rows);
         let prepared = PreparedLighting::new(&distant_lighting(camera));
-        let shading = FrameShading::for_geometry(mesh, &prepared, mode, &g);
+        let shading = FrameShading::for_geometry(mesh, &prepared, mode, &mut g);
         let mut px = vec![[f32::NAN; 3]; (w * h) as usize];
         let counts = render_bands(&g, &shading, w, Vec3::splat(0.1), &mut px);
         (px, counts)

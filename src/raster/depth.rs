@@ -39,8 +39,11 @@ use super::setup::{NormalPlanes, PieceSink};
 pub(crate) struct DepthRows<'a> {
     /// Depths, a row every `pitch` values, followed by [`STAMP`](super::coverage::STAMP) values of padding.
     pub z: &'a mut [f32],
-    /// Record ids, laid out as `z`.
+    /// Record ids, laid out as `z`; written only when `ids` (a frame whose resolve reads only the normals has
+    /// no records to name).
     pub id: &'a mut [u32],
+    /// Whether the pass writes record ids.
+    pub ids: bool,
     /// The winning piece's blended normal per pixel, one buffer per component laid out as `z`, written for
     /// pieces drawn with [`NormalPlanes`]; empty when the frame has none.
     pub n: [&'a mut [f32]; 3],
@@ -208,13 +211,16 @@ fn draw_spans(p: &Piece, normal: Option<&NormalPlanes>, ys: i32, ye: i32, t: &mu
         let range = row + xs as usize..row + xe as usize;
         let zs = &mut t.z[range.clone()];
         let ids = &mut t.id[range.clone()];
+        let write_ids = t.ids;
         let mut k = (xs - p.x0) as f32;
         let nrow = normal.map(|n| n.row(y));
         for (i, (zb, id)) in zs.iter_mut().zip(ids.iter_mut()).enumerate() {
             let z = zr + d.dzdx * k;
             if z < *zb {
                 *zb = z;
-                *id = p.record;
+                if write_ids {
+                    *id = p.record;
+                }
                 if let Some(nrow) = &nrow {
                     let n = nrow.at(xs + i as i32).to_array();
                     for (buf, v) in t.n.iter_mut().zip(n) {
@@ -350,6 +356,7 @@ fn stamp_halves<const H: usize, const N: bool>(
             _mm256_mul_ps(dx, _mm256_cvtepi32_ps(k))
         })
     });
+    let write_ids = t.ids;
     let x0 = p.x0 as u32;
     let mut row_dy = (y_start - p.y0) as f32;
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
@@ -382,7 +389,9 @@ fn stamp_halves<const H: usize, const N: bool>(
                     _mm256_cmp_ps::<_CMP_LT_OQ>(z, zb),
                 );
                 _mm256_storeu_ps(zp.add(at), _mm256_blendv_ps(zb, z, pass));
-                _mm256_storeu_ps(ip.add(at), _mm256_blendv_ps(ib, record, pass));
+                if write_ids {
+                    _mm256_storeu_ps(ip.add(at), _mm256_blendv_ps(ib, record, pass));
+                }
                 if N {
                     // SAFETY: each normal buffer's slice has `zs`'s bounds.
                     for c in 0..3 {

@@ -141,15 +141,20 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         s
     }
 
-    /// [`FrameShading::new`] for the rasterizer: Gouraud lights only the vertices of triangles that setup kept,
-    /// on the side they are seen from (others get black, and are never read).
+    /// [`FrameShading::new`] for the rasterizer, readying `g` (made from `mesh`) for it: Gouraud lights only the
+    /// vertices of triangles that setup kept, on the side they are seen from (others get black, and are never
+    /// read); Phong without a surface point gives `g` normal planes and no shade records
+    /// ([`FrameShading::normal_planes`]).
     pub(crate) fn for_geometry(
         mesh: &'a Mesh,
         shader: &'a S,
         mode: Shading,
-        g: &Geometry,
+        g: &mut Geometry<'a>,
     ) -> FrameShading<'a, S> {
         let mut s = Self::bare(mesh, shader, mode);
+        if s.normal_planes() {
+            g.interpolate_normals(mesh, false);
+        }
         if mode == Shading::Gouraud {
             let n = mesh.positions.len();
             let (mut front, mut back) = (vec![false; n], vec![false; n]);

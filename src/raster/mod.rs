@@ -288,10 +288,7 @@ pub fn render_into<S: SurfaceShader>(
         return stats;
     }
     let mut geometry = geometry(mesh, camera, width, height);
-    let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &geometry);
-    if shading.normal_planes() {
-        geometry.interpolate_normals(mesh);
-    }
+    let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &mut geometry);
     (stats.shaded_pixels, stats.triangles_drawn) =
         bands::render_bands(&geometry, &shading, width, background, &mut image.pixels);
     stats

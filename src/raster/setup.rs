@@ -308,6 +308,9 @@ pub(crate) struct Geometry<'a> {
     /// Vertex normals (one per vertex) when every drawn triangle gets [`NormalPlanes`] (Phong without a surface
     /// point), set by [`Geometry::interpolate_normals`].
     normals: Option<Cow<'a, [[f32; 3]]>>,
+    /// Whether drawn triangles get shade records (and the depth pass writes record ids): always, unless
+    /// [`Geometry::interpolate_normals`] was told the resolve reads only the normals.
+    records: bool,
 }
 
 /// The shade records one band set up (a piece's `record` indexes `records`), reused band to band.
@@ -367,9 +370,17 @@ pub(crate) fn vertex_normals(mesh: &Mesh) -> Cow<'_, [[f32; 3]]> {
 
 impl<'a> Geometry<'a> {
     /// Gives every drawn triangle [`NormalPlanes`] blending `mesh`'s vertex normals (the mesh the geometry was
-    /// made from), so the depth pass can write each pixel's normal.
-    pub(crate) fn interpolate_normals(&mut self, mesh: &'a Mesh) {
+    /// made from), so the depth pass can write each pixel's normal. Without `records` no shade record is made
+    /// and no record id written: the resolve from normals reads neither (only the pixel-by-pixel reference
+    /// resolve, in tests, does).
+    pub(crate) fn interpolate_normals(&mut self, mesh: &'a Mesh, records: bool) {
         self.normals = Some(vertex_normals(mesh));
+        self.records = records;
+    }
+
+    /// Whether drawn triangles get shade records and the depth pass writes record ids.
+    pub(crate) fn has_records(&self) -> bool {
+        self.records
     }
 
     /// Whether triangles get [`NormalPlanes`] ([`Geometry::interpolate_normals`]).
@@ -397,6 +408,7 @@ impl<'a> Geometry<'a> {
                 let Some(y) = triangle(
                     &self.verts,
                     self.normals.as_deref(),
+                    self.records,
                     t as u32,
                     idx,
                     self.cull,
@@ -491,6 +503,7 @@ pub(crate) fn setup<'a>(
         band_rows,
         chunks,
         normals: None,
+        records: true,
     }
 }
 
@@ -668,6 +681,7 @@ fn blend_normals(
 fn triangle(
     verts: &Vertices,
     normals: Option<&[[f32; 3]]>,
+    keep_record: bool,
     tri: u32,
     idx: [u32; 3],
     cull: Cull,
@@ -749,6 +763,9 @@ fn triangle(
             (back, planes, oy, normal)
         }
     };
+    if !keep_record {
+        return Some(first_row);
+    }
     records.push(ShadeRecord {
         planes,
         verts: idx,
