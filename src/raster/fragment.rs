@@ -35,8 +35,9 @@ pub trait SurfaceShader: Sync {
 
     /// [`SurfaceShader::shade`] at four points at once, in structure-of-arrays form: `p[0]` holds the four
     /// points' x, `p[1]` their y, `p[2]` their z (likewise `n` and the returned colour's r, g, b). Lane `i`
-    /// must equal `shade` of point `i`. The Phong resolve shades a row's pixels four at a time through this, so
-    /// a shader can work in SIMD lanes.
+    /// must equal `shade` of point `i`. Phong without a surface point, Gouraud's vertices and faceted's faces are
+    /// lit four at a time through this (and Phong with a point when [`SurfaceShader::batched`]), so a shader can
+    /// work in SIMD lanes.
     #[inline]
     fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
         let (p, n) = (p.map(|v| v.to_array()), n.map(|v| v.to_array()));
@@ -49,9 +50,9 @@ pub trait SurfaceShader: Sync {
         [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])))
     }
 
-    /// Whether the Phong resolve should light a row four pixels at a time through [`SurfaceShader::shade4`]
-    /// (worth it when `shade4` really runs in SIMD lanes) rather than pixel by pixel through `shade`. The
-    /// colours are the same either way; the default is pixel by pixel.
+    /// Whether Phong *with a surface point* should light a row four pixels at a time through
+    /// [`SurfaceShader::shade4`] (worth it when `shade4` really runs in SIMD lanes) rather than pixel by pixel
+    /// through `shade`. The colours are the same either way; the default is pixel by pixel.
     fn batched(&self) -> bool {
         false
     }
