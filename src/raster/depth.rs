@@ -388,16 +388,16 @@ fn stamp_halves<const H: usize, const N: bool>(
                     _mm256_castsi256_ps(outside),
                     _mm256_cmp_ps::<_CMP_LT_OQ>(z, zb),
                 );
-                _mm256_storeu_ps(zp.add(at), _mm256_blendv_ps(zb, z, pass));
+                store_blend(zp.add(at), zb, z, pass);
                 if write_ids {
-                    _mm256_storeu_ps(ip.add(at), _mm256_blendv_ps(ib, record, pass));
+                    store_blend(ip.add(at), ib, record, pass);
                 }
                 if N {
                     // SAFETY: each normal buffer's slice has `zs`'s bounds.
                     for c in 0..3 {
                         let nb = _mm256_loadu_ps(np[c].add(at));
                         let n = _mm256_add_ps(nrow[c], ndx[c][h]);
-                        _mm256_storeu_ps(np[c].add(at), _mm256_blendv_ps(nb, n, pass));
+                        store_blend(np[c].add(at), nb, n, pass);
                     }
                 }
             }
@@ -414,5 +414,26 @@ fn stamp_halves<const H: usize, const N: bool>(
             }
         }
         row_dy += 1.0;
+    }
+}
+
+/// Stores `blendv(old, new, mask)` at `p` as one plain eight-lane store.
+///
+/// Without the empty `asm!` between them, LLVM folds a blend of a value loaded from `p` and its store back to
+/// `p` into a masked store (`vmaskmovps`). On AMD Zen 2 and 3 that instruction is microcoded and far slower
+/// than a load, a blend and a store; measured on a Zen 3 here, it took most of the stamp's time. The asm emits
+/// no instruction: it only hides the blend from the optimiser.
+///
+/// # Safety
+/// `p..p + 8` must be valid for writes, and the CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn store_blend(p: *mut f32, old: __m256, new: __m256, mask: __m256) {
+    let mut v = _mm256_blendv_ps(old, new, mask);
+    // SAFETY: the asm is empty: it reads and writes only `v`'s register.
+    unsafe {
+        std::arch::asm!("/* {0} */", inout(ymm_reg) v, options(pure, nomem, nostack, preserves_flags));
+        _mm256_storeu_ps(p, v);
     }
 }
