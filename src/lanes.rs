@@ -28,6 +28,32 @@ pub(crate) fn to_array8(v: __m256) -> [f32; 8] {
     std::array::from_fn(|i| if i < 4 { lo[i] } else { hi[i - 4] })
 }
 
+/// Writes eight pixels `out[0..8]` from their channels in lanes (`rgb[0]` the eight reds, `rgb[1]` the greens,
+/// `rgb[2]` the blues): one permute per channel and two blends per 256-bit third of the 24 values, instead of
+/// eight scattered three-value pixel stores. Panics if `out` is shorter.
+///
+/// The interleaved thirds are `r0 g0 b0 r1 g1 b1 r2 g2 | b2 r3 g3 b3 r4 g4 b4 r5 | g5 b5 r6 g6 b6 r7 g7 b7`.
+/// Each channel's lanes land on distinct positions across the three (red on 0, 3, 6 of the first, 1, 4, 7 of
+/// the second and 2, 5 of the third), so one permute puts every red where some third needs it.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) fn store_rgb8(out: &mut [[f32; 3]], rgb: [__m256; 3]) {
+    let out = out[..8].as_flattened_mut();
+    let r = _mm256_permutevar8x32_ps(rgb[0], _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5));
+    let g = _mm256_permutevar8x32_ps(rgb[1], _mm256_setr_epi32(5, 0, 3, 6, 1, 4, 7, 2));
+    let b = _mm256_permutevar8x32_ps(rgb[2], _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7));
+    // `blend_ps::<M>(a, c)` takes lane `i` from `c` where bit `i` of `M` is set.
+    let thirds = [
+        _mm256_blend_ps::<0b0010_0100>(_mm256_blend_ps::<0b1001_0010>(r, g), b),
+        _mm256_blend_ps::<0b0010_0100>(_mm256_blend_ps::<0b0100_1001>(r, b), g),
+        _mm256_blend_ps::<0b1001_0010>(_mm256_blend_ps::<0b0100_1001>(r, g), b),
+    ];
+    for (k, t) in thirds.into_iter().enumerate() {
+        Vec4::from(_mm256_castps256_ps128(t)).write_to_slice(&mut out[8 * k..8 * k + 4]);
+        Vec4::from(_mm256_extractf128_ps::<1>(t)).write_to_slice(&mut out[8 * k + 4..8 * k + 8]);
+    }
+}
+
 /// `v[0..16]` in sixteen lanes (lane `i` is `v[i]`); panics if `v` is shorter.
 #[target_feature(enable = "avx512f")]
 #[inline]
@@ -72,6 +98,31 @@ mod tests {
             let got = unsafe { round_trip16(&v[2..]) };
             assert_eq!(got, std::array::from_fn(|i| v[2 + i]));
         }
+    }
+
+    /// The eight interleaved pixels are the lanes' channels, each in its place.
+    #[test]
+    fn rgb_lanes_interleave_in_order() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let c: [Vec<f32>; 3] =
+            std::array::from_fn(|k| (0..8).map(|i| (10 * k + i) as f32).collect());
+        let mut out = [[-1.0f32; 3]; 9];
+        // SAFETY: the CPU has AVX2, checked just above.
+        #[allow(unsafe_code)]
+        unsafe {
+            interleave8(&mut out, &c)
+        };
+        for (i, px) in out[..8].iter().enumerate() {
+            assert_eq!(*px, [c[0][i], c[1][i], c[2][i]], "pixel {i}");
+        }
+        assert_eq!(out[8], [-1.0; 3], "the ninth pixel is not written");
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn interleave8(out: &mut [[f32; 3]], c: &[Vec<f32>; 3]) {
+        store_rgb8(out, c.each_ref().map(|v| load8(v)));
     }
 
     #[target_feature(enable = "avx2")]

@@ -420,11 +420,14 @@ fn for_each_group<const N: usize>(
             (lo, hi) if lo < hi => (lo as usize, hi as usize),
             _ => (0, 0),
         };
+        // The groups cover `lo..end`, whole groups up to the row's end: past `hi` no pixel is covered (its depth
+        // is `FAR`), so a group writes the background there.
+        let end = (lo + (hi - lo).div_ceil(N) * N).min(w);
         fill_pixels(&mut orow[..lo], background);
-        fill_pixels(&mut orow[hi..], background);
+        fill_pixels(&mut orow[end..], background);
         let mut x = lo;
         while x < hi {
-            count += group(r * p + x, &mut orow[x..hi.min(x + N)]);
+            count += group(r * p + x, &mut orow[x..end.min(x + N)]);
             x += N;
         }
     }
@@ -490,8 +493,8 @@ fn resolve_normals8(
     use std::arch::x86_64::*;
     let far = _mm256_set1_ps(FAR);
     for_each_group::<8>(s, background, out, |at, o| {
-        let covered = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
-        let covered = _mm256_movemask_ps(covered) as u32;
+        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
+        let covered = _mm256_movemask_ps(cover) as u32;
         if covered == 0 {
             fill_pixels(o, background);
             return 0;
@@ -513,6 +516,12 @@ fn resolve_normals8(
         let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
         let below = _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY));
         let finite = _mm256_movemask_ps(below) == 0xff;
+        if finite && o.len() == 8 {
+            // A whole group, branch-free: the background blended into the uncovered lanes, then interleaved.
+            let c = [0, 1, 2].map(|k| _mm256_blendv_ps(_mm256_set1_ps(background[k]), c[k], cover));
+            lanes::store_rgb8(o, c);
+            return u64::from(covered.count_ones());
+        }
         write_group(
             o,
             covered,
