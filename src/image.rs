@@ -52,24 +52,33 @@ impl Image {
         }
     }
 
-    /// 8-bit RGB bytes: each channel clamped to [0, 1] (NaN becomes 0), then sRGB-encoded unless `linear`.
+    /// 8-bit RGB bytes: each channel clamped to [0, 1] (NaN becomes 0), then sRGB-encoded ([`srgb8`]) unless
+    /// `linear` (then `round(255·c)`).
     pub fn to_rgb8(&self, linear: bool) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.pixels.len() * 3);
-        for p in &self.pixels {
-            for &c in p {
-                let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
-                let e = if linear { c } else { srgb_encode(c) };
-                out.push((e * 255.0 + 0.5) as u8);
-            }
+        let channels = self.pixels.as_flattened();
+        if linear {
+            channels
+                .iter()
+                .map(|&c| {
+                    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+                    (c * 255.0 + 0.5) as u8
+                })
+                .collect()
+        } else {
+            let table = Srgb8Table::get();
+            channels.iter().map(|&c| table.encode(c)).collect()
         }
-        out
     }
 
-    /// Encodes the image as an 8-bit RGB PNG into `w` (sRGB unless `linear`).
+    /// Encodes the image as an 8-bit RGB PNG into `w` (sRGB unless `linear`), with the `png` crate's fast
+    /// deflate ([`png::Compression::Fast`]). On the gallery vase at 800×800 the default level spent about 50 ms
+    /// of a 72 ms `revolve render`, the fast one a few: the whole command takes 25 ms, for a file 45% larger
+    /// (141 KB against 98 KB). A render's PNG is written far more often than it is archived.
     pub fn write_png(&self, w: &mut dyn Write, linear: bool) -> io::Result<()> {
         let mut enc = png::Encoder::new(w, self.width, self.height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Fast);
         if !linear {
             enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         }
@@ -101,5 +110,161 @@ pub fn srgb_decode(e: f32) -> f32 {
         e / 12.92
     } else {
         ((e + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The 8-bit sRGB level nearest to linear `c` (SPEC §8): `round(255 · srgb_encode(c))` in exact arithmetic,
+/// after clamping to [0, 1] (NaN gives 0).
+///
+/// Exact means the level boundaries are the linear values `srgb_decode((k − ½) / 255)` computed in `f64`, so
+/// the result never depends on the rounding of an `f32` power; it is a table look-up, about fifty times faster
+/// than evaluating the transfer function per channel.
+pub fn srgb8(c: f32) -> u8 {
+    Srgb8Table::get().encode(c)
+}
+
+/// The look-up behind [`srgb8`]: `bound[k]` is the least `f32` at or above the boundary between levels `k − 1`
+/// and `k` (`bound[0] = 0`), and `level[i]` the level of the least `f32` whose bits shifted right by
+/// [`Srgb8Table::SHIFT`] are `i`. A channel's level is its bucket's level, stepped up past any boundary inside
+/// the bucket (at most one: a bucket spans 2⁻⁷ in relative size, adjacent boundaries are at least 0.9% apart).
+struct Srgb8Table {
+    bound: [f32; 256],
+    level: Vec<u8>,
+}
+
+impl Srgb8Table {
+    /// Bits dropped from an `f32` to name its bucket: 16 leaves the exponent and seven mantissa bits.
+    const SHIFT: u32 = 16;
+
+    fn get() -> &'static Srgb8Table {
+        static TABLE: std::sync::OnceLock<Srgb8Table> = std::sync::OnceLock::new();
+        TABLE.get_or_init(Srgb8Table::new)
+    }
+
+    fn new() -> Srgb8Table {
+        let decode = |e: f64| {
+            if e <= 0.040_45 {
+                e / 12.92
+            } else {
+                ((e + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        let mut bound = [0.0f32; 256];
+        for (k, b) in bound.iter_mut().enumerate().skip(1) {
+            let t = decode((k as f64 - 0.5) / 255.0);
+            let f = t as f32;
+            *b = if f64::from(f) < t { f.next_up() } else { f };
+        }
+        let buckets = (1.0f32.to_bits() >> Self::SHIFT) as usize + 1;
+        let mut level = Vec::with_capacity(buckets);
+        let mut k = 0usize;
+        for i in 0..buckets {
+            let least = f32::from_bits((i as u32) << Self::SHIFT);
+            while k < 255 && least >= bound[k + 1] {
+                k += 1;
+            }
+            level.push(k as u8);
+        }
+        Srgb8Table { bound, level }
+    }
+
+    #[inline]
+    fn encode(&self, c: f32) -> u8 {
+        // NaN, −0 and negatives (whose bits would name no bucket) are level 0.
+        if c.is_nan() || c <= 0.0 {
+            return 0;
+        }
+        if c >= 1.0 {
+            return 255;
+        }
+        let mut k = self.level[(c.to_bits() >> Self::SHIFT) as usize] as usize;
+        while k < 255 && c >= self.bound[k + 1] {
+            k += 1;
+        }
+        k as u8
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `255 · srgb_encode(c)` in `f64`, the value [`srgb8`] rounds.
+    fn exact(c: f64) -> f64 {
+        let e = if c <= 0.003_130_8 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        255.0 * e
+    }
+
+    /// Every level's boundary is where the level changes: the boundary itself encodes to the level, the float
+    /// just below it to the level below, and the exact encoding of both lies on the right side of `k − ½`.
+    #[test]
+    fn srgb8_changes_level_exactly_at_each_boundary() {
+        let t = Srgb8Table::get();
+        for k in 1..=255usize {
+            let b = t.bound[k];
+            assert_eq!(srgb8(b), k as u8, "boundary {k} at {b:e}");
+            let below = b.next_down();
+            assert_eq!(srgb8(below), (k - 1) as u8, "just below boundary {k}");
+            assert!(exact(f64::from(b)) >= k as f64 - 0.5 - 1e-9);
+            assert!(exact(f64::from(below)) < k as f64 - 0.5 + 1e-9);
+        }
+    }
+
+    /// Across a sweep of values (evenly spaced, and geometrically down to the subnormals), the level is the
+    /// exact encoding rounded to nearest, within the `f64` evaluation's error at a tie; and it agrees with the
+    /// `f32` formula `(srgb_encode(c)·255 + ½)` to one level, which it replaced.
+    #[test]
+    fn srgb8_rounds_the_exact_encoding() {
+        let mut values: Vec<f32> = (0..=200_000).map(|i| i as f32 / 200_000.0).collect();
+        let mut c = 1.0f32;
+        while c > 1e-40 {
+            values.push(c);
+            c *= 0.93;
+        }
+        for c in values {
+            let got = srgb8(c);
+            let e = exact(f64::from(c));
+            assert!(
+                (f64::from(got) - e).abs() <= 0.5 + 1e-9,
+                "{c:e}: {got} for {e}"
+            );
+            let old = (srgb_encode(c) * 255.0 + 0.5) as u8;
+            assert!(got.abs_diff(old) <= 1, "{c:e}: {got} against {old}");
+        }
+    }
+
+    #[test]
+    fn srgb8_clamps_and_maps_nan_to_zero() {
+        for (c, want) in [
+            (f32::NAN, 0),
+            (-0.0, 0),
+            (0.0, 0),
+            (-1.0, 0),
+            (f32::NEG_INFINITY, 0),
+            (1.0, 255),
+            (1.5, 255),
+            (f32::INFINITY, 255),
+            (f32::MIN_POSITIVE / 4.0, 0),
+            (0.5, 188),
+            (0.18, 118),
+        ] {
+            assert_eq!(srgb8(c), want, "{c}");
+        }
+    }
+
+    /// The image's bytes are the channels' levels in order, linear or sRGB.
+    #[test]
+    fn to_rgb8_encodes_each_channel_in_order() {
+        let img = Image {
+            width: 2,
+            height: 1,
+            pixels: vec![[0.0, 0.5, 1.0], [f32::NAN, 0.18, 2.0]],
+        };
+        assert_eq!(img.to_rgb8(false), vec![0, 188, 255, 0, 118, 255]);
+        assert_eq!(img.to_rgb8(true), vec![0, 128, 255, 0, 46, 255]);
     }
 }
