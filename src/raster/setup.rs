@@ -586,8 +586,16 @@ fn bin(
         return None;
     }
     let facing = if back { Facing::Back } else { Facing::Front };
-    // `0 <= y0 < y1 <= height < 2³²`: a `u32` division, much cheaper than an `i64` one.
-    Some((facing, y0 as u32 / band_rows, (y1 - 1) as u32 / band_rows))
+    // `0 <= y0 < y1 <= height < 2³²`: `u32` division, a shift for the usual power-of-two band height (the
+    // divisions were a sixth of binning's time; the test is the same for every triangle, so it predicts).
+    let band = |y: u32| {
+        if band_rows.is_power_of_two() {
+            y >> band_rows.trailing_zeros()
+        } else {
+            y / band_rows
+        }
+    };
+    Some((facing, band(y0 as u32), band((y1 - 1) as u32)))
 }
 
 /// The perspective planes of an unclipped triangle from its snapped edge functions: `e_i = E_i / w_i`, where
