@@ -33,9 +33,10 @@ const FAR: f32 = 1.0;
 struct Scratch {
     z: Vec<f32>,
     id: Vec<u32>,
-    /// Blended normals per pixel (x, y, z apart), laid out as `z`: empty unless the frame interpolates normal
-    /// planes, sized on first use. Read only where the z-buffer was written.
-    n: [Vec<f32>; 3],
+    /// Blended attributes per pixel (normals x, y, z, or colours r, g, b and their divisor, apart), laid out as
+    /// `z`: empty unless the frame interpolates attribute planes, sized on first use. Read only where the
+    /// z-buffer was written.
+    n: [Vec<f32>; 4],
     /// Per row of the band: the columns `lo..hi` every covered pixel lies in (`lo >= hi`: none).
     extent: Vec<(u32, u32)>,
     width: usize,
@@ -56,7 +57,7 @@ impl Scratch {
         Scratch {
             z: vec![FAR; pitch * rows + STAMP as usize],
             id: vec![0; pitch * rows + STAMP as usize],
-            n: [Vec::new(), Vec::new(), Vec::new()],
+            n: [Vec::new(), Vec::new(), Vec::new(), Vec::new()],
             extent: vec![(u32::MAX, 0); rows],
             width,
             pitch,
@@ -85,23 +86,30 @@ impl Scratch {
         self.extent.resize(rows, (u32::MAX, 0));
     }
 
-    /// The buffers the depth pass of the band starting at row `y0` writes (normals too when `normals`, record
-    /// ids only when `ids`), and the band's records.
-    fn depth_rows(&mut self, y0: i32, normals: bool, ids: bool) -> (DepthRows<'_>, &mut Band) {
-        if normals && self.n[0].len() != self.z.len() {
-            self.n = std::array::from_fn(|_| vec![0.0; self.z.len()]);
+    /// The buffers the depth pass of the band starting at row `y0` writes (the first `components` attribute
+    /// buffers too, record ids only when `ids`), and the band's records.
+    fn depth_rows(&mut self, y0: i32, components: usize, ids: bool) -> (DepthRows<'_>, &mut Band) {
+        let len = self.z.len();
+        for buf in self.n.iter_mut().take(components) {
+            if buf.len() != len {
+                *buf = vec![0.0; len];
+            }
         }
-        let [n0, n1, n2] = &mut self.n;
-        let n = if normals {
-            [&mut n0[..], &mut n1[..], &mut n2[..]]
-        } else {
-            [&mut [][..], &mut [][..], &mut [][..]]
-        };
+        let mut k = 0;
+        let n = self.n.each_mut().map(|buf| {
+            k += 1;
+            if k <= components {
+                &mut buf[..]
+            } else {
+                &mut [][..]
+            }
+        });
         let rows = DepthRows {
             z: &mut self.z,
             id: &mut self.id,
             ids,
             n,
+            components,
             extent: &mut self.extent,
             pitch: self.pitch,
             y0,
@@ -137,7 +145,7 @@ fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R)
 /// (`depth.rs`) as it is made, which draws it (the nearest piece's record per pixel, and each row's covered
 /// extent) or finds it hidden.
 fn setup_and_depth(s: &mut Scratch, g: &Geometry, b: usize, y0: i32) {
-    let (rows, band) = s.depth_rows(y0, g.has_normals(), g.has_records());
+    let (rows, band) = s.depth_rows(y0, g.attr_components(), g.has_records());
     depth::with_sink(rows, BandSetup { g, b, band });
 }
 
@@ -471,7 +479,7 @@ fn resolve_normals4<S: SurfaceShader>(
             fill_pixels(o, background);
             return 0;
         }
-        let n = s.n.each_ref().map(|v| Vec4::from_slice(&v[at..]));
+        let n: [Vec4; 3] = std::array::from_fn(|c| Vec4::from_slice(&s.n[c][at..]));
         let c = shader.shade4([Vec4::ZERO; 3], unit4(n));
         // Fast path: a finite sum in every lane means every channel is finite (what `sanitize` tests).
         let finite = (c[0] + c[1] + c[2]).is_finite_mask().all();
@@ -499,7 +507,7 @@ fn resolve_normals8(
             fill_pixels(o, background);
             return 0;
         }
-        let n = s.n.each_ref().map(|v| lanes::load8(&v[at..]));
+        let n: [__m256; 3] = std::array::from_fn(|c| lanes::load8(&s.n[c][at..]));
         // `unit4`: `(x·x + y·y) + z·z`, kept where it is normal and finite, then `1 / sqrt` and products.
         let d = _mm256_add_ps(
             _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
@@ -550,7 +558,7 @@ fn resolve_normals16(
             fill_pixels(o, background);
             return 0;
         }
-        let n = s.n.each_ref().map(|v| lanes::load16(&v[at..]));
+        let n: [__m512; 3] = std::array::from_fn(|c| lanes::load16(&s.n[c][at..]));
         let d = _mm512_add_ps(
             _mm512_add_ps(_mm512_mul_ps(n[0], n[0]), _mm512_mul_ps(n[1], n[1])),
             _mm512_mul_ps(n[2], n[2]),
@@ -564,6 +572,77 @@ fn resolve_normals16(
             _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(sum), _mm512_set1_ps(f32::INFINITY));
         let rgb = c.map(|v| lanes::to_array16(v));
         write_group(o, u32::from(covered), rgb, below == 0xffff, background)
+    })
+}
+
+/// [`resolve`] for Gouraud when the frame interpolates colour planes: the depth pass left every covered
+/// pixel's blend `(Σ e_i·C_i, Σ e_i)` in the scratch, and its colour is the first three components over the
+/// fourth, the perspective-correct blend of the lit vertex colours (the same weights `λ_i = e_i / Σ e_j` that
+/// [`resolve`] with [`Gouraud`] applies one by one, so the two agree to rounding). Eight pixels at a time in
+/// AVX2 lanes where the CPU has them, four otherwise: one division per channel in every lane, so both widths
+/// give the same bits. A divisor that is not positive (a degenerate triangle's rounding; inside a triangle
+/// every `e_i >= 0` and not all are 0) gives black.
+fn resolve_colors(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if depth::has_stamp() {
+        // SAFETY: the CPU has AVX2 (`has_stamp` checks it), the only requirement of `resolve_colors8`.
+        #[allow(unsafe_code)]
+        return unsafe { resolve_colors8(s, background, out) };
+    }
+    resolve_colors4(s, background, out)
+}
+
+/// [`resolve_colors`] four pixels at a time.
+fn resolve_colors4(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
+    let far = Vec4::splat(FAR);
+    for_each_group::<4>(s, background, out, |at, o| {
+        let covered = Vec4::from_slice(&s.z[at..]).cmplt(far).bitmask();
+        if covered == 0 {
+            fill_pixels(o, background);
+            return 0;
+        }
+        let [r, g, b, w]: [Vec4; 4] = std::array::from_fn(|c| Vec4::from_slice(&s.n[c][at..]));
+        let positive = w.cmpgt(Vec4::ZERO);
+        let c = [r, g, b].map(|v| Vec4::select(positive, v / w, Vec4::ZERO));
+        // Finite in every covered lane (uncovered lanes hold stale blends and are not written).
+        let finite = ((c[0] + c[1] + c[2]).is_finite_mask().bitmask() | !covered) & 0xf == 0xf;
+        write_group(o, covered, c.map(|v| v.to_array()), finite, background)
+    })
+}
+
+/// [`resolve_colors`] eight pixels at a time in AVX2 lanes, the operations of [`resolve_colors4`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
+    use std::arch::x86_64::*;
+    let far = _mm256_set1_ps(FAR);
+    for_each_group::<8>(s, background, out, |at, o| {
+        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
+        let covered = _mm256_movemask_ps(cover) as u32;
+        if covered == 0 {
+            fill_pixels(o, background);
+            return 0;
+        }
+        let [r, g, b, w]: [__m256; 4] = std::array::from_fn(|c| lanes::load8(&s.n[c][at..]));
+        let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(w, _mm256_setzero_ps());
+        let c = [r, g, b].map(|v| _mm256_and_ps(_mm256_div_ps(v, w), positive));
+        let sum = _mm256_add_ps(_mm256_add_ps(c[0], c[1]), c[2]);
+        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
+        let below = _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY));
+        let finite = (_mm256_movemask_ps(below) as u32 | !covered) & 0xff == 0xff;
+        if finite && o.len() == 8 {
+            // A whole group, branch-free: the background blended into the uncovered lanes, then interleaved.
+            let c = [0, 1, 2].map(|k| _mm256_blendv_ps(_mm256_set1_ps(background[k]), c[k], cover));
+            lanes::store_rgb8(o, c);
+            return u64::from(covered.count_ones());
+        }
+        write_group(
+            o,
+            covered,
+            c.map(|v| lanes::to_array8(v)),
+            finite,
+            background,
+        )
     })
 }
 
@@ -588,6 +667,7 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 setup_and_depth(s, g, b, y0);
                 let shaded = match shading.mode() {
                     Shading::Faceted => resolve_faceted(s, bg, out, shading),
+                    Shading::Gouraud if g.has_colors() => resolve_colors(s, bg, out),
                     Shading::Gouraud => resolve(s, y0, bg, out, &Gouraud(shading)),
                     Shading::Phong if g.has_normals() => {
                         resolve_normals(s, bg, out, shading.shader())
@@ -877,16 +957,20 @@ mod tests {
                 &ahead,
             ),
         ];
-        for (what, mesh, cull, camera) in scenes {
+        for ((what, mesh, cull, camera), colors) in scenes
+            .into_iter()
+            .flat_map(|scene| [(scene, false), (scene, true)])
+        {
             let (mut all_records, mut kept_records) = (0usize, 0usize);
             let (w, h, rows) = (173u32, 211u32, 16usize);
             let verts = vertex::project_mesh(mesh, camera, w, h);
             let mut g = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
-            g.interpolate_normals(mesh, true);
-            // As the render sets it up: normals, and neither records nor record ids.
+            give_attributes(&mut g, mesh, colors, true);
+            // As the render sets it up: normals or colours, and neither records nor record ids.
             let verts = vertex::project_mesh(mesh, camera, w, h);
             let mut bare = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
-            bare.interpolate_normals(mesh, false);
+            give_attributes(&mut bare, mesh, colors, false);
+            let k = g.attr_components();
             let wu = w as usize;
             let mut covered = 0;
             for b in 0..(h as usize).div_ceil(rows) {
@@ -897,11 +981,11 @@ mod tests {
                 let mut every = Band::default();
                 g.setup_band(b, &mut every, &mut pieces);
                 let mut want = Scratch::new(wu, n);
-                depth::spans_only(&pieces, want.depth_rows(y0, true, true).0);
+                depth::spans_only(&pieces, want.depth_rows(y0, k, true).0);
                 for scalar in [false, true] {
                     let mut got = Scratch::new(wu, n);
                     if scalar {
-                        let (rows, band) = got.depth_rows(y0, true, true);
+                        let (rows, band) = got.depth_rows(y0, k, true);
                         depth::with_spans_sink(rows, BandSetup { g: &g, b, band });
                     } else {
                         setup_and_depth(&mut got, &g, b, y0);
@@ -914,7 +998,12 @@ mod tests {
                             let (ta, tb) =
                                 (got.band.record(got.id[i]).tri, every.record(want.id[i]).tri);
                             assert_eq!(ta, tb, "{what}, band {b}, pixel {i}");
-                            let normal = |s: &Scratch| s.n.each_ref().map(|n| n[i].to_bits());
+                            let normal = |s: &Scratch| {
+                                s.n.iter()
+                                    .filter(|n| !n.is_empty())
+                                    .map(|n| n[i].to_bits())
+                                    .collect::<Vec<_>>()
+                            };
                             assert_eq!(normal(&got), normal(&want), "{what}, band {b}, pixel {i}");
                             covered += usize::from(!scalar);
                         }
@@ -932,7 +1021,12 @@ mod tests {
                 assert_eq!(got.extent, want.extent, "{what}, band {b}");
                 for (i, (za, zb)) in got.z.iter().zip(&want.z).enumerate() {
                     assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
-                    let normal = |s: &Scratch| s.n.each_ref().map(|n| n[i].to_bits());
+                    let normal = |s: &Scratch| {
+                        s.n.iter()
+                            .filter(|n| !n.is_empty())
+                            .map(|n| n[i].to_bits())
+                            .collect::<Vec<_>>()
+                    };
                     if *zb < FAR {
                         assert_eq!(normal(&got), normal(&want), "{what}, band {b}, pixel {i}");
                     }
@@ -971,14 +1065,19 @@ mod tests {
             far: 10.0,
         };
         let (mut stamped, mut two_halves, mut pieces) = (0usize, 0usize, 0usize);
-        for (what, mesh, camera, (w, h)) in [
+        for (what, mesh, camera, (w, h), colors) in [
             ("torus", &torus, &outside, (203u32, 157u32)),
             ("inside a sphere", &sphere, &grazing, (131, 97)),
             ("torus off the edges", &torus, &off_centre, (181, 123)),
-        ] {
+        ]
+        .into_iter()
+        .flat_map(|scene| [(scene, false), (scene, true)])
+        .map(|((what, mesh, camera, size), colors)| (what, mesh, camera, size, colors))
+        {
             let verts = vertex::project_mesh(mesh, camera, w, h);
             let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 16);
-            g.interpolate_normals(mesh, true);
+            give_attributes(&mut g, mesh, colors, true);
+            let k = g.attr_components();
             let wu = w as usize;
             let mut covered = 0;
             for b in 0..(h as usize).div_ceil(16) {
@@ -992,9 +1091,9 @@ mod tests {
                     p.record |= 1 << 31; // marks them; ids are compared, not looked up
                 }
                 let mut spans = Scratch::new(wu, rows);
-                depth::spans_only(&pieces_here, spans.depth_rows(y0, true, true).0);
+                depth::spans_only(&pieces_here, spans.depth_rows(y0, k, true).0);
                 let mut st = Scratch::new(wu, rows);
-                depth::depth_pass(&pieces_here, st.depth_rows(y0, true, true).0);
+                depth::depth_pass(&pieces_here, st.depth_rows(y0, k, true).0);
                 pieces += pieces_here.len();
                 for (p, _) in &pieces_here {
                     if p.stamp_edges(p.y0.max(y0), p.y1.min(y0 + rows as i32))
@@ -1009,13 +1108,21 @@ mod tests {
                     assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
                     if *zb < FAR {
                         assert_eq!(st.id[i], spans.id[i], "{what}, band {b}, pixel {i}");
-                        let normal = |s: &Scratch| s.n.each_ref().map(|n| n[i].to_bits());
+                        let normal = |s: &Scratch| {
+                            s.n.iter()
+                                .filter(|n| !n.is_empty())
+                                .map(|n| n[i].to_bits())
+                                .collect::<Vec<_>>()
+                        };
                         assert_eq!(normal(&st), normal(&spans), "{what}, band {b}, pixel {i}");
                         covered += 1;
                     }
                 }
             }
-            assert!(covered > 5000, "{what}: only {covered} pixels covered");
+            assert!(
+                covered > 5000,
+                "{what} ({colors}): only {covered} pixels covered"
+            );
         }
         if depth::has_stamp() {
             assert!(
@@ -1026,6 +1133,30 @@ mod tests {
                 two_halves > 100,
                 "only {two_halves} pieces stamped in two halves"
             );
+        }
+    }
+
+    /// Gives `g` (made from `mesh`) attribute planes: the mesh's normals, or (`colors`) made-up vertex colours
+    /// that differ per vertex and per side, as Gouraud's lit ones do.
+    fn give_attributes<'a>(
+        g: &mut setup::Geometry<'a>,
+        mesh: &'a Mesh,
+        colors: bool,
+        records: bool,
+    ) {
+        if colors {
+            let front: Vec<Vec3> = mesh
+                .positions
+                .iter()
+                .map(|p| Vec3::from(*p).abs() + Vec3::new(0.1, 0.2, 0.3))
+                .collect();
+            let back = front
+                .iter()
+                .map(|c| Vec3::new(c.z, c.y, c.x) * 0.5)
+                .collect();
+            g.interpolate_colors(front, back, records);
+        } else {
+            g.interpolate_normals(mesh, records);
         }
     }
 
@@ -1215,6 +1346,98 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The Gouraud resolve from the depth pass's colour blends gives, four and eight lanes alike, exactly each
+    /// covered pixel's blend (its triangle's colour planes evaluated there) over its fourth component, the
+    /// background elsewhere; and it agrees to rounding with the weights `λ_i = e_i / Σ e_j` applied to the
+    /// vertex colours one by one ([`resolve`] with [`Gouraud`]), front and back faces alike.
+    #[test]
+    fn resolved_gouraud_colors_equal_pixel_by_pixel() {
+        let mesh = two_sided("sphere", 17, 23);
+        let outside = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
+        let (mut covered, mut back_faces, mut worst) = (0u64, 0usize, 0.0f32);
+        // From inside the sphere only back faces show (and triangles are clipped).
+        for camera in [outside, grazing_camera()] {
+            let prepared = PreparedLighting::new(&distant_lighting(&camera));
+            let shading = FrameShading::new(&mesh, &prepared, Shading::Gouraud);
+            let (w, h, rows) = (97u32, 83u32, 8usize); // not multiples of 4, 8 or the band height
+            let verts = vertex::project_mesh(&mesh, &camera, w, h);
+            let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, rows as u32);
+            let (front, back) = (
+                shading.vertex_colors(1.0, None),
+                shading.vertex_colors(-1.0, None),
+            );
+            g.interpolate_colors(front, back, true);
+            let wu = w as usize;
+            let bg = [0.25, 0.5, 0.75];
+            let mut s = Scratch::new(wu, rows);
+            for band in 0..(h as usize).div_ceil(rows) {
+                let n = rows.min(h as usize - rows * band);
+                let y0 = (band * rows) as i32;
+                s.clear(n);
+                setup_and_depth(&mut s, &g, band, y0);
+                let mut four = vec![[2.0; 3]; wu * n];
+                let count = resolve_colors4(&s, bg, &mut four);
+                #[cfg(target_arch = "x86_64")]
+                if depth::has_stamp() {
+                    let mut eight = vec![[3.0; 3]; wu * n];
+                    // SAFETY: the CPU has AVX2 (`has_stamp` checks it).
+                    #[allow(unsafe_code)]
+                    let c = unsafe { resolve_colors8(&s, bg, &mut eight) };
+                    assert_eq!(c, count);
+                    for (i, (a, b)) in eight.iter().zip(&four).enumerate() {
+                        assert_eq!(
+                            a.map(f32::to_bits),
+                            b.map(f32::to_bits),
+                            "band {band} pixel {i}"
+                        );
+                    }
+                }
+                let mut weighted = vec![[4.0; 3]; wu * n];
+                assert_eq!(
+                    resolve(&s, y0, bg, &mut weighted, &Gouraud(&shading)),
+                    count
+                );
+                covered += count;
+                for r in 0..n {
+                    for x in 0..wu {
+                        let (at, i) = (r * s.pitch + x, r * wu + x);
+                        if s.z[at] >= FAR {
+                            assert_eq!(four[i], bg, "band {band} pixel {i}");
+                            continue;
+                        }
+                        let record = s.band.record(s.id[at]);
+                        back_faces += usize::from(record.back);
+                        let v = record.normal.row(y0 + r as i32).at(x as i32);
+                        let want = if v.w > 0.0 {
+                            v.truncate() / v.w
+                        } else {
+                            Vec3::ZERO
+                        };
+                        let want = sanitize(want).to_array();
+                        assert_eq!(
+                            four[i].map(f32::to_bits),
+                            want.map(f32::to_bits),
+                            "band {band} pixel {i}"
+                        );
+                        for (a, b) in four[i].iter().zip(&weighted[i]) {
+                            let d = (a - b).abs() / b.abs().max(1.0);
+                            assert!(
+                                d <= 1e-5,
+                                "band {band} pixel {i}: {:?} against {:?}",
+                                four[i],
+                                weighted[i]
+                            );
+                            worst = worst.max(d);
+                        }
+                    }
+                }
+            }
+        }
+        assert!(covered > 4000, "only {covered} pixels covered");
+        assert!(back_faces > 1000, "only {back_faces} back-face pixels");
+        eprintln!("largest relative difference from the weighted blend: {worst:e}");
     }
 
     /// The render's Phong resolves equal the pixel-by-pixel one bit for bit: straight from the depth pass's

@@ -1,6 +1,6 @@
 //! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
 //! the winner's record id kept (and its blended normal, when the frame interpolates
-//! [`NormalPlanes`]), and each row's covered extent noted.
+//! [`AttrPlanes`]), and each row's covered extent noted.
 //!
 //! Setup hands the band's pieces over one at a time, in input order ([`DepthSink`]), so the winner of a tie
 //! is the earlier piece. Before an unclipped triangle's piece is set up in full, setup asks whether it is
@@ -17,7 +17,7 @@
 //!   `i32` lanes (exact: [`Piece::stamp_edges`] refuses a piece whose values could leave `i32`), the depths
 //!   `f32` lanes made by the spans' float operations in the same order (`z = (z0 + dzdy·(y − y0)) +
 //!   dzdx·(x − x0)`), so every depth, winner and extent equals the spans'; normals likewise (the operations of
-//!   [`NormalRow::at`](super::setup::NormalRow::at)). Lanes that are not covered or fail the test are written
+//!   [`AttrRow::at`](super::setup::AttrRow::at)). Lanes that are not covered or fail the test are written
 //!   back unchanged: a stamp's row may run past the image's right edge into the row's padding columns (or, on
 //!   the last row, into the buffers' padding of [`STAMP`](super::coverage::STAMP) values), which no other
 //!   thread touches. The hidden test reads its box the same way.
@@ -33,7 +33,7 @@
 use std::arch::x86_64::*;
 
 use super::coverage::{Piece, PixelBox, StampEdge};
-use super::setup::{NormalPlanes, PieceSink};
+use super::setup::{AttrPlanes, PieceSink};
 
 /// The z-buffer, record ids and row extents one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {
@@ -44,9 +44,12 @@ pub(crate) struct DepthRows<'a> {
     pub id: &'a mut [u32],
     /// Whether the pass writes record ids.
     pub ids: bool,
-    /// The winning piece's blended normal per pixel, one buffer per component laid out as `z`, written for
-    /// pieces drawn with [`NormalPlanes`]; empty when the frame has none.
-    pub n: [&'a mut [f32]; 3],
+    /// The winning piece's blended attributes per pixel, one buffer per component laid out as `z`, written
+    /// for pieces drawn with [`AttrPlanes`]: the first `components` (3 for normals, 4 for colours), the
+    /// others empty.
+    pub n: [&'a mut [f32]; 4],
+    /// How many of `n` the pass writes.
+    pub components: usize,
     /// Per row: the columns `lo..hi` every covered pixel lies in (`lo >= hi`: none).
     pub extent: &'a mut [(u32, u32)],
     /// Distance between rows: the image width and some padding columns (see `bands.rs`).
@@ -111,7 +114,7 @@ impl PieceSink for DepthSink<'_, false> {
     }
 
     #[inline(always)]
-    fn draw(&mut self, piece: &Piece, normal: Option<&NormalPlanes>) {
+    fn draw(&mut self, piece: &Piece, normal: Option<&AttrPlanes>) {
         if let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) {
             draw_spans(piece, normal, ys, ye, &mut self.rows);
         }
@@ -130,7 +133,7 @@ impl PieceSink for DepthSink<'_, true> {
     }
 
     #[inline(always)]
-    fn draw(&mut self, piece: &Piece, normal: Option<&NormalPlanes>) {
+    fn draw(&mut self, piece: &Piece, normal: Option<&AttrPlanes>) {
         let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) else {
             return;
         };
@@ -153,8 +156,8 @@ impl DepthRows<'_> {
 
 /// Draws `pieces` in order into `t` with stamps where the CPU has them (the pass setup drives, minus hiding).
 #[cfg(test)]
-pub(crate) fn depth_pass(pieces: &[(Piece, Option<NormalPlanes>)], t: DepthRows<'_>) {
-    struct Draw<'p>(&'p [(Piece, Option<NormalPlanes>)]);
+pub(crate) fn depth_pass(pieces: &[(Piece, Option<AttrPlanes>)], t: DepthRows<'_>) {
+    struct Draw<'p>(&'p [(Piece, Option<AttrPlanes>)]);
     impl SinkPass for Draw<'_> {
         type Out = ();
         fn run<K: PieceSink>(self, sink: &mut K) {
@@ -172,15 +175,15 @@ pub(crate) fn with_spans_sink<P: SinkPass>(rows: DepthRows<'_>, pass: P) -> P::O
 
 /// Draws `pieces` in order into `t` by spans alone (what the pass does on a CPU without the stamp).
 #[cfg(test)]
-pub(crate) fn spans_only(pieces: &[(Piece, Option<NormalPlanes>)], t: DepthRows<'_>) {
+pub(crate) fn spans_only(pieces: &[(Piece, Option<AttrPlanes>)], t: DepthRows<'_>) {
     let mut sink = DepthSink::<false> { rows: t };
     pieces.iter().for_each(|(p, n)| sink.draw(p, n.as_ref()));
 }
 
 /// Keeps every piece with its normal planes, hiding none (tests of the depth pass).
 #[cfg(test)]
-impl PieceSink for Vec<(Piece, Option<NormalPlanes>)> {
-    fn draw(&mut self, piece: &Piece, normal: Option<&NormalPlanes>) {
+impl PieceSink for Vec<(Piece, Option<AttrPlanes>)> {
+    fn draw(&mut self, piece: &Piece, normal: Option<&AttrPlanes>) {
         self.push((*piece, normal.copied()));
     }
 }
@@ -199,7 +202,7 @@ fn hidden(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bo
 /// Draws `p` over rows `ys..ye` (inside both its box and the band) into `t`, row span by row span, with its
 /// blended normal where it wins when `normal` is given.
 #[inline(always)]
-fn draw_spans(p: &Piece, normal: Option<&NormalPlanes>, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
+fn draw_spans(p: &Piece, normal: Option<&AttrPlanes>, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
     let (y0, pitch) = (t.y0, t.pitch);
     let d = p.depth;
     p.for_each_span(ys, ye, |y, xs, xe| {
@@ -223,7 +226,7 @@ fn draw_spans(p: &Piece, normal: Option<&NormalPlanes>, ys: i32, ye: i32, t: &mu
                 }
                 if let Some(nrow) = &nrow {
                     let n = nrow.at(xs + i as i32).to_array();
-                    for (buf, v) in t.n.iter_mut().zip(n) {
+                    for (buf, v) in t.n.iter_mut().zip(n).take(t.components) {
                         buf[range.start + i] = v;
                     }
                 }
@@ -284,7 +287,7 @@ fn hidden_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) 
 #[inline]
 fn stamp_avx2(
     p: &Piece,
-    normal: Option<&NormalPlanes>,
+    normal: Option<&AttrPlanes>,
     y_start: i32,
     y_end: i32,
     t: &mut DepthRows<'_>,
@@ -292,27 +295,28 @@ fn stamp_avx2(
     let Some(edges) = p.stamp_edges(y_start, y_end) else {
         return false;
     };
-    match (p.x1 - p.x0 <= 8, normal) {
-        (true, None) => {
-            stamp_halves::<1, false>(p, &NormalPlanes::default(), edges, y_start, y_end, t)
-        }
-        (false, None) => {
-            stamp_halves::<2, false>(p, &NormalPlanes::default(), edges, y_start, y_end, t)
-        }
-        (true, Some(n)) => stamp_halves::<1, true>(p, n, edges, y_start, y_end, t),
-        (false, Some(n)) => stamp_halves::<2, true>(p, n, edges, y_start, y_end, t),
+    let none = AttrPlanes::default();
+    let (n, k) = normal.map_or((&none, 0), |n| (n, t.components));
+    match (p.x1 - p.x0 <= 8, k) {
+        (true, 0) => stamp_halves::<1, 0>(p, n, edges, y_start, y_end, t),
+        (false, 0) => stamp_halves::<2, 0>(p, n, edges, y_start, y_end, t),
+        (true, 3) => stamp_halves::<1, 3>(p, n, edges, y_start, y_end, t),
+        (false, 3) => stamp_halves::<2, 3>(p, n, edges, y_start, y_end, t),
+        (true, _) => stamp_halves::<1, 4>(p, n, edges, y_start, y_end, t),
+        (false, _) => stamp_halves::<2, 4>(p, n, edges, y_start, y_end, t),
     }
     true
 }
 
-/// [`stamp_avx2`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`; with `N`, `normal` is written
-/// where the piece wins, each lane made as [`NormalRow::at`](super::setup::NormalRow::at) makes it.
+/// [`stamp_avx2`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`; the first `K` components of
+/// `normal` (none, the three of a normal or the four of a colour blend) are written where the piece wins, each
+/// lane made as [`AttrRow::at`](super::setup::AttrRow::at) makes it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn stamp_halves<const H: usize, const N: bool>(
+fn stamp_halves<const H: usize, const K: usize>(
     p: &Piece,
-    normal: &NormalPlanes,
+    normal: &AttrPlanes,
     edges: [StampEdge; 3],
     y_start: i32,
     y_end: i32,
@@ -342,14 +346,13 @@ fn stamp_halves<const H: usize, const N: bool>(
     let zs = &mut t.z[first..first + len];
     let ids = &mut t.id[first..first + len];
     let (zp, ip) = (zs.as_mut_ptr(), ids.as_mut_ptr().cast::<f32>());
-    // The normal buffers' rows, bounded as `zs` (empty slices without `N`); lane values `dx·(x − ox)`.
-    let np: [*mut f32; 3] = if N {
-        let [a, b, c] = &mut t.n;
-        [a, b, c].map(|buf| buf[first..first + len].as_mut_ptr())
-    } else {
-        [std::ptr::null_mut(); 3]
-    };
-    let ndx: [[__m256; H]; 3] = std::array::from_fn(|c| {
+    // The first `K` attribute buffers' rows, bounded as `zs` (the others are never touched); lane values
+    // `dx·(x − ox)`.
+    let mut np = [std::ptr::null_mut::<f32>(); 4];
+    for (ptr, buf) in np.iter_mut().zip(t.n.iter_mut()).take(K) {
+        *ptr = buf[first..first + len].as_mut_ptr();
+    }
+    let ndx: [[__m256; H]; 4] = std::array::from_fn(|c| {
         let dx = _mm256_set1_ps(normal.dx[c]);
         lane.map(|l| {
             let k = _mm256_add_epi32(l, _mm256_set1_epi32(p.x0 - normal.ox));
@@ -361,14 +364,14 @@ fn stamp_halves<const H: usize, const N: bool>(
     let mut row_dy = (y_start - p.y0) as f32;
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
         let zr = _mm256_set1_ps(d.z0 + d.dzdy * row_dy);
-        let nrow = if N {
+        let nrow = if K > 0 {
             normal
                 .row(y_start + k as i32)
                 .n
                 .to_array()
                 .map(|v| _mm256_set1_ps(v))
         } else {
-            [_mm256_setzero_ps(); 3]
+            [_mm256_setzero_ps(); 4]
         };
         let mut covered = 0u32;
         for h in 0..H {
@@ -392,9 +395,9 @@ fn stamp_halves<const H: usize, const N: bool>(
                 if write_ids {
                     store_blend(ip.add(at), ib, record, pass);
                 }
-                if N {
-                    // SAFETY: each normal buffer's slice has `zs`'s bounds.
-                    for c in 0..3 {
+                // SAFETY: each of the first `K` attribute buffers' slices has `zs`'s bounds.
+                {
+                    for c in 0..K {
                         let nb = _mm256_loadu_ps(np[c].add(at));
                         let n = _mm256_add_ps(nrow[c], ndx[c][h]);
                         store_blend(np[c].add(at), nb, n, pass);

@@ -19,7 +19,7 @@ use std::borrow::Cow;
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
-use super::setup::{Facing, Geometry, NormalRow, RowPlanes, ShadeRecord, vertex_normals};
+use super::setup::{AttrRow, Facing, Geometry, RowPlanes, ShadeRecord, vertex_normals};
 use super::{Shading, sanitize};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
@@ -144,15 +144,16 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
 
     /// [`FrameShading::new`] for the rasterizer, readying `g` (made from `mesh`) for it: Gouraud lights only the
     /// vertices of triangles that setup kept, on the side they are seen from (others get black, and are never
-    /// read); Phong without a surface point gives `g` normal planes and no shade records
-    /// ([`FrameShading::normal_planes`]).
+    /// read), and gives them to `g` as colour planes (the stage itself then holds no vertex colours); Phong
+    /// without a surface point gives `g` normal planes ([`FrameShading::normal_planes`]). Either way `g` makes
+    /// no shade records.
     pub(crate) fn for_geometry(
         mesh: &'a Mesh,
         shader: &'a S,
         mode: Shading,
         g: &mut Geometry<'a>,
     ) -> FrameShading<'a, S> {
-        let mut s = Self::bare(mesh, shader, mode);
+        let s = Self::bare(mesh, shader, mode);
         if s.normal_planes() {
             g.interpolate_normals(mesh, false);
         }
@@ -169,10 +170,14 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
                     tri(k.tri).iter().for_each(|&v| back[v as usize] = true);
                 }
             }
-            s.front = s.vertex_colors(1.0, Some(&front));
-            if !mesh.closed {
-                s.back = s.vertex_colors(-1.0, Some(&back));
-            }
+            let front = s.vertex_colors(1.0, Some(&front));
+            let back = if mesh.closed {
+                Vec::new()
+            } else {
+                s.vertex_colors(-1.0, Some(&back))
+            };
+            // The colours go to the geometry, whose colour planes are all the resolve reads.
+            g.interpolate_colors(front, back, false);
         }
         s
     }
@@ -195,7 +200,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         self.mode
     }
 
-    /// Whether the frame needs each triangle's [`NormalPlanes`](super::setup::NormalPlanes) (Phong without a
+    /// Whether the frame needs each triangle's [`AttrPlanes`](super::setup::AttrPlanes) (Phong without a
     /// surface point): then setup blends the vertex normals once per triangle
     /// ([`Geometry::interpolate_normals`]), the depth pass writes the winner's normal per pixel, and no pixel
     /// needs its weights.
@@ -371,7 +376,7 @@ impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
 
 /// Phong: with a surface point (the shader needs it), the normals (turned toward the viewer once per run) and
 /// points blended by the perspective-correct weights per pixel; without one, the record's
-/// [`NormalPlanes`](super::setup::NormalPlanes) evaluated per pixel, as the depth pass writes them.
+/// [`AttrPlanes`](super::setup::AttrPlanes) evaluated per pixel, as the depth pass writes them.
 pub(crate) struct Phong<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
 
 /// What one Phong run shares: the weights' planes and the vertex normals and points (with a surface point), or
@@ -384,7 +389,7 @@ pub(crate) enum PhongRun {
         p: [Vec3A; 3],
     },
     /// Normals only.
-    Normal(NormalRow),
+    Normal(AttrRow),
 }
 
 impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
@@ -425,7 +430,7 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
                 let position = p[0] * l.x + p[1] * l.y + p[2] * l.z;
                 (Vec3::from(position), Vec3::from(normal))
             }
-            PhongRun::Normal(row) => (Vec3::ZERO, Vec3::from(row.at(x))),
+            PhongRun::Normal(row) => (Vec3::ZERO, row.at(x).truncate()),
         }
     }
 

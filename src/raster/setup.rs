@@ -17,7 +17,7 @@
 
 use std::borrow::Cow;
 
-use glam::{DVec3, Vec3A, Vec4};
+use glam::{DVec3, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
@@ -111,35 +111,39 @@ impl RowPlanes {
     }
 }
 
-/// The blended vertex normal `Σ_i e_i·N_i` of a triangle (the `e_i = λ_i / w` of its [`PerspectivePlanes`],
-/// `N_i` its vertex normals, turned over for a back face): affine in pixel space, so each component is a plane,
-/// relative to the perspective planes' origin pixel. Phong without a surface point needs only this vector's
-/// direction (the common factor `Σ e_j` that would make it the perspective-correct blend is positive, and the
-/// renormalisation removes it), so the depth pass can write it per pixel and the resolve light it as it is.
+/// A blend `Σ_i e_i·A_i` of four-component vertex attributes `A_i` over a triangle (the `e_i = λ_i / w` of its
+/// [`PerspectivePlanes`]): affine in pixel space, so each component is a plane, relative to the perspective
+/// planes' origin pixel. Two uses ([`Attributes`]):
 ///
-/// Every user evaluates it with the same float operations — [`NormalPlanes::row`], then
-/// [`NormalRow::at`] — so the stamp, the spans and the pixel-by-pixel resolve agree bit for bit.
+/// - **Phong** without a surface point: `A_i = (N_i, 0)`, the vertex normals (turned over for a back face).
+///   Only the blend's direction matters: the common factor `Σ e_j` that would make it the perspective-correct
+///   blend is positive, and the renormalisation removes it.
+/// - **Gouraud**: `A_i = (C_i, 1)`, the lit vertex colours and a one, whose blend is that factor `Σ e_j`: the
+///   perspective-correct colour is the first three components over the fourth.
+///
+/// The depth pass writes the winner's blend per pixel and the resolve uses it as it is. Every user evaluates
+/// it with the same float operations — [`AttrPlanes::row`], then [`AttrRow::at`] — so the stamp, the spans
+/// and the pixel-by-pixel resolve agree bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub(crate) struct NormalPlanes {
-    /// Per component (SIMD lanes x, y, z), the value at the centre of the origin pixel.
-    pub n: Vec3A,
+pub(crate) struct AttrPlanes {
+    /// Per component (SIMD lanes), the value at the centre of the origin pixel.
+    pub n: Vec4,
     /// Per component, the change per pixel in x.
-    pub dx: Vec3A,
+    pub dx: Vec4,
     /// Per component, the change per pixel in y.
-    pub dy: Vec3A,
+    pub dy: Vec4,
     /// Origin pixel column.
     pub ox: i32,
     /// Origin pixel row.
     pub oy: i32,
 }
 
-impl NormalPlanes {
-    /// The blend of `normals` (one per vertex, in the planes' vertex order) over `p`.
+impl AttrPlanes {
+    /// The blend of `attrs` (one per vertex, in the planes' vertex order) over `p`.
     #[inline(always)]
-    pub(crate) fn new(p: &PerspectivePlanes, normals: [Vec3A; 3]) -> NormalPlanes {
-        let blend =
-            |c: usize| normals[0] * p.e[0][c] + normals[1] * p.e[1][c] + normals[2] * p.e[2][c];
-        NormalPlanes {
+    pub(crate) fn new(p: &PerspectivePlanes, attrs: [Vec4; 3]) -> AttrPlanes {
+        let blend = |c: usize| attrs[0] * p.e[0][c] + attrs[1] * p.e[1][c] + attrs[2] * p.e[2][c];
+        AttrPlanes {
             n: blend(0),
             dx: blend(1),
             dy: blend(2),
@@ -150,8 +154,8 @@ impl NormalPlanes {
 
     /// The planes along row `y`: `n + dy·(y − oy)` per component.
     #[inline(always)]
-    pub(crate) fn row(&self, y: i32) -> NormalRow {
-        NormalRow {
+    pub(crate) fn row(&self, y: i32) -> AttrRow {
+        AttrRow {
             n: self.n + self.dy * (y - self.oy) as f32,
             dx: self.dx,
             ox: self.ox,
@@ -159,22 +163,22 @@ impl NormalPlanes {
     }
 }
 
-/// [`NormalPlanes`] along one row. Its vectors are SIMD lanes (`Vec3A`), stored and loaded whole: three `f32`
+/// [`AttrPlanes`] along one row. Its vectors are SIMD lanes (`Vec4`), stored and loaded whole: components
 /// written apart and read back as one vector would stall the load on every run (a failed store forward).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct NormalRow {
+pub(crate) struct AttrRow {
     /// Per component, the value at column `ox`.
-    pub n: Vec3A,
+    pub n: Vec4,
     /// Per component, the change per pixel.
-    pub dx: Vec3A,
+    pub dx: Vec4,
     /// Origin pixel column.
     pub ox: i32,
 }
 
-impl NormalRow {
-    /// The blended normal (not normalised) at the centre of pixel `x`: `n + dx·(x − ox)` per component.
+impl AttrRow {
+    /// The blend (for a normal: not normalised) at the centre of pixel `x`: `n + dx·(x − ox)` per component.
     #[inline(always)]
-    pub(crate) fn at(&self, x: i32) -> Vec3A {
+    pub(crate) fn at(&self, x: i32) -> Vec4 {
         self.n + self.dx * (x - self.ox) as f32
     }
 }
@@ -248,8 +252,8 @@ pub(crate) struct ShadeRecord {
     pub tri: u32,
     /// True when the triangle faces away from the viewer (only for two-sided drawing): normals are flipped.
     pub back: bool,
-    /// The blended normal, when the frame interpolates normal planes ([`Geometry::normals`]); zero otherwise.
-    pub normal: NormalPlanes,
+    /// The blended attributes, when the frame interpolates them ([`Geometry::attrs`]); zero otherwise.
+    pub normal: AttrPlanes,
 }
 
 /// Which way a binned triangle faces, as far as binning can tell.
@@ -305,12 +309,60 @@ pub(crate) struct Geometry<'a> {
     /// Rows per band the triangles are binned by.
     pub band_rows: u32,
     chunks: Vec<BinChunk>,
-    /// Vertex normals (one per vertex) when every drawn triangle gets [`NormalPlanes`] (Phong without a surface
-    /// point), set by [`Geometry::interpolate_normals`].
-    normals: Option<Cow<'a, [[f32; 3]]>>,
-    /// Whether drawn triangles get shade records (and the depth pass writes record ids): always, unless
-    /// [`Geometry::interpolate_normals`] was told the resolve reads only the normals.
+    /// The vertex attributes every drawn triangle blends into [`AttrPlanes`] (Phong without a surface point:
+    /// normals; Gouraud: colours), set by [`Geometry::interpolate_normals`] or
+    /// [`Geometry::interpolate_colors`].
+    attrs: Option<Attributes<'a>>,
+    /// Whether drawn triangles get shade records (and the depth pass writes record ids): always, unless the
+    /// frame was told the resolve reads only the blended attributes.
     records: bool,
+}
+
+/// The per-vertex attributes a frame blends over each drawn triangle ([`AttrPlanes`]).
+pub(crate) enum Attributes<'a> {
+    /// Phong without a surface point: the vertex normals, turned over for a back face; three components.
+    Normals(Cow<'a, [[f32; 3]]>),
+    /// Gouraud: the vertex colours lit on the front and on the back (empty for a closed mesh, whose back faces
+    /// are culled), and a constant one whose blend divides them; four components.
+    Colors {
+        /// Lit with the vertex normals.
+        front: Vec<Vec3>,
+        /// Lit with the negated normals.
+        back: Vec<Vec3>,
+    },
+}
+
+impl Attributes<'_> {
+    /// How many components the blend has (and the depth pass writes per pixel).
+    pub(crate) fn components(&self) -> usize {
+        match self {
+            Attributes::Normals(_) => 3,
+            Attributes::Colors { .. } => 4,
+        }
+    }
+
+    /// The [`AttrPlanes`] of the triangle with vertices `idx` (in range: `classify` checked them against the
+    /// positions, which the attributes match) over `planes`, seen from the back when `back`.
+    #[inline(always)]
+    fn blend(&self, idx: [u32; 3], back: bool, planes: &PerspectivePlanes) -> AttrPlanes {
+        let attrs = match self {
+            Attributes::Normals(ns) => {
+                let sign = if back { -1.0 } else { 1.0 };
+                idx.map(|i| sign * Vec3::from_array(ns[i as usize]).extend(0.0))
+            }
+            Attributes::Colors { front, back: bk } => {
+                let colors = if back { bk } else { front };
+                idx.map(|i| {
+                    colors
+                        .get(i as usize)
+                        .copied()
+                        .unwrap_or(Vec3::ZERO)
+                        .extend(1.0)
+                })
+            }
+        };
+        AttrPlanes::new(planes, attrs)
+    }
 }
 
 /// The shade records one band set up (a piece's `record` indexes `records`), reused band to band.
@@ -343,14 +395,14 @@ pub(crate) trait PieceSink {
         false
     }
 
-    /// Takes `piece`, which shows in the band, with its triangle's blended normal when the frame interpolates
-    /// them (the depth pass then writes it wherever the piece wins).
-    fn draw(&mut self, piece: &Piece, normal: Option<&NormalPlanes>);
+    /// Takes `piece`, which shows in the band, with its triangle's blended attributes when the frame
+    /// interpolates them (the depth pass then writes them wherever the piece wins).
+    fn draw(&mut self, piece: &Piece, attrs: Option<&AttrPlanes>);
 }
 
 /// Keeps every piece, hiding none (coverage counting and tests).
 impl PieceSink for Vec<Piece> {
-    fn draw(&mut self, piece: &Piece, _: Option<&NormalPlanes>) {
+    fn draw(&mut self, piece: &Piece, _: Option<&AttrPlanes>) {
         self.push(*piece);
     }
 }
@@ -369,12 +421,21 @@ pub(crate) fn vertex_normals(mesh: &Mesh) -> Cow<'_, [[f32; 3]]> {
 }
 
 impl<'a> Geometry<'a> {
-    /// Gives every drawn triangle [`NormalPlanes`] blending `mesh`'s vertex normals (the mesh the geometry was
+    /// Gives every drawn triangle [`AttrPlanes`] blending `mesh`'s vertex normals (the mesh the geometry was
     /// made from), so the depth pass can write each pixel's normal. Without `records` no shade record is made
     /// and no record id written: the resolve from normals reads neither (only the pixel-by-pixel reference
     /// resolve, in tests, does).
     pub(crate) fn interpolate_normals(&mut self, mesh: &'a Mesh, records: bool) {
-        self.normals = Some(vertex_normals(mesh));
+        self.attrs = Some(Attributes::Normals(vertex_normals(mesh)));
+        self.records = records;
+    }
+
+    /// Gives every drawn triangle [`AttrPlanes`] blending the lit vertex colours `front` (and `back`, for
+    /// faces seen from behind; one per vertex of the mesh the geometry was made from) with a one, so the
+    /// depth pass can write each pixel's blend and the resolve divide it. `records` as in
+    /// [`Geometry::interpolate_normals`].
+    pub(crate) fn interpolate_colors(&mut self, front: Vec<Vec3>, back: Vec<Vec3>, records: bool) {
+        self.attrs = Some(Attributes::Colors { front, back });
         self.records = records;
     }
 
@@ -383,9 +444,19 @@ impl<'a> Geometry<'a> {
         self.records
     }
 
-    /// Whether triangles get [`NormalPlanes`] ([`Geometry::interpolate_normals`]).
+    /// Whether triangles get [`AttrPlanes`] of normals ([`Geometry::interpolate_normals`]).
     pub(crate) fn has_normals(&self) -> bool {
-        self.normals.is_some()
+        matches!(self.attrs, Some(Attributes::Normals(_)))
+    }
+
+    /// Whether triangles get [`AttrPlanes`] of colours ([`Geometry::interpolate_colors`]).
+    pub(crate) fn has_colors(&self) -> bool {
+        matches!(self.attrs, Some(Attributes::Colors { .. }))
+    }
+
+    /// How many components the depth pass writes per pixel: those of the attributes, 0 without.
+    pub(crate) fn attr_components(&self) -> usize {
+        self.attrs.as_ref().map_or(0, Attributes::components)
     }
 
     /// Sets up every triangle binned under band `b` (rows `b·band_rows..`), in input order: its pieces go to
@@ -407,7 +478,7 @@ impl<'a> Geometry<'a> {
                 ];
                 let Some(y) = triangle(
                     &self.verts,
-                    self.normals.as_deref(),
+                    self.attrs.as_ref(),
                     self.records,
                     t as u32,
                     idx,
@@ -502,7 +573,7 @@ pub(crate) fn setup<'a>(
         height,
         band_rows,
         chunks,
-        normals: None,
+        attrs: None,
         records: true,
     }
 }
@@ -664,22 +735,6 @@ fn depth_floor(b: &PixelBox, d: &DepthPlane, depth: [f64; 3]) -> f32 {
     (depth[0].min(depth[1]).min(depth[2]) - size * DEPTH_FLOOR_MARGIN) as f32
 }
 
-/// The [`NormalPlanes`] of the triangle with vertices `idx` (in range: `classify` checked them against the
-/// positions, which `normals` matches) over `planes`, turned over for a back face.
-#[inline(always)]
-fn blend_normals(
-    normals: &[[f32; 3]],
-    idx: [u32; 3],
-    back: bool,
-    planes: &PerspectivePlanes,
-) -> NormalPlanes {
-    let sign = if back { -1.0 } else { 1.0 };
-    NormalPlanes::new(
-        planes,
-        idx.map(|i| sign * Vec3A::from_array(normals[i as usize])),
-    )
-}
-
 /// Sets up one triangle: its pieces that touch rows `rows` (`r0..r1`) go to `sink`, and its record (id: its
 /// index in `out.records`) to `out` unless its piece was hidden. Returns the first row of the triangle's
 /// pixel box (over all its pieces, not only those in `rows`) when it drew anything or was hidden; hiding
@@ -688,7 +743,7 @@ fn blend_normals(
 #[allow(clippy::too_many_arguments)]
 fn triangle(
     verts: &Vertices,
-    normals: Option<&[[f32; 3]]>,
+    attrs: Option<&Attributes<'_>>,
     keep_record: bool,
     tri: u32,
     idx: [u32; 3],
@@ -718,7 +773,7 @@ fn triangle(
             let Some(planes) = snapped_planes(&piece, area < 0, v.map(|v| v.inv_w)) else {
                 return Some(first_row);
             };
-            let normal = normals.map(|ns| blend_normals(ns, idx, back, &planes));
+            let normal = attrs.map(|a| a.blend(idx, back, &planes));
             sink.draw(&piece, normal.as_ref());
             (back, planes, first_row, normal)
         }
@@ -759,7 +814,7 @@ fn triangle(
                     kept[k] = Some(piece);
                 }
             }
-            let normal = normals.map(|ns| blend_normals(ns, idx, back, &planes));
+            let normal = attrs.map(|a| a.blend(idx, back, &planes));
             let mut any = false;
             for piece in kept.iter().flatten() {
                 sink.draw(piece, normal.as_ref());
