@@ -1,5 +1,6 @@
-//! The per-band passes: setup of the band's own triangles, depth (deferred: depth + record id, and the blended
-//! normal for Phong without a surface point), then resolve (shade each covered pixel once) and write. Bands run
+//! The per-band passes: setup of the band's own triangles, depth (deferred: depth, and the record id or the
+//! blended attributes, a normal for Phong without a surface point or colours for Gouraud), then resolve (shade
+//! each covered pixel once) and write. Bands run
 //! in parallel; within a band pieces are drawn in input order, and every value is a function of the pixel and
 //! the triangle only, so the image depends neither on the thread count nor on the band height.
 
@@ -120,8 +121,8 @@ impl Scratch {
 
 thread_local! {
     /// Each thread's band scratch, kept from frame to frame: a frame then allocates (and page-faults) none of
-    /// its z-buffer, id and normal buffers, pieces or records. Holds about `8 · (width + PITCH_PAD) ·
-    /// BAND_ROWS` bytes (20 with normals) plus the largest band's records per thread.
+    /// its z-buffer, id and attribute buffers, pieces or records. Holds about `8 · (width + PITCH_PAD) ·
+    /// BAND_ROWS` bytes (24 once a frame has blended colours) plus the largest band's records per thread.
     static SCRATCH: RefCell<Option<Scratch>> = const { RefCell::new(None) };
 }
 

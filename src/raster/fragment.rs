@@ -3,7 +3,9 @@
 //! - **faceted**: the geometric face normal, lit once at the centroid: every triangle a band draws, four at a
 //!   time ([`FrameShading::flat_colors`]), before the band is resolved.
 //! - **Gouraud**: each vertex lit once per frame (the rasterizer lights only the vertices of triangles it draws);
-//!   per pixel the three colours are weighted by the perspective-correct barycentrics.
+//!   per pixel the three colours are weighted by the perspective-correct barycentrics (the rasterizer blends
+//!   them as planes, `Σ e_i·C_i / Σ e_i`, in setup and the depth pass; [`FrameShading::color`] and the
+//!   run-by-run resolve weight them one by one, equal to rounding).
 //! - **Phong**: per pixel the vertex normals are weighted, renormalised and lit; the world position is
 //!   interpolated too only when the shader says it needs one ([`SurfaceShader::needs_position`]).
 //!
