@@ -473,6 +473,21 @@ fn resolve_normals4<S: SurfaceShader>(
     out: &mut [[f32; 3]],
     shader: &S,
 ) -> u64 {
+    resolve4(s, background, out, |at| {
+        let n: [Vec4; 3] = std::array::from_fn(|c| Vec4::from_slice(&s.n[c][at..]));
+        shader.shade4([Vec4::ZERO; 3], unit4(n))
+    })
+}
+
+/// The four-lane row driver of [`resolve_normals4`] and [`resolve_colors4`], as [`resolve8`] is of the eight-lane
+/// ones: `color(at)` gives the four pixels' channels from `at` (called only when one of them is covered).
+#[inline(always)]
+fn resolve4(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    color: impl Fn(usize) -> [Vec4; 3],
+) -> u64 {
     let far = Vec4::splat(FAR);
     for_each_group::<4>(s, background, out, |at, o| {
         let covered = Vec4::from_slice(&s.z[at..]).cmplt(far).bitmask();
@@ -480,10 +495,10 @@ fn resolve_normals4<S: SurfaceShader>(
             fill_pixels(o, background);
             return 0;
         }
-        let n: [Vec4; 3] = std::array::from_fn(|c| Vec4::from_slice(&s.n[c][at..]));
-        let c = shader.shade4([Vec4::ZERO; 3], unit4(n));
-        // Fast path: a finite sum in every lane means every channel is finite (what `sanitize` tests).
-        let finite = (c[0] + c[1] + c[2]).is_finite_mask().all();
+        let c = color(at);
+        // Fast path: a finite sum in every covered lane means every channel there is finite (what `sanitize`
+        // tests).
+        let finite = ((c[0] + c[1] + c[2]).is_finite_mask().bitmask() | !covered) & 0xf == 0xf;
         write_group(o, covered, c.map(|v| v.to_array()), finite, background)
     })
 }
@@ -500,14 +515,7 @@ fn resolve_normals8(
     lighting: &PreparedLighting,
 ) -> u64 {
     use std::arch::x86_64::*;
-    let far = _mm256_set1_ps(FAR);
-    for_each_group::<8>(s, background, out, |at, o| {
-        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
-        let covered = _mm256_movemask_ps(cover) as u32;
-        if covered == 0 {
-            fill_pixels(o, background);
-            return 0;
-        }
+    resolve8(s, background, out, |at| {
         let n: [__m256; 3] = std::array::from_fn(|c| lanes::load8(&s.n[c][at..]));
         // `unit4`: `(x·x + y·y) + z·z`, kept where it is normal and finite, then `1 / sqrt` and products.
         let d = _mm256_add_ps(
@@ -519,25 +527,45 @@ fn resolve_normals8(
             _mm256_cmp_ps::<_CMP_LT_OQ>(d, _mm256_set1_ps(f32::INFINITY)),
         );
         let scale = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
-        let c = lighting.shade8(n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok)));
-        // Every lane finite: `|r + g + b| < ∞` (false for NaN), as in `resolve_normals4`.
+        lighting.shade8(n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok)))
+    })
+}
+
+/// The eight-lane row driver of [`resolve_normals8`] and [`resolve_colors8`]: per group of eight pixels from
+/// `at`, `color(at)` gives their channels in lanes (called only when one of them is covered); covered pixels
+/// get them (made finite by [`sanitize`] unless every covered lane already is), the others the background.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn resolve8(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    color: impl Fn(usize) -> [std::arch::x86_64::__m256; 3],
+) -> u64 {
+    use std::arch::x86_64::*;
+    let far = _mm256_set1_ps(FAR);
+    for_each_group::<8>(s, background, out, |at, o| {
+        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
+        let covered = _mm256_movemask_ps(cover) as u32;
+        if covered == 0 {
+            fill_pixels(o, background);
+            return 0;
+        }
+        let c = color(at);
+        // Every covered lane finite: `|r + g + b| < ∞` (false for NaN), as in `resolve_normals4`.
         let sum = _mm256_add_ps(_mm256_add_ps(c[0], c[1]), c[2]);
         let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
         let below = _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY));
-        let finite = _mm256_movemask_ps(below) == 0xff;
+        let finite = (_mm256_movemask_ps(below) as u32 | !covered) & 0xff == 0xff;
         if finite && o.len() == 8 {
             // A whole group, branch-free: the background blended into the uncovered lanes, then interleaved.
             let c = [0, 1, 2].map(|k| _mm256_blendv_ps(_mm256_set1_ps(background[k]), c[k], cover));
             lanes::store_rgb8(o, c);
             return u64::from(covered.count_ones());
         }
-        write_group(
-            o,
-            covered,
-            c.map(|v| lanes::to_array8(v)),
-            finite,
-            background,
-        )
+        let rgb = c.map(|v| lanes::to_array8(v));
+        write_group(o, covered, rgb, finite, background)
     })
 }
 
@@ -595,19 +623,10 @@ fn resolve_colors(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u6
 
 /// [`resolve_colors`] four pixels at a time.
 fn resolve_colors4(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
-    let far = Vec4::splat(FAR);
-    for_each_group::<4>(s, background, out, |at, o| {
-        let covered = Vec4::from_slice(&s.z[at..]).cmplt(far).bitmask();
-        if covered == 0 {
-            fill_pixels(o, background);
-            return 0;
-        }
+    resolve4(s, background, out, |at| {
         let [r, g, b, w]: [Vec4; 4] = std::array::from_fn(|c| Vec4::from_slice(&s.n[c][at..]));
         let positive = w.cmpgt(Vec4::ZERO);
-        let c = [r, g, b].map(|v| Vec4::select(positive, v / w, Vec4::ZERO));
-        // Finite in every covered lane (uncovered lanes hold stale blends and are not written).
-        let finite = ((c[0] + c[1] + c[2]).is_finite_mask().bitmask() | !covered) & 0xf == 0xf;
-        write_group(o, covered, c.map(|v| v.to_array()), finite, background)
+        [r, g, b].map(|v| Vec4::select(positive, v / w, Vec4::ZERO))
     })
 }
 
@@ -616,34 +635,10 @@ fn resolve_colors4(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u
 #[target_feature(enable = "avx2")]
 fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
     use std::arch::x86_64::*;
-    let far = _mm256_set1_ps(FAR);
-    for_each_group::<8>(s, background, out, |at, o| {
-        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
-        let covered = _mm256_movemask_ps(cover) as u32;
-        if covered == 0 {
-            fill_pixels(o, background);
-            return 0;
-        }
+    resolve8(s, background, out, |at| {
         let [r, g, b, w]: [__m256; 4] = std::array::from_fn(|c| lanes::load8(&s.n[c][at..]));
         let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(w, _mm256_setzero_ps());
-        let c = [r, g, b].map(|v| _mm256_and_ps(_mm256_div_ps(v, w), positive));
-        let sum = _mm256_add_ps(_mm256_add_ps(c[0], c[1]), c[2]);
-        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
-        let below = _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY));
-        let finite = (_mm256_movemask_ps(below) as u32 | !covered) & 0xff == 0xff;
-        if finite && o.len() == 8 {
-            // A whole group, branch-free: the background blended into the uncovered lanes, then interleaved.
-            let c = [0, 1, 2].map(|k| _mm256_blendv_ps(_mm256_set1_ps(background[k]), c[k], cover));
-            lanes::store_rgb8(o, c);
-            return u64::from(covered.count_ones());
-        }
-        write_group(
-            o,
-            covered,
-            c.map(|v| lanes::to_array8(v)),
-            finite,
-            background,
-        )
+        [r, g, b].map(|v| _mm256_and_ps(_mm256_div_ps(v, w), positive))
     })
 }
 
