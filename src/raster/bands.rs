@@ -1405,7 +1405,7 @@ mod tests {
                         }
                         let record = s.band.record(s.id[at]);
                         back_faces += usize::from(record.back);
-                        let v = record.normal.row(y0 + r as i32).at(x as i32);
+                        let v = record.attrs.row(y0 + r as i32).at(x as i32);
                         let want = if v.w > 0.0 {
                             v.truncate() / v.w
                         } else {

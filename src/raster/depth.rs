@@ -1,5 +1,5 @@
 //! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
-//! the winner's record id kept (and its blended normal, when the frame interpolates
+//! the winner's record id kept (or its blended attributes, a normal or colours, when the frame interpolates
 //! [`AttrPlanes`]), and each row's covered extent noted.
 //!
 //! Setup hands the band's pieces over one at a time, in input order ([`DepthSink`]), so the winner of a tie
@@ -114,9 +114,9 @@ impl PieceSink for DepthSink<'_, false> {
     }
 
     #[inline(always)]
-    fn draw(&mut self, piece: &Piece, normal: Option<&AttrPlanes>) {
+    fn draw(&mut self, piece: &Piece, attrs: Option<&AttrPlanes>) {
         if let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) {
-            draw_spans(piece, normal, ys, ye, &mut self.rows);
+            draw_spans(piece, attrs, ys, ye, &mut self.rows);
         }
     }
 }
@@ -133,13 +133,13 @@ impl PieceSink for DepthSink<'_, true> {
     }
 
     #[inline(always)]
-    fn draw(&mut self, piece: &Piece, normal: Option<&AttrPlanes>) {
+    fn draw(&mut self, piece: &Piece, attrs: Option<&AttrPlanes>) {
         let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) else {
             return;
         };
         // SAFETY: as in `hidden`.
-        if !unsafe { stamp_avx2(piece, normal, ys, ye, &mut self.rows) } {
-            draw_spans(piece, normal, ys, ye, &mut self.rows);
+        if !unsafe { stamp_avx2(piece, attrs, ys, ye, &mut self.rows) } {
+            draw_spans(piece, attrs, ys, ye, &mut self.rows);
         }
     }
 }
@@ -180,11 +180,11 @@ pub(crate) fn spans_only(pieces: &[(Piece, Option<AttrPlanes>)], t: DepthRows<'_
     pieces.iter().for_each(|(p, n)| sink.draw(p, n.as_ref()));
 }
 
-/// Keeps every piece with its normal planes, hiding none (tests of the depth pass).
+/// Keeps every piece with its attribute planes, hiding none (tests of the depth pass).
 #[cfg(test)]
 impl PieceSink for Vec<(Piece, Option<AttrPlanes>)> {
-    fn draw(&mut self, piece: &Piece, normal: Option<&AttrPlanes>) {
-        self.push((*piece, normal.copied()));
+    fn draw(&mut self, piece: &Piece, attrs: Option<&AttrPlanes>) {
+        self.push((*piece, attrs.copied()));
     }
 }
 
@@ -200,9 +200,9 @@ fn hidden(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bo
 }
 
 /// Draws `p` over rows `ys..ye` (inside both its box and the band) into `t`, row span by row span, with its
-/// blended normal where it wins when `normal` is given.
+/// blended attributes where it wins when `attrs` is given.
 #[inline(always)]
-fn draw_spans(p: &Piece, normal: Option<&AttrPlanes>, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
+fn draw_spans(p: &Piece, attrs: Option<&AttrPlanes>, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
     let (y0, pitch) = (t.y0, t.pitch);
     let d = p.depth;
     p.for_each_span(ys, ye, |y, xs, xe| {
@@ -216,7 +216,7 @@ fn draw_spans(p: &Piece, normal: Option<&AttrPlanes>, ys: i32, ye: i32, t: &mut 
         let ids = &mut t.id[range.clone()];
         let write_ids = t.ids;
         let mut k = (xs - p.x0) as f32;
-        let nrow = normal.map(|n| n.row(y));
+        let nrow = attrs.map(|n| n.row(y));
         for (i, (zb, id)) in zs.iter_mut().zip(ids.iter_mut()).enumerate() {
             let z = zr + d.dzdx * k;
             if z < *zb {
@@ -287,7 +287,7 @@ fn hidden_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) 
 #[inline]
 fn stamp_avx2(
     p: &Piece,
-    normal: Option<&AttrPlanes>,
+    attrs: Option<&AttrPlanes>,
     y_start: i32,
     y_end: i32,
     t: &mut DepthRows<'_>,
@@ -296,7 +296,7 @@ fn stamp_avx2(
         return false;
     };
     let none = AttrPlanes::default();
-    let (n, k) = normal.map_or((&none, 0), |n| (n, t.components));
+    let (n, k) = attrs.map_or((&none, 0), |n| (n, t.components));
     match (p.x1 - p.x0 <= 8, k) {
         (true, 0) => stamp_halves::<1, 0>(p, n, edges, y_start, y_end, t),
         (false, 0) => stamp_halves::<2, 0>(p, n, edges, y_start, y_end, t),
@@ -309,14 +309,14 @@ fn stamp_avx2(
 }
 
 /// [`stamp_avx2`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`; the first `K` components of
-/// `normal` (none, the three of a normal or the four of a colour blend) are written where the piece wins, each
+/// `attrs` (none, the three of a normal or the four of a colour blend) are written where the piece wins, each
 /// lane made as [`AttrRow::at`](super::setup::AttrRow::at) makes it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
 fn stamp_halves<const H: usize, const K: usize>(
     p: &Piece,
-    normal: &AttrPlanes,
+    attrs: &AttrPlanes,
     edges: [StampEdge; 3],
     y_start: i32,
     y_end: i32,
@@ -353,9 +353,9 @@ fn stamp_halves<const H: usize, const K: usize>(
         *ptr = buf[first..first + len].as_mut_ptr();
     }
     let ndx: [[__m256; H]; 4] = std::array::from_fn(|c| {
-        let dx = _mm256_set1_ps(normal.dx[c]);
+        let dx = _mm256_set1_ps(attrs.dx[c]);
         lane.map(|l| {
-            let k = _mm256_add_epi32(l, _mm256_set1_epi32(p.x0 - normal.ox));
+            let k = _mm256_add_epi32(l, _mm256_set1_epi32(p.x0 - attrs.ox));
             _mm256_mul_ps(dx, _mm256_cvtepi32_ps(k))
         })
     });
@@ -365,7 +365,7 @@ fn stamp_halves<const H: usize, const K: usize>(
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
         let zr = _mm256_set1_ps(d.z0 + d.dzdy * row_dy);
         let nrow = if K > 0 {
-            normal
+            attrs
                 .row(y_start + k as i32)
                 .n
                 .to_array()

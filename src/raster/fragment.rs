@@ -401,7 +401,7 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     fn begin(&self, r: &ShadeRecord, y: i32) -> PhongRun {
         let s = self.0;
         if !s.position {
-            return PhongRun::Normal(r.normal.row(y));
+            return PhongRun::Normal(r.attrs.row(y));
         }
         let sign = if r.back { -1.0 } else { 1.0 };
         PhongRun::Weighted {

@@ -253,7 +253,7 @@ pub(crate) struct ShadeRecord {
     /// True when the triangle faces away from the viewer (only for two-sided drawing): normals are flipped.
     pub back: bool,
     /// The blended attributes, when the frame interpolates them ([`Geometry::attrs`]); zero otherwise.
-    pub normal: AttrPlanes,
+    pub attrs: AttrPlanes,
 }
 
 /// Which way a binned triangle faces, as far as binning can tell.
@@ -756,7 +756,7 @@ fn triangle(
     let records = &mut out.records;
     let (v, class) = classify(verts, idx, cull)?;
     let record = records.len() as u32;
-    let (back, planes, first_row, normal) = match class {
+    let (back, planes, first_row, blend) = match class {
         Class::Unclipped { s, area, back } => {
             // The box and depth plane first: the hidden test needs only them.
             let b = PixelBox::of(&s, width, height)?;
@@ -773,9 +773,9 @@ fn triangle(
             let Some(planes) = snapped_planes(&piece, area < 0, v.map(|v| v.inv_w)) else {
                 return Some(first_row);
             };
-            let normal = attrs.map(|a| a.blend(idx, back, &planes));
-            sink.draw(&piece, normal.as_ref());
-            (back, planes, first_row, normal)
+            let blend = attrs.map(|a| a.blend(idx, back, &planes));
+            sink.draw(&piece, blend.as_ref());
+            (back, planes, first_row, blend)
         }
         Class::Clipped { any } => {
             let h = v.map(|v| v.pos);
@@ -814,16 +814,16 @@ fn triangle(
                     kept[k] = Some(piece);
                 }
             }
-            let normal = attrs.map(|a| a.blend(idx, back, &planes));
+            let blend = attrs.map(|a| a.blend(idx, back, &planes));
             let mut any = false;
             for piece in kept.iter().flatten() {
-                sink.draw(piece, normal.as_ref());
+                sink.draw(piece, blend.as_ref());
                 any = true;
             }
             if !any {
                 return None;
             }
-            (back, planes, oy, normal)
+            (back, planes, oy, blend)
         }
     };
     if !keep_record {
@@ -834,7 +834,7 @@ fn triangle(
         verts: idx,
         tri,
         back,
-        normal: normal.unwrap_or_default(),
+        attrs: blend.unwrap_or_default(),
     });
     Some(first_row)
 }
