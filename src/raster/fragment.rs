@@ -422,7 +422,7 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
 
 impl<S: SurfaceShader> Phong<'_, '_, S> {
     /// The point (zero when the shader does not need it) and the blended normal, *not yet normalised*
-    /// ([`unit`] or [`unit4`] does that), at column `x` of the run.
+    /// ([`unit()`] or [`unit4`] does that), at column `x` of the run.
     #[inline(always)]
     pub(crate) fn surface(&self, run: &PhongRun, x: i32) -> (Vec3, Vec3) {
         match run {
@@ -452,7 +452,7 @@ fn lanes4<S: SurfaceShader>(shader: &S, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4]
     std::array::from_fn(|i| Vec3::new(r[i], g[i], b[i]))
 }
 
-/// [`unit`] of four vectors in structure-of-arrays form (`[x, y, z]` lanes), lane for lane bit-identical to
+/// [`unit()`] of four vectors in structure-of-arrays form (`[x, y, z]` lanes), lane for lane bit-identical to
 /// it: the same `(x·x + y·y) + z·z`, square root, reciprocal and products.
 #[inline(always)]
 pub(crate) fn unit4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
