@@ -872,7 +872,7 @@ mod tests {
     /// Hiding a piece whose box is already nearer everywhere changes nothing: per pixel the same depth, the
     /// same triangle and the same row extents as drawing every piece, with the stamps' test (where the CPU
     /// has it) and with the scalar one, and as the render draws (no records, no record ids) the same depths
-    /// and normals. The vase, drawn outside wall first, hides most of its inside wall.
+    /// and blended normals or colours. The vase, drawn outside wall first, hides most of its inside wall.
     #[test]
     fn hiding_pieces_changes_no_pixel() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt");
@@ -1042,9 +1042,9 @@ mod tests {
     }
 
     /// The stamp's depth pass (where the CPU has one) equals the span-by-span pass bit for bit — depths, record
-    /// ids, blended normals and row extents — on meshes of small triangles in overlapping layers: seen from outside, from inside
-    /// across the near plane, and cut by the image's right and bottom edges (stamp lanes past the image, the
-    /// last row's padding).
+    /// ids, blended normals or colours, and row extents — on meshes of small triangles in overlapping layers:
+    /// seen from outside, from inside across the near plane, and cut by the image's right and bottom edges
+    /// (stamp lanes past the image, the last row's padding).
     #[test]
     fn stamped_depth_pass_equals_the_span_pass() {
         let torus = two_sided("torus", 41, 97);

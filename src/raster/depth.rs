@@ -16,8 +16,8 @@
 //!   each row of the box is tested eight or sixteen pixels at once, branch-free. The three edge functions are
 //!   `i32` lanes (exact: [`Piece::stamp_edges`] refuses a piece whose values could leave `i32`), the depths
 //!   `f32` lanes made by the spans' float operations in the same order (`z = (z0 + dzdy·(y − y0)) +
-//!   dzdx·(x − x0)`), so every depth, winner and extent equals the spans'; normals likewise (the operations of
-//!   [`AttrRow::at`](super::setup::AttrRow::at)). Lanes that are not covered or fail the test are written
+//!   dzdx·(x − x0)`), so every depth, winner and extent equals the spans'; attributes likewise (the operations
+//!   of [`AttrRow::at`](super::setup::AttrRow::at)). Lanes that are not covered or fail the test are written
 //!   back unchanged: a stamp's row may run past the image's right edge into the row's padding columns (or, on
 //!   the last row, into the buffers' padding of [`STAMP`](super::coverage::STAMP) values), which no other
 //!   thread touches. The hidden test reads its box the same way.
@@ -396,12 +396,10 @@ fn stamp_halves<const H: usize, const K: usize>(
                     store_blend(ip.add(at), ib, record, pass);
                 }
                 // SAFETY: each of the first `K` attribute buffers' slices has `zs`'s bounds.
-                {
-                    for c in 0..K {
-                        let nb = _mm256_loadu_ps(np[c].add(at));
-                        let n = _mm256_add_ps(nrow[c], ndx[c][h]);
-                        store_blend(np[c].add(at), nb, n, pass);
-                    }
+                for c in 0..K {
+                    let nb = _mm256_loadu_ps(np[c].add(at));
+                    let n = _mm256_add_ps(nrow[c], ndx[c][h]);
+                    store_blend(np[c].add(at), nb, n, pass);
                 }
             }
             covered |= (!_mm256_movemask_ps(_mm256_castsi256_ps(outside)) as u32 & 0xff) << (8 * h);

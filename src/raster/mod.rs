@@ -52,8 +52,9 @@
 //!    a group of four, eight or sixteen pixels at a time: Phong renormalises and lights the normals, Gouraud
 //!    divides the colours. Otherwise run by run (a run is a stretch of one row showing one triangle, whose
 //!    vertex data is fetched once): faceted looks each pixel's triangle colour up in a table; Phong with a
-//!    surface point collects a row's points and normals and lights the row four at a time. Perspective-correct barycentrics come from plane equations `e_i(x, y) = λ_i / w`
-//!    (up to a common factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i / w_i`,
+//!    surface point collects a row's points and normals and lights the row four at a time.
+//!    Perspective-correct barycentrics come from plane equations `e_i(x, y) = λ_i / w` (up to a common
+//!    factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i / w_i`,
 //!    its exact edge function opposite vertex `i` over that vertex's `w` (the snapped triangle's own
 //!    barycentrics, so interpolation agrees with coverage); for a clipped one, the homogeneous plane equations
 //!    of the unclipped triangle (Olano & Greer). The mode decides what they weight (nothing, vertex colours,
