@@ -89,6 +89,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use crate::camera::Camera;
 use crate::image::Image;
@@ -285,9 +286,13 @@ pub fn render_into<S: SurfaceShader>(
     };
     let n = width as usize * height as usize;
     if image.pixels.len() != n {
-        // Zeroed memory comes straight from the allocator; the bands write every pixel (background included),
-        // so first-touch page faults happen in parallel.
-        image.pixels = vec![[0.0; 3]; n];
+        // Filled in parallel before the bands overwrite every pixel. `vec![[0.0; 3]; n]` (calloc) got its 12 MB at
+        // 1024² back from the heap after the first frame, and zeroed it on one thread: 6% of `render`'s samples,
+        // the other core idle. Fresh pages fault in parallel here too.
+        image.pixels = Vec::new();
+        let mut pixels = Vec::with_capacity(n);
+        pixels.par_extend(rayon::iter::repeat_n(background.to_array(), n));
+        image.pixels = pixels;
     }
     (image.width, image.height) = (width, height);
     if n == 0 {
