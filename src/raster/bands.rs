@@ -49,6 +49,9 @@ struct Scratch {
     band: Band,
     /// Faceted: each record's colour, by record id.
     flat: Vec<[f32; 3]>,
+    /// The band's output already holds the background everywhere (a new image, filled in parallel), so the
+    /// resolve writes only inside each row's extent.
+    prefilled: bool,
 }
 
 impl Scratch {
@@ -65,6 +68,7 @@ impl Scratch {
             row: RowBuffer::new(width),
             band: Band::default(),
             flat: Vec::new(),
+            prefilled: false,
         }
     }
 
@@ -165,6 +169,22 @@ impl SinkPass for BandSetup<'_, '_, '_> {
     }
 }
 
+/// Writes the background into a row's pixels outside `lo..hi`, unless the image already holds it there
+/// ([`Scratch::prefilled`]).
+#[inline(always)]
+fn fill_outside(
+    orow: &mut [[f32; 3]],
+    lo: usize,
+    hi: usize,
+    background: [f32; 3],
+    prefilled: bool,
+) {
+    if !prefilled {
+        fill_pixels(&mut orow[..lo], background);
+        fill_pixels(&mut orow[hi..], background);
+    }
+}
+
 /// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
 /// covered count. A run is a maximal stretch of one row showing one record; rows are never split between bands,
 /// so runs (and hence the output) do not depend on the banding.
@@ -186,6 +206,7 @@ fn resolve<M: Mode>(
             orow,
             background,
             s.extent[r],
+            s.prefilled,
             |id, start, end, orow| {
                 let run = mode.begin(s.band.record(id), y);
                 mode.write_run(&run, start, &mut orow[start..end]);
@@ -214,6 +235,7 @@ fn resolve_faceted<S: SurfaceShader>(
         extent,
         band,
         flat,
+        prefilled,
         ..
     } = s;
     shading.flat_colors(&band.records, flat);
@@ -222,8 +244,7 @@ fn resolve_faceted<S: SurfaceShader>(
             (lo, hi) if lo < hi => (lo as usize, hi as usize),
             _ => (0, 0),
         };
-        fill_pixels(&mut orow[..lo], background);
-        fill_pixels(&mut orow[hi..], background);
+        fill_outside(orow, lo, hi, background, *prefilled);
         let (zrow, irow) = (&z[r * p + lo..r * p + hi], &id[r * p + lo..r * p + hi]);
         for ((o, &z), &id) in orow[lo..hi].iter_mut().zip(zrow).zip(irow) {
             let covered = z < FAR;
@@ -249,6 +270,7 @@ fn for_each_run(
     orow: &mut [[f32; 3]],
     background: [f32; 3],
     (lo, hi): (u32, u32),
+    prefilled: bool,
     mut run: impl FnMut(u32, usize, usize, &mut [[f32; 3]]),
 ) {
     let (lo, hi) = if lo < hi {
@@ -256,8 +278,7 @@ fn for_each_run(
     } else {
         (0, 0)
     };
-    fill_pixels(&mut orow[..lo], background);
-    fill_pixels(&mut orow[hi..], background);
+    fill_outside(orow, lo, hi, background, prefilled);
     let mut x = lo;
     while x < hi {
         if zrow[x] >= FAR {
@@ -339,6 +360,7 @@ fn resolve_phong<S: SurfaceShader>(
         extent,
         row,
         band,
+        prefilled,
         ..
     } = s;
     for (r, orow) in out.chunks_mut(w).enumerate() {
@@ -351,6 +373,7 @@ fn resolve_phong<S: SurfaceShader>(
             orow,
             background,
             extent[r],
+            *prefilled,
             |id, start, end, _| {
                 let run = mode.begin(band.record(id), y);
                 for px in start..end {
@@ -432,8 +455,7 @@ fn for_each_group<const N: usize>(
         // The groups cover `lo..end`, whole groups up to the row's end: past `hi` no pixel is covered (its depth
         // is `FAR`), so a group writes the background there.
         let end = (lo + (hi - lo).div_ceil(N) * N).min(w);
-        fill_pixels(&mut orow[..lo], background);
-        fill_pixels(&mut orow[end..], background);
+        fill_outside(orow, lo, end, background, s.prefilled);
         let mut x = lo;
         while x < hi {
             count += group(r * p + x, &mut orow[x..end.min(x + N)]);
@@ -492,7 +514,9 @@ fn resolve4(
     for_each_group::<4>(s, background, out, |at, o| {
         let covered = Vec4::from_slice(&s.z[at..]).cmplt(far).bitmask();
         if covered == 0 {
-            fill_pixels(o, background);
+            if !s.prefilled {
+                fill_pixels(o, background);
+            }
             return 0;
         }
         let c = color(at);
@@ -549,7 +573,9 @@ fn resolve8(
         let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
         let covered = _mm256_movemask_ps(cover) as u32;
         if covered == 0 {
-            fill_pixels(o, background);
+            if !s.prefilled {
+                fill_pixels(o, background);
+            }
             return 0;
         }
         let c = color(at);
@@ -584,7 +610,9 @@ fn resolve_normals16(
     for_each_group::<16>(s, background, out, |at, o| {
         let covered = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(lanes::load16(&s.z[at..]), far);
         if covered == 0 {
-            fill_pixels(o, background);
+            if !s.prefilled {
+                fill_pixels(o, background);
+            }
             return 0;
         }
         let n: [__m512; 3] = std::array::from_fn(|c| lanes::load16(&s.n[c][at..]));
@@ -642,13 +670,15 @@ fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u
     })
 }
 
-/// Setup, depth and resolve for every band, writing every pixel of `pixels`; returns the number of shaded
-/// pixels and of drawn triangles.
+/// Setup, depth and resolve for every band, writing every pixel of `pixels` (or, when `prefilled` says they
+/// hold `background` already, every pixel inside the rows' extents); returns the number of shaded pixels and
+/// of drawn triangles.
 pub(crate) fn render_bands<S: SurfaceShader>(
     g: &Geometry,
     shading: &FrameShading<'_, S>,
     width: u32,
     background: Vec3,
+    prefilled: bool,
     pixels: &mut [[f32; 3]],
 ) -> (u64, usize) {
     let bg = background.to_array();
@@ -661,6 +691,7 @@ pub(crate) fn render_bands<S: SurfaceShader>(
             with_scratch(w, out.len() / w, |s| {
                 let y0 = (b * rows) as i32;
                 setup_and_depth(s, g, b, y0);
+                s.prefilled = prefilled;
                 let shaded = match shading.mode() {
                     Shading::Faceted => resolve_faceted(s, bg, out, shading),
                     Shading::Gouraud if g.has_colors() => resolve_colors(s, bg, out),
@@ -1279,7 +1310,7 @@ mod tests {
         let prepared = PreparedLighting::new(&distant_lighting(camera));
         let shading = FrameShading::for_geometry(mesh, &prepared, mode, &mut g);
         let mut px = vec![[f32::NAN; 3]; (w * h) as usize];
-        let counts = render_bands(&g, &shading, w, Vec3::splat(0.1), &mut px);
+        let counts = render_bands(&g, &shading, w, Vec3::splat(0.1), false, &mut px);
         (px, counts)
     }
 

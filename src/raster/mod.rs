@@ -285,10 +285,12 @@ pub fn render_into<S: SurfaceShader>(
         ..RenderStats::default()
     };
     let n = width as usize * height as usize;
-    if image.pixels.len() != n {
-        // Filled in parallel before the bands overwrite every pixel. `vec![[0.0; 3]; n]` (calloc) got its 12 MB at
-        // 1024² back from the heap after the first frame, and zeroed it on one thread: 6% of `render`'s samples,
-        // the other core idle. Fresh pages fault in parallel here too.
+    // A new buffer is filled with the background in parallel, and the bands then write only inside each row's
+    // extent. `vec![[0.0; 3]; n]` (calloc) got its 12 MB at 1024² back from the heap after the first frame and
+    // zeroed it on one thread (6% of `render`'s samples, the other core idle), and the bands wrote the
+    // background over it again. Fresh pages fault in parallel here too.
+    let prefilled = image.pixels.len() != n;
+    if prefilled {
         image.pixels = Vec::new();
         let mut pixels = Vec::with_capacity(n);
         pixels.par_extend(rayon::iter::repeat_n(background.to_array(), n));
@@ -300,8 +302,14 @@ pub fn render_into<S: SurfaceShader>(
     }
     let mut geometry = geometry(mesh, camera, width, height);
     let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &mut geometry);
-    (stats.shaded_pixels, stats.triangles_drawn) =
-        bands::render_bands(&geometry, &shading, width, background, &mut image.pixels);
+    (stats.shaded_pixels, stats.triangles_drawn) = bands::render_bands(
+        &geometry,
+        &shading,
+        width,
+        background,
+        prefilled,
+        &mut image.pixels,
+    );
     stats
 }
 
