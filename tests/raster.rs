@@ -1136,11 +1136,18 @@ fn render_into_a_reused_image_equals_render() {
     let (vase, bowl) = (vase(40), bowl(40));
     let mut img = Image::filled(3, 2, [f32::NAN; 3]);
     for mode in Shading::ALL {
-        for (what, mesh) in [("vase", &vase), ("bowl", &bowl), ("vase again", &vase)] {
-            let cam = framing(mesh);
-            let light = lighting(&cam);
-            let prepared = PreparedLighting::new(&light);
-            for (w, h) in [(96, 80), (96, 80), (64, 90)] {
+        // Each size in turn: the first render makes a new buffer, the next ones reuse it holding the previous
+        // mesh's frame (the last one its own).
+        for (w, h) in [(96, 80), (64, 90)] {
+            for (what, mesh) in [
+                ("vase", &vase),
+                ("bowl", &bowl),
+                ("vase again", &vase),
+                ("vase once more", &vase),
+            ] {
+                let cam = framing(mesh);
+                let light = lighting(&cam);
+                let prepared = PreparedLighting::new(&light);
                 let o = opts(w, h, mode);
                 let (want, want_stats) = raster::render(mesh, &cam, &light, &o);
                 let stats = raster::render_into(&mut img, mesh, &cam, &prepared, &o);
