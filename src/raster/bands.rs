@@ -1,8 +1,8 @@
 //! The per-band passes: setup of the band's own triangles, depth (deferred: depth, and the record id or the
 //! blended attributes, a normal for Phong without a surface point or colours for Gouraud), then resolve (shade
-//! each covered pixel once) and write. Bands run
-//! in parallel; within a band pieces are drawn in input order, and every value is a function of the pixel and
-//! the triangle only, so the image depends neither on the thread count nor on the band height.
+//! each covered pixel once) and write. Bands run in parallel; within a band pieces are drawn in input order,
+//! and every value is a function of the pixel and the triangle only, so the image depends neither on the
+//! thread count nor on the band height.
 
 use std::cell::RefCell;
 
@@ -100,15 +100,10 @@ impl Scratch {
                 *buf = vec![0.0; len];
             }
         }
-        let mut k = 0;
-        let n = self.n.each_mut().map(|buf| {
-            k += 1;
-            if k <= components {
-                &mut buf[..]
-            } else {
-                &mut [][..]
-            }
-        });
+        let mut n = self.n.each_mut().map(|buf| &mut buf[..]);
+        for unused in &mut n[components..] {
+            *unused = &mut [];
+        }
         let rows = DepthRows {
             z: &mut self.z,
             id: &mut self.id,

@@ -43,10 +43,10 @@
 //!    blended vertex attributes (`AttrPlanes` evaluated at the pixel: the normal for Phong without a surface
 //!    point, the colours and their perspective divisor for Gouraud), and each row's covered extent (first and
 //!    last covered column) is noted. This is a deferred design: nothing is shaded yet, so hidden surfaces cost
-//!    no lighting. On x86-64 CPUs with
-//!    AVX2 (detected at run time) a piece at most sixteen pixels wide is tested a row of eight or sixteen
-//!    pixels at a time (the *stamp*: exact `i32` edge functions and the same float depths, so the result is
-//!    bit for bit the span-by-span pass's), and so is the hidden test; this is the crate's only `unsafe` code.
+//!    no lighting. On x86-64 CPUs with AVX2 (detected at run time) a piece at most sixteen pixels wide is
+//!    tested a row of eight or sixteen pixels at a time (the *stamp*: exact `i32` edge functions and the same
+//!    float depths, so the result is bit for bit the span-by-span pass's), and so is the hidden test; with the
+//!    calls into the wide resolves in `bands.rs`, this is the crate's only `unsafe` code.
 //! 6. **resolve** (`fragment.rs`, `bands.rs`): every covered pixel is shaded exactly once; outside a row's
 //!    extent the background is filled without reading the z-buffer. From blended attributes, a row is resolved
 //!    a group of four, eight or sixteen pixels at a time: Phong renormalises and lights the normals, Gouraud
@@ -54,11 +54,11 @@
 //!    vertex data is fetched once): faceted looks each pixel's triangle colour up in a table; Phong with a
 //!    surface point collects a row's points and normals and lights the row four at a time.
 //!    Perspective-correct barycentrics come from plane equations `e_i(x, y) = λ_i / w` (up to a common
-//!    factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i / w_i`,
-//!    its exact edge function opposite vertex `i` over that vertex's `w` (the snapped triangle's own
-//!    barycentrics, so interpolation agrees with coverage); for a clipped one, the homogeneous plane equations
-//!    of the unclipped triangle (Olano & Greer). The mode decides what they weight (nothing, vertex colours,
-//!    or normals and positions) and a [`SurfaceShader`] turns the result into a colour.
+//!    factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i / w_i`, its exact edge
+//!    function opposite vertex `i` over that vertex's `w` (the snapped triangle's own barycentrics, so
+//!    interpolation agrees with coverage); for a clipped one, the homogeneous plane equations of the unclipped
+//!    triangle (Olano & Greer). The mode decides what they weight (nothing, vertex colours, or normals and
+//!    positions) and a [`SurfaceShader`] turns the result into a colour.
 //! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
 //!    image. Bands run in parallel with rayon; every value depends only on the pixel and the triangle, and
 //!    triangles are drawn in input order within a band, so the output is bit-identical for any thread count
