@@ -296,7 +296,12 @@ fn stamp_avx2(
         return false;
     };
     let none = AttrPlanes::default();
-    let (n, k) = attrs.map_or((&none, 0), |n| (n, t.components));
+    // A `match`, not `Option::map_or`: that generic call was compiled out of line, without AVX2, so every
+    // stamp paid a call and two `vzeroupper` with every vector register spilled around it.
+    let (n, k) = match attrs {
+        Some(n) => (n, t.components),
+        None => (&none, 0),
+    };
     match (p.x1 - p.x0 <= 8, k) {
         (true, 0) => stamp_halves::<1, 0>(p, n, edges, y_start, y_end, t),
         (false, 0) => stamp_halves::<2, 0>(p, n, edges, y_start, y_end, t),
@@ -404,11 +409,15 @@ fn stamp_halves<const H: usize, const K: usize>(
             }
             covered |= (!_mm256_movemask_ps(_mm256_castsi256_ps(outside)) as u32 & 0xff) << (8 * h);
         }
-        if covered != 0 {
-            let lo = x0 + covered.trailing_zeros();
-            let hi = x0 + 32 - covered.leading_zeros();
-            *ext = (ext.0.min(lo), ext.1.max(hi));
-        }
+        // Without a branch: whether a row of the box covers anything is data, and cachegrind's branch
+        // simulation saw that branch mispredicted about 42 000 times in a vase frame. The bits or-ed in
+        // (above the sixteen lanes, and bit 0 where it changes no leading-zero count) make both counts
+        // well-defined without a zero test; a row covering nothing is masked to `(u32::MAX, 0)`, which leaves
+        // the extent as it was.
+        let any = 0u32.wrapping_sub(u32::from(covered != 0));
+        let lo = (x0 + (covered | 1 << 31).trailing_zeros()) | !any;
+        let hi = (x0 + 32 - (covered | 1).leading_zeros()) & any;
+        *ext = (ext.0.min(lo), ext.1.max(hi));
         for (e, b) in e.iter_mut().zip(&b) {
             for e in e.iter_mut() {
                 *e = _mm256_add_epi32(*e, *b);
