@@ -525,8 +525,8 @@ pub(crate) fn setup<'a>(
         let range = c * CHUNK..((c + 1) * CHUNK).min(triangles);
         let mut kept = Vec::with_capacity(range.len());
         let mut span = Vec::with_capacity(range.len());
-        for t in range {
-            let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
+        let (triples, _) = indices[3 * range.start..3 * range.end].as_chunks::<3>();
+        for (t, &idx) in range.zip(triples) {
             if let Some((facing, b0, b1)) = bin(&verts, idx, cull, width, height, band_rows) {
                 kept.push(Kept {
                     tri: t as u32,
@@ -596,13 +596,15 @@ enum Class {
 /// back face).
 #[inline(always)]
 fn classify(verts: &Vertices, idx: [u32; 3], cull: Cull) -> Option<([Projected; 3], Class)> {
-    let n = verts.len();
-    if idx.iter().any(|&i| i as usize >= n) {
+    // One test of the largest index rather than three short-circuit ones, and `|` rather than `||` below: this
+    // runs for every triangle in binning and again in setup (measured with cachegrind: 1% of a vase frame's
+    // instructions).
+    if idx[0].max(idx[1]).max(idx[2]) as usize >= verts.len() {
         return None;
     }
     let v = idx.map(|i| verts.v[i as usize]);
     let any = v[0].code | v[1].code | v[2].code;
-    if any & INVALID != 0 || v[0].code & v[1].code & v[2].code != 0 {
+    if (any & INVALID != 0) | (v[0].code & v[1].code & v[2].code != 0) {
         return None;
     }
     if any & CLIP_MASK != 0 {
