@@ -165,6 +165,87 @@ impl Lighting {
     }
 }
 
+/// The material's part of [`PreparedLighting`] in eight AVX2 lanes, and the term every light adds.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Material8 {
+    /// `k_e + k_a·I_a`, per channel.
+    base: [__m256; 3],
+    /// `k_d`, per channel.
+    kd: [__m256; 3],
+    /// `k_s`, per channel.
+    ks: [__m256; 3],
+    exponent: Exponent,
+}
+
+/// A directional light under a distant viewer in eight AVX2 lanes: `L`, `H = L + V`, `|H|`, whether it adds a
+/// highlight, and its colour.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Light8 {
+    l: [__m256; 3],
+    h: [__m256; 3],
+    hl: __m256,
+    highlight: bool,
+    color: [__m256; 3],
+}
+
+/// [`PreparedLighting`] with `N` directional lights under a distant viewer, its constants in eight AVX2 lanes
+/// ([`PreparedLighting::lanes8`]).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Lanes8<const N: usize> {
+    material: Material8,
+    lights: [Light8; N],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Material8 {
+    /// Adds `light`'s term at unit normals `n` to `c`: the operations of [`PreparedLighting::term`], lane by
+    /// lane. `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right; unlit lanes add +0, as `shade` skips the
+    /// light there (`c + 0 == c`).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn add_term(&self, c: &mut [__m256; 3], n: [__m256; 3], light: &Light8) {
+        let dot = |v: &[__m256; 3]| {
+            let xy = _mm256_add_ps(_mm256_mul_ps(n[0], v[0]), _mm256_mul_ps(n[1], v[1]));
+            _mm256_add_ps(xy, _mm256_mul_ps(n[2], v[2]))
+        };
+        let nl = dot(&light.l);
+        // `shade` skips a light only where `N·L <= 0`: "not less or equal" is true for NaN, as there.
+        let lit = _mm256_cmp_ps::<_CMP_NLE_UQ>(nl, _mm256_setzero_ps());
+        if _mm256_movemask_ps(lit) == 0 {
+            return;
+        }
+        let spec = if light.highlight {
+            self.exponent.power8(_mm256_div_ps(dot(&light.h), light.hl))
+        } else {
+            _mm256_setzero_ps()
+        };
+        for (c, ((kd, ks), i)) in c
+            .iter_mut()
+            .zip(self.kd.iter().zip(&self.ks).zip(&light.color))
+        {
+            let ds = _mm256_add_ps(_mm256_mul_ps(*kd, nl), _mm256_mul_ps(*ks, spec));
+            *c = _mm256_add_ps(*c, _mm256_and_ps(_mm256_mul_ps(*i, ds), lit));
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<const N: usize> Lanes8<N> {
+    /// [`PreparedLighting::shade8`] of eight unit normals, bit for bit.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) fn shade(&self, n: [__m256; 3]) -> [__m256; 3] {
+        let mut c = self.material.base;
+        for light in &self.lights {
+            self.material.add_term(&mut c, n, light);
+        }
+        c
+    }
+}
+
 /// The specular exponent as [`PreparedLighting`] evaluates it: decided once per frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Exponent {
@@ -500,58 +581,88 @@ impl PreparedLighting {
     /// [`PreparedLighting::shade4`] of eight unit normals at once in AVX2 lanes (`n[0]` the eight x, and so on;
     /// the point does not matter), for lighting that [`PreparedLighting::lights_in_lanes`]: lane `i`
     /// bit-identical to `shade` of normal `i`, the same float operations in the same order (no fused
-    /// multiply-adds) and the integer exponent's `f64` powering in four-lane halves.
+    /// multiply-adds) and the integer exponent's `f64` powering in four-lane halves. Any number of lights;
+    /// [`PreparedLighting::lanes8`] is the same with the constants broadcast once, for a fixed number.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
     pub(crate) fn shade8(&self, n: [__m256; 3]) -> [__m256; 3] {
-        let [nx, ny, nz] = n;
-        // `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right.
-        let dot = |v: Vec3| {
-            let xy = _mm256_add_ps(
-                _mm256_mul_ps(nx, _mm256_set1_ps(v.x)),
-                _mm256_mul_ps(ny, _mm256_set1_ps(v.y)),
-            );
-            _mm256_add_ps(xy, _mm256_mul_ps(nz, _mm256_set1_ps(v.z)))
-        };
-        let mut c = [self.base.x, self.base.y, self.base.z].map(|b| _mm256_set1_ps(b));
+        let m = self.material8();
+        let mut c = m.base;
         for light in &self.lights {
-            let PreparedLight::DistantHalf {
-                direction: l,
-                half: h,
-                half_len: hl,
-                color,
-            } = *light
-            else {
-                continue; // not reached: `all_distant`
-            };
-            let nl = dot(l);
-            // `shade` skips a light only where `N·L <= 0`: "not less or equal" is true for NaN, as there.
-            let lit = _mm256_cmp_ps::<_CMP_NLE_UQ>(nl, _mm256_setzero_ps());
-            if _mm256_movemask_ps(lit) == 0 {
-                continue;
-            }
-            let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
-                self.exponent
-                    .power8(_mm256_div_ps(dot(h), _mm256_set1_ps(hl)))
-            } else {
-                _mm256_setzero_ps()
-            };
-            let (kd, ks) = (self.diffuse, self.specular);
-            for (c, (i, d, s)) in c.iter_mut().zip([
-                (color.x, kd.x, ks.x),
-                (color.y, kd.y, ks.y),
-                (color.z, kd.z, ks.z),
-            ]) {
-                let ds = _mm256_add_ps(
-                    _mm256_mul_ps(_mm256_set1_ps(d), nl),
-                    _mm256_mul_ps(_mm256_set1_ps(s), spec),
-                );
-                // Unlit lanes add +0, as `shade` skips the light there (`c + 0 == c`).
-                *c = _mm256_add_ps(*c, _mm256_and_ps(_mm256_mul_ps(_mm256_set1_ps(i), ds), lit));
+            if let Some(light) = self.light8(light) {
+                m.add_term(&mut c, n, &light);
             }
         }
         c
+    }
+
+    /// The material's constants in eight lanes.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn material8(&self) -> Material8 {
+        let lanes = |v: Vec3| [v.x, v.y, v.z].map(|c| _mm256_set1_ps(c));
+        Material8 {
+            base: lanes(self.base),
+            kd: lanes(self.diffuse),
+            ks: lanes(self.specular),
+            exponent: self.exponent,
+        }
+    }
+
+    /// A directional light under a distant viewer in eight lanes; `None` for any other light (which
+    /// [`PreparedLighting::lights_in_lanes`] rules out).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn light8(&self, light: &PreparedLight) -> Option<Light8> {
+        let PreparedLight::DistantHalf {
+            direction: l,
+            half: h,
+            half_len: hl,
+            color,
+        } = *light
+        else {
+            return None;
+        };
+        let lanes = |v: Vec3| [v.x, v.y, v.z].map(|c| _mm256_set1_ps(c));
+        Some(Light8 {
+            l: lanes(l),
+            h: lanes(h),
+            hl: _mm256_set1_ps(hl),
+            highlight: !self.no_specular && hl > HALF_VECTOR_EPSILON,
+            color: lanes(color),
+        })
+    }
+
+    /// This lighting's constants broadcast to eight lanes once, when it [lights in
+    /// lanes](PreparedLighting::lights_in_lanes) and has exactly `N` lights: [`Lanes8::shade`] is then
+    /// [`PreparedLighting::shade8`] bit for bit, with the loop over the lights unrolled and nothing reloaded
+    /// per group of pixels (the general loop kept its sums and constants on the stack; this takes 15% fewer
+    /// instructions in a vase frame's resolve).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) fn lanes8<const N: usize>(&self) -> Option<Lanes8<N>> {
+        if !self.all_distant || self.lights.len() != N {
+            return None;
+        }
+        let zero = [_mm256_setzero_ps(); 3];
+        let mut lights = [Light8 {
+            l: zero,
+            h: zero,
+            hl: zero[0],
+            highlight: false,
+            color: zero,
+        }; N];
+        for (out, light) in lights.iter_mut().zip(&self.lights) {
+            *out = self.light8(light)?;
+        }
+        Some(Lanes8 {
+            material: self.material8(),
+            lights,
+        })
     }
 
     /// [`PreparedLighting::shade8`] of sixteen unit normals at once in AVX-512 lanes: the same operations line
@@ -749,6 +860,25 @@ mod tests {
         std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
     }
 
+    /// [`Lanes8::shade`] of eight normals, colour per lane, for the lighting's number of lights (`None` beyond
+    /// four, or when it does not light in lanes).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn lanes8_lanes(prepared: &PreparedLighting, n: [Vec3; 8]) -> Option<[[f32; 3]; 8]> {
+        let axis = |k: usize| lanes::load8(&n.map(|n| n[k]));
+        let n = [axis(0), axis(1), axis(2)];
+        let c = match prepared.lights.len() {
+            0 => prepared.lanes8::<0>()?.shade(n),
+            1 => prepared.lanes8::<1>()?.shade(n),
+            2 => prepared.lanes8::<2>()?.shade(n),
+            3 => prepared.lanes8::<3>()?.shade(n),
+            4 => prepared.lanes8::<4>()?.shade(n),
+            _ => return None,
+        }
+        .map(|v| lanes::to_array8(v));
+        Some(std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]]))
+    }
+
     /// [`PreparedLighting::shade16`] of sixteen normals, colour per lane.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
@@ -765,6 +895,8 @@ mod tests {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         let mut checked = 0;
         let mut lit = 0;
+        #[cfg(target_arch = "x86_64")]
+        let mut rigs = 0;
         for scene in 0..400 {
             let shininess = [0.0, 1.0, 60.0, 1e6, 0.5, 37.25, 2.0][scene % 7];
             let specular = if scene % 5 == 4 {
@@ -789,7 +921,12 @@ mod tests {
             } else {
                 Viewer::Local(eye)
             };
-            let count = 1 + scene % 3;
+            // One to three lights, and now and then none or four (the counts `Lanes8` is built for).
+            let count = match scene % 17 {
+                0 => 0,
+                16 => 4,
+                k => 1 + k % 3,
+            };
             let lights = (0..count)
                 .map(|j| {
                     let kind = if (scene / 2 + j) % 2 == 0 {
@@ -873,15 +1010,26 @@ mod tests {
                         -n,
                         rng.unit(),
                     ];
-                    // SAFETY: the CPU has AVX2 (checked above), the only requirement of `shade8_lanes`.
+                    // SAFETY: the CPU has AVX2 (checked above), the only requirement of `shade8_lanes` and
+                    // `lanes8_lanes`.
                     #[allow(unsafe_code)]
-                    let got = unsafe { shade8_lanes(&prepared, ns) };
+                    let (got, rig) =
+                        unsafe { (shade8_lanes(&prepared, ns), lanes8_lanes(&prepared, ns)) };
                     for (i, (got, n)) in got.iter().zip(ns).enumerate() {
                         assert_eq!(
                             got.map(f32::to_bits),
                             prepared.shade(Vec3::ZERO, n).to_array().map(f32::to_bits),
                             "scene {scene} lane {i} of eight"
                         );
+                    }
+                    // The constants broadcast once (up to four lights): the same bits again.
+                    assert_eq!(rig.is_some(), prepared.lights.len() <= 4, "scene {scene}");
+                    if let Some(rig) = rig {
+                        assert_eq!(
+                            rig.map(|c| c.map(f32::to_bits)),
+                            got.map(|c| c.map(f32::to_bits))
+                        );
+                        rigs += 1;
                     }
                     if std::arch::is_x86_feature_detected!("avx512f") {
                         // Sixteen lanes: these eight normals, then eight more.
@@ -921,6 +1069,10 @@ mod tests {
             }
         }
         assert_eq!(checked, 200_000);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            assert!(rigs > 1000, "only {rigs} groups lit through `Lanes8`");
+        }
         // Most samples must have been lit by some light, or the comparison proved little.
         assert!(lit > checked / 2, "only {lit} of {checked} samples lit");
     }

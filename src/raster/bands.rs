@@ -524,7 +524,8 @@ fn resolve4(
 
 /// [`resolve_normals`] eight pixels at a time in AVX2 lanes ([`PreparedLighting::shade8`]), for lighting that
 /// [`PreparedLighting::lights_in_lanes`]: the normalisation is [`unit4`]'s operations, so every colour equals
-/// [`resolve_normals4`]'s bit for bit.
+/// [`resolve_normals4`]'s bit for bit. Up to four lights (the default rig has three) go through
+/// [`PreparedLighting::lanes8`], the same operations with the constants broadcast once per band.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn resolve_normals8(
@@ -533,21 +534,39 @@ fn resolve_normals8(
     out: &mut [[f32; 3]],
     lighting: &PreparedLighting,
 ) -> u64 {
+    if let Some(rig) = lighting.lanes8::<3>() {
+        return resolve8(s, background, out, |at| rig.shade(unit8(s, at)));
+    }
+    if let Some(rig) = lighting.lanes8::<1>() {
+        return resolve8(s, background, out, |at| rig.shade(unit8(s, at)));
+    }
+    if let Some(rig) = lighting.lanes8::<2>() {
+        return resolve8(s, background, out, |at| rig.shade(unit8(s, at)));
+    }
+    if let Some(rig) = lighting.lanes8::<4>() {
+        return resolve8(s, background, out, |at| rig.shade(unit8(s, at)));
+    }
+    resolve8(s, background, out, |at| lighting.shade8(unit8(s, at)))
+}
+
+/// The eight blended normals from `at` in the band's buffers, made unit as [`unit4`] makes them: `(x·x + y·y) +
+/// z·z`, kept where it is normal and finite, then `1 / sqrt` and products.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
     use std::arch::x86_64::*;
-    resolve8(s, background, out, |at| {
-        let n: [__m256; 3] = std::array::from_fn(|c| lanes::load8(&s.n[c][at..]));
-        // `unit4`: `(x·x + y·y) + z·z`, kept where it is normal and finite, then `1 / sqrt` and products.
-        let d = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
-            _mm256_mul_ps(n[2], n[2]),
-        );
-        let ok = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_GT_OQ>(d, _mm256_set1_ps(f32::MIN_POSITIVE)),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(d, _mm256_set1_ps(f32::INFINITY)),
-        );
-        let scale = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
-        lighting.shade8(n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok)))
-    })
+    let n: [__m256; 3] = std::array::from_fn(|c| lanes::load8(&s.n[c][at..]));
+    let d = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
+        _mm256_mul_ps(n[2], n[2]),
+    );
+    let ok = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_GT_OQ>(d, _mm256_set1_ps(f32::MIN_POSITIVE)),
+        _mm256_cmp_ps::<_CMP_LT_OQ>(d, _mm256_set1_ps(f32::INFINITY)),
+    );
+    let scale = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
+    n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok))
 }
 
 /// The eight-lane row driver of [`resolve_normals8`] and [`resolve_colors8`]: per group of eight pixels from
