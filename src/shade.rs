@@ -413,6 +413,23 @@ enum PreparedLight {
     },
 }
 
+impl PreparedLight {
+    /// `(L, H, |H|, colour)` of a directional light under a distant viewer ([`PreparedLight::DistantHalf`]), the
+    /// only kind the lane kernels light; `None` for any other.
+    #[inline(always)]
+    fn distant_half(&self) -> Option<(Vec3, Vec3, f32, Vec3)> {
+        match *self {
+            PreparedLight::DistantHalf {
+                direction,
+                half,
+                half_len,
+                color,
+            } => Some((direction, half, half_len, color)),
+            _ => None,
+        }
+    }
+}
+
 /// [`Lighting`] prepared for one frame: every term that does not depend on the surface point is computed
 /// once (the half vector of each directional light under a distant viewer, whether the highlight is needed at
 /// all, how to raise to the exponent), so per-point shading does only what that point needs (SPEC §6: "only
@@ -538,13 +555,7 @@ impl PreparedLighting {
             Vec4::splat(self.base.z),
         );
         for light in &self.lights {
-            let PreparedLight::DistantHalf {
-                direction: l,
-                half: h,
-                half_len: hl,
-                color,
-            } = *light
-            else {
+            let Some((l, h, hl, color)) = light.distant_half() else {
                 continue; // not reached: `all_distant`
             };
             // `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right.
@@ -617,15 +628,7 @@ impl PreparedLighting {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn light8(&self, light: &PreparedLight) -> Option<Light8> {
-        let PreparedLight::DistantHalf {
-            direction: l,
-            half: h,
-            half_len: hl,
-            color,
-        } = *light
-        else {
-            return None;
-        };
+        let (l, h, hl, color) = light.distant_half()?;
         let lanes = |v: Vec3| [v.x, v.y, v.z].map(|c| _mm256_set1_ps(c));
         Some(Light8 {
             l: lanes(l),
@@ -682,13 +685,7 @@ impl PreparedLighting {
         };
         let mut c = [self.base.x, self.base.y, self.base.z].map(|b| _mm512_set1_ps(b));
         for light in &self.lights {
-            let PreparedLight::DistantHalf {
-                direction: l,
-                half: h,
-                half_len: hl,
-                color,
-            } = *light
-            else {
+            let Some((l, h, hl, color)) = light.distant_half() else {
                 continue; // not reached: `all_distant`
             };
             let nl = dot(l);
