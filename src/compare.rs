@@ -97,6 +97,22 @@ pub fn compare(
     compare_with_report(rows, camera, lighting, background, opts).0
 }
 
+/// The width and height of the comparison image [`compare`] makes of `rows` segment rows under `opts` (its
+/// panel size and gutter clamped as [`compare`] clamps them; the height saturates at `u32::MAX`): three panels
+/// across, one row of them per segment count, the gutter between them. A caller can refuse a layout too large
+/// to hold before anything is rendered.
+pub fn image_size(rows: usize, opts: &CompareOptions) -> (u32, u32) {
+    let panel = opts.panel.clamp(1, MAX_PANEL_SIZE);
+    let gutter = opts.gutter.min(MAX_GUTTER);
+    let cols = Shading::ALL.len() as u32;
+    let n = u32::try_from(rows).unwrap_or(u32::MAX);
+    let width = cols * panel + (cols - 1) * gutter;
+    let height = n
+        .saturating_mul(panel)
+        .saturating_add(n.saturating_sub(1).saturating_mul(gutter));
+    (width, height)
+}
+
 /// [`compare`], also returning one [`PanelReport`] per panel (row-major, modes in [`Shading::ALL`] order).
 pub fn compare_with_report(
     rows: &[(u32, &Mesh)],
@@ -107,17 +123,8 @@ pub fn compare_with_report(
 ) -> (Image, Vec<PanelReport>) {
     let panel = opts.panel.clamp(1, MAX_PANEL_SIZE);
     let gutter = opts.gutter.min(MAX_GUTTER);
-    let cols = Shading::ALL.len() as u32;
-    let n = u32::try_from(rows.len()).unwrap_or(u32::MAX);
-    let width = cols * panel + (cols - 1) * gutter;
-    let height = n
-        .saturating_mul(panel)
-        .saturating_add(n.saturating_sub(1).saturating_mul(gutter));
-    let mut out = Image::filled(
-        width,
-        if rows.is_empty() { 0 } else { height },
-        opts.gutter_color.to_array(),
-    );
+    let (width, height) = image_size(rows.len(), opts);
+    let mut out = Image::filled(width, height, opts.gutter_color.to_array());
     let mut reports = Vec::with_capacity(rows.len() * Shading::ALL.len());
 
     for (r, &(segments, mesh)) in rows.iter().enumerate() {
@@ -251,6 +258,7 @@ mod tests {
         let (img, reports) =
             compare_with_report(&[(8, &a), (64, &b)], &camera, &lighting, Vec3::ZERO, &opts);
         assert_eq!((img.width, img.height), (3 * 40 + 2 * 3, 2 * 40 + 3));
+        assert_eq!(image_size(2, &opts), (img.width, img.height));
         // Gutter columns and the gutter row are the gutter colour, over their whole length.
         for y in 0..img.height {
             for x in [40, 42, 83, 85] {
@@ -384,6 +392,10 @@ mod tests {
             (img.width, img.height),
             (3 * DEFAULT_PANEL_SIZE + 2 * DEFAULT_GUTTER, 0)
         );
+        assert_eq!(
+            image_size(0, &CompareOptions::default()),
+            (img.width, img.height)
+        );
         let mesh = octahedron();
         let opts = CompareOptions {
             panel: 0,
@@ -393,6 +405,13 @@ mod tests {
         };
         let img = compare(&[(3, &mesh)], &camera, &lighting, Vec3::ZERO, &opts);
         assert_eq!((img.width, img.height), (3 + 2 * MAX_GUTTER, 1));
+        assert_eq!(image_size(1, &opts), (img.width, img.height));
+        // A million rows: the height saturates instead of wrapping.
+        let largest = CompareOptions {
+            panel: MAX_PANEL_SIZE,
+            ..Default::default()
+        };
+        assert_eq!(image_size(1_000_000, &largest).1, u32::MAX);
         assert!(img.pixels.iter().flatten().all(|c| c.is_finite()));
     }
 }

@@ -9,11 +9,11 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
 use revolve::Mesh;
-use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, compare};
+use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, compare, image_size};
 use revolve::profile::{self, Profile, Shape};
 use revolve::raster::{self, Shading};
 use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
-use revolve::scene::{Scene, enclosing_sphere};
+use revolve::scene::{MAX_IMAGE_SIZE, Scene, enclosing_sphere};
 use revolve::tangent::Estimator;
 
 /// Surfaces of revolution: profile curves to meshes with accurate normals, glTF/OBJ files, and
@@ -137,11 +137,18 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     } else {
         cmd.profile.revolve(cmd.segments)?.0
     };
-    if let Some(w) = cmd.width {
-        scene.image.width = w;
-    }
-    if let Some(h) = cmd.height {
-        scene.image.height = h;
+    // The scene file's limits: a larger image would not fit in memory on most machines (a 65536² one needs
+    // 48 GiB of `f32` pixels), and its allocation failing aborts the process.
+    for (flag, size, slot) in [
+        ("--width", cmd.width, &mut scene.image.width),
+        ("--height", cmd.height, &mut scene.image.height),
+    ] {
+        if let Some(n) = size {
+            if !(1..=MAX_IMAGE_SIZE).contains(&n) {
+                bail!("{flag} {n} is out of range: expected 1 to {MAX_IMAGE_SIZE} pixels");
+            }
+            *slot = n;
+        }
     }
     let (camera, lighting, mut opts) = scene.resolve_mesh(&mesh);
     opts.shading = cmd.shading;
@@ -186,6 +193,22 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
             cmd.panel
         );
     }
+    let opts = CompareOptions {
+        panel: cmd.panel,
+        label: !cmd.no_labels,
+        ..CompareOptions::default()
+    };
+    // No more pixels than the largest render (`--width` and `--height` at their limit): a layout past that would
+    // not fit in memory on most machines, and its allocation failing aborts the process.
+    let (width, height) = image_size(cmd.segments.len(), &opts);
+    if u64::from(width) * u64::from(height) > u64::from(MAX_IMAGE_SIZE).pow(2) {
+        bail!(
+            "--panel {} with {} segment counts makes a {width}x{height} image: more pixels than the largest \
+             render ({MAX_IMAGE_SIZE}x{MAX_IMAGE_SIZE}); use fewer segment counts or a smaller --panel",
+            cmd.panel,
+            cmd.segments.len()
+        );
+    }
     let scene = cmd.scene.load()?;
     let prof = cmd.profile.load()?;
     let mut meshes = Vec::with_capacity(cmd.segments.len());
@@ -204,11 +227,6 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     let camera = scene.camera_for_sphere(center, radius * COMPARE_LABEL_ROOM, 1.0);
     let lighting = scene.lighting(&camera);
     let rows: Vec<(u32, &Mesh)> = meshes.iter().map(|(s, m)| (*s, m)).collect();
-    let opts = CompareOptions {
-        panel: cmd.panel,
-        label: !cmd.no_labels,
-        ..CompareOptions::default()
-    };
     let image = compare(&rows, &camera, &lighting, scene.image.background, &opts);
     image
         .save_png(&cmd.output, scene.image.linear)

@@ -1133,7 +1133,18 @@ fn render_errors_name_the_scene_line_or_the_value_and_leave_nothing() {
         "-o",
         "x.png",
     ])
-    .fails(&["0x800"]);
+    .fails(&["--width 0", "1 to 16384"]);
+    // Past the scene file's limit: refused before anything is allocated (a 65536² image's allocation failing
+    // aborted the process).
+    dir.run(&[
+        "render",
+        &gallery("vase.txt"),
+        "--height",
+        "65536",
+        "-o",
+        "x.png",
+    ])
+    .fails(&["--height 65536", "1 to 16384"]);
     dir.run(&["render", "missing.obj", "-o", "x.png"])
         .fails(&["missing.obj"]);
     assert_eq!(dir.listing(), ["bad.toml", "typo.toml"]);
@@ -1176,5 +1187,17 @@ fn compare_lays_out_three_modes_by_the_segment_rows() {
         "c.png",
     ])
     .fails(&["--panel 5"]);
+    // More pixels than the largest render: refused up front, with the size it would have had.
+    dir.run(&[
+        "compare",
+        &gallery("sphere.txt"),
+        "--panel",
+        "8192",
+        "--segments",
+        "4,8,16",
+        "-o",
+        "c.png",
+    ])
+    .fails(&["--panel 8192", "3 segment counts", "24584x24584"]);
     assert_eq!(dir.listing(), ["cmp.png"]);
 }
