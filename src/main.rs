@@ -357,7 +357,9 @@ struct MeshCmd {
 /// Revolves, naming the input in errors that do not already name it (option errors).
 fn revolve_named(prof: &Profile, opts: &RevolveOptions, name: &str) -> Result<(Mesh, Report)> {
     revolve(prof, opts).map_err(|e| match e {
-        RevolveError::BadOption { .. } | RevolveError::TooManyVertices { .. } => {
+        RevolveError::BadOption { .. }
+        | RevolveError::TooManyVertices { .. }
+        | RevolveError::OutOfMemory { .. } => {
             anyhow::Error::new(e).context(format!("cannot revolve {name}"))
         }
         e => e.into(),

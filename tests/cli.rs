@@ -1201,3 +1201,47 @@ fn compare_lays_out_three_modes_by_the_segment_rows() {
     .fails(&["--panel 8192", "3 segment counts", "24584x24584"]);
     assert_eq!(dir.listing(), ["cmp.png"]);
 }
+
+/// A mesh larger than the machine's memory is refused before anything is allocated, naming the input and the
+/// size (the allocation failing used to abort the process), and leaves no file.
+#[test]
+fn a_mesh_larger_than_memory_is_a_clear_error() {
+    // The vase at ten million segments: 2.56 G vertices and 5.04 G triangles, 133 GiB. Only where the OS tells
+    // the machine's memory (Linux), and only where memory and swap together are less than that: elsewhere the
+    // mesh could be generated.
+    let Ok(info) = fs::read_to_string("/proc/meminfo") else {
+        eprintln!("skipped: no /proc/meminfo");
+        return;
+    };
+    let kib = |key: &str| -> u64 {
+        info.lines()
+            .find(|l| l.starts_with(key))
+            .and_then(|l| {
+                l[key.len()..]
+                    .trim()
+                    .trim_end_matches("kB")
+                    .trim()
+                    .parse()
+                    .ok()
+            })
+            .unwrap_or(0)
+    };
+    if (kib("MemTotal:") + kib("SwapTotal:")) * 1024 >= 140 << 30 {
+        eprintln!("skipped: this machine could hold the mesh");
+        return;
+    }
+    let dir = Dir::new("too-large");
+    for cmd in ["mesh", "render"] {
+        let out = if cmd == "mesh" { "x.glb" } else { "x.png" };
+        dir.run(&[
+            cmd,
+            &gallery("vase.txt"),
+            "--segments",
+            "10000000",
+            "-o",
+            out,
+        ])
+        .fails(&["vase.txt", "2560000254 vertices", "GiB", "more memory"]);
+    }
+    assert!(dir.listing().is_empty(), "{:?}", dir.listing());
+}
