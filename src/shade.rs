@@ -639,6 +639,12 @@ impl PreparedLighting {
         })
     }
 
+    /// How many lights the frame has.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn light_count(&self) -> usize {
+        self.lights.len()
+    }
+
     /// This lighting's constants broadcast to eight lanes once, when it [lights in
     /// lanes](PreparedLighting::lights_in_lanes) and has exactly `N` lights: [`Lanes8::shade`] is then
     /// [`PreparedLighting::shade8`] bit for bit, with the loop over the lights unrolled and nothing reloaded

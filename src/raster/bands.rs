@@ -534,19 +534,29 @@ fn resolve_normals8(
     out: &mut [[f32; 3]],
     lighting: &PreparedLighting,
 ) -> u64 {
-    if let Some(rig) = lighting.lanes8::<3>() {
-        return resolve8(s, background, out, |at| rig.shade(unit8(s, at)));
-    }
-    if let Some(rig) = lighting.lanes8::<1>() {
-        return resolve8(s, background, out, |at| rig.shade(unit8(s, at)));
-    }
-    if let Some(rig) = lighting.lanes8::<2>() {
-        return resolve8(s, background, out, |at| rig.shade(unit8(s, at)));
-    }
-    if let Some(rig) = lighting.lanes8::<4>() {
-        return resolve8(s, background, out, |at| rig.shade(unit8(s, at)));
-    }
-    resolve8(s, background, out, |at| lighting.shade8(unit8(s, at)))
+    let fixed = match lighting.light_count() {
+        1 => resolve_lanes8::<1>(s, background, out, lighting),
+        2 => resolve_lanes8::<2>(s, background, out, lighting),
+        3 => resolve_lanes8::<3>(s, background, out, lighting),
+        4 => resolve_lanes8::<4>(s, background, out, lighting),
+        _ => None,
+    };
+    fixed.unwrap_or_else(|| resolve8(s, background, out, |at| lighting.shade8(unit8(s, at))))
+}
+
+/// [`resolve_normals8`] through [`PreparedLighting::lanes8`] with `N` lights; `None` when the lighting has
+/// another number of lights.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn resolve_lanes8<const N: usize>(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    lighting: &PreparedLighting,
+) -> Option<u64> {
+    let rig = lighting.lanes8::<N>()?;
+    Some(resolve8(s, background, out, |at| rig.shade(unit8(s, at))))
 }
 
 /// The eight blended normals from `at` in the band's buffers, made unit as [`unit4`] makes them: `(x·x + y·y) +
