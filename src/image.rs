@@ -70,15 +70,27 @@ impl Image {
         }
     }
 
-    /// Encodes the image as an 8-bit RGB PNG into `w` (sRGB unless `linear`), with the `png` crate's fast
-    /// deflate ([`png::Compression::Fast`]). On the gallery vase at 800×800 the default level spent about 50 ms
-    /// of a 72 ms `revolve render`, the fast one a few: the whole command takes 25 ms, for a file 45% larger
-    /// (141 KB against 98 KB). A render's PNG is written far more often than it is archived.
+    /// Encodes the image as an 8-bit RGB PNG into `w` (sRGB unless `linear`), deflated at
+    /// [`PngCompression::DEFAULT`] (fast).
     pub fn write_png(&self, w: &mut dyn Write, linear: bool) -> io::Result<()> {
+        self.write_png_with(w, linear, PngCompression::DEFAULT)
+    }
+
+    /// [`Image::write_png`] at the given deflate level.
+    pub fn write_png_with(
+        &self,
+        w: &mut dyn Write,
+        linear: bool,
+        compression: PngCompression,
+    ) -> io::Result<()> {
         let mut enc = png::Encoder::new(w, self.width, self.height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Fast);
+        enc.set_compression(match compression {
+            PngCompression::Fast => png::Compression::Fast,
+            PngCompression::Balanced => png::Compression::Balanced,
+            PngCompression::High => png::Compression::High,
+        });
         if !linear {
             enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         }
@@ -89,9 +101,80 @@ impl Image {
         writer.finish().map_err(io::Error::other)
     }
 
-    /// Writes the PNG to `path` atomically (temporary file, then rename).
+    /// Writes the PNG to `path` atomically (temporary file, then rename), deflated at
+    /// [`PngCompression::DEFAULT`].
     pub fn save_png(&self, path: &Path, linear: bool) -> io::Result<()> {
-        crate::output::write_atomic(path, |w| self.write_png(w, linear))
+        self.save_png_with(path, linear, PngCompression::DEFAULT)
+    }
+
+    /// [`Image::save_png`] at the given deflate level.
+    pub fn save_png_with(
+        &self,
+        path: &Path,
+        linear: bool,
+        compression: PngCompression,
+    ) -> io::Result<()> {
+        crate::output::write_atomic(path, |w| self.write_png_with(w, linear, compression))
+    }
+}
+
+/// How hard a PNG is deflated (the `png` crate's levels): encoding time against file size, never the pixels. On
+/// the gallery vase rendered at 800×800 (`revolve render profiles/vase.txt`), the three levels make files of 141,
+/// 98 and 95 KB, and the whole command takes about 28, 70 and 145 ms (ten runs of each, taking turns).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PngCompression {
+    /// The `png` crate's fast deflate: a few milliseconds where the other levels take tens. The default: a render
+    /// is written far more often than it is archived.
+    Fast,
+    /// Its balanced level.
+    Balanced,
+    /// Its high level: the smallest files, the slowest.
+    High,
+}
+
+impl PngCompression {
+    /// The level [`Image::write_png`] and [`Image::save_png`] use.
+    pub const DEFAULT: PngCompression = PngCompression::Fast;
+    /// Every level, fastest first.
+    pub const ALL: [PngCompression; 3] = [
+        PngCompression::Fast,
+        PngCompression::Balanced,
+        PngCompression::High,
+    ];
+
+    /// The lower-case name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            PngCompression::Fast => "fast",
+            PngCompression::Balanced => "balanced",
+            PngCompression::High => "high",
+        }
+    }
+}
+
+impl Default for PngCompression {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl std::fmt::Display for PngCompression {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for PngCompression {
+    type Err = String;
+
+    /// Parses `fast`, `balanced` or `high` (case-insensitive).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        PngCompression::ALL
+            .into_iter()
+            .find(|c| c.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| {
+                format!("unknown PNG compression {s:?}: expected fast, balanced or high")
+            })
     }
 }
 
@@ -266,5 +349,51 @@ mod tests {
         };
         assert_eq!(img.to_rgb8(false), vec![0, 188, 255, 0, 118, 255]);
         assert_eq!(img.to_rgb8(true), vec![0, 128, 255, 0, 46, 255]);
+    }
+
+    /// Every deflate level decodes to the same 8-bit pixels (sRGB and linear), and the slower levels make a
+    /// smooth gradient image smaller than the fast one; names parse back, case-insensitively.
+    #[test]
+    fn every_png_compression_decodes_to_the_same_pixels() {
+        let (w, h) = (97u32, 61u32);
+        let pixels = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32 / w as f32, (i / w) as f32 / h as f32);
+                [x, y, (x * y).sqrt()]
+            })
+            .collect();
+        let img = Image {
+            width: w,
+            height: h,
+            pixels,
+        };
+        for linear in [false, true] {
+            let mut sizes = Vec::new();
+            for c in PngCompression::ALL {
+                let mut bytes = Vec::new();
+                img.write_png_with(&mut bytes, linear, c).unwrap();
+                let mut reader = png::Decoder::new(std::io::Cursor::new(&bytes[..]))
+                    .read_info()
+                    .unwrap();
+                let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+                let info = reader.next_frame(&mut buf).unwrap();
+                assert_eq!((info.width, info.height), (w, h));
+                assert_eq!(&buf[..info.buffer_size()], &img.to_rgb8(linear)[..], "{c}");
+                sizes.push(bytes.len());
+            }
+            assert!(sizes[1] < sizes[0] && sizes[2] <= sizes[1], "{sizes:?}");
+            let mut default = Vec::new();
+            img.write_png(&mut default, linear).unwrap();
+            assert_eq!(default.len(), sizes[0], "the default is the fast level");
+        }
+        for c in PngCompression::ALL {
+            assert_eq!(c.name().to_uppercase().parse::<PngCompression>(), Ok(c));
+        }
+        assert!(
+            "best"
+                .parse::<PngCompression>()
+                .unwrap_err()
+                .contains("\"best\"")
+        );
     }
 }

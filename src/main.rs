@@ -10,6 +10,7 @@ use clap::{Args, Parser, Subcommand};
 
 use revolve::Mesh;
 use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, compare, image_size};
+use revolve::image::PngCompression;
 use revolve::profile::{self, Profile, Shape};
 use revolve::raster::{self, Shading};
 use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
@@ -44,6 +45,14 @@ struct SceneArgs {
     scene: Option<PathBuf>,
 }
 
+/// How the PNG is written (shared by `render` and `compare`).
+#[derive(Args, Debug, Clone)]
+struct PngArgs {
+    /// PNG deflate level: fast (the default; a few ms), balanced or high (smaller files, tens of ms more).
+    #[arg(long, default_value_t = PngCompression::DEFAULT)]
+    png_compression: PngCompression,
+}
+
 impl SceneArgs {
     fn load(&self) -> Result<Scene> {
         Ok(match &self.scene {
@@ -64,6 +73,9 @@ struct RenderCmd {
 
     #[command(flatten)]
     scene: SceneArgs,
+
+    #[command(flatten)]
+    png: PngArgs,
 
     /// Shading mode: faceted, gouraud or phong.
     #[arg(long, default_value_t = Shading::Phong)]
@@ -97,6 +109,9 @@ struct CompareCmd {
 
     #[command(flatten)]
     scene: SceneArgs,
+
+    #[command(flatten)]
+    png: PngArgs,
 
     /// Side of each square panel in pixels.
     #[arg(long, default_value_t = DEFAULT_PANEL_SIZE)]
@@ -157,7 +172,7 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     let (image, stats) = raster::render(&mesh, &camera, &lighting, &opts);
     let ms = start.elapsed().as_secs_f64() * 1e3;
     image
-        .save_png(&cmd.output, scene.image.linear)
+        .save_png_with(&cmd.output, scene.image.linear, cmd.png.png_compression)
         .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
     if !cmd.quiet {
         println!(
@@ -229,7 +244,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     let rows: Vec<(u32, &Mesh)> = meshes.iter().map(|(s, m)| (*s, m)).collect();
     let image = compare(&rows, &camera, &lighting, scene.image.background, &opts);
     image
-        .save_png(&cmd.output, scene.image.linear)
+        .save_png_with(&cmd.output, scene.image.linear, cmd.png.png_compression)
         .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
     if !cmd.quiet {
         println!(

@@ -1245,3 +1245,67 @@ fn a_mesh_larger_than_memory_is_a_clear_error() {
     }
     assert!(dir.listing().is_empty(), "{:?}", dir.listing());
 }
+
+/// `--png-compression` trades time for size only: the same decoded pixels at every level, a smaller file at the
+/// slower levels, and an unknown level refused by name.
+#[test]
+fn png_compression_changes_the_file_size_not_the_pixels() {
+    let dir = Dir::new("png-compression");
+    let decode = |bytes: Vec<u8>| {
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .expect("a valid PNG");
+        let mut buf = vec![0; reader.output_buffer_size().expect("a buffer size")];
+        let info = reader.next_frame(&mut buf).expect("a frame");
+        buf.truncate(info.buffer_size());
+        buf
+    };
+    let mut files = Vec::new();
+    for level in ["fast", "balanced", "high"] {
+        let out = format!("{level}.png");
+        dir.run(&[
+            "render",
+            &gallery("vase.txt"),
+            "--width",
+            "200",
+            "--height",
+            "160",
+            "--png-compression",
+            level,
+            "-q",
+            "-o",
+            &out,
+        ])
+        .ok();
+        files.push(dir.read(&out));
+    }
+    let sizes: Vec<usize> = files.iter().map(Vec::len).collect();
+    assert!(sizes[1] < sizes[0] && sizes[2] <= sizes[1], "{sizes:?}");
+    let pixels: Vec<Vec<u8>> = files.into_iter().map(decode).collect();
+    assert!(pixels.iter().all(|p| *p == pixels[0]));
+    dir.run(&[
+        "compare",
+        &gallery("vase.txt"),
+        "--segments",
+        "8",
+        "--panel",
+        "64",
+        "--png-compression",
+        "high",
+        "-q",
+        "-o",
+        "cmp.png",
+    ])
+    .ok();
+    assert_eq!(png_size(dir.read("cmp.png")), (3 * 64 + 2 * 4, 64));
+    dir.run(&[
+        "render",
+        &gallery("vase.txt"),
+        "--png-compression",
+        "best",
+        "-o",
+        "x.png",
+    ])
+    .fails(&["best", "fast, balanced or high"]);
+    assert!(!dir.path("x.png").exists());
+}
