@@ -45,14 +45,6 @@ struct SceneArgs {
     scene: Option<PathBuf>,
 }
 
-/// How the PNG is written (shared by `render` and `compare`).
-#[derive(Args, Debug, Clone)]
-struct PngArgs {
-    /// PNG deflate level: fast (the default; a few ms), balanced or high (smaller files, tens of ms more).
-    #[arg(long, default_value_t = PngCompression::DEFAULT)]
-    png_compression: PngCompression,
-}
-
 impl SceneArgs {
     fn load(&self) -> Result<Scene> {
         Ok(match &self.scene {
@@ -60,6 +52,14 @@ impl SceneArgs {
             None => Scene::default(),
         })
     }
+}
+
+/// How the PNG is written (shared by `render` and `compare`).
+#[derive(Args, Debug, Clone)]
+struct PngArgs {
+    /// PNG deflate level: fast (the default; a few ms), balanced or high (smaller files, tens of ms more).
+    #[arg(long, default_value_t = PngCompression::DEFAULT)]
+    png_compression: PngCompression,
 }
 
 #[derive(Args, Debug)]
@@ -147,13 +147,8 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     check_png(&cmd.output)?;
     refuse_overwriting_input(Some(Path::new(&cmd.profile.profile)), &cmd.output)?;
     let mut scene = cmd.scene.load()?;
-    let mesh = if cmd.profile.is_obj() {
-        revolve::import::read_obj(Path::new(&cmd.profile.profile))?
-    } else {
-        cmd.profile.revolve(cmd.segments)?.0
-    };
-    // The scene file's limits: a larger image would not fit in memory on most machines (a 65536² one needs
-    // 48 GiB of `f32` pixels), and its allocation failing aborts the process.
+    // The scene file's limits, checked before the mesh is made: a larger image would not fit in memory on most
+    // machines (a 65536² one needs 48 GiB of `f32` pixels), and its allocation failing aborts the process.
     for (flag, size, slot) in [
         ("--width", cmd.width, &mut scene.image.width),
         ("--height", cmd.height, &mut scene.image.height),
@@ -165,6 +160,11 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
             *slot = n;
         }
     }
+    let mesh = if cmd.profile.is_obj() {
+        revolve::import::read_obj(Path::new(&cmd.profile.profile))?
+    } else {
+        cmd.profile.revolve(cmd.segments)?.0
+    };
     let (camera, lighting, mut opts) = scene.resolve_mesh(&mesh);
     opts.shading = cmd.shading;
     opts.validate()?;
