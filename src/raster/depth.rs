@@ -32,8 +32,9 @@
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
-use super::coverage::{Piece, PixelBox, StampEdge};
+use super::coverage::{DepthPlane, Piece, PixelBox, StampEdge};
 use super::setup::{AttrPlanes, PieceSink};
+use super::setup8::Batch;
 
 /// The z-buffer, record ids and row extents one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {
@@ -141,6 +142,37 @@ impl PieceSink for DepthSink<'_, true> {
         if !unsafe { stamp_avx2(piece, attrs, ys, ye, &mut self.rows) } {
             draw_spans(piece, attrs, ys, ye, &mut self.rows);
         }
+    }
+
+    #[inline(always)]
+    fn batched(&self) -> bool {
+        true
+    }
+
+    /// The stamp straight from the lanes' values: a small triangle's box fits a stamp and its edges are exact
+    /// `i32` over the box (see `setup8.rs`), so there is nothing to check.
+    #[inline(always)]
+    fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, attrs: Option<&AttrPlanes>) {
+        let [x0, x1, y0, y1] = batch.bx.map(|v| v[l]);
+        let Some((ys, ye)) = self.rows.band_rows(y0, y1) else {
+            return;
+        };
+        // Wrapping: the value at row `ys` is exact in `i32`, so arithmetic modulo 2³² gives it.
+        let dy = ys - y0;
+        let edges = batch.edge.map(|[v, a, b]| StampEdge {
+            v: v[l].wrapping_add(b[l].wrapping_mul(dy)),
+            a: a[l],
+            b: b[l],
+        });
+        let p = StampPiece {
+            x0,
+            x1,
+            y0,
+            depth: batch.depth_plane(l),
+            record,
+        };
+        // SAFETY: as in `hidden`.
+        unsafe { stamp_piece(&p, attrs, edges, ys, ye, &mut self.rows) }
     }
 }
 
@@ -295,6 +327,45 @@ fn stamp_avx2(
     let Some(edges) = p.stamp_edges(y_start, y_end) else {
         return false;
     };
+    let sp = StampPiece {
+        x0: p.x0,
+        x1: p.x1,
+        y0: p.y0,
+        depth: p.depth,
+        record: p.record,
+    };
+    stamp_piece(&sp, attrs, edges, y_start, y_end, t);
+    true
+}
+
+/// What the stamp reads of a piece besides its edges.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StampPiece {
+    /// First column of the box.
+    pub x0: i32,
+    /// Last column + 1 (at most [`STAMP`](super::coverage::STAMP) past `x0`).
+    pub x1: i32,
+    /// First row of the box (the depth plane's origin row).
+    pub y0: i32,
+    /// Depth plane relative to `(x0, y0)`.
+    pub depth: DepthPlane,
+    /// Record id written where the piece wins.
+    pub record: u32,
+}
+
+/// Draws `p` with exact `i32` edges `edges` (at its first column and row `y_start`) over rows
+/// `y_start..y_end` (inside both its box and the band) into `t`, with one or two halves of eight lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn stamp_piece(
+    p: &StampPiece,
+    attrs: Option<&AttrPlanes>,
+    edges: [StampEdge; 3],
+    y_start: i32,
+    y_end: i32,
+    t: &mut DepthRows<'_>,
+) {
     let none = AttrPlanes::default();
     // A `match`, not `Option::map_or`: that generic call was compiled out of line, without AVX2, so every
     // stamp paid a call and two `vzeroupper` with every vector register spilled around it.
@@ -310,7 +381,6 @@ fn stamp_avx2(
         (true, _) => stamp_halves::<1, 4>(p, n, edges, y_start, y_end, t),
         (false, _) => stamp_halves::<2, 4>(p, n, edges, y_start, y_end, t),
     }
-    true
 }
 
 /// [`stamp_avx2`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`; the first `K` components of
@@ -320,7 +390,7 @@ fn stamp_avx2(
 #[target_feature(enable = "avx2")]
 #[inline]
 fn stamp_halves<const H: usize, const K: usize>(
-    p: &Piece,
+    p: &StampPiece,
     attrs: &AttrPlanes,
     edges: [StampEdge; 3],
     y_start: i32,

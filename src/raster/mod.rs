@@ -83,6 +83,7 @@ mod coverage;
 mod depth;
 mod fragment;
 mod setup;
+mod setup8;
 mod vertex;
 
 use std::fmt;

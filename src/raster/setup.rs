@@ -22,6 +22,9 @@ use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
 use super::coverage::{DepthPlane, Piece, PixelBox, SUBPIXEL_BITS, area, pixel_range, snap};
+#[cfg(target_arch = "x86_64")]
+use super::setup8;
+use super::setup8::Batch;
 use super::vertex::{self, Projected, Vertices};
 use crate::mesh::Mesh;
 
@@ -398,6 +401,29 @@ pub(crate) trait PieceSink {
     /// Takes `piece`, which shows in the band, with its triangle's blended attributes when the frame
     /// interpolates them (the depth pass then writes them wherever the piece wins).
     fn draw(&mut self, piece: &Piece, attrs: Option<&AttrPlanes>);
+
+    /// Whether setup may hand this sink small triangles set up eight at a time ([`PieceSink::draw_small`]):
+    /// only the depth pass's stamp, which exists only on a CPU with AVX2, says yes.
+    #[inline(always)]
+    fn batched(&self) -> bool {
+        false
+    }
+
+    /// Takes the piece of the small triangle in lane `l` of `batch` (record id `record`), which is what
+    /// [`PieceSink::draw`] would be given for it; the default makes that piece and draws it.
+    #[inline(always)]
+    fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, attrs: Option<&AttrPlanes>) {
+        let s = [0, 1, 2].map(|k| [i64::from(batch.s[k][0][l]), i64::from(batch.s[k][1][l])]);
+        let b = PixelBox {
+            x0: batch.bx[0][l],
+            x1: batch.bx[1][l],
+            y0: batch.bx[2][l],
+            y1: batch.bx[3][l],
+        };
+        let mut piece = Piece::in_box(s, i64::from(batch.area[l]), b, record);
+        piece.depth = batch.depth_plane(l);
+        self.draw(&piece, attrs);
+    }
 }
 
 /// Keeps every piece, hiding none (coverage counting and tests).
@@ -468,6 +494,21 @@ impl<'a> Geometry<'a> {
         out.drawn = 0;
         let r0 = (b as u64 * u64::from(self.band_rows)).min(u64::from(self.height)) as i32;
         let r1 = (i64::from(r0) + i64::from(self.band_rows)).min(i64::from(self.height)) as i32;
+        #[cfg(target_arch = "x86_64")]
+        if sink.batched()
+            && std::arch::is_x86_feature_detected!("avx2")
+            && setup8::fits(self.verts.len(), self.indices.len() / 3)
+        {
+            let normals = match &self.attrs {
+                None => Some(None),
+                Some(Attributes::Normals(ns)) => Some(Some(&ns[..])),
+                Some(Attributes::Colors { .. }) => None,
+            };
+            if let Some(normals) = normals {
+                self.setup_band8(b, (r0, r1), normals, out, sink);
+                return;
+            }
+        }
         for c in &self.chunks {
             for &t in c.band(b) {
                 let t = t as usize;
@@ -492,6 +533,99 @@ impl<'a> Geometry<'a> {
                 };
                 if (r0..r1).contains(&y) {
                     out.drawn += 1;
+                }
+            }
+        }
+    }
+
+    /// [`Geometry::setup_band`] eight triangles at a time: the small ones set up in SIMD lanes
+    /// ([`setup8::setup8`]), the others one by one by [`triangle`], each in its place in the input order.
+    /// Only for a sink that is [`PieceSink::batched`] on a CPU with AVX2, and a frame blending normals or
+    /// nothing.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    fn setup_band8(
+        &self,
+        b: usize,
+        (r0, r1): (i32, i32),
+        normals: Option<&[[f32; 3]]>,
+        out: &mut Band,
+        sink: &mut impl PieceSink,
+    ) {
+        let mut batch = Batch::zeroed();
+        for c in &self.chunks {
+            for tris in c.band(b).chunks(setup8::LANES) {
+                // SAFETY: the caller checked AVX2 and `fits`; every binned triangle is below
+                // `indices.len() / 3`, and the normals (`vertex_normals`) have one entry per vertex.
+                let small = unsafe {
+                    setup8::setup8(
+                        &self.verts,
+                        self.indices,
+                        normals,
+                        tris,
+                        self.cull == Cull::Back,
+                        self.width,
+                        self.height,
+                        &mut batch,
+                    )
+                };
+                for (l, &t) in tris.iter().enumerate() {
+                    let idx = [batch.idx[0][l], batch.idx[1][l], batch.idx[2][l]];
+                    if small & (1 << l) == 0 {
+                        let Some(y) = triangle(
+                            &self.verts,
+                            self.attrs.as_ref(),
+                            self.records,
+                            t,
+                            idx,
+                            self.cull,
+                            (self.width, self.height),
+                            (r0, r1),
+                            out,
+                            sink,
+                        ) else {
+                            continue;
+                        };
+                        if (r0..r1).contains(&y) {
+                            out.drawn += 1;
+                        }
+                        continue;
+                    }
+                    // What `triangle` does with an unclipped triangle, from the lanes' values.
+                    let [x0, x1, y0, y1] = batch.bx.map(|v| v[l]);
+                    if (r0..r1).contains(&y0) {
+                        out.drawn += 1;
+                    }
+                    if sink.hidden(&PixelBox { x0, x1, y0, y1 }, batch.floor[l]) {
+                        continue;
+                    }
+                    let record = out.records.len() as u32;
+                    let attrs = normals.map(|_| {
+                        let plane = |k: usize| Vec4::from_array(batch.normal[k].map(|c| c[l]));
+                        AttrPlanes {
+                            n: plane(0),
+                            dx: plane(1),
+                            dy: plane(2),
+                            ox: x0,
+                            oy: y0,
+                        }
+                    });
+                    sink.draw_small(&batch, l, record, attrs.as_ref());
+                    if self.records {
+                        let planes = PerspectivePlanes {
+                            e: batch.planes.map(|e| e.map(|c| c[l])),
+                            ox: x0,
+                            oy: y0,
+                        };
+                        out.records.push(ShadeRecord {
+                            planes,
+                            verts: idx,
+                            tri: t,
+                            back: batch.back & (1 << l) != 0,
+                            attrs: attrs.unwrap_or_default(),
+                        });
+                    }
                 }
             }
         }
@@ -724,7 +858,7 @@ fn snapped_depth(
 /// coefficients rounded to `f32`, at most five roundings of relative size 2⁻²⁴ of values bounded by
 /// `S = |z0| + |dzdx|·width + |dzdy|·height + 1` (the box's), so its error stays below `5·2⁻²⁴·S < 2⁻²¹·S`;
 /// twice that also covers the floor's own rounding to `f32`.
-const DEPTH_FLOOR_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
+pub(crate) const DEPTH_FLOOR_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
 
 /// A lower bound of the depth the depth pass computes at any pixel a triangle with box `b` and depth plane `d`
 /// (relative to the box's corner) covers: the exact depth plane through the snapped vertices is at least the

@@ -14,7 +14,10 @@ use crate::camera::Camera;
 use crate::mesh::Mesh;
 
 /// One vertex after the vertex stage.
+/// `repr(C)`: the batched setup (`setup8.rs`) gathers its fields by offset, reading the outcode as the top
+/// half of the four bytes that end with it.
 #[derive(Debug, Clone, Copy)]
+#[repr(C)]
 pub(crate) struct Projected {
     /// `(X·w, Y·w, z, w)`.
     pub pos: Vec4,

@@ -1,0 +1,589 @@
+//! Setup of eight triangles at once (x86-64 with AVX2): the common case of [`super::setup`]'s per-triangle
+//! setup — a small unclipped triangle — computed in SIMD lanes, with the same integer and float operations in
+//! the same order, so every value is bit for bit the scalar setup's.
+//!
+//! A band's triangles are taken eight at a time, in input order. For each, the lanes compute what the scalar
+//! path computes before and after its hidden test: the pixel box, the exact edge functions, the depth plane and
+//! its floor, the perspective planes, and the blended normals. A lane is *small* when its triangle is valid,
+//! inside every clip plane, not culled, its box holds a pixel centre and is at most
+//! [`STAMP`](super::coverage::STAMP) pixels wide, its vertices' extent is below [`MAX_EXTENT_X`] by
+//! [`MAX_EXTENT_Y`] fixed-point units, and its depth plane and perspective planes are finite. Every other lane
+//! (an invalid or clipped triangle, a wide one, a plane that overflows) is set up by the scalar path, in its
+//! place in the order, so the result does not depend on which path a triangle took.
+//!
+//! # Why `i32` is exact
+//!
+//! For a pixel centre `P` in the box (which lies inside the vertices' bounding box) the edge function from
+//! vertex `p` to `q` is `E(P) = dx·(Py − py) − dy·(Px − px)` (less a bias of 0 or 1), with `|dx|, |Px − px| <=
+//! W` and `|dy|, |Py − py| <= H`, the extents in fixed point. So `|E| <= 2·W·H + 1 < 2³¹` when `W < 2¹⁴` and
+//! `H < 2¹⁶`; so is the doubled area. The lanes compute these with wrapping `i32` products: arithmetic modulo
+//! 2³² gives the exact value of any result that fits. The stamp's edges over its rows and lanes past the box
+//! may wrap, but those lanes are masked and those values never read.
+//!
+//! This file is `unsafe` code: the AVX2 intrinsics, and gathers whose indices are checked against the slices'
+//! lengths first.
+
+#![allow(unsafe_code)]
+// Elsewhere only `Batch` is used (by the default `PieceSink::draw_small`).
+#![cfg_attr(not(target_arch = "x86_64"), allow(dead_code, unused_imports))]
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+
+use super::clip::{CLIP_MASK, INVALID};
+use super::coverage::{DepthPlane, STAMP, SUBPIXEL_BITS};
+use super::vertex::{Projected, Vertices};
+
+/// Lanes of one batch.
+pub(crate) const LANES: usize = 8;
+
+/// Largest x extent (exclusive, fixed point: 64 pixels) of a small triangle's vertices; see the module docs.
+pub(crate) const MAX_EXTENT_X: i32 = 1 << 14;
+
+/// Largest y extent (exclusive, fixed point: 256 pixels) of a small triangle's vertices.
+pub(crate) const MAX_EXTENT_Y: i32 = 1 << 16;
+
+/// What the lanes computed for eight triangles, one array entry per lane (structure of arrays). Entries of a
+/// lane that is not small are unspecified.
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+pub(crate) struct Batch {
+    /// Vertex indices per vertex, per lane.
+    pub idx: [[u32; LANES]; 3],
+    /// Snapped vertex coordinates (fixed point): `x` then `y` per vertex.
+    pub s: [[[i32; LANES]; 2]; 3],
+    /// Signed doubled area of the snapped triangle.
+    pub area: [i32; LANES],
+    /// Pixel box: first column, last column + 1, first row, last row + 1.
+    pub bx: [[i32; LANES]; 4],
+    /// The edge opposite each vertex (in the mesh's order), positive inside, bias included: value at the centre
+    /// of pixel `(x0, y0)`, change per pixel in x, change per row.
+    pub edge: [[[i32; LANES]; 3]; 3],
+    /// Depth plane relative to `(x0, y0)`: value, change in x, change in y.
+    pub depth: [[f32; LANES]; 3],
+    /// The depth floor of the hidden test.
+    pub floor: [f32; LANES],
+    /// Perspective planes `e_i = E_i / w_i` per vertex: value at `(x0, y0)`, change in x, change in y.
+    pub planes: [[[f32; LANES]; 3]; 3],
+    /// Blended normals per component (x, y, z, w): value at `(x0, y0)`, change in x, change in y.
+    pub normal: [[[f32; LANES]; 4]; 3],
+    /// Bit `l`: lane `l` faces away from the viewer.
+    pub back: u32,
+}
+
+impl Batch {
+    /// A batch with every entry zero.
+    pub(crate) fn zeroed() -> Batch {
+        Batch {
+            idx: [[0; LANES]; 3],
+            s: [[[0; LANES]; 2]; 3],
+            area: [0; LANES],
+            bx: [[0; LANES]; 4],
+            edge: [[[0; LANES]; 3]; 3],
+            depth: [[0.0; LANES]; 3],
+            floor: [0.0; LANES],
+            planes: [[[0.0; LANES]; 3]; 3],
+            normal: [[[0.0; LANES]; 4]; 3],
+            back: 0,
+        }
+    }
+
+    /// The depth plane of lane `l`.
+    #[inline(always)]
+    pub(crate) fn depth_plane(&self, l: usize) -> DepthPlane {
+        DepthPlane {
+            z0: self.depth[0][l],
+            dzdx: self.depth[1][l],
+            dzdy: self.depth[2][l],
+        }
+    }
+}
+
+/// Whether a batch can gather from buffers of these lengths: every byte offset must fit in `i32`.
+pub(crate) fn fits(vertices: usize, triangles: usize) -> bool {
+    let limit = i32::MAX as usize;
+    vertices
+        .checked_mul(size_of::<Projected>())
+        .is_some_and(|b| b <= limit)
+        && vertices.checked_mul(12).is_some_and(|b| b <= limit)
+        && triangles.checked_mul(12).is_some_and(|b| b <= limit)
+}
+
+/// Sets up the triangles `tris` (at most [`LANES`]; indices into `indices` by threes, each below
+/// `indices.len() / 3`) into `out`, for a `width`×`height` image, culling back faces when `cull_back`, with
+/// normals blended from `normals` (one per vertex, when given). Returns the mask of small lanes.
+///
+/// # Safety
+/// The CPU must have AVX2, and [`fits`] must hold for `verts.len()` and `indices.len() / 3`; `normals`, when
+/// given, must have at least `verts.len()` entries.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+// Indexed loops: the lanes' arrays run in parallel (vertex, coefficient, component).
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+pub(crate) unsafe fn setup8(
+    verts: &Vertices,
+    indices: &[u32],
+    normals: Option<&[[f32; 3]]>,
+    tris: &[u32],
+    cull_back: bool,
+    width: u32,
+    height: u32,
+    out: &mut Batch,
+) -> u32 {
+    let n = tris.len().min(LANES);
+    if n == 0 || verts.v.is_empty() {
+        return 0;
+    }
+    let mut t = [0i32; LANES];
+    for (d, &s) in t.iter_mut().zip(&tris[..n]) {
+        *d = s as i32;
+    }
+    // SAFETY (whole body): AVX2 is present (the caller's promise); every gather's indices are checked below
+    // to lie inside the slice it reads, and the stores go to `out`'s arrays of eight lanes.
+    unsafe {
+        let live = _mm256_cmpgt_epi32(_mm256_set1_epi32(n as i32), lane_ids());
+        let tv = _mm256_and_si256(_mm256_loadu_si256(t.as_ptr().cast()), live);
+        // The three vertex indices of each triangle (`tris` are below `indices.len() / 3`).
+        let ip = indices.as_ptr().cast::<i32>();
+        let t3 = _mm256_mullo_epi32(tv, _mm256_set1_epi32(3));
+        let idx: [__m256i; 3] = std::array::from_fn(|k| {
+            let at = _mm256_add_epi32(t3, _mm256_set1_epi32(k as i32));
+            _mm256_mask_i32gather_epi32::<4>(_mm256_setzero_si256(), ip, at, live)
+        });
+        // Lanes with an index out of range (or past `n`) read vertex 0 and are not small.
+        let len = _mm256_set1_epi32(verts.v.len() as i32);
+        let in_range = idx.iter().fold(live, |m, &i| {
+            _mm256_and_si256(m, _mm256_cmpgt_epi32(len, i))
+        });
+        let safe = idx.map(|i| _mm256_and_si256(i, in_range));
+        for k in 0..3 {
+            _mm256_storeu_si256(out.idx[k].as_mut_ptr().cast(), idx[k]);
+        }
+
+        let base = verts.v.as_ptr().cast::<u8>();
+        let stride = _mm256_set1_epi32(size_of::<Projected>() as i32);
+        let off = safe.map(|i| _mm256_mullo_epi32(i, stride));
+        let gather_i = |field: usize, o: __m256i| {
+            _mm256_i32gather_epi32::<1>(base.add(field).cast::<i32>(), o)
+        };
+        let fx = std::mem::offset_of!(Projected, fixed);
+        let xs = off.map(|o| gather_i(fx, o));
+        let ys = off.map(|o| gather_i(fx + 4, o));
+        // The outcode is a `u16` right after `inv_w`: read the four bytes ending with it and keep the top half.
+        const _: () = assert!(
+            std::mem::offset_of!(Projected, code) == std::mem::offset_of!(Projected, inv_w) + 4
+        );
+        let codes = off.map(|o| {
+            _mm256_srli_epi32::<16>(gather_i(std::mem::offset_of!(Projected, inv_w) + 2, o))
+        });
+        let inv_w =
+            off.map(|o| _mm256_castsi256_ps(gather_i(std::mem::offset_of!(Projected, inv_w), o)));
+        let dp = base
+            .add(std::mem::offset_of!(Projected, depth))
+            .cast::<f64>();
+        let depth: [[__m256d; 2]; 3] = off.map(|o| {
+            [
+                _mm256_i32gather_pd::<1>(dp, _mm256_castsi256_si128(o)),
+                _mm256_i32gather_pd::<1>(dp, _mm256_extracti128_si256::<1>(o)),
+            ]
+        });
+
+        // classify: valid, inside every clip plane, not wholly outside one image edge.
+        let any = _mm256_or_si256(_mm256_or_si256(codes[0], codes[1]), codes[2]);
+        let all = _mm256_and_si256(_mm256_and_si256(codes[0], codes[1]), codes[2]);
+        let zero = _mm256_setzero_si256();
+        let bad = _mm256_set1_epi32(i32::from(INVALID | CLIP_MASK));
+        let mut ok = _mm256_and_si256(
+            in_range,
+            _mm256_cmpeq_epi32(_mm256_and_si256(any, bad), zero),
+        );
+        ok = _mm256_and_si256(ok, _mm256_cmpeq_epi32(all, zero));
+
+        // Extents, then the area (exact in `i32` below the extent limits).
+        let min3 = |v: &[__m256i; 3]| _mm256_min_epi32(_mm256_min_epi32(v[0], v[1]), v[2]);
+        let max3 = |v: &[__m256i; 3]| _mm256_max_epi32(_mm256_max_epi32(v[0], v[1]), v[2]);
+        let (lox, hix, loy, hiy) = (min3(&xs), max3(&xs), min3(&ys), max3(&ys));
+        ok = _mm256_and_si256(
+            ok,
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(MAX_EXTENT_X), _mm256_sub_epi32(hix, lox)),
+        );
+        ok = _mm256_and_si256(
+            ok,
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(MAX_EXTENT_Y), _mm256_sub_epi32(hiy, loy)),
+        );
+        let (d1x, d1y) = (
+            _mm256_sub_epi32(xs[1], xs[0]),
+            _mm256_sub_epi32(ys[1], ys[0]),
+        );
+        let (d2x, d2y) = (
+            _mm256_sub_epi32(xs[2], xs[0]),
+            _mm256_sub_epi32(ys[2], ys[0]),
+        );
+        let area = _mm256_sub_epi32(_mm256_mullo_epi32(d1x, d2y), _mm256_mullo_epi32(d1y, d2x));
+        let back = _mm256_cmpgt_epi32(area, zero);
+        ok = _mm256_andnot_si256(_mm256_cmpeq_epi32(area, zero), ok);
+        if cull_back {
+            ok = _mm256_andnot_si256(back, ok);
+        }
+
+        // The pixel box (`pixel_range`): centres `ONE·x + HALF` inside `[lo, hi]`, clamped to the image.
+        let one = 1i32 << SUBPIXEL_BITS;
+        let half = one / 2;
+        let range = |lo: __m256i, hi: __m256i, limit: u32| {
+            let first = _mm256_srai_epi32::<{ SUBPIXEL_BITS as i32 }>(_mm256_add_epi32(
+                lo,
+                _mm256_set1_epi32(one - 1 - half),
+            ));
+            let last = _mm256_srai_epi32::<{ SUBPIXEL_BITS as i32 }>(_mm256_sub_epi32(
+                hi,
+                _mm256_set1_epi32(half),
+            ));
+            (
+                _mm256_max_epi32(first, zero),
+                _mm256_min_epi32(
+                    _mm256_add_epi32(last, _mm256_set1_epi32(1)),
+                    _mm256_set1_epi32(limit as i32),
+                ),
+            )
+        };
+        let (x0, x1) = range(lox, hix, width);
+        let (y0, y1) = range(loy, hiy, height);
+        ok = _mm256_and_si256(ok, _mm256_cmpgt_epi32(x1, x0));
+        ok = _mm256_and_si256(ok, _mm256_cmpgt_epi32(y1, y0));
+        ok = _mm256_and_si256(
+            ok,
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(STAMP + 1), _mm256_sub_epi32(x1, x0)),
+        );
+
+        // The edge opposite vertex i runs from vertex i + 1 to i + 2 when the area is positive (the order
+        // `Piece::in_box` keeps), the other way when it is negative (`in_box` swaps two vertices). Its value at a
+        // point is the same cross product from either end, so reversing only negates the direction vector.
+        let cx = _mm256_add_epi32(
+            _mm256_slli_epi32::<{ SUBPIXEL_BITS as i32 }>(x0),
+            _mm256_set1_epi32(half),
+        );
+        let cy = _mm256_add_epi32(
+            _mm256_slli_epi32::<{ SUBPIXEL_BITS as i32 }>(y0),
+            _mm256_set1_epi32(half),
+        );
+        let edges: [[__m256i; 3]; 3] = std::array::from_fn(|i| {
+            let (p, q) = ((i + 1) % 3, (i + 2) % 3);
+            let dx = _mm256_sign_epi32(_mm256_sub_epi32(xs[q], xs[p]), area);
+            let dy = _mm256_sign_epi32(_mm256_sub_epi32(ys[q], ys[p]), area);
+            let raw = _mm256_sub_epi32(
+                _mm256_mullo_epi32(dx, _mm256_sub_epi32(cy, ys[p])),
+                _mm256_mullo_epi32(dy, _mm256_sub_epi32(cx, xs[p])),
+            );
+            // Top-left: `dy < 0 || (dy == 0 && dx > 0)`; the bias is 1 on every other edge.
+            let top_left = _mm256_or_si256(
+                _mm256_cmpgt_epi32(zero, dy),
+                _mm256_and_si256(_mm256_cmpeq_epi32(dy, zero), _mm256_cmpgt_epi32(dx, zero)),
+            );
+            // `top_left` is −1 (true) or 0, so `raw − 1 − top_left` is `raw − !top_left`.
+            let v = _mm256_add_epi32(
+                _mm256_sub_epi32(raw, _mm256_set1_epi32(1)),
+                _mm256_sub_epi32(zero, top_left),
+            );
+            let a = _mm256_mullo_epi32(_mm256_sub_epi32(zero, dy), _mm256_set1_epi32(one));
+            let b = _mm256_mullo_epi32(dx, _mm256_set1_epi32(one));
+            [v, a, b]
+        });
+
+        // The depth plane (`snapped_depth`), in two halves of four `f64` lanes.
+        let fone = f64::from(one as u32);
+        let lo = |v: __m256i| _mm256_cvtepi32_pd(_mm256_castsi256_si128(v));
+        let hi = |v: __m256i| _mm256_cvtepi32_pd(_mm256_extracti128_si256::<1>(v));
+        let halves = |v: __m256i| [lo(v), hi(v)];
+        let [d1x, d1y, d2x, d2y, area_d, x0d, y0d, xs0, ys0, wd, hd] = [
+            d1x,
+            d1y,
+            d2x,
+            d2y,
+            area,
+            x0,
+            y0,
+            xs[0],
+            ys[0],
+            _mm256_sub_epi32(x1, x0),
+            _mm256_sub_epi32(y1, y0),
+        ]
+        .map(halves);
+        let mut z = [[_mm256_setzero_pd(); 2]; 3];
+        let mut floor = [_mm256_setzero_pd(); 2];
+        for h in 0..2 {
+            let z1 = _mm256_sub_pd(depth[1][h], depth[0][h]);
+            let z2 = _mm256_sub_pd(depth[2][h], depth[0][h]);
+            let inv = _mm256_div_pd(_mm256_set1_pd(1.0), area_d[h]);
+            let gx = _mm256_mul_pd(
+                _mm256_sub_pd(_mm256_mul_pd(z1, d2y[h]), _mm256_mul_pd(z2, d1y[h])),
+                inv,
+            );
+            let gy = _mm256_mul_pd(
+                _mm256_sub_pd(_mm256_mul_pd(z2, d1x[h]), _mm256_mul_pd(z1, d2x[h])),
+                inv,
+            );
+            let centre = |p: __m256d| {
+                _mm256_add_pd(
+                    _mm256_mul_pd(p, _mm256_set1_pd(fone)),
+                    _mm256_set1_pd(fone / 2.0),
+                )
+            };
+            let z0 = _mm256_add_pd(
+                _mm256_add_pd(
+                    depth[0][h],
+                    _mm256_mul_pd(gx, _mm256_sub_pd(centre(x0d[h]), xs0[h])),
+                ),
+                _mm256_mul_pd(gy, _mm256_sub_pd(centre(y0d[h]), ys0[h])),
+            );
+            let fone_v = _mm256_set1_pd(fone);
+            z[0][h] = z0;
+            z[1][h] = _mm256_mul_pd(gx, fone_v);
+            z[2][h] = _mm256_mul_pd(gy, fone_v);
+            // Round to `f32` and back, as `depth_floor` reads the stored plane.
+            let f = |v: __m256d| _mm256_cvtps_pd(_mm256_cvtpd_ps(v));
+            let abs = |v: __m256d| _mm256_andnot_pd(_mm256_set1_pd(-0.0), v);
+            let size = _mm256_add_pd(
+                _mm256_add_pd(
+                    _mm256_add_pd(abs(f(z0)), _mm256_mul_pd(abs(f(z[1][h])), wd[h])),
+                    _mm256_mul_pd(abs(f(z[2][h])), hd[h]),
+                ),
+                _mm256_set1_pd(1.0),
+            );
+            let least = _mm256_min_pd(_mm256_min_pd(depth[0][h], depth[1][h]), depth[2][h]);
+            floor[h] = _mm256_sub_pd(
+                least,
+                _mm256_mul_pd(size, _mm256_set1_pd(super::setup::DEPTH_FLOOR_MARGIN)),
+            );
+        }
+        let to_ps = |v: [__m256d; 2]| _mm256_set_m128(_mm256_cvtpd_ps(v[1]), _mm256_cvtpd_ps(v[0]));
+        let finite = |v: __m256| {
+            let e = _mm256_set1_epi32(0x7f80_0000);
+            let bits = _mm256_and_si256(_mm256_castps_si256(v), e);
+            _mm256_xor_si256(_mm256_cmpeq_epi32(bits, e), _mm256_set1_epi32(-1))
+        };
+        let zf = z.map(to_ps);
+        for c in 0..3 {
+            ok = _mm256_and_si256(ok, finite(zf[c]));
+            _mm256_storeu_ps(out.depth[c].as_mut_ptr(), zf[c]);
+        }
+        _mm256_storeu_ps(out.floor.as_mut_ptr(), to_ps(floor));
+
+        // The perspective planes (`snapped_planes`): each edge coefficient over its vertex's `w`, in `f64`.
+        let mut planes = [[_mm256_setzero_ps(); 3]; 3];
+        for i in 0..3 {
+            let iw = [
+                _mm256_cvtps_pd(_mm256_castps256_ps128(inv_w[i])),
+                _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(inv_w[i])),
+            ];
+            for k in 0..3 {
+                let e = halves(edges[i][k]);
+                let p = to_ps([_mm256_mul_pd(e[0], iw[0]), _mm256_mul_pd(e[1], iw[1])]);
+                ok = _mm256_and_si256(ok, finite(p));
+                planes[i][k] = p;
+                _mm256_storeu_ps(out.planes[i][k].as_mut_ptr(), p);
+            }
+        }
+
+        // The blended normals (`AttrPlanes::new` of `Attributes::blend`): `Σ_i (±N_i)·e_i`, in the scalar
+        // order `(N₀e₀ + N₁e₁) + N₂e₂`; the fourth component blends the zeros of `extend(0.0)`.
+        if let Some(ns) = normals {
+            let np = ns.as_ptr().cast::<f32>();
+            let sign = _mm256_blendv_ps(
+                _mm256_set1_ps(1.0),
+                _mm256_set1_ps(-1.0),
+                _mm256_castsi256_ps(back),
+            );
+            let nv: [[__m256; 4]; 3] = std::array::from_fn(|i| {
+                let o = _mm256_mullo_epi32(safe[i], _mm256_set1_epi32(12));
+                let comp = |c: usize| {
+                    _mm256_mul_ps(
+                        sign,
+                        _mm256_i32gather_ps::<1>(np.cast::<u8>().add(4 * c).cast::<f32>(), o),
+                    )
+                };
+                [
+                    comp(0),
+                    comp(1),
+                    comp(2),
+                    _mm256_mul_ps(sign, _mm256_setzero_ps()),
+                ]
+            });
+            for k in 0..3 {
+                for c in 0..4 {
+                    let v = _mm256_add_ps(
+                        _mm256_add_ps(
+                            _mm256_mul_ps(nv[0][c], planes[0][k]),
+                            _mm256_mul_ps(nv[1][c], planes[1][k]),
+                        ),
+                        _mm256_mul_ps(nv[2][c], planes[2][k]),
+                    );
+                    _mm256_storeu_ps(out.normal[k][c].as_mut_ptr(), v);
+                }
+            }
+        }
+
+        for k in 0..3 {
+            _mm256_storeu_si256(out.s[k][0].as_mut_ptr().cast(), xs[k]);
+            _mm256_storeu_si256(out.s[k][1].as_mut_ptr().cast(), ys[k]);
+            for c in 0..3 {
+                _mm256_storeu_si256(out.edge[k][c].as_mut_ptr().cast(), edges[k][c]);
+            }
+        }
+        _mm256_storeu_si256(out.area.as_mut_ptr().cast(), area);
+        for (dst, v) in out.bx.iter_mut().zip([x0, x1, y0, y1]) {
+            _mm256_storeu_si256(dst.as_mut_ptr().cast(), v);
+        }
+        out.back = _mm256_movemask_ps(_mm256_castsi256_ps(back)) as u32;
+        _mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32
+    }
+}
+
+/// Lane numbers 0..8.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn lane_ids() -> __m256i {
+    _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::camera::{Camera, Projection};
+    use crate::mesh::Mesh;
+    use crate::raster::coverage::Piece;
+    use crate::raster::setup::{self, AttrPlanes, Band, Cull, PieceSink};
+    use crate::raster::vertex;
+
+    /// A sink that takes batches: it checks each small lane's edges against the scalar piece's and keeps the
+    /// piece, so the batched setup's pieces can be compared with the scalar setup's.
+    #[derive(Default)]
+    struct Batched {
+        pieces: Vec<(Piece, Option<AttrPlanes>)>,
+        small: usize,
+    }
+
+    impl PieceSink for Batched {
+        fn draw(&mut self, piece: &Piece, attrs: Option<&AttrPlanes>) {
+            self.pieces.push((*piece, attrs.copied()));
+        }
+
+        fn batched(&self) -> bool {
+            true
+        }
+
+        fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, attrs: Option<&AttrPlanes>) {
+            let s = [0, 1, 2].map(|k| [i64::from(batch.s[k][0][l]), i64::from(batch.s[k][1][l])]);
+            let b = crate::raster::coverage::PixelBox {
+                x0: batch.bx[0][l],
+                x1: batch.bx[1][l],
+                y0: batch.bx[2][l],
+                y1: batch.bx[3][l],
+            };
+            let area = i64::from(batch.area[l]);
+            let mut piece = Piece::in_box(s, area, b, record);
+            piece.depth = batch.depth_plane(l);
+            let want = piece.opposite_edges(area < 0);
+            for (i, want) in want.iter().enumerate() {
+                let got = batch.edge[i].map(|c| i64::from(c[l]));
+                assert_eq!(&got, want, "edge opposite vertex {i} of {s:?}");
+            }
+            self.small += 1;
+            self.pieces.push((piece, attrs.copied()));
+        }
+    }
+
+    /// Random triangles of every size from a thousandth of a pixel to wider than the image, in front of,
+    /// across and behind the near plane, some degenerate, some with an index out of range, in both cull
+    /// modes, with normals and without: the batched setup makes the same pieces (edges, boxes, depth planes,
+    /// records, blended normals), the same shade records and the same drawn counts as the scalar setup, bit
+    /// for bit, whichever path each triangle takes.
+    #[test]
+    fn batched_setup_equals_the_scalar_setup() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut positions = Vec::new();
+        let mut normals = Vec::new();
+        let mut indices = Vec::new();
+        for t in 0..20_000u32 {
+            let c = [0, 1, 2].map(|_| (rand() * 3.0 - 1.5) as f32);
+            let size = 10f64.powf(rand() * 3.5 - 3.2) as f32;
+            for _ in 0..3 {
+                positions.push(c.map(|v| v + size * (rand() as f32 - 0.5)));
+                let n = Vec3::new(rand() as f32, rand() as f32, rand() as f32) - 0.5;
+                normals.push(n.normalize_or_zero().to_array());
+            }
+            let k = 3 * t;
+            let mut tri = [k, k + 1, k + 2];
+            match t % 97 {
+                0 => tri[1] = tri[0],         // degenerate
+                1 => tri[2] = 3 * 20_000 + 5, // index out of range
+                _ => {}
+            }
+            indices.extend(tri);
+        }
+        let mesh = Mesh {
+            positions,
+            normals,
+            uvs: vec![],
+            indices,
+            closed: false,
+        };
+        // Close enough that some triangles cross the near plane and some lie behind the eye.
+        let camera = Camera {
+            near: 0.05,
+            ..Camera::framing(Vec3::ZERO, 0.9, Projection::Perspective { fov_y_deg: 50.0 })
+        };
+        let (w, h) = (193u32, 157u32);
+        let (mut small, mut total) = (0, 0);
+        for cull in [Cull::Back, Cull::None] {
+            for with_normals in [false, true] {
+                let make = || {
+                    let verts = vertex::project_mesh(&mesh, &camera, w, h);
+                    let mut g = setup::setup(verts, &mesh.indices, cull, w, h, 32);
+                    if with_normals {
+                        g.interpolate_normals(&mesh, true);
+                    }
+                    g
+                };
+                let g = make();
+                for b in 0..h.div_ceil(32) as usize {
+                    let (mut want_band, mut got_band) = (Band::default(), Band::default());
+                    let mut want = Vec::<(Piece, Option<AttrPlanes>)>::new();
+                    g.setup_band(b, &mut want_band, &mut want);
+                    let mut got = Batched::default();
+                    g.setup_band(b, &mut got_band, &mut got);
+                    let what = format!("cull {cull:?}, normals {with_normals}, band {b}");
+                    assert_eq!(got_band.drawn, want_band.drawn, "{what}");
+                    assert_eq!(got.pieces.len(), want.len(), "{what}");
+                    for (g, w) in got.pieces.iter().zip(&want) {
+                        assert_eq!(format!("{g:?}"), format!("{w:?}"), "{what}");
+                    }
+                    assert_eq!(
+                        format!("{:?}", got_band.records),
+                        format!("{:?}", want_band.records),
+                        "{what}"
+                    );
+                    small += got.small;
+                    total += want.len();
+                }
+            }
+        }
+        // Both paths, mixed in every batch: about half the pieces are small.
+        assert!(total > 20_000, "only {total} pieces");
+        assert!(
+            small * 3 > total && (total - small) * 3 > total,
+            "{small} of {total} pieces took the lanes"
+        );
+    }
+}
