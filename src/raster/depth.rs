@@ -153,17 +153,21 @@ impl PieceSink for DepthSink<'_, true> {
     /// `i32` over the box (see `setup8.rs`), so there is nothing to check.
     #[inline(always)]
     fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, attrs: Option<&AttrPlanes>) {
-        let [x0, x1, y0, y1] = batch.bx.map(|v| v[l]);
+        let [x0, x1, y0, y1] = batch.pixel_box(l);
         let Some((ys, ye)) = self.rows.band_rows(y0, y1) else {
             return;
         };
         // Wrapping: the value at row `ys` is exact in `i32`, so arithmetic modulo 2³² gives it.
         let dy = ys - y0;
-        let edges = batch.edge.map(|[v, a, b]| StampEdge {
-            v: v[l].wrapping_add(b[l].wrapping_mul(dy)),
-            a: a[l],
-            b: b[l],
-        });
+        let edge = |i: usize| {
+            let [v, a, b] = &batch.edge[i];
+            StampEdge {
+                v: v[l].wrapping_add(b[l].wrapping_mul(dy)),
+                a: a[l],
+                b: b[l],
+            }
+        };
+        let edges = [edge(0), edge(1), edge(2)];
         let p = StampPiece {
             x0,
             x1,

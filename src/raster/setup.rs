@@ -593,7 +593,7 @@ impl<'a> Geometry<'a> {
                         continue;
                     }
                     // What `triangle` does with an unclipped triangle, from the lanes' values.
-                    let [x0, x1, y0, y1] = batch.bx.map(|v| v[l]);
+                    let [x0, x1, y0, y1] = batch.pixel_box(l);
                     if (r0..r1).contains(&y0) {
                         out.drawn += 1;
                     }
@@ -601,20 +601,17 @@ impl<'a> Geometry<'a> {
                         continue;
                     }
                     let record = out.records.len() as u32;
-                    let attrs = normals.map(|_| {
-                        let plane = |k: usize| Vec4::from_array(batch.normal[k].map(|c| c[l]));
-                        AttrPlanes {
-                            n: plane(0),
-                            dx: plane(1),
-                            dy: plane(2),
-                            ox: x0,
-                            oy: y0,
-                        }
+                    let attrs = normals.map(|_| AttrPlanes {
+                        n: batch.normal_plane(0, l),
+                        dx: batch.normal_plane(1, l),
+                        dy: batch.normal_plane(2, l),
+                        ox: x0,
+                        oy: y0,
                     });
                     sink.draw_small(&batch, l, record, attrs.as_ref());
                     if self.records {
                         let planes = PerspectivePlanes {
-                            e: batch.planes.map(|e| e.map(|c| c[l])),
+                            e: batch.perspective(l),
                             ox: x0,
                             oy: y0,
                         };
@@ -629,6 +626,21 @@ impl<'a> Geometry<'a> {
                 }
             }
         }
+    }
+
+    /// Every band's list of triangles, in band order (tests of binning).
+    #[cfg(test)]
+    pub(crate) fn band_lists(&self) -> Vec<Vec<u32>> {
+        let bands = self.height.div_ceil(self.band_rows) as usize;
+        (0..bands)
+            .map(|b| {
+                self.chunks
+                    .iter()
+                    .flat_map(|c| c.band(b))
+                    .copied()
+                    .collect()
+            })
+            .collect()
     }
 
     /// Every triangle that survived binning, in input order.
@@ -652,21 +664,72 @@ pub(crate) fn setup<'a>(
     height: u32,
     band_rows: u32,
 ) -> Geometry<'a> {
+    bin_all(verts, indices, cull, (width, height), band_rows, true)
+}
+
+/// [`setup`] binning one triangle at a time whatever the CPU (tests of the batched binning).
+#[cfg(test)]
+pub(crate) fn setup_scalar<'a>(
+    verts: Vertices,
+    indices: &'a [u32],
+    cull: Cull,
+    width: u32,
+    height: u32,
+    band_rows: u32,
+) -> Geometry<'a> {
+    bin_all(verts, indices, cull, (width, height), band_rows, false)
+}
+
+/// [`setup`], binning eight triangles at a time where `allow_batch` and the CPU can.
+fn bin_all<'a>(
+    verts: Vertices,
+    indices: &'a [u32],
+    cull: Cull,
+    (width, height): (u32, u32),
+    band_rows: u32,
+    allow_batch: bool,
+) -> Geometry<'a> {
     let band_rows = band_rows.max(1);
     let bands = height.div_ceil(band_rows) as usize;
     let triangles = (indices.len() / 3).min(u32::MAX as usize);
+    // Eight triangles at a time in SIMD lanes where the CPU has AVX2 (`setup8.rs`): the same decisions.
+    #[cfg(target_arch = "x86_64")]
+    let batched = allow_batch
+        && std::arch::is_x86_feature_detected!("avx2")
+        && !verts.v.is_empty()
+        && height > 0
+        && band_rows.is_power_of_two()
+        && setup8::fits(verts.len(), indices.len() / 3);
+    #[cfg(not(target_arch = "x86_64"))]
+    let batched = {
+        let _ = allow_batch;
+        false
+    };
     let chunk = |c: usize| {
         let range = c * CHUNK..((c + 1) * CHUNK).min(triangles);
         let mut kept = Vec::with_capacity(range.len());
         let mut span = Vec::with_capacity(range.len());
         let (triples, _) = indices[3 * range.start..3 * range.end].as_chunks::<3>();
-        for (t, &idx) in range.zip(triples) {
-            if let Some((facing, b0, b1)) = bin(&verts, idx, cull, width, height, band_rows) {
-                kept.push(Kept {
-                    tri: t as u32,
-                    facing,
-                });
-                span.push((b0, b1));
+        if batched {
+            bin_chunk8(
+                &verts,
+                indices,
+                range.clone(),
+                cull,
+                (width, height),
+                band_rows,
+                &mut kept,
+                &mut span,
+            );
+        } else {
+            for (t, &idx) in range.zip(triples) {
+                if let Some((facing, b0, b1)) = bin(&verts, idx, cull, width, height, band_rows) {
+                    kept.push(Kept {
+                        tri: t as u32,
+                        facing,
+                    });
+                    span.push((b0, b1));
+                }
             }
         }
         // A counting sort of the kept triangles by band, so every band's list is in input order.
@@ -709,6 +772,69 @@ pub(crate) fn setup<'a>(
         chunks,
         attrs: None,
         records: true,
+    }
+}
+
+/// Binning of the triangles `range` with [`setup8::bin8`], eight at a time: where the lanes cannot decide a
+/// triangle exactly (an invalid, clipped or large one) [`bin`] does, in its place in the order.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code, clippy::too_many_arguments)]
+fn bin_chunk8(
+    verts: &Vertices,
+    indices: &[u32],
+    range: std::ops::Range<usize>,
+    cull: Cull,
+    (width, height): (u32, u32),
+    band_rows: u32,
+    kept: &mut Vec<Kept>,
+    span: &mut Vec<(u32, u32)>,
+) {
+    let shift = band_rows.trailing_zeros();
+    let mut t0 = range.start;
+    while t0 < range.end {
+        let n = (range.end - t0).min(setup8::LANES);
+        // SAFETY: `setup` checked AVX2, a nonempty `verts` and `fits`; `t0 + n <= triangles <=
+        // indices.len() / 3`.
+        let bins = unsafe {
+            setup8::bin8(
+                verts,
+                indices,
+                t0 as u32,
+                n,
+                cull == Cull::Back,
+                width,
+                height,
+                shift,
+            )
+        };
+        for l in 0..n {
+            let t = t0 + l;
+            let bit = 1u32 << l;
+            if bins.simple & bit != 0 {
+                if bins.keep & bit != 0 {
+                    let facing = if bins.back & bit != 0 {
+                        Facing::Back
+                    } else {
+                        Facing::Front
+                    };
+                    kept.push(Kept {
+                        tri: t as u32,
+                        facing,
+                    });
+                    span.push((bins.b0[l], bins.b1[l]));
+                }
+                continue;
+            }
+            let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
+            if let Some((facing, b0, b1)) = bin(verts, idx, cull, width, height, band_rows) {
+                kept.push(Kept {
+                    tri: t as u32,
+                    facing,
+                });
+                span.push((b0, b1));
+            }
+        }
+        t0 += n;
     }
 }
 

@@ -33,6 +33,7 @@ use std::arch::x86_64::*;
 use super::clip::{CLIP_MASK, INVALID};
 use super::coverage::{DepthPlane, STAMP, SUBPIXEL_BITS};
 use super::vertex::{Projected, Vertices};
+use glam::Vec4;
 
 /// Lanes of one batch.
 pub(crate) const LANES: usize = 8;
@@ -88,6 +89,31 @@ impl Batch {
         }
     }
 
+    /// The pixel box of lane `l`: `[x0, x1, y0, y1]`. (Element by element: `self.bx.map(|v| v[l])` copies
+    /// every lane of each array to the stack first.)
+    #[inline(always)]
+    pub(crate) fn pixel_box(&self, l: usize) -> [i32; 4] {
+        [self.bx[0][l], self.bx[1][l], self.bx[2][l], self.bx[3][l]]
+    }
+
+    /// Plane `k` (value, change in x, change in y) of lane `l`'s blended normal, four components.
+    #[inline(always)]
+    pub(crate) fn normal_plane(&self, k: usize, l: usize) -> Vec4 {
+        let n = &self.normal[k];
+        Vec4::new(n[0][l], n[1][l], n[2][l], n[3][l])
+    }
+
+    /// Lane `l`'s perspective planes, per vertex `[value, change in x, change in y]`.
+    #[inline(always)]
+    pub(crate) fn perspective(&self, l: usize) -> [[f32; 3]; 3] {
+        let p = &self.planes;
+        [
+            [p[0][0][l], p[0][1][l], p[0][2][l]],
+            [p[1][0][l], p[1][1][l], p[1][2][l]],
+            [p[2][0][l], p[2][1][l], p[2][2][l]],
+        ]
+    }
+
     /// The depth plane of lane `l`.
     #[inline(always)]
     pub(crate) fn depth_plane(&self, l: usize) -> DepthPlane {
@@ -138,46 +164,53 @@ pub(crate) unsafe fn setup8(
     for (d, &s) in t.iter_mut().zip(&tris[..n]) {
         *d = s as i32;
     }
-    // SAFETY (whole body): AVX2 is present (the caller's promise); every gather's indices are checked below
-    // to lie inside the slice it reads, and the stores go to `out`'s arrays of eight lanes.
+    // SAFETY (whole body): AVX2 is present and `fits` holds (the caller's promises); `classify8` checks the
+    // gathers' indices, and the stores go to `out`'s arrays of eight lanes.
     unsafe {
         let live = _mm256_cmpgt_epi32(_mm256_set1_epi32(n as i32), lane_ids());
-        let tv = _mm256_and_si256(_mm256_loadu_si256(t.as_ptr().cast()), live);
-        // The three vertex indices of each triangle (`tris` are below `indices.len() / 3`).
-        let ip = indices.as_ptr().cast::<i32>();
-        let t3 = _mm256_mullo_epi32(tv, _mm256_set1_epi32(3));
-        let idx: [__m256i; 3] = std::array::from_fn(|k| {
-            let at = _mm256_add_epi32(t3, _mm256_set1_epi32(k as i32));
-            _mm256_mask_i32gather_epi32::<4>(_mm256_setzero_si256(), ip, at, live)
-        });
-        // Lanes with an index out of range (or past `n`) read vertex 0 and are not small.
-        let len = _mm256_set1_epi32(verts.v.len() as i32);
-        let in_range = idx.iter().fold(live, |m, &i| {
-            _mm256_and_si256(m, _mm256_cmpgt_epi32(len, i))
-        });
-        let safe = idx.map(|i| _mm256_and_si256(i, in_range));
+        let c = classify8(
+            verts,
+            indices,
+            _mm256_loadu_si256(t.as_ptr().cast()),
+            live,
+            cull_back,
+            width,
+            height,
+        );
+        let Lanes {
+            idx,
+            off,
+            xs,
+            ys,
+            area,
+            back,
+            x0,
+            x1,
+            y0,
+            y1,
+            d1x,
+            d1y,
+            d2x,
+            d2y,
+            ..
+        } = c;
         for k in 0..3 {
             _mm256_storeu_si256(out.idx[k].as_mut_ptr().cast(), idx[k]);
         }
-
-        let base = verts.v.as_ptr().cast::<u8>();
-        let stride = _mm256_set1_epi32(size_of::<Projected>() as i32);
-        let off = safe.map(|i| _mm256_mullo_epi32(i, stride));
-        let gather_i = |field: usize, o: __m256i| {
-            _mm256_i32gather_epi32::<1>(base.add(field).cast::<i32>(), o)
-        };
-        let fx = std::mem::offset_of!(Projected, fixed);
-        let xs = off.map(|o| gather_i(fx, o));
-        let ys = off.map(|o| gather_i(fx + 4, o));
-        // The outcode is a `u16` right after `inv_w`: read the four bytes ending with it and keep the top half.
-        const _: () = assert!(
-            std::mem::offset_of!(Projected, code) == std::mem::offset_of!(Projected, inv_w) + 4
+        let zero = _mm256_setzero_si256();
+        let mut ok = _mm256_and_si256(c.simple, c.keep);
+        ok = _mm256_and_si256(
+            ok,
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(STAMP + 1), _mm256_sub_epi32(x1, x0)),
         );
-        let codes = off.map(|o| {
-            _mm256_srli_epi32::<16>(gather_i(std::mem::offset_of!(Projected, inv_w) + 2, o))
+        let base = verts.v.as_ptr().cast::<u8>();
+        let inv_w = off.map(|o| {
+            _mm256_castsi256_ps(_mm256_i32gather_epi32::<1>(
+                base.add(std::mem::offset_of!(Projected, inv_w))
+                    .cast::<i32>(),
+                o,
+            ))
         });
-        let inv_w =
-            off.map(|o| _mm256_castsi256_ps(gather_i(std::mem::offset_of!(Projected, inv_w), o)));
         let dp = base
             .add(std::mem::offset_of!(Projected, depth))
             .cast::<f64>();
@@ -187,73 +220,8 @@ pub(crate) unsafe fn setup8(
                 _mm256_i32gather_pd::<1>(dp, _mm256_extracti128_si256::<1>(o)),
             ]
         });
-
-        // classify: valid, inside every clip plane, not wholly outside one image edge.
-        let any = _mm256_or_si256(_mm256_or_si256(codes[0], codes[1]), codes[2]);
-        let all = _mm256_and_si256(_mm256_and_si256(codes[0], codes[1]), codes[2]);
-        let zero = _mm256_setzero_si256();
-        let bad = _mm256_set1_epi32(i32::from(INVALID | CLIP_MASK));
-        let mut ok = _mm256_and_si256(
-            in_range,
-            _mm256_cmpeq_epi32(_mm256_and_si256(any, bad), zero),
-        );
-        ok = _mm256_and_si256(ok, _mm256_cmpeq_epi32(all, zero));
-
-        // Extents, then the area (exact in `i32` below the extent limits).
-        let min3 = |v: &[__m256i; 3]| _mm256_min_epi32(_mm256_min_epi32(v[0], v[1]), v[2]);
-        let max3 = |v: &[__m256i; 3]| _mm256_max_epi32(_mm256_max_epi32(v[0], v[1]), v[2]);
-        let (lox, hix, loy, hiy) = (min3(&xs), max3(&xs), min3(&ys), max3(&ys));
-        ok = _mm256_and_si256(
-            ok,
-            _mm256_cmpgt_epi32(_mm256_set1_epi32(MAX_EXTENT_X), _mm256_sub_epi32(hix, lox)),
-        );
-        ok = _mm256_and_si256(
-            ok,
-            _mm256_cmpgt_epi32(_mm256_set1_epi32(MAX_EXTENT_Y), _mm256_sub_epi32(hiy, loy)),
-        );
-        let (d1x, d1y) = (
-            _mm256_sub_epi32(xs[1], xs[0]),
-            _mm256_sub_epi32(ys[1], ys[0]),
-        );
-        let (d2x, d2y) = (
-            _mm256_sub_epi32(xs[2], xs[0]),
-            _mm256_sub_epi32(ys[2], ys[0]),
-        );
-        let area = _mm256_sub_epi32(_mm256_mullo_epi32(d1x, d2y), _mm256_mullo_epi32(d1y, d2x));
-        let back = _mm256_cmpgt_epi32(area, zero);
-        ok = _mm256_andnot_si256(_mm256_cmpeq_epi32(area, zero), ok);
-        if cull_back {
-            ok = _mm256_andnot_si256(back, ok);
-        }
-
-        // The pixel box (`pixel_range`): centres `ONE·x + HALF` inside `[lo, hi]`, clamped to the image.
         let one = 1i32 << SUBPIXEL_BITS;
         let half = one / 2;
-        let range = |lo: __m256i, hi: __m256i, limit: u32| {
-            let first = _mm256_srai_epi32::<{ SUBPIXEL_BITS as i32 }>(_mm256_add_epi32(
-                lo,
-                _mm256_set1_epi32(one - 1 - half),
-            ));
-            let last = _mm256_srai_epi32::<{ SUBPIXEL_BITS as i32 }>(_mm256_sub_epi32(
-                hi,
-                _mm256_set1_epi32(half),
-            ));
-            (
-                _mm256_max_epi32(first, zero),
-                _mm256_min_epi32(
-                    _mm256_add_epi32(last, _mm256_set1_epi32(1)),
-                    _mm256_set1_epi32(limit as i32),
-                ),
-            )
-        };
-        let (x0, x1) = range(lox, hix, width);
-        let (y0, y1) = range(loy, hiy, height);
-        ok = _mm256_and_si256(ok, _mm256_cmpgt_epi32(x1, x0));
-        ok = _mm256_and_si256(ok, _mm256_cmpgt_epi32(y1, y0));
-        ok = _mm256_and_si256(
-            ok,
-            _mm256_cmpgt_epi32(_mm256_set1_epi32(STAMP + 1), _mm256_sub_epi32(x1, x0)),
-        );
 
         // The edge opposite vertex i runs from vertex i + 1 to i + 2 when the area is positive (the order
         // `Piece::in_box` keeps), the other way when it is negative (`in_box` swaps two vertices). Its value at a
@@ -394,7 +362,7 @@ pub(crate) unsafe fn setup8(
                 _mm256_castsi256_ps(back),
             );
             let nv: [[__m256; 4]; 3] = std::array::from_fn(|i| {
-                let o = _mm256_mullo_epi32(safe[i], _mm256_set1_epi32(12));
+                let o = _mm256_mullo_epi32(c.safe[i], _mm256_set1_epi32(12));
                 let comp = |c: usize| {
                     _mm256_mul_ps(
                         sign,
@@ -435,6 +403,231 @@ pub(crate) unsafe fn setup8(
         }
         out.back = _mm256_movemask_ps(_mm256_castsi256_ps(back)) as u32;
         _mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32
+    }
+}
+
+/// Binning's decisions for eight consecutive triangles ([`bin8`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Bins {
+    /// Bit `l`: the lanes decided lane `l` exactly (else the scalar `bin` must).
+    pub simple: u32,
+    /// Bit `l`, where simple: the triangle may draw something and is binned.
+    pub keep: u32,
+    /// Bit `l`: the triangle faces away from the viewer.
+    pub back: u32,
+    /// First band of the triangle's box.
+    pub b0: [u32; LANES],
+    /// Last band of the triangle's box (inclusive).
+    pub b1: [u32; LANES],
+}
+
+/// The binning test (`setup.rs`'s `bin`) of triangles `t0..t0 + n` (`n <= LANES`, every one below
+/// `indices.len() / 3`) in lanes, for bands of `1 << band_shift` rows.
+///
+/// # Safety
+/// The CPU must have AVX2, `verts` must not be empty, and [`fits`] must hold for `verts.len()` and
+/// `indices.len() / 3`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn bin8(
+    verts: &Vertices,
+    indices: &[u32],
+    t0: u32,
+    n: usize,
+    cull_back: bool,
+    width: u32,
+    height: u32,
+    band_shift: u32,
+) -> Bins {
+    // SAFETY: the caller's promises are `classify8`'s; the stores go to eight-lane arrays.
+    unsafe {
+        let live = _mm256_cmpgt_epi32(_mm256_set1_epi32(n.min(LANES) as i32), lane_ids());
+        let t = _mm256_add_epi32(_mm256_set1_epi32(t0 as i32), lane_ids());
+        let c = classify8(verts, indices, t, live, cull_back, width, height);
+        let shift = _mm_cvtsi32_si128(band_shift as i32);
+        let mut out = Bins {
+            simple: _mm256_movemask_ps(_mm256_castsi256_ps(c.simple)) as u32,
+            keep: _mm256_movemask_ps(_mm256_castsi256_ps(c.keep)) as u32,
+            back: _mm256_movemask_ps(_mm256_castsi256_ps(c.back)) as u32,
+            ..Bins::default()
+        };
+        let b0 = _mm256_srl_epi32(c.y0, shift);
+        let b1 = _mm256_srl_epi32(_mm256_sub_epi32(c.y1, _mm256_set1_epi32(1)), shift);
+        _mm256_storeu_si256(out.b0.as_mut_ptr().cast(), b0);
+        _mm256_storeu_si256(out.b1.as_mut_ptr().cast(), b1);
+        out
+    }
+}
+
+/// What [`classify8`] finds for eight triangles, in lanes (masks are all ones or zero per lane).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Lanes {
+    /// The vertex indices.
+    idx: [__m256i; 3],
+    /// The indices, 0 in lanes with one out of range.
+    safe: [__m256i; 3],
+    /// Byte offsets of the vertices in `Vertices::v` (of vertex 0 where `safe` is).
+    off: [__m256i; 3],
+    /// Snapped coordinates.
+    xs: [__m256i; 3],
+    ys: [__m256i; 3],
+    /// Edge vectors from vertex 0.
+    d1x: __m256i,
+    d1y: __m256i,
+    d2x: __m256i,
+    d2y: __m256i,
+    /// Signed doubled area (exact where `simple`).
+    area: __m256i,
+    /// Area above zero: facing away.
+    back: __m256i,
+    /// Where the lanes decide exactly: the indices in range, every vertex valid and inside every clip plane,
+    /// and the extents below [`MAX_EXTENT_X`] and [`MAX_EXTENT_Y`]. Elsewhere the scalar path must decide.
+    simple: __m256i,
+    /// Where `simple`: the triangle draws something (not wholly outside an image edge, nonzero area, not
+    /// culled, a pixel centre in its box) — what `classify` and `PixelBox::of` accept.
+    keep: __m256i,
+    /// Pixel box.
+    x0: __m256i,
+    x1: __m256i,
+    y0: __m256i,
+    y1: __m256i,
+}
+
+/// The exact tests of `classify` and the pixel box of the triangles `t` (eight triangle numbers, each below
+/// `indices.len() / 3` where `live`), in lanes.
+///
+/// # Safety
+/// The CPU must have AVX2, and [`fits`] must hold for `verts.len()` (nonzero) and `indices.len() / 3`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn classify8(
+    verts: &Vertices,
+    indices: &[u32],
+    t: __m256i,
+    live: __m256i,
+    cull_back: bool,
+    width: u32,
+    height: u32,
+) -> Lanes {
+    // SAFETY: the index gathers read `indices[3t + k]` for live lanes only (`t < indices.len() / 3`); the
+    // vertex gathers read whole fields of `verts.v[i]` with `i` in range (`safe`), at byte offsets that fit
+    // `i32` (`fits`).
+    unsafe {
+        let tv = _mm256_and_si256(t, live);
+        let ip = indices.as_ptr().cast::<i32>();
+        let t3 = _mm256_mullo_epi32(tv, _mm256_set1_epi32(3));
+        let idx: [__m256i; 3] = std::array::from_fn(|k| {
+            let at = _mm256_add_epi32(t3, _mm256_set1_epi32(k as i32));
+            _mm256_mask_i32gather_epi32::<4>(_mm256_setzero_si256(), ip, at, live)
+        });
+        // Lanes with an index out of range (or not live) read vertex 0 and are not simple.
+        let len = _mm256_set1_epi32(verts.v.len() as i32);
+        let in_range = idx.iter().fold(live, |m, &i| {
+            _mm256_and_si256(m, _mm256_cmpgt_epi32(len, i))
+        });
+        let safe = idx.map(|i| _mm256_and_si256(i, in_range));
+        let base = verts.v.as_ptr().cast::<u8>();
+        let stride = _mm256_set1_epi32(size_of::<Projected>() as i32);
+        let off = safe.map(|i| _mm256_mullo_epi32(i, stride));
+        let gather_i = |field: usize, o: __m256i| {
+            _mm256_i32gather_epi32::<1>(base.add(field).cast::<i32>(), o)
+        };
+        let fx = std::mem::offset_of!(Projected, fixed);
+        let xs = off.map(|o| gather_i(fx, o));
+        let ys = off.map(|o| gather_i(fx + 4, o));
+        // The outcode is a `u16` right after `inv_w`: read the four bytes ending with it and keep the top half.
+        const _: () = assert!(
+            std::mem::offset_of!(Projected, code) == std::mem::offset_of!(Projected, inv_w) + 4
+        );
+        let codes = off.map(|o| {
+            _mm256_srli_epi32::<16>(gather_i(std::mem::offset_of!(Projected, inv_w) + 2, o))
+        });
+
+        // Valid and inside every clip plane (else the scalar path clips or drops it); not wholly outside one
+        // image edge (else nothing is drawn).
+        let any = _mm256_or_si256(_mm256_or_si256(codes[0], codes[1]), codes[2]);
+        let all = _mm256_and_si256(_mm256_and_si256(codes[0], codes[1]), codes[2]);
+        let zero = _mm256_setzero_si256();
+        let bad = _mm256_set1_epi32(i32::from(INVALID | CLIP_MASK));
+        let mut simple = _mm256_and_si256(
+            in_range,
+            _mm256_cmpeq_epi32(_mm256_and_si256(any, bad), zero),
+        );
+        let mut keep = _mm256_cmpeq_epi32(all, zero);
+
+        // Extents, then the area (exact in `i32` below the extent limits).
+        let min3 = |v: &[__m256i; 3]| _mm256_min_epi32(_mm256_min_epi32(v[0], v[1]), v[2]);
+        let max3 = |v: &[__m256i; 3]| _mm256_max_epi32(_mm256_max_epi32(v[0], v[1]), v[2]);
+        let (lox, hix, loy, hiy) = (min3(&xs), max3(&xs), min3(&ys), max3(&ys));
+        simple = _mm256_and_si256(
+            simple,
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(MAX_EXTENT_X), _mm256_sub_epi32(hix, lox)),
+        );
+        simple = _mm256_and_si256(
+            simple,
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(MAX_EXTENT_Y), _mm256_sub_epi32(hiy, loy)),
+        );
+        let (d1x, d1y) = (
+            _mm256_sub_epi32(xs[1], xs[0]),
+            _mm256_sub_epi32(ys[1], ys[0]),
+        );
+        let (d2x, d2y) = (
+            _mm256_sub_epi32(xs[2], xs[0]),
+            _mm256_sub_epi32(ys[2], ys[0]),
+        );
+        let area = _mm256_sub_epi32(_mm256_mullo_epi32(d1x, d2y), _mm256_mullo_epi32(d1y, d2x));
+        let back = _mm256_cmpgt_epi32(area, zero);
+        keep = _mm256_andnot_si256(_mm256_cmpeq_epi32(area, zero), keep);
+        if cull_back {
+            keep = _mm256_andnot_si256(back, keep);
+        }
+
+        // The pixel box (`pixel_range`): centres `ONE·x + HALF` inside `[lo, hi]`, clamped to the image.
+        let one = 1i32 << SUBPIXEL_BITS;
+        let half = one / 2;
+        let range = |lo: __m256i, hi: __m256i, limit: u32| {
+            let first = _mm256_srai_epi32::<{ SUBPIXEL_BITS as i32 }>(_mm256_add_epi32(
+                lo,
+                _mm256_set1_epi32(one - 1 - half),
+            ));
+            let last = _mm256_srai_epi32::<{ SUBPIXEL_BITS as i32 }>(_mm256_sub_epi32(
+                hi,
+                _mm256_set1_epi32(half),
+            ));
+            (
+                _mm256_max_epi32(first, zero),
+                _mm256_min_epi32(
+                    _mm256_add_epi32(last, _mm256_set1_epi32(1)),
+                    _mm256_set1_epi32(limit as i32),
+                ),
+            )
+        };
+        let (x0, x1) = range(lox, hix, width);
+        let (y0, y1) = range(loy, hiy, height);
+        keep = _mm256_and_si256(keep, _mm256_cmpgt_epi32(x1, x0));
+        keep = _mm256_and_si256(keep, _mm256_cmpgt_epi32(y1, y0));
+        Lanes {
+            idx,
+            safe,
+            off,
+            xs,
+            ys,
+            d1x,
+            d1y,
+            d2x,
+            d2y,
+            area,
+            back,
+            simple,
+            keep,
+            x0,
+            x1,
+            y0,
+            y1,
+        }
     }
 }
 
@@ -499,7 +692,8 @@ mod tests {
     /// across and behind the near plane, some degenerate, some with an index out of range, in both cull
     /// modes, with normals and without: the batched setup makes the same pieces (edges, boxes, depth planes,
     /// records, blended normals), the same shade records and the same drawn counts as the scalar setup, bit
-    /// for bit, whichever path each triangle takes.
+    /// for bit, whichever path each triangle takes; and the batched binning keeps the same triangles under the
+    /// same bands.
     #[test]
     fn batched_setup_equals_the_scalar_setup() {
         if !std::arch::is_x86_feature_detected!("avx2") {
@@ -545,7 +739,7 @@ mod tests {
             ..Camera::framing(Vec3::ZERO, 0.9, Projection::Perspective { fov_y_deg: 50.0 })
         };
         let (w, h) = (193u32, 157u32);
-        let (mut small, mut total) = (0, 0);
+        let (mut small, mut total, mut binned) = (0, 0, 0);
         for cull in [Cull::Back, Cull::None] {
             for with_normals in [false, true] {
                 let make = || {
@@ -557,6 +751,14 @@ mod tests {
                     g
                 };
                 let g = make();
+                // Binning: the same triangles kept, with the same facing, under the same bands.
+                let verts = vertex::project_mesh(&mesh, &camera, w, h);
+                let scalar = setup::setup_scalar(verts, &mesh.indices, cull, w, h, 32);
+                let kept =
+                    |g: &setup::Geometry| g.kept().map(|k| (k.tri, k.facing)).collect::<Vec<_>>();
+                assert_eq!(kept(&g), kept(&scalar), "cull {cull:?}");
+                assert_eq!(g.band_lists(), scalar.band_lists(), "cull {cull:?}");
+                binned += g.kept().count();
                 for b in 0..h.div_ceil(32) as usize {
                     let (mut want_band, mut got_band) = (Band::default(), Band::default());
                     let mut want = Vec::<(Piece, Option<AttrPlanes>)>::new();
@@ -580,7 +782,10 @@ mod tests {
             }
         }
         // Both paths, mixed in every batch: about half the pieces are small.
-        assert!(total > 20_000, "only {total} pieces");
+        assert!(
+            total > 20_000 && binned > 15_000,
+            "only {total} pieces, {binned} binned"
+        );
         assert!(
             small * 3 > total && (total - small) * 3 > total,
             "{small} of {total} pieces took the lanes"
