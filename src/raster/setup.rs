@@ -495,10 +495,7 @@ impl<'a> Geometry<'a> {
         let r0 = (b as u64 * u64::from(self.band_rows)).min(u64::from(self.height)) as i32;
         let r1 = (i64::from(r0) + i64::from(self.band_rows)).min(i64::from(self.height)) as i32;
         #[cfg(target_arch = "x86_64")]
-        if sink.batched()
-            && std::arch::is_x86_feature_detected!("avx2")
-            && setup8::fits(self.verts.len(), self.indices.len() / 3)
-        {
+        if sink.batched() && std::arch::is_x86_feature_detected!("avx2") {
             let normals = match &self.attrs {
                 None => Some(None),
                 Some(Attributes::Normals(ns)) => Some(Some(&ns[..])),
@@ -556,8 +553,7 @@ impl<'a> Geometry<'a> {
         let mut batch = Batch::zeroed();
         for c in &self.chunks {
             for tris in c.band(b).chunks(setup8::LANES) {
-                // SAFETY: the caller checked AVX2 and `fits`; every binned triangle is below
-                // `indices.len() / 3`, and the normals (`vertex_normals`) have one entry per vertex.
+                // SAFETY: the caller checked AVX2; the normals (`vertex_normals`) have one entry per vertex.
                 let small = unsafe {
                     setup8::setup8(
                         &self.verts,
@@ -698,8 +694,7 @@ fn bin_all<'a>(
         && std::arch::is_x86_feature_detected!("avx2")
         && !verts.v.is_empty()
         && height > 0
-        && band_rows.is_power_of_two()
-        && setup8::fits(verts.len(), indices.len() / 3);
+        && band_rows.is_power_of_two();
     #[cfg(not(target_arch = "x86_64"))]
     let batched = {
         let _ = allow_batch;
@@ -793,8 +788,7 @@ fn bin_chunk8(
     let mut t0 = range.start;
     while t0 < range.end {
         let n = (range.end - t0).min(setup8::LANES);
-        // SAFETY: `setup` checked AVX2, a nonempty `verts` and `fits`; `t0 + n <= triangles <=
-        // indices.len() / 3`.
+        // SAFETY: `setup` checked AVX2 and a nonempty `verts`.
         let bins = unsafe {
             setup8::bin8(
                 verts,

@@ -20,8 +20,12 @@
 //! 2³² gives the exact value of any result that fits. The stamp's edges over its rows and lanes past the box
 //! may wrap, but those lanes are masked and those values never read.
 //!
-//! This file is `unsafe` code: the AVX2 intrinsics, and gathers whose indices are checked against the slices'
-//! lengths first.
+//! The vertices are not gathered field by field (AVX2's gathers are slow on AMD's Zen cores: the first version
+//! of this file gathered, ran 29% fewer instructions a frame and was no faster): each vertex's first 16 bytes
+//! are loaded as one vector and eight of them transposed into lanes.
+//!
+//! This file is `unsafe` code: the AVX2 intrinsics, and loads from vertex and normal slices at indices checked
+//! against their lengths first.
 
 #![allow(unsafe_code)]
 // Elsewhere only `Batch` is used (by the default `PieceSink::draw_small`).
@@ -125,23 +129,12 @@ impl Batch {
     }
 }
 
-/// Whether a batch can gather from buffers of these lengths: every byte offset must fit in `i32`.
-pub(crate) fn fits(vertices: usize, triangles: usize) -> bool {
-    let limit = i32::MAX as usize;
-    vertices
-        .checked_mul(size_of::<Projected>())
-        .is_some_and(|b| b <= limit)
-        && vertices.checked_mul(12).is_some_and(|b| b <= limit)
-        && triangles.checked_mul(12).is_some_and(|b| b <= limit)
-}
-
 /// Sets up the triangles `tris` (at most [`LANES`]; indices into `indices` by threes, each below
 /// `indices.len() / 3`) into `out`, for a `width`×`height` image, culling back faces when `cull_back`, with
 /// normals blended from `normals` (one per vertex, when given). Returns the mask of small lanes.
 ///
 /// # Safety
-/// The CPU must have AVX2, and [`fits`] must hold for `verts.len()` and `indices.len() / 3`; `normals`, when
-/// given, must have at least `verts.len()` entries.
+/// The CPU must have AVX2; `normals`, when given, must have at least `verts.len()` entries.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 // Indexed loops: the lanes' arrays run in parallel (vertex, coefficient, component).
@@ -160,28 +153,21 @@ pub(crate) unsafe fn setup8(
     if n == 0 || verts.v.is_empty() {
         return 0;
     }
-    let mut t = [0i32; LANES];
-    for (d, &s) in t.iter_mut().zip(&tris[..n]) {
-        *d = s as i32;
-    }
-    // SAFETY (whole body): AVX2 is present and `fits` holds (the caller's promises); `classify8` checks the
-    // gathers' indices, and the stores go to `out`'s arrays of eight lanes.
+    let (vi, valid) = fetch(
+        verts.v.len(),
+        indices,
+        n,
+        |l| tris[l] as usize,
+        &mut out.idx,
+    );
+    // SAFETY (whole body): AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range,
+    // and the stores go to `out`'s arrays of eight lanes.
     unsafe {
-        let live = _mm256_cmpgt_epi32(_mm256_set1_epi32(n as i32), lane_ids());
-        let c = classify8(
-            verts,
-            indices,
-            _mm256_loadu_si256(t.as_ptr().cast()),
-            live,
-            cull_back,
-            width,
-            height,
-        );
+        let c = classify8(verts, &vi, valid, cull_back, width, height);
         let Lanes {
-            idx,
-            off,
             xs,
             ys,
+            inv_w,
             area,
             back,
             x0,
@@ -194,32 +180,13 @@ pub(crate) unsafe fn setup8(
             d2y,
             ..
         } = c;
-        for k in 0..3 {
-            _mm256_storeu_si256(out.idx[k].as_mut_ptr().cast(), idx[k]);
-        }
         let zero = _mm256_setzero_si256();
         let mut ok = _mm256_and_si256(c.simple, c.keep);
         ok = _mm256_and_si256(
             ok,
             _mm256_cmpgt_epi32(_mm256_set1_epi32(STAMP + 1), _mm256_sub_epi32(x1, x0)),
         );
-        let base = verts.v.as_ptr().cast::<u8>();
-        let inv_w = off.map(|o| {
-            _mm256_castsi256_ps(_mm256_i32gather_epi32::<1>(
-                base.add(std::mem::offset_of!(Projected, inv_w))
-                    .cast::<i32>(),
-                o,
-            ))
-        });
-        let dp = base
-            .add(std::mem::offset_of!(Projected, depth))
-            .cast::<f64>();
-        let depth: [[__m256d; 2]; 3] = off.map(|o| {
-            [
-                _mm256_i32gather_pd::<1>(dp, _mm256_castsi256_si128(o)),
-                _mm256_i32gather_pd::<1>(dp, _mm256_extracti128_si256::<1>(o)),
-            ]
-        });
+        let depth = vi.map(|v| load_depth8(verts, &v));
         let one = 1i32 << SUBPIXEL_BITS;
         let half = one / 2;
 
@@ -355,24 +322,17 @@ pub(crate) unsafe fn setup8(
         // The blended normals (`AttrPlanes::new` of `Attributes::blend`): `Σ_i (±N_i)·e_i`, in the scalar
         // order `(N₀e₀ + N₁e₁) + N₂e₂`; the fourth component blends the zeros of `extend(0.0)`.
         if let Some(ns) = normals {
-            let np = ns.as_ptr().cast::<f32>();
             let sign = _mm256_blendv_ps(
                 _mm256_set1_ps(1.0),
                 _mm256_set1_ps(-1.0),
                 _mm256_castsi256_ps(back),
             );
             let nv: [[__m256; 4]; 3] = std::array::from_fn(|i| {
-                let o = _mm256_mullo_epi32(c.safe[i], _mm256_set1_epi32(12));
-                let comp = |c: usize| {
-                    _mm256_mul_ps(
-                        sign,
-                        _mm256_i32gather_ps::<1>(np.cast::<u8>().add(4 * c).cast::<f32>(), o),
-                    )
-                };
+                let [x, y, z] = load_normals8(ns, &vi[i]);
                 [
-                    comp(0),
-                    comp(1),
-                    comp(2),
+                    _mm256_mul_ps(sign, x),
+                    _mm256_mul_ps(sign, y),
+                    _mm256_mul_ps(sign, z),
                     _mm256_mul_ps(sign, _mm256_setzero_ps()),
                 ]
             });
@@ -425,8 +385,7 @@ pub(crate) struct Bins {
 /// `indices.len() / 3`) in lanes, for bands of `1 << band_shift` rows.
 ///
 /// # Safety
-/// The CPU must have AVX2, `verts` must not be empty, and [`fits`] must hold for `verts.len()` and
-/// `indices.len() / 3`.
+/// The CPU must have AVX2, and `verts` must not be empty.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
@@ -440,11 +399,13 @@ pub(crate) unsafe fn bin8(
     height: u32,
     band_shift: u32,
 ) -> Bins {
-    // SAFETY: the caller's promises are `classify8`'s; the stores go to eight-lane arrays.
+    let n = n.min(LANES);
+    let mut idx = [[0; LANES]; 3];
+    let (vi, valid) = fetch(verts.v.len(), indices, n, |l| t0 as usize + l, &mut idx);
+    // SAFETY: AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range; the stores go
+    // to eight-lane arrays.
     unsafe {
-        let live = _mm256_cmpgt_epi32(_mm256_set1_epi32(n.min(LANES) as i32), lane_ids());
-        let t = _mm256_add_epi32(_mm256_set1_epi32(t0 as i32), lane_ids());
-        let c = classify8(verts, indices, t, live, cull_back, width, height);
+        let c = classify8(verts, &vi, valid, cull_back, width, height);
         let shift = _mm_cvtsi32_si128(band_shift as i32);
         let mut out = Bins {
             simple: _mm256_movemask_ps(_mm256_castsi256_ps(c.simple)) as u32,
@@ -460,19 +421,45 @@ pub(crate) unsafe fn bin8(
     }
 }
 
+/// The vertex indices of triangles `tri(0)..tri(n − 1)` (`n <= LANES`) into `idx` (per vertex, per lane),
+/// and the same indices with any at or past `vertices` (or of a lane past `n`) replaced by 0, with the mask of
+/// lanes whose indices are all in range (`classify`'s test).
+#[inline(always)]
+fn fetch(
+    vertices: usize,
+    indices: &[u32],
+    n: usize,
+    tri: impl Fn(usize) -> usize,
+    idx: &mut [[u32; LANES]; 3],
+) -> ([[usize; LANES]; 3], u32) {
+    let mut vi = [[0usize; LANES]; 3];
+    let mut valid = 0u32;
+    for l in 0..n {
+        let t = tri(l);
+        let Some(&[a, b, c]) = indices.get(3 * t..3 * t + 3) else {
+            continue;
+        };
+        let mut ok = true;
+        for (k, i) in [a, b, c].into_iter().enumerate() {
+            idx[k][l] = i;
+            let in_range = (i as usize) < vertices;
+            ok &= in_range;
+            vi[k][l] = if in_range { i as usize } else { 0 };
+        }
+        valid |= u32::from(ok) << l;
+    }
+    (vi, valid)
+}
+
 /// What [`classify8`] finds for eight triangles, in lanes (masks are all ones or zero per lane).
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 struct Lanes {
-    /// The vertex indices.
-    idx: [__m256i; 3],
-    /// The indices, 0 in lanes with one out of range.
-    safe: [__m256i; 3],
-    /// Byte offsets of the vertices in `Vertices::v` (of vertex 0 where `safe` is).
-    off: [__m256i; 3],
     /// Snapped coordinates.
     xs: [__m256i; 3],
     ys: [__m256i; 3],
+    /// The vertices' `1 / w`.
+    inv_w: [__m256; 3],
     /// Edge vectors from vertex 0.
     d1x: __m256i,
     d1y: __m256i,
@@ -495,56 +482,34 @@ struct Lanes {
     y1: __m256i,
 }
 
-/// The exact tests of `classify` and the pixel box of the triangles `t` (eight triangle numbers, each below
-/// `indices.len() / 3` where `live`), in lanes.
+/// The exact tests of `classify` and the pixel box of eight triangles with vertices `vi` (per vertex, per
+/// lane; in range) of which the lanes `valid` have all their indices in range, in lanes.
 ///
 /// # Safety
-/// The CPU must have AVX2, and [`fits`] must hold for `verts.len()` (nonzero) and `indices.len() / 3`.
+/// The CPU must have AVX2, and every `vi` must be below `verts.len()`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
 unsafe fn classify8(
     verts: &Vertices,
-    indices: &[u32],
-    t: __m256i,
-    live: __m256i,
+    vi: &[[usize; LANES]; 3],
+    valid: u32,
     cull_back: bool,
     width: u32,
     height: u32,
 ) -> Lanes {
-    // SAFETY: the index gathers read `indices[3t + k]` for live lanes only (`t < indices.len() / 3`); the
-    // vertex gathers read whole fields of `verts.v[i]` with `i` in range (`safe`), at byte offsets that fit
-    // `i32` (`fits`).
+    // SAFETY: `vi` is in range (the caller's promise).
     unsafe {
-        let tv = _mm256_and_si256(t, live);
-        let ip = indices.as_ptr().cast::<i32>();
-        let t3 = _mm256_mullo_epi32(tv, _mm256_set1_epi32(3));
-        let idx: [__m256i; 3] = std::array::from_fn(|k| {
-            let at = _mm256_add_epi32(t3, _mm256_set1_epi32(k as i32));
-            _mm256_mask_i32gather_epi32::<4>(_mm256_setzero_si256(), ip, at, live)
-        });
-        // Lanes with an index out of range (or not live) read vertex 0 and are not simple.
-        let len = _mm256_set1_epi32(verts.v.len() as i32);
-        let in_range = idx.iter().fold(live, |m, &i| {
-            _mm256_and_si256(m, _mm256_cmpgt_epi32(len, i))
-        });
-        let safe = idx.map(|i| _mm256_and_si256(i, in_range));
-        let base = verts.v.as_ptr().cast::<u8>();
-        let stride = _mm256_set1_epi32(size_of::<Projected>() as i32);
-        let off = safe.map(|i| _mm256_mullo_epi32(i, stride));
-        let gather_i = |field: usize, o: __m256i| {
-            _mm256_i32gather_epi32::<1>(base.add(field).cast::<i32>(), o)
-        };
-        let fx = std::mem::offset_of!(Projected, fixed);
-        let xs = off.map(|o| gather_i(fx, o));
-        let ys = off.map(|o| gather_i(fx + 4, o));
-        // The outcode is a `u16` right after `inv_w`: read the four bytes ending with it and keep the top half.
-        const _: () = assert!(
-            std::mem::offset_of!(Projected, code) == std::mem::offset_of!(Projected, inv_w) + 4
+        let [v0, v1, v2] = vi.map(|v| load_head8(verts, &v));
+        let xs = [v0[0], v1[0], v2[0]];
+        let ys = [v0[1], v1[1], v2[1]];
+        let inv_w = [v0[2], v1[2], v2[2]].map(|v| _mm256_castsi256_ps(v));
+        let codes = [v0[3], v1[3], v2[3]];
+        let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let in_range = _mm256_cmpeq_epi32(
+            _mm256_and_si256(_mm256_set1_epi32(valid as i32), bits),
+            bits,
         );
-        let codes = off.map(|o| {
-            _mm256_srli_epi32::<16>(gather_i(std::mem::offset_of!(Projected, inv_w) + 2, o))
-        });
 
         // Valid and inside every clip plane (else the scalar path clips or drops it); not wholly outside one
         // image edge (else nothing is drawn).
@@ -610,11 +575,9 @@ unsafe fn classify8(
         keep = _mm256_and_si256(keep, _mm256_cmpgt_epi32(x1, x0));
         keep = _mm256_and_si256(keep, _mm256_cmpgt_epi32(y1, y0));
         Lanes {
-            idx,
-            safe,
-            off,
             xs,
             ys,
+            inv_w,
             d1x,
             d1y,
             d2x,
@@ -631,12 +594,87 @@ unsafe fn classify8(
     }
 }
 
-/// Lane numbers 0..8.
+/// The first 16 bytes of vertices `vi` (snapped x and y, `1 / w` and the outcode with its zero padding, see
+/// [`Projected`]) as four vectors of eight lanes: one load per vertex, then a transpose.
+///
+/// # Safety
+/// The CPU must have AVX2, and every `vi` must be below `verts.len()`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn lane_ids() -> __m256i {
-    _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)
+unsafe fn load_head8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256i; 4] {
+    const _: () = assert!(
+        std::mem::offset_of!(Projected, fixed) == 0
+            && std::mem::offset_of!(Projected, inv_w) == 8
+            && std::mem::offset_of!(Projected, code) == 12
+            && std::mem::offset_of!(Projected, pad) == 14
+    );
+    let base = verts.v.as_ptr();
+    // SAFETY: each `vi` is in range, and a vertex's first 16 bytes are its initialised fields.
+    unsafe {
+        let row = |l: usize| _mm_loadu_si128(base.add(vi[l]).cast());
+        let pair =
+            |l: usize| _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(row(l)), row(l + 4));
+        let (a0, a1, a2, a3) = (pair(0), pair(1), pair(2), pair(3));
+        // Per 128-bit half: a 4×4 transpose of 32-bit values.
+        let (t0, t1) = (_mm256_unpacklo_epi32(a0, a1), _mm256_unpacklo_epi32(a2, a3));
+        let (t2, t3) = (_mm256_unpackhi_epi32(a0, a1), _mm256_unpackhi_epi32(a2, a3));
+        [
+            _mm256_unpacklo_epi64(t0, t1),
+            _mm256_unpackhi_epi64(t0, t1),
+            _mm256_unpacklo_epi64(t2, t3),
+            _mm256_unpackhi_epi64(t2, t3),
+        ]
+    }
+}
+
+/// The depths of vertices `vi` in two vectors of four lanes.
+///
+/// # Safety
+/// The CPU must have AVX2, and every `vi` must be below `verts.len()`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn load_depth8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256d; 2] {
+    let base = verts.v.as_ptr();
+    // SAFETY: each `vi` is in range.
+    unsafe {
+        let d = |l: usize| std::ptr::addr_of!((*base.add(vi[l])).depth);
+        let two = |l: usize| _mm_loadh_pd(_mm_load_sd(d(l)), d(l + 1));
+        let four = |l: usize| _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(two(l)), two(l + 2));
+        [four(0), four(4)]
+    }
+}
+
+/// The normals `ns[vi]` as three vectors (x, y, z) of eight lanes.
+///
+/// # Safety
+/// The CPU must have AVX2, and every `vi` must be below `ns.len()`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn load_normals8(ns: &[[f32; 3]], vi: &[usize; LANES]) -> [__m256; 3] {
+    let base = ns.as_ptr();
+    // SAFETY: each `vi` is in range; each load reads inside its normal's 12 bytes.
+    unsafe {
+        let row = |l: usize| {
+            let p = base.add(vi[l]).cast::<f32>();
+            let xy = _mm_castpd_ps(_mm_load_sd(p.cast::<f64>()));
+            _mm_insert_ps::<0x20>(xy, _mm_load_ss(p.add(2)))
+        };
+        let pair = |l: usize| _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(row(l)), row(l + 4));
+        let (a0, a1, a2, a3) = (pair(0), pair(1), pair(2), pair(3));
+        let (t0, t1) = (_mm256_unpacklo_ps(a0, a1), _mm256_unpacklo_ps(a2, a3));
+        let t2 = _mm256_unpackhi_ps(a0, a1);
+        let t3 = _mm256_unpackhi_ps(a2, a3);
+        let lo = |a: __m256, b: __m256| {
+            _mm256_castpd_ps(_mm256_unpacklo_pd(_mm256_castps_pd(a), _mm256_castps_pd(b)))
+        };
+        let hi = |a: __m256, b: __m256| {
+            _mm256_castpd_ps(_mm256_unpackhi_pd(_mm256_castps_pd(a), _mm256_castps_pd(b)))
+        };
+        [lo(t0, t1), hi(t0, t1), lo(t2, t3)]
+    }
 }
 
 #[cfg(all(test, target_arch = "x86_64"))]

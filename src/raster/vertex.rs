@@ -14,16 +14,12 @@ use crate::camera::Camera;
 use crate::mesh::Mesh;
 
 /// One vertex after the vertex stage.
-/// `repr(C)`: the batched setup (`setup8.rs`) gathers its fields by offset, reading the outcode as the top
-/// half of the four bytes that end with it.
+/// `repr(C)`, with what setup reads first: the batched setup (`setup8.rs`) loads the first 16 bytes — the
+/// snapped position, `1 / w` and the outcode — of eight vertices as four vectors and transposes them (faster
+/// than gathering each field on AMD's cores), and the depth right after them.
 #[derive(Debug, Clone, Copy)]
 #[repr(C)]
 pub(crate) struct Projected {
-    /// `(X·w, Y·w, z, w)`.
-    pub pos: Vec4,
-    /// Depth `z / w` (in `[0, 1]`) when the vertex is inside every clip plane (else 0), divided in f64 so the
-    /// depth planes of the triangles around it are as exact as the f32 inputs allow.
-    pub depth: f64,
     /// Pixel position snapped to fixed point when the vertex is inside every clip plane (else 0). Below 2²⁸
     /// in magnitude, so `i32` holds it.
     pub fixed: [i32; 2],
@@ -32,6 +28,13 @@ pub(crate) struct Projected {
     pub inv_w: f32,
     /// Clip-plane outcode; [`clip::INVALID`] marks a non-finite vertex.
     pub code: u16,
+    /// Zero: completes the first 16 bytes, which are read as one vector.
+    pub pad: u16,
+    /// Depth `z / w` (in `[0, 1]`) when the vertex is inside every clip plane (else 0), divided in f64 so the
+    /// depth planes of the triangles around it are as exact as the f32 inputs allow.
+    pub depth: f64,
+    /// `(X·w, Y·w, z, w)`.
+    pub pos: Vec4,
 }
 
 impl Projected {
@@ -49,11 +52,12 @@ impl Projected {
             (0.0, [0, 0], 0.0)
         };
         Projected {
-            pos,
-            depth,
             fixed,
             inv_w,
             code,
+            pad: 0,
+            depth,
+            pos,
         }
     }
 }
