@@ -692,7 +692,7 @@ fn bin_all<'a>(
     #[cfg(target_arch = "x86_64")]
     let batched = allow_batch
         && std::arch::is_x86_feature_detected!("avx2")
-        && !verts.v.is_empty()
+        && !verts.is_empty()
         && height > 0
         && band_rows.is_power_of_two();
     #[cfg(not(target_arch = "x86_64"))]
@@ -856,16 +856,16 @@ fn classify(verts: &Vertices, idx: [u32; 3], cull: Cull) -> Option<([Projected; 
     if idx[0].max(idx[1]).max(idx[2]) as usize >= verts.len() {
         return None;
     }
-    let v = idx.map(|i| verts.v[i as usize]);
-    let any = v[0].code | v[1].code | v[2].code;
-    if (any & INVALID != 0) | (v[0].code & v[1].code & v[2].code != 0) {
+    let v = idx.map(|i| verts.get(i as usize));
+    let any = v[0].head.code | v[1].head.code | v[2].head.code;
+    if (any & INVALID != 0) | (v[0].head.code & v[1].head.code & v[2].head.code != 0) {
         return None;
     }
     if any & CLIP_MASK != 0 {
         return Some((v, Class::Clipped { any }));
     }
     // Wholly inside: snapped by the vertex stage; decide the facing on the exact snapped area.
-    let s = v.map(|v| v.fixed.map(i64::from));
+    let s = v.map(|v| v.head.fixed.map(i64::from));
     let area = area(&s);
     let back = area > 0;
     if area == 0 || (back && cull == Cull::Back) {
@@ -1026,7 +1026,7 @@ fn triangle(
             piece.depth = plane;
             // A triangle whose planes overflow `f32` (a vertex almost on the eye plane) counts as drawn but
             // draws nothing, whether or not it is hidden: the count does not depend on the band.
-            let Some(planes) = snapped_planes(&piece, area < 0, v.map(|v| v.inv_w)) else {
+            let Some(planes) = snapped_planes(&piece, area < 0, v.map(|v| v.head.inv_w)) else {
                 return Some(first_row);
             };
             let blend = attrs.map(|a| a.blend(idx, back, &planes));

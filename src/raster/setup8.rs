@@ -21,8 +21,8 @@
 //! may wrap, but those lanes are masked and those values never read.
 //!
 //! The vertices are not gathered field by field (AVX2's gathers are slow on AMD's Zen cores: the first version
-//! of this file gathered, ran 29% fewer instructions a frame and was no faster): each vertex's first 16 bytes
-//! are loaded as one vector and eight of them transposed into lanes.
+//! of this file gathered, ran 29% fewer instructions a frame and was no faster): each vertex's 16-byte head
+//! is loaded as one vector and eight of them transposed into lanes.
 //!
 //! This file is `unsafe` code: the AVX2 intrinsics, and loads from vertex and normal slices at indices checked
 //! against their lengths first.
@@ -36,7 +36,7 @@ use std::arch::x86_64::*;
 
 use super::clip::{CLIP_MASK, INVALID};
 use super::coverage::{DepthPlane, STAMP, SUBPIXEL_BITS};
-use super::vertex::{Projected, Vertices};
+use super::vertex::{Head, Vertices};
 use glam::Vec4;
 
 /// Lanes of one batch.
@@ -150,16 +150,10 @@ pub(crate) unsafe fn setup8(
     out: &mut Batch,
 ) -> u32 {
     let n = tris.len().min(LANES);
-    if n == 0 || verts.v.is_empty() {
+    if n == 0 || verts.is_empty() {
         return 0;
     }
-    let (vi, valid) = fetch(
-        verts.v.len(),
-        indices,
-        n,
-        |l| tris[l] as usize,
-        &mut out.idx,
-    );
+    let (vi, valid) = fetch(verts.len(), indices, n, |l| tris[l] as usize, &mut out.idx);
     // SAFETY (whole body): AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range,
     // and the stores go to `out`'s arrays of eight lanes.
     unsafe {
@@ -401,7 +395,7 @@ pub(crate) unsafe fn bin8(
 ) -> Bins {
     let n = n.min(LANES);
     let mut idx = [[0; LANES]; 3];
-    let (vi, valid) = fetch(verts.v.len(), indices, n, |l| t0 as usize + l, &mut idx);
+    let (vi, valid) = fetch(verts.len(), indices, n, |l| t0 as usize + l, &mut idx);
     // SAFETY: AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range; the stores go
     // to eight-lane arrays.
     unsafe {
@@ -594,8 +588,8 @@ unsafe fn classify8(
     }
 }
 
-/// The first 16 bytes of vertices `vi` (snapped x and y, `1 / w` and the outcode with its zero padding, see
-/// [`Projected`]) as four vectors of eight lanes: one load per vertex, then a transpose.
+/// The heads of vertices `vi` (snapped x and y, `1 / w` and the outcode with its zero padding, see
+/// [`Head`]) as four vectors of eight lanes: one load per vertex, then a transpose.
 ///
 /// # Safety
 /// The CPU must have AVX2, and every `vi` must be below `verts.len()`.
@@ -604,13 +598,14 @@ unsafe fn classify8(
 #[inline]
 unsafe fn load_head8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256i; 4] {
     const _: () = assert!(
-        std::mem::offset_of!(Projected, fixed) == 0
-            && std::mem::offset_of!(Projected, inv_w) == 8
-            && std::mem::offset_of!(Projected, code) == 12
-            && std::mem::offset_of!(Projected, pad) == 14
+        std::mem::offset_of!(Head, fixed) == 0
+            && std::mem::offset_of!(Head, inv_w) == 8
+            && std::mem::offset_of!(Head, code) == 12
+            && std::mem::offset_of!(Head, pad) == 14
+            && size_of::<Head>() == 16
     );
-    let base = verts.v.as_ptr();
-    // SAFETY: each `vi` is in range, and a vertex's first 16 bytes are its initialised fields.
+    let base = verts.head.as_ptr();
+    // SAFETY: each `vi` is in range, and a head's 16 bytes are all initialised fields.
     unsafe {
         let row = |l: usize| _mm_loadu_si128(base.add(vi[l]).cast());
         let pair =
@@ -636,10 +631,10 @@ unsafe fn load_head8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256i; 4] {
 #[target_feature(enable = "avx2")]
 #[inline]
 unsafe fn load_depth8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256d; 2] {
-    let base = verts.v.as_ptr();
+    let base = verts.depth.as_ptr();
     // SAFETY: each `vi` is in range.
     unsafe {
-        let d = |l: usize| std::ptr::addr_of!((*base.add(vi[l])).depth);
+        let d = |l: usize| base.add(vi[l]);
         let two = |l: usize| _mm_loadh_pd(_mm_load_sd(d(l)), d(l + 1));
         let four = |l: usize| _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(two(l)), two(l + 2));
         [four(0), four(4)]

@@ -13,13 +13,14 @@ use super::coverage::snap;
 use crate::camera::Camera;
 use crate::mesh::Mesh;
 
-/// One vertex after the vertex stage.
-/// `repr(C)`, with what setup reads first: the batched setup (`setup8.rs`) loads the first 16 bytes — the
-/// snapped position, `1 / w` and the outcode — of eight vertices as four vectors and transposes them (faster
-/// than gathering each field on AMD's cores), and the depth right after them.
-#[derive(Debug, Clone, Copy)]
+/// What setup reads of every vertex first: its snapped position, `1 / w` and outcode, in 16 bytes.
+///
+/// `repr(C)` and apart from the rest of the vertex: binning reads only this (1 MB for the vase's 65 k vertices,
+/// not the 3 MB of whole vertices), and the batched setup (`setup8.rs`) loads it as one vector per vertex and
+/// transposes eight of them into lanes.
+#[derive(Debug, Clone, Copy, Default)]
 #[repr(C)]
-pub(crate) struct Projected {
+pub(crate) struct Head {
     /// Pixel position snapped to fixed point when the vertex is inside every clip plane (else 0). Below 2²⁸
     /// in magnitude, so `i32` holds it.
     pub fixed: [i32; 2],
@@ -28,8 +29,15 @@ pub(crate) struct Projected {
     pub inv_w: f32,
     /// Clip-plane outcode; [`clip::INVALID`] marks a non-finite vertex.
     pub code: u16,
-    /// Zero: completes the first 16 bytes, which are read as one vector.
+    /// Zero: completes the 16 bytes, which are read as one vector.
     pub pad: u16,
+}
+
+/// One vertex after the vertex stage, as the scalar setup reads it (assembled from [`Vertices`]' arrays).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Projected {
+    /// Snapped position, `1 / w` and outcode.
+    pub head: Head,
     /// Depth `z / w` (in `[0, 1]`) when the vertex is inside every clip plane (else 0), divided in f64 so the
     /// depth planes of the triangles around it are as exact as the f32 inputs allow.
     pub depth: f64,
@@ -52,26 +60,54 @@ impl Projected {
             (0.0, [0, 0], 0.0)
         };
         Projected {
-            fixed,
-            inv_w,
-            code,
-            pad: 0,
+            head: Head {
+                fixed,
+                inv_w,
+                code,
+                pad: 0,
+            },
             depth,
             pos,
         }
     }
+
+    /// The vertex as three parts, one per array of [`Vertices`].
+    #[inline(always)]
+    fn parts(self) -> (Head, (f64, Vec4)) {
+        (self.head, (self.depth, self.pos))
+    }
 }
 
-/// Vertices after the vertex stage.
+/// Vertices after the vertex stage, one entry per input vertex in each array (structure of arrays: setup
+/// reads the heads of every triangle, the depths of most, the homogeneous positions only of clipped ones).
 pub(crate) struct Vertices {
-    /// One per input vertex.
-    pub v: Vec<Projected>,
+    /// Snapped positions, `1 / w` and outcodes.
+    pub head: Vec<Head>,
+    /// Depths `z / w`.
+    pub depth: Vec<f64>,
+    /// Homogeneous pixel-space positions.
+    pub pos: Vec<Vec4>,
 }
 
 impl Vertices {
     /// Number of vertices.
     pub fn len(&self) -> usize {
-        self.v.len()
+        self.head.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.head.is_empty()
+    }
+
+    /// Vertex `i` (below [`Vertices::len`]).
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> Projected {
+        Projected {
+            head: self.head[i],
+            depth: self.depth[i],
+            pos: self.pos[i],
+        }
     }
 }
 
@@ -95,25 +131,25 @@ pub(crate) fn project_mesh(mesh: &Mesh, camera: &Camera, width: u32, height: u32
     let m = viewport(width, height) * camera.view_projection(aspect);
     let (w, h) = (width as f32, height as f32);
     let one = |p: &[f32; 3]| Projected::new(m * Vec4::new(p[0], p[1], p[2], 1.0), w, h);
-    let v = if mesh.positions.len() < PARALLEL_MIN {
-        mesh.positions.iter().map(one).collect()
+    let (head, (depth, pos)) = if mesh.positions.len() < PARALLEL_MIN {
+        mesh.positions.iter().map(|p| one(p).parts()).unzip()
     } else {
         mesh.positions
             .par_iter()
             .with_min_len(1024)
-            .map(one)
-            .collect()
+            .map(|p| one(p).parts())
+            .unzip()
     };
-    Vertices { v }
+    Vertices { head, depth, pos }
 }
 
 /// Screen-space triangles (pixel units) as vertices `(X, Y, 0.5, 1)`, three per triangle.
 pub(crate) fn from_screen(triangles: &[[[f32; 2]; 3]], width: u32, height: u32) -> Vertices {
     let (w, h) = (width as f32, height as f32);
-    let v = triangles
+    let (head, (depth, pos)) = triangles
         .iter()
         .flatten()
-        .map(|&[x, y]| Projected::new(Vec4::new(x, y, 0.5, 1.0), w, h))
-        .collect();
-    Vertices { v }
+        .map(|&[x, y]| Projected::new(Vec4::new(x, y, 0.5, 1.0), w, h).parts())
+        .unzip();
+    Vertices { head, depth, pos }
 }
