@@ -283,16 +283,21 @@ pub(crate) struct Kept {
 struct BinChunk {
     /// Every triangle of the chunk that may draw something, in input order.
     kept: Vec<Kept>,
-    /// Triangle indices per band, in input order (compressed rows: band `b` owns
-    /// `band_items[band_start[b]..band_start[b + 1]]`).
+    /// The triangles per band, in input order (compressed rows: band `b` owns
+    /// `band_items[band_start[b]..band_start[b + 1]]`), each as [`Binned`].
     band_start: Vec<u32>,
-    band_items: Vec<u32>,
+    band_items: Vec<Binned>,
 }
+
+/// A binned triangle as a band reads it: its index and its three vertex indices. The vertex indices are
+/// copied here so that a band reads its triangles' indices in order, not scattered through the mesh's index
+/// buffer (those scattered loads missed the cache: a sixth of the batched setup's time).
+pub(crate) type Binned = [u32; 4];
 
 impl BinChunk {
     /// The triangles of this chunk listed under band `b`, in input order.
     #[inline(always)]
-    fn band(&self, b: usize) -> &[u32] {
+    fn band(&self, b: usize) -> &[Binned] {
         match self.band_start.get(b..b + 2) {
             Some(&[s, e]) => &self.band_items[s as usize..e as usize],
             _ => &[],
@@ -305,7 +310,6 @@ impl BinChunk {
 /// through memory between stages.
 pub(crate) struct Geometry<'a> {
     verts: Vertices,
-    indices: &'a [u32],
     cull: Cull,
     width: u32,
     height: u32,
@@ -507,18 +511,13 @@ impl<'a> Geometry<'a> {
             }
         }
         for c in &self.chunks {
-            for &t in c.band(b) {
-                let t = t as usize;
-                let idx = [
-                    self.indices[3 * t],
-                    self.indices[3 * t + 1],
-                    self.indices[3 * t + 2],
-                ];
+            for &[t, i0, i1, i2] in c.band(b) {
+                let idx = [i0, i1, i2];
                 let Some(y) = triangle(
                     &self.verts,
                     self.attrs.as_ref(),
                     self.records,
-                    t as u32,
+                    t,
                     idx,
                     self.cull,
                     (self.width, self.height),
@@ -557,7 +556,6 @@ impl<'a> Geometry<'a> {
                 let small = unsafe {
                     setup8::setup8(
                         &self.verts,
-                        self.indices,
                         normals,
                         tris,
                         self.cull == Cull::Back,
@@ -566,8 +564,8 @@ impl<'a> Geometry<'a> {
                         &mut batch,
                     )
                 };
-                for (l, &t) in tris.iter().enumerate() {
-                    let idx = [batch.idx[0][l], batch.idx[1][l], batch.idx[2][l]];
+                for (l, &[t, i0, i1, i2]) in tris.iter().enumerate() {
+                    let idx = [i0, i1, i2];
                     if small & (1 << l) == 0 {
                         let Some(y) = triangle(
                             &self.verts,
@@ -633,7 +631,7 @@ impl<'a> Geometry<'a> {
                 self.chunks
                     .iter()
                     .flat_map(|c| c.band(b))
-                    .copied()
+                    .map(|item| item[0])
                     .collect()
             })
             .collect()
@@ -738,10 +736,17 @@ fn bin_all<'a>(
             start[b + 1] += start[b];
         }
         let mut fill = start.clone();
-        let mut items = vec![0; start[bands] as usize];
+        let mut items = vec![[0; 4]; start[bands] as usize];
         for (k, &(b0, b1)) in kept.iter().zip(&span) {
+            let t = k.tri as usize;
+            let item = [
+                k.tri,
+                indices[3 * t],
+                indices[3 * t + 1],
+                indices[3 * t + 2],
+            ];
             for b in b0..=b1 {
-                items[fill[b as usize] as usize] = k.tri;
+                items[fill[b as usize] as usize] = item;
                 fill[b as usize] += 1;
             }
         }
@@ -759,7 +764,6 @@ fn bin_all<'a>(
     };
     Geometry {
         verts,
-        indices,
         cull,
         width,
         height,

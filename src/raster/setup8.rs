@@ -36,6 +36,7 @@ use std::arch::x86_64::*;
 
 use super::clip::{CLIP_MASK, INVALID};
 use super::coverage::{DepthPlane, STAMP, SUBPIXEL_BITS};
+use super::setup::Binned;
 use super::vertex::{Head, Vertices};
 use glam::Vec4;
 
@@ -129,8 +130,7 @@ impl Batch {
     }
 }
 
-/// Sets up the triangles `tris` (at most [`LANES`]; indices into `indices` by threes, each below
-/// `indices.len() / 3`) into `out`, for a `width`×`height` image, culling back faces when `cull_back`, with
+/// Sets up the binned triangles `tris` (at most [`LANES`]) into `out`, for a `width`×`height` image, culling back faces when `cull_back`, with
 /// normals blended from `normals` (one per vertex, when given). Returns the mask of small lanes.
 ///
 /// # Safety
@@ -141,9 +141,8 @@ impl Batch {
 #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 pub(crate) unsafe fn setup8(
     verts: &Vertices,
-    indices: &[u32],
     normals: Option<&[[f32; 3]]>,
-    tris: &[u32],
+    tris: &[Binned],
     cull_back: bool,
     width: u32,
     height: u32,
@@ -153,7 +152,7 @@ pub(crate) unsafe fn setup8(
     if n == 0 || verts.is_empty() {
         return 0;
     }
-    let (vi, valid) = fetch(verts.len(), indices, n, |l| tris[l] as usize, &mut out.idx);
+    let (vi, valid) = fetch(verts.len(), n, |l| Some(&tris[l][1..]), &mut out.idx);
     // SAFETY (whole body): AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range,
     // and the stores go to `out`'s arrays of eight lanes.
     unsafe {
@@ -395,7 +394,15 @@ pub(crate) unsafe fn bin8(
 ) -> Bins {
     let n = n.min(LANES);
     let mut idx = [[0; LANES]; 3];
-    let (vi, valid) = fetch(verts.len(), indices, n, |l| t0 as usize + l, &mut idx);
+    let (vi, valid) = fetch(
+        verts.len(),
+        n,
+        |l| {
+            let t = t0 as usize + l;
+            indices.get(3 * t..3 * t + 3)
+        },
+        &mut idx,
+    );
     // SAFETY: AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range; the stores go
     // to eight-lane arrays.
     unsafe {
@@ -415,22 +422,21 @@ pub(crate) unsafe fn bin8(
     }
 }
 
-/// The vertex indices of triangles `tri(0)..tri(n − 1)` (`n <= LANES`) into `idx` (per vertex, per lane),
+/// The vertex indices `tri(l)` of lanes `l < n` (`n <= LANES`; `None` or not three: invalid) into `idx` (per
+/// vertex, per lane),
 /// and the same indices with any at or past `vertices` (or of a lane past `n`) replaced by 0, with the mask of
 /// lanes whose indices are all in range (`classify`'s test).
 #[inline(always)]
-fn fetch(
+fn fetch<'i>(
     vertices: usize,
-    indices: &[u32],
     n: usize,
-    tri: impl Fn(usize) -> usize,
+    tri: impl Fn(usize) -> Option<&'i [u32]>,
     idx: &mut [[u32; LANES]; 3],
 ) -> ([[usize; LANES]; 3], u32) {
     let mut vi = [[0usize; LANES]; 3];
     let mut valid = 0u32;
     for l in 0..n {
-        let t = tri(l);
-        let Some(&[a, b, c]) = indices.get(3 * t..3 * t + 3) else {
+        let Some(&[a, b, c]) = tri(l) else {
             continue;
         };
         let mut ok = true;
