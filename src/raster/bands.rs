@@ -27,7 +27,7 @@ const PITCH_PAD: usize = 32;
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
 const FAR: f32 = 1.0;
 
-/// Per-band scratch: z-buffer, record ids and each row's covered extent. A pixel is covered exactly when its
+/// Per-band scratch: z-buffer, record ids and each row's extent (columns holding every covered pixel). A pixel is covered exactly when its
 /// depth is below [`FAR`] (the test is *less*), so only the z-buffer is cleared, and only within the extents
 /// the last band touched; ids are read only where the z-buffer was written, and nothing outside a row's extent
 /// is read at all.

@@ -1,6 +1,7 @@
 //! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
 //! the winner's record id kept (or its blended attributes, a normal or colours, when the frame interpolates
-//! [`AttrPlanes`]), and each row's covered extent noted.
+//! [`AttrPlanes`]), and each row's extent noted: the columns of the boxes of the pieces drawn over it, which hold
+//! every covered pixel.
 //!
 //! Setup hands the band's pieces over one at a time, in input order ([`DepthSink`]), so the winner of a tie
 //! is the earlier piece. Before an unclipped triangle's piece is set up in full, setup asks whether it is
@@ -241,10 +242,12 @@ fn hidden(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bo
 fn draw_spans(p: &Piece, attrs: Option<&AttrPlanes>, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
     let (y0, pitch) = (t.y0, t.pitch);
     let d = p.depth;
+    // The extent of every row of the box, covered or not, as the stamp notes it.
+    for e in &mut t.extent[(ys - y0) as usize..(ye - y0) as usize] {
+        *e = (e.0.min(p.x0 as u32), e.1.max(p.x1 as u32));
+    }
     p.for_each_span(ys, ye, |y, xs, xe| {
         let r = (y - y0) as usize;
-        let e = &mut t.extent[r];
-        *e = (e.0.min(xs as u32), e.1.max(xe as u32));
         let row = r * pitch;
         let zr = d.z0 + d.dzdy * (y - p.y0) as f32;
         let range = row + xs as usize..row + xe as usize;
@@ -439,7 +442,7 @@ fn stamp_halves<const H: usize, const K: usize>(
         })
     });
     let write_ids = t.ids;
-    let x0 = p.x0 as u32;
+    let (x0, x1) = (p.x0 as u32, p.x1 as u32);
     let mut row_dy = (y_start - p.y0) as f32;
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
         let zr = _mm256_set1_ps(d.z0 + d.dzdy * row_dy);
@@ -452,7 +455,6 @@ fn stamp_halves<const H: usize, const K: usize>(
         } else {
             [_mm256_setzero_ps(); 4]
         };
-        let mut covered = 0u32;
         for h in 0..H {
             let z = _mm256_add_ps(zr, dz[h]);
             // Sign bit set: some edge is negative there, or the lane is past the box.
@@ -464,7 +466,7 @@ fn stamp_halves<const H: usize, const K: usize>(
             // SAFETY: `at + 8 <= (rows − 1) · pitch + 8·H = len`, so the eight lanes lie inside `zs` and `ids`;
             // unaligned access is allowed.
             unsafe {
-                let (zb, ib) = (_mm256_loadu_ps(zp.add(at)), _mm256_loadu_ps(ip.add(at)));
+                let zb = _mm256_loadu_ps(zp.add(at));
                 // `andnot` keeps the less-than mask where `outside`'s sign is clear; `blendv` reads sign bits.
                 let pass = _mm256_andnot_ps(
                     _mm256_castsi256_ps(outside),
@@ -472,6 +474,7 @@ fn stamp_halves<const H: usize, const K: usize>(
                 );
                 store_blend(zp.add(at), zb, z, pass);
                 if write_ids {
+                    let ib = _mm256_loadu_ps(ip.add(at));
                     store_blend(ip.add(at), ib, record, pass);
                 }
                 // SAFETY: each of the first `K` attribute buffers' slices has `zs`'s bounds.
@@ -481,17 +484,10 @@ fn stamp_halves<const H: usize, const K: usize>(
                     store_blend(np[c].add(at), nb, n, pass);
                 }
             }
-            covered |= (!_mm256_movemask_ps(_mm256_castsi256_ps(outside)) as u32 & 0xff) << (8 * h);
         }
-        // Without a branch: whether a row of the box covers anything is data, and cachegrind's branch
-        // simulation saw that branch mispredicted about 42 000 times in a vase frame. The bits or-ed in
-        // (above the sixteen lanes, and bit 0 where it changes no leading-zero count) make both counts
-        // well-defined without a zero test; a row covering nothing is masked to `(u32::MAX, 0)`, which leaves
-        // the extent as it was.
-        let any = 0u32.wrapping_sub(u32::from(covered != 0));
-        let lo = (x0 + (covered | 1 << 31).trailing_zeros()) | !any;
-        let hi = (x0 + 32 - (covered | 1).leading_zeros()) & any;
-        *ext = (ext.0.min(lo), ext.1.max(hi));
+        // The box's columns, whether or not this row covers any of them: the resolve tests each pixel's depth
+        // inside an extent anyway, and the exact covered columns cost a fifth of the row (masks, bit counts).
+        *ext = (ext.0.min(x0), ext.1.max(x1));
         for (e, b) in e.iter_mut().zip(&b) {
             for e in e.iter_mut() {
                 *e = _mm256_add_epi32(*e, *b);

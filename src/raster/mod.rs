@@ -10,15 +10,22 @@
 //!
 //! 1. **vertex** (`vertex.rs`): every position goes to homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one
 //!    matrix (glam's `view_projection` followed by the viewport), gets an outcode against the clip planes and,
-//!    when it is inside all of them, its snapped fixed-point position (shared by the ~6 triangles around it).
+//!    when it is inside all of them, its snapped fixed-point position (shared by the ~6 triangles around it),
+//!    stored as a structure of arrays so that binning reads only the 16-byte heads (snapped position, `1/w`,
+//!    outcode).
 //! 2. **bin** (`setup.rs`): per triangle, in parallel chunks, the cheap tests on the vertex stage's exact values —
 //!    a non-finite vertex or an out-of-range index, wholly outside one clip plane, zero snapped area, a culled
-//!    back face, a pixel box with no pixel centre — and the triangle's index is listed, in input order, under
-//!    each horizontal band of [`BAND_ROWS`] rows its pixel box touches. A triangle touching a clip plane (rare)
-//!    is listed under every band.
+//!    back face, a pixel box with no pixel centre — and the triangle's index, with its three vertex indices, is
+//!    listed, in input order, under each horizontal band of [`BAND_ROWS`] rows its pixel box touches. A
+//!    triangle touching a clip plane (rare) is listed under every band. With AVX2 the tests run on eight
+//!    triangles at once (`setup8.rs`), the same decisions.
 //! 3. **setup** (`setup.rs`, `clip.rs`): *sort-first*: each band sets up its own triangles, in input order,
 //!    and hands each piece straight to the depth pass, so pieces never travel through memory and a triangle
-//!    spanning several bands is set up identically in each. Before an unclipped triangle's perspective planes
+//!    spanning several bands is set up identically in each. With AVX2 a band's *small* triangles (unclipped, box
+//!    at most sixteen pixels wide, extents where the edge functions are exact in `i32`: nearly every triangle
+//!    of a finely revolved mesh) are set up eight at a time in SIMD lanes (`setup8.rs`) with the same integer
+//!    and float operations, so every value is the scalar setup's bit for bit. Before an unclipped triangle's
+//!    perspective planes
 //!    and shade record are made, the depth pass is asked whether its piece is *hidden*: every pixel of its box
 //!    in the band already holds a depth at or below a proven lower bound of the piece's own depth (the least
 //!    vertex depth less the `f32` evaluation's error bound). A hidden piece could not win a single depth test,
@@ -41,8 +48,8 @@
 //! 5. **depth** (`depth.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
 //!    winner's record id is kept (faceted, and Phong whose shader needs the surface point), or the winner's
 //!    blended vertex attributes (`AttrPlanes` evaluated at the pixel: the normal for Phong without a surface
-//!    point, the colours and their perspective divisor for Gouraud), and each row's covered extent (first and
-//!    last covered column) is noted. This is a deferred design: nothing is shaded yet, so hidden surfaces cost
+//!    point, the colours and their perspective divisor for Gouraud), and each row's extent (the columns of the
+//!    boxes of the pieces drawn over it, which hold every covered pixel) is noted. This is a deferred design: nothing is shaded yet, so hidden surfaces cost
 //!    no lighting. On x86-64 CPUs with AVX2 (detected at run time) a piece at most sixteen pixels wide is
 //!    tested a row of eight or sixteen pixels at a time (the *stamp*: exact `i32` edge functions and the same
 //!    float depths, so the result is bit for bit the span-by-span pass's), and so is the hidden test; with the
