@@ -24,7 +24,7 @@ use glam::Vec4;
 pub const GUARD_BAND: f32 = 262_144.0;
 
 /// Smallest `w` allowed through, a guard for the divide.
-const W_MIN: f32 = 1e-20;
+pub(crate) const W_MIN: f32 = 1e-20;
 
 /// Outside the near plane.
 pub(crate) const NEAR: u16 = 1 << 0;

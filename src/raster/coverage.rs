@@ -22,7 +22,7 @@ const HALF: i64 = ONE / 2;
 
 /// Largest pixel coordinate magnitude allowed into fixed point (the clipper keeps everything well inside it;
 /// this clamp only stops rounding noise from ever reaching the `i64` limits).
-const MAX_COORD: f32 = 1_048_576.0;
+pub(crate) const MAX_COORD: f32 = 1_048_576.0;
 
 /// A pixel coordinate snapped to fixed point (round half away from zero; NaN becomes 0).
 #[inline]

@@ -12,7 +12,7 @@
 //!    matrix (glam's `view_projection` followed by the viewport), gets an outcode against the clip planes and,
 //!    when it is inside all of them, its snapped fixed-point position (shared by the ~6 triangles around it),
 //!    stored as a structure of arrays so that binning reads only the 16-byte heads (snapped position, `1/w`,
-//!    outcode).
+//!    outcode). With AVX2, eight vertices at a time (`vertex8.rs`), bit for bit the scalar stage.
 //! 2. **bin** (`setup.rs`): per triangle, in parallel chunks, the cheap tests on the vertex stage's exact values —
 //!    a non-finite vertex or an out-of-range index, wholly outside one clip plane, zero snapped area, a culled
 //!    back face, a pixel box with no pixel centre — and the triangle's index, with its three vertex indices, is
@@ -92,6 +92,7 @@ mod fragment;
 mod setup;
 mod setup8;
 mod vertex;
+mod vertex8;
 
 use std::fmt;
 use std::str::FromStr;
