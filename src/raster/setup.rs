@@ -727,8 +727,10 @@ fn bin_all<'a>(
         }
         // A counting sort of the kept triangles by band, so every band's list is in input order.
         let mut start = vec![0u32; bands + 1];
+        // `b0..b1 + 1`, not `b0..=b1`: an inclusive range's iterator tests an extra flag every step (measured: a
+        // sixth of this loop's time). `b1` is below the band count, so `b1 + 1` cannot overflow.
         for &(b0, b1) in &span {
-            for b in b0..=b1 {
+            for b in b0..b1 + 1 {
                 start[b as usize + 1] += 1;
             }
         }
@@ -745,7 +747,7 @@ fn bin_all<'a>(
                 indices[3 * t + 1],
                 indices[3 * t + 2],
             ];
-            for b in b0..=b1 {
+            for b in b0..b1 + 1 {
                 items[fill[b as usize] as usize] = item;
                 fill[b as usize] += 1;
             }

@@ -393,16 +393,23 @@ pub(crate) unsafe fn bin8(
     band_shift: u32,
 ) -> Bins {
     let n = n.min(LANES);
-    let mut idx = [[0; LANES]; 3];
-    let (vi, valid) = fetch(
-        verts.len(),
-        n,
-        |l| {
-            let t = t0 as usize + l;
-            indices.get(3 * t..3 * t + 3)
-        },
-        &mut idx,
-    );
+    let t = t0 as usize;
+    let run = indices
+        .get(3 * t..3 * t + 3 * LANES)
+        .and_then(|r| <&[u32; 3 * LANES]>::try_from(r).ok());
+    let (vi, valid) = match run {
+        // SAFETY: AVX2 is present (the caller's promise).
+        Some(run) if n == LANES => unsafe { fetch_run8(verts.len(), run) },
+        _ => {
+            let mut idx = [[0; LANES]; 3];
+            fetch(
+                verts.len(),
+                n,
+                |l| indices.get(3 * (t + l)..3 * (t + l) + 3),
+                &mut idx,
+            )
+        }
+    };
     // SAFETY: AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range; the stores go
     // to eight-lane arrays.
     unsafe {
@@ -432,8 +439,8 @@ fn fetch<'i>(
     n: usize,
     tri: impl Fn(usize) -> Option<&'i [u32]>,
     idx: &mut [[u32; LANES]; 3],
-) -> ([[usize; LANES]; 3], u32) {
-    let mut vi = [[0usize; LANES]; 3];
+) -> ([[u32; LANES]; 3], u32) {
+    let mut vi = [[0u32; LANES]; 3];
     let mut valid = 0u32;
     for l in 0..n {
         let Some(&[a, b, c]) = tri(l) else {
@@ -444,11 +451,57 @@ fn fetch<'i>(
             idx[k][l] = i;
             let in_range = (i as usize) < vertices;
             ok &= in_range;
-            vi[k][l] = if in_range { i as usize } else { 0 };
+            vi[k][l] = if in_range { i } else { 0 };
         }
         valid |= u32::from(ok) << l;
     }
     (vi, valid)
+}
+
+/// [`fetch`] of eight consecutive triangles, whose 24 indices `run` are loaded as three vectors and
+/// deinterleaved in lanes.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn fetch_run8(vertices: usize, run: &[u32; 24]) -> ([[u32; LANES]; 3], u32) {
+    // SAFETY: the loads read `run`'s 24 values, the stores write the 3 × 8 of `vi`.
+    unsafe {
+        let p = run.as_ptr().cast::<__m256i>();
+        let (v0, v1, v2) = (
+            _mm256_loadu_si256(p),
+            _mm256_loadu_si256(p.add(1)),
+            _mm256_loadu_si256(p.add(2)),
+        );
+        // Vertex k of triangle l sits at 3l + k: lane (3l + k) mod 8 of vector (3l + k) / 8. Two blends gather
+        // each vertex's eight values (in a rotated order) and one permute puts them in triangle order.
+        let pick = |m1: i32, m2: i32, order: [i32; 8]| {
+            let b = match (m1, m2) {
+                (0x92, 0x24) => _mm256_blend_epi32::<0x24>(_mm256_blend_epi32::<0x92>(v0, v1), v2),
+                (0x24, 0x49) => _mm256_blend_epi32::<0x49>(_mm256_blend_epi32::<0x24>(v0, v1), v2),
+                _ => _mm256_blend_epi32::<0x92>(_mm256_blend_epi32::<0x49>(v0, v1), v2),
+            };
+            _mm256_permutevar8x32_epi32(b, _mm256_loadu_si256(order.as_ptr().cast()))
+        };
+        let idx = [
+            pick(0x92, 0x24, [0, 3, 6, 1, 4, 7, 2, 5]),
+            pick(0x24, 0x49, [1, 4, 7, 2, 5, 0, 3, 6]),
+            pick(0x49, 0x92, [2, 5, 0, 3, 6, 1, 4, 7]),
+        ];
+        // `i < vertices` unsigned: `min(i, vertices − 1) == i` (`vertices` is at least 1 here).
+        let last =
+            _mm256_set1_epi32(vertices.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
+        let mut vi = [[0u32; LANES]; 3];
+        let mut all = _mm256_set1_epi32(-1);
+        for (k, &i) in idx.iter().enumerate() {
+            let ok = _mm256_cmpeq_epi32(_mm256_min_epu32(i, last), i);
+            all = _mm256_and_si256(all, ok);
+            _mm256_storeu_si256(vi[k].as_mut_ptr().cast(), _mm256_and_si256(i, ok));
+        }
+        (vi, _mm256_movemask_ps(_mm256_castsi256_ps(all)) as u32)
+    }
 }
 
 /// What [`classify8`] finds for eight triangles, in lanes (masks are all ones or zero per lane).
@@ -492,7 +545,7 @@ struct Lanes {
 #[inline]
 unsafe fn classify8(
     verts: &Vertices,
-    vi: &[[usize; LANES]; 3],
+    vi: &[[u32; LANES]; 3],
     valid: u32,
     cull_back: bool,
     width: u32,
@@ -602,7 +655,7 @@ unsafe fn classify8(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn load_head8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256i; 4] {
+unsafe fn load_head8(verts: &Vertices, vi: &[u32; LANES]) -> [__m256i; 4] {
     const _: () = assert!(
         std::mem::offset_of!(Head, fixed) == 0
             && std::mem::offset_of!(Head, inv_w) == 8
@@ -613,7 +666,7 @@ unsafe fn load_head8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256i; 4] {
     let base = verts.head.as_ptr();
     // SAFETY: each `vi` is in range, and a head's 16 bytes are all initialised fields.
     unsafe {
-        let row = |l: usize| _mm_loadu_si128(base.add(vi[l]).cast());
+        let row = |l: usize| _mm_loadu_si128(base.add(vi[l] as usize).cast());
         let pair =
             |l: usize| _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(row(l)), row(l + 4));
         let (a0, a1, a2, a3) = (pair(0), pair(1), pair(2), pair(3));
@@ -636,11 +689,11 @@ unsafe fn load_head8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256i; 4] {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn load_depth8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256d; 2] {
+unsafe fn load_depth8(verts: &Vertices, vi: &[u32; LANES]) -> [__m256d; 2] {
     let base = verts.depth.as_ptr();
     // SAFETY: each `vi` is in range.
     unsafe {
-        let d = |l: usize| base.add(vi[l]);
+        let d = |l: usize| base.add(vi[l] as usize);
         let two = |l: usize| _mm_loadh_pd(_mm_load_sd(d(l)), d(l + 1));
         let four = |l: usize| _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(two(l)), two(l + 2));
         [four(0), four(4)]
@@ -654,12 +707,12 @@ unsafe fn load_depth8(verts: &Vertices, vi: &[usize; LANES]) -> [__m256d; 2] {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn load_normals8(ns: &[[f32; 3]], vi: &[usize; LANES]) -> [__m256; 3] {
+unsafe fn load_normals8(ns: &[[f32; 3]], vi: &[u32; LANES]) -> [__m256; 3] {
     let base = ns.as_ptr();
     // SAFETY: each `vi` is in range; each load reads inside its normal's 12 bytes.
     unsafe {
         let row = |l: usize| {
-            let p = base.add(vi[l]).cast::<f32>();
+            let p = base.add(vi[l] as usize).cast::<f32>();
             let xy = _mm_castpd_ps(_mm_load_sd(p.cast::<f64>()));
             _mm_insert_ps::<0x20>(xy, _mm_load_ss(p.add(2)))
         };
