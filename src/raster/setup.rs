@@ -500,13 +500,17 @@ impl<'a> Geometry<'a> {
         let r1 = (i64::from(r0) + i64::from(self.band_rows)).min(i64::from(self.height)) as i32;
         #[cfg(target_arch = "x86_64")]
         if sink.batched() && std::arch::is_x86_feature_detected!("avx2") {
-            let normals = match &self.attrs {
-                None => Some(None),
-                Some(Attributes::Normals(ns)) => Some(Some(&ns[..])),
-                Some(Attributes::Colors { .. }) => None,
+            let n = self.verts.len();
+            let blend = match &self.attrs {
+                None => Some(setup8::Blend::None),
+                // `vertex_normals` has one per vertex.
+                Some(Attributes::Normals(ns)) => Some(setup8::Blend::Normals(&ns[..])),
+                Some(Attributes::Colors { front, back }) => (front.len() >= n
+                    && (back.len() >= n || (back.is_empty() && self.cull == Cull::Back)))
+                    .then_some(setup8::Blend::Colors { front, back }),
             };
-            if let Some(normals) = normals {
-                self.setup_band8(b, (r0, r1), normals, out, sink);
+            if let Some(blend) = blend {
+                self.setup_band8(b, (r0, r1), blend, out, sink);
                 return;
             }
         }
@@ -536,8 +540,7 @@ impl<'a> Geometry<'a> {
 
     /// [`Geometry::setup_band`] eight triangles at a time: the small ones set up in SIMD lanes
     /// ([`setup8::setup8`]), the others one by one by [`triangle`], each in its place in the input order.
-    /// Only for a sink that is [`PieceSink::batched`] on a CPU with AVX2, and a frame blending normals or
-    /// nothing.
+    /// Only for a sink that is [`PieceSink::batched`] on a CPU with AVX2, with `blend` the frame's attributes.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     #[allow(unsafe_code)]
@@ -545,18 +548,18 @@ impl<'a> Geometry<'a> {
         &self,
         b: usize,
         (r0, r1): (i32, i32),
-        normals: Option<&[[f32; 3]]>,
+        blend: setup8::Blend<'_>,
         out: &mut Band,
         sink: &mut impl PieceSink,
     ) {
         let mut batch = Batch::zeroed();
         for c in &self.chunks {
             for tris in c.band(b).chunks(setup8::LANES) {
-                // SAFETY: the caller checked AVX2; the normals (`vertex_normals`) have one entry per vertex.
+                // SAFETY: the caller checked AVX2 and the lengths of `blend`'s slices.
                 let small = unsafe {
                     setup8::setup8(
                         &self.verts,
-                        normals,
+                        blend,
                         tris,
                         self.cull == Cull::Back,
                         self.width,
@@ -595,7 +598,7 @@ impl<'a> Geometry<'a> {
                         continue;
                     }
                     let record = out.records.len() as u32;
-                    let attrs = normals.map(|_| AttrPlanes {
+                    let attrs = (!matches!(blend, setup8::Blend::None)).then(|| AttrPlanes {
                         n: batch.normal_plane(0, l),
                         dx: batch.normal_plane(1, l),
                         dy: batch.normal_plane(2, l),

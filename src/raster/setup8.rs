@@ -38,7 +38,7 @@ use super::clip::{CLIP_MASK, INVALID};
 use super::coverage::{DepthPlane, STAMP, SUBPIXEL_BITS};
 use super::setup::Binned;
 use super::vertex::{Head, Vertices};
-use glam::Vec4;
+use glam::{Vec3, Vec4};
 
 /// Lanes of one batch.
 pub(crate) const LANES: usize = 8;
@@ -71,7 +71,8 @@ pub(crate) struct Batch {
     pub floor: [f32; LANES],
     /// Perspective planes `e_i = E_i / w_i` per vertex: value at `(x0, y0)`, change in x, change in y.
     pub planes: [[[f32; LANES]; 3]; 3],
-    /// Blended normals per component (x, y, z, w): value at `(x0, y0)`, change in x, change in y.
+    /// Blended attributes per component (a normal and a zero, or a colour and a one): value at `(x0, y0)`,
+    /// change in x, change in y.
     pub normal: [[[f32; LANES]; 4]; 3],
     /// Bit `l`: lane `l` faces away from the viewer.
     pub back: u32,
@@ -131,17 +132,18 @@ impl Batch {
 }
 
 /// Sets up the binned triangles `tris` (at most [`LANES`]) into `out`, for a `width`×`height` image, culling back faces when `cull_back`, with
-/// normals blended from `normals` (one per vertex, when given). Returns the mask of small lanes.
+/// the vertex attributes `blend` blended over each. Returns the mask of small lanes.
 ///
 /// # Safety
-/// The CPU must have AVX2; `normals`, when given, must have at least `verts.len()` entries.
+/// The CPU must have AVX2; `blend`'s slices must have at least `verts.len()` entries (`back` may be empty when
+/// `cull_back`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 // Indexed loops: the lanes' arrays run in parallel (vertex, coefficient, component).
 #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 pub(crate) unsafe fn setup8(
     verts: &Vertices,
-    normals: Option<&[[f32; 3]]>,
+    blend: Blend<'_>,
     tris: &[Binned],
     cull_back: bool,
     width: u32,
@@ -312,23 +314,38 @@ pub(crate) unsafe fn setup8(
             }
         }
 
-        // The blended normals (`AttrPlanes::new` of `Attributes::blend`): `Σ_i (±N_i)·e_i`, in the scalar
-        // order `(N₀e₀ + N₁e₁) + N₂e₂`; the fourth component blends the zeros of `extend(0.0)`.
-        if let Some(ns) = normals {
-            let sign = _mm256_blendv_ps(
-                _mm256_set1_ps(1.0),
-                _mm256_set1_ps(-1.0),
-                _mm256_castsi256_ps(back),
-            );
-            let nv: [[__m256; 4]; 3] = std::array::from_fn(|i| {
-                let [x, y, z] = load_normals8(ns, &vi[i]);
-                [
-                    _mm256_mul_ps(sign, x),
-                    _mm256_mul_ps(sign, y),
-                    _mm256_mul_ps(sign, z),
-                    _mm256_mul_ps(sign, _mm256_setzero_ps()),
-                ]
-            });
+        // The blended attributes (`AttrPlanes::new` of `Attributes::blend`): `Σ_i A_i·e_i`, in the scalar order
+        // `(A₀e₀ + A₁e₁) + A₂e₂`, with `A_i` the normal turned over for a back face and a zero (the zero of
+        // `extend(0.0)`, times the sign), or the colour lit on the face's side and a one.
+        let attrs: Option<[[__m256; 4]; 3]> = match blend {
+            Blend::None => None,
+            Blend::Normals(ns) => {
+                let sign = _mm256_blendv_ps(
+                    _mm256_set1_ps(1.0),
+                    _mm256_set1_ps(-1.0),
+                    _mm256_castsi256_ps(back),
+                );
+                Some(std::array::from_fn(|i| {
+                    let [x, y, z] = load_xyz8(ns.as_ptr().cast(), &vi[i]);
+                    [
+                        _mm256_mul_ps(sign, x),
+                        _mm256_mul_ps(sign, y),
+                        _mm256_mul_ps(sign, z),
+                        _mm256_mul_ps(sign, _mm256_setzero_ps()),
+                    ]
+                }))
+            }
+            Blend::Colors { front, back: bk } => Some(std::array::from_fn(|i| {
+                let mut c = load_xyz8(front.as_ptr().cast(), &vi[i]);
+                if !bk.is_empty() {
+                    let b = load_xyz8(bk.as_ptr().cast(), &vi[i]);
+                    let m = _mm256_castsi256_ps(back);
+                    c = [0, 1, 2].map(|k| _mm256_blendv_ps(c[k], b[k], m));
+                }
+                [c[0], c[1], c[2], _mm256_set1_ps(1.0)]
+            })),
+        };
+        if let Some(nv) = attrs {
             for k in 0..3 {
                 for c in 0..4 {
                     let v = _mm256_add_ps(
@@ -358,6 +375,26 @@ pub(crate) unsafe fn setup8(
         _mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32
     }
 }
+
+/// The vertex attributes a batch blends over each triangle ([`super::setup::AttrPlanes`]), as
+/// `setup::Attributes` holds them.
+#[derive(Clone, Copy)]
+pub(crate) enum Blend<'a> {
+    /// None: the frame's resolve reads records (faceted; Phong with a surface point).
+    None,
+    /// The vertex normals, turned over for a face seen from behind.
+    Normals(&'a [[f32; 3]]),
+    /// The lit vertex colours of the front and of the back (empty when back faces are culled), and a one.
+    Colors {
+        /// Lit with the vertex normals.
+        front: &'a [Vec3],
+        /// Lit with the negated normals.
+        back: &'a [Vec3],
+    },
+}
+
+// A colour slice is read as three floats per entry.
+const _: () = assert!(size_of::<Vec3>() == 12 && align_of::<Vec3>() == 4);
 
 /// Binning's decisions for eight consecutive triangles ([`bin8`]).
 #[derive(Debug, Clone, Copy, Default)]
@@ -700,16 +737,15 @@ unsafe fn load_depth8(verts: &Vertices, vi: &[u32; LANES]) -> [__m256d; 2] {
     }
 }
 
-/// The normals `ns[vi]` as three vectors (x, y, z) of eight lanes.
+/// The three-float values (normals, colours) `base[vi]` as three vectors (x, y, z) of eight lanes.
 ///
 /// # Safety
-/// The CPU must have AVX2, and every `vi` must be below `ns.len()`.
+/// The CPU must have AVX2, and every `base[vi]` must be readable: three `f32` each.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn load_normals8(ns: &[[f32; 3]], vi: &[u32; LANES]) -> [__m256; 3] {
-    let base = ns.as_ptr();
-    // SAFETY: each `vi` is in range; each load reads inside its normal's 12 bytes.
+unsafe fn load_xyz8(base: *const [f32; 3], vi: &[u32; LANES]) -> [__m256; 3] {
+    // SAFETY: each load reads inside one value's 12 bytes (the caller's promise).
     unsafe {
         let row = |l: usize| {
             let p = base.add(vi[l] as usize).cast::<f32>();
@@ -782,8 +818,8 @@ mod tests {
 
     /// Random triangles of every size from a thousandth of a pixel to wider than the image, in front of,
     /// across and behind the near plane, some degenerate, some with an index out of range, in both cull
-    /// modes, with normals and without: the batched setup makes the same pieces (edges, boxes, depth planes,
-    /// records, blended normals), the same shade records and the same drawn counts as the scalar setup, bit
+    /// modes, blending nothing, normals or colours: the batched setup makes the same pieces (edges, boxes, depth
+    /// planes, records, blended attributes), the same shade records and the same drawn counts as the scalar setup, bit
     /// for bit, whichever path each triangle takes; and the batched binning keeps the same triangles under the
     /// same bands.
     #[test]
@@ -833,12 +869,26 @@ mod tests {
         let (w, h) = (193u32, 157u32);
         let (mut small, mut total, mut binned) = (0, 0, 0);
         for cull in [Cull::Back, Cull::None] {
-            for with_normals in [false, true] {
+            for attrs in ["none", "normals", "colours"] {
                 let make = || {
                     let verts = vertex::project_mesh(&mesh, &camera, w, h);
                     let mut g = setup::setup(verts, &mesh.indices, cull, w, h, 32);
-                    if with_normals {
-                        g.interpolate_normals(&mesh, true);
+                    match attrs {
+                        "normals" => g.interpolate_normals(&mesh, true),
+                        "colours" => {
+                            let colour = |k: usize, f: f32| {
+                                Vec3::new(k as f32 * 1e-4, f, 1.0 - k as f32 * 3e-5)
+                            };
+                            let n = mesh.positions.len();
+                            let front = (0..n).map(|k| colour(k, 0.25)).collect();
+                            // As the render passes them: no back colours when back faces are culled.
+                            let back = match cull {
+                                Cull::Back => Vec::new(),
+                                Cull::None => (0..n).map(|k| colour(k, 0.75)).collect(),
+                            };
+                            g.interpolate_colors(front, back, true);
+                        }
+                        _ => {}
                     }
                     g
                 };
@@ -857,7 +907,7 @@ mod tests {
                     g.setup_band(b, &mut want_band, &mut want);
                     let mut got = Batched::default();
                     g.setup_band(b, &mut got_band, &mut got);
-                    let what = format!("cull {cull:?}, normals {with_normals}, band {b}");
+                    let what = format!("cull {cull:?}, attributes {attrs}, band {b}");
                     assert_eq!(got_band.drawn, want_band.drawn, "{what}");
                     assert_eq!(got.pieces.len(), want.len(), "{what}");
                     for (g, w) in got.pieces.iter().zip(&want) {
