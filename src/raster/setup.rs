@@ -516,25 +516,36 @@ impl<'a> Geometry<'a> {
         }
         for c in &self.chunks {
             for &[t, i0, i1, i2] in c.band(b) {
-                let idx = [i0, i1, i2];
-                let Some(y) = triangle(
-                    &self.verts,
-                    self.attrs.as_ref(),
-                    self.records,
-                    t,
-                    idx,
-                    self.cull,
-                    (self.width, self.height),
-                    (r0, r1),
-                    out,
-                    sink,
-                ) else {
-                    continue;
-                };
-                if (r0..r1).contains(&y) {
-                    out.drawn += 1;
-                }
+                self.set_up_one(t, [i0, i1, i2], (r0, r1), out, sink);
             }
+        }
+    }
+
+    /// Sets up triangle `t` (vertices `idx`) for rows `r0..r1` one by one ([`triangle`]), counting it as drawn
+    /// in the band that holds its first row.
+    #[inline(always)]
+    fn set_up_one(
+        &self,
+        t: u32,
+        idx: [u32; 3],
+        (r0, r1): (i32, i32),
+        out: &mut Band,
+        sink: &mut impl PieceSink,
+    ) {
+        let first_row = triangle(
+            &self.verts,
+            self.attrs.as_ref(),
+            self.records,
+            t,
+            idx,
+            self.cull,
+            (self.width, self.height),
+            (r0, r1),
+            out,
+            sink,
+        );
+        if first_row.is_some_and(|y| (r0..r1).contains(&y)) {
+            out.drawn += 1;
         }
     }
 
@@ -570,23 +581,7 @@ impl<'a> Geometry<'a> {
                 for (l, &[t, i0, i1, i2]) in tris.iter().enumerate() {
                     let idx = [i0, i1, i2];
                     if small & (1 << l) == 0 {
-                        let Some(y) = triangle(
-                            &self.verts,
-                            self.attrs.as_ref(),
-                            self.records,
-                            t,
-                            idx,
-                            self.cull,
-                            (self.width, self.height),
-                            (r0, r1),
-                            out,
-                            sink,
-                        ) else {
-                            continue;
-                        };
-                        if (r0..r1).contains(&y) {
-                            out.drawn += 1;
-                        }
+                        self.set_up_one(t, idx, (r0, r1), out, sink);
                         continue;
                     }
                     // What `triangle` does with an unclipped triangle, from the lanes' values.
