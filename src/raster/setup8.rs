@@ -4,8 +4,8 @@
 //!
 //! A band's triangles are taken eight at a time, in input order. For each, the lanes compute what the scalar
 //! path computes before and after its hidden test: the pixel box, the exact edge functions, the depth plane and
-//! its floor, the perspective planes, and the blended normals. A lane is *small* when its triangle is valid,
-//! inside every clip plane, not culled, its box holds a pixel centre and is at most
+//! its floor, the perspective planes, and the blended normals or colours. A lane is *small* when its triangle
+//! is valid, inside every clip plane, not culled, its box holds a pixel centre and is at most
 //! [`STAMP`](super::coverage::STAMP) pixels wide, its vertices' extent is below [`MAX_EXTENT_X`] by
 //! [`MAX_EXTENT_Y`] fixed-point units, and its depth plane and perspective planes are finite. Every other lane
 //! (an invalid or clipped triangle, a wide one, a plane that overflows) is set up by the scalar path, in its
@@ -24,8 +24,8 @@
 //! of this file gathered, ran 29% fewer instructions a frame and was no faster): each vertex's 16-byte head
 //! is loaded as one vector and eight of them transposed into lanes.
 //!
-//! This file is `unsafe` code: the AVX2 intrinsics, and loads from vertex and normal slices at indices checked
-//! against their lengths first.
+//! This file is `unsafe` code: the AVX2 intrinsics, and loads from the vertex, normal and colour slices at
+//! indices checked against their lengths first.
 
 #![allow(unsafe_code)]
 // Elsewhere only `Batch` is used (by the default `PieceSink::draw_small`).
@@ -54,8 +54,6 @@ pub(crate) const MAX_EXTENT_Y: i32 = 1 << 16;
 #[derive(Clone, Copy)]
 #[repr(C, align(32))]
 pub(crate) struct Batch {
-    /// Vertex indices per vertex, per lane.
-    pub idx: [[u32; LANES]; 3],
     /// Snapped vertex coordinates (fixed point): `x` then `y` per vertex.
     pub s: [[[i32; LANES]; 2]; 3],
     /// Signed doubled area of the snapped triangle.
@@ -82,7 +80,6 @@ impl Batch {
     /// A batch with every entry zero.
     pub(crate) fn zeroed() -> Batch {
         Batch {
-            idx: [[0; LANES]; 3],
             s: [[[0; LANES]; 2]; 3],
             area: [0; LANES],
             bx: [[0; LANES]; 4],
@@ -102,7 +99,7 @@ impl Batch {
         [self.bx[0][l], self.bx[1][l], self.bx[2][l], self.bx[3][l]]
     }
 
-    /// Plane `k` (value, change in x, change in y) of lane `l`'s blended normal, four components.
+    /// Plane `k` (value, change in x, change in y) of lane `l`'s blended attributes, four components.
     #[inline(always)]
     pub(crate) fn normal_plane(&self, k: usize, l: usize) -> Vec4 {
         let n = &self.normal[k];
@@ -131,8 +128,9 @@ impl Batch {
     }
 }
 
-/// Sets up the binned triangles `tris` (at most [`LANES`]) into `out`, for a `width`×`height` image, culling back faces when `cull_back`, with
-/// the vertex attributes `blend` blended over each. Returns the mask of small lanes.
+/// Sets up the binned triangles `tris` (at most [`LANES`]) into `out`, for a `width`×`height` image, culling
+/// back faces when `cull_back`, with the vertex attributes `blend` blended over each. Returns the mask of small
+/// lanes.
 ///
 /// # Safety
 /// The CPU must have AVX2; `blend`'s slices must have at least `verts.len()` entries (`back` may be empty when
@@ -154,7 +152,7 @@ pub(crate) unsafe fn setup8(
     if n == 0 || verts.is_empty() {
         return 0;
     }
-    let (vi, valid) = fetch(verts.len(), n, |l| Some(&tris[l][1..]), &mut out.idx);
+    let (vi, valid) = fetch(verts.len(), n, |l| Some(&tris[l][1..]));
     // SAFETY (whole body): AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range,
     // and the stores go to `out`'s arrays of eight lanes.
     unsafe {
@@ -437,15 +435,9 @@ pub(crate) unsafe fn bin8(
     let (vi, valid) = match run {
         // SAFETY: AVX2 is present (the caller's promise).
         Some(run) if n == LANES => unsafe { fetch_run8(verts.len(), run) },
-        _ => {
-            let mut idx = [[0; LANES]; 3];
-            fetch(
-                verts.len(),
-                n,
-                |l| indices.get(3 * (t + l)..3 * (t + l) + 3),
-                &mut idx,
-            )
-        }
+        _ => fetch(verts.len(), n, |l| {
+            indices.get(3 * (t + l)..3 * (t + l) + 3)
+        }),
     };
     // SAFETY: AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range; the stores go
     // to eight-lane arrays.
@@ -466,16 +458,14 @@ pub(crate) unsafe fn bin8(
     }
 }
 
-/// The vertex indices `tri(l)` of lanes `l < n` (`n <= LANES`; `None` or not three: invalid) into `idx` (per
-/// vertex, per lane),
-/// and the same indices with any at or past `vertices` (or of a lane past `n`) replaced by 0, with the mask of
-/// lanes whose indices are all in range (`classify`'s test).
+/// The vertex indices `tri(l)` of lanes `l < n` (`n <= LANES`; `None` or not three values: invalid) per vertex,
+/// per lane, with any at or past `vertices` (and those of a lane past `n`) replaced by 0, and the mask of lanes
+/// whose indices are all in range (`classify`'s test).
 #[inline(always)]
 fn fetch<'i>(
     vertices: usize,
     n: usize,
     tri: impl Fn(usize) -> Option<&'i [u32]>,
-    idx: &mut [[u32; LANES]; 3],
 ) -> ([[u32; LANES]; 3], u32) {
     let mut vi = [[0u32; LANES]; 3];
     let mut valid = 0u32;
@@ -484,11 +474,10 @@ fn fetch<'i>(
             continue;
         };
         let mut ok = true;
-        for (k, i) in [a, b, c].into_iter().enumerate() {
-            idx[k][l] = i;
+        for (v, i) in vi.iter_mut().zip([a, b, c]) {
             let in_range = (i as usize) < vertices;
             ok &= in_range;
-            vi[k][l] = if in_range { i } else { 0 };
+            v[l] = if in_range { i } else { 0 };
         }
         valid |= u32::from(ok) << l;
     }
@@ -818,10 +807,10 @@ mod tests {
 
     /// Random triangles of every size from a thousandth of a pixel to wider than the image, in front of,
     /// across and behind the near plane, some degenerate, some with an index out of range, in both cull
-    /// modes, blending nothing, normals or colours: the batched setup makes the same pieces (edges, boxes, depth
-    /// planes, records, blended attributes), the same shade records and the same drawn counts as the scalar setup, bit
-    /// for bit, whichever path each triangle takes; and the batched binning keeps the same triangles under the
-    /// same bands.
+    /// modes, blending nothing, normals or colours: the batched setup makes the same pieces (edges, boxes,
+    /// depth planes, records, blended attributes), the same shade records and the same drawn counts as the
+    /// scalar setup, bit for bit, whichever path each triangle takes; and the batched binning keeps the same
+    /// triangles under the same bands.
     #[test]
     fn batched_setup_equals_the_scalar_setup() {
         if !std::arch::is_x86_feature_detected!("avx2") {
