@@ -23,8 +23,8 @@
 //!   the last row, into the buffers' padding of [`STAMP`](super::coverage::STAMP) values), which no other
 //!   thread touches. The hidden test reads its box the same way.
 //!
-//! This file holds nearly all of the crate's `unsafe` code (the rest: the calls into the wide Phong resolve in
-//! `bands.rs` after its run-time check): the call into the AVX2 pass after the run-time check, the AVX2
+//! The `unsafe` code here (the rest of the crate's: the lane kernels of `setup8.rs` and `vertex8.rs`, the calls
+//! into them, and those into the wide resolves): the call into the AVX2 pass after the run-time check, the AVX2
 //! functions called from the sink only that pass makes, and the unaligned loads and stores of eight lanes, each
 //! inside a slice bounds-checked once per piece.
 
