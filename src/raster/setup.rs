@@ -659,21 +659,9 @@ pub(crate) fn setup<'a>(
     bin_all(verts, indices, cull, (width, height), band_rows, true)
 }
 
-/// [`setup`] binning one triangle at a time whatever the CPU (tests of the batched binning).
-#[cfg(test)]
-pub(crate) fn setup_scalar<'a>(
-    verts: Vertices,
-    indices: &'a [u32],
-    cull: Cull,
-    width: u32,
-    height: u32,
-    band_rows: u32,
-) -> Geometry<'a> {
-    bin_all(verts, indices, cull, (width, height), band_rows, false)
-}
-
-/// [`setup`], binning eight triangles at a time where `allow_batch` and the CPU can.
-fn bin_all<'a>(
+/// [`setup`], binning eight triangles at a time where `allow_batch` and the CPU can (tests bin one at a time
+/// with `false` to compare).
+pub(crate) fn bin_all<'a>(
     verts: Vertices,
     indices: &'a [u32],
     cull: Cull,

@@ -884,7 +884,7 @@ mod tests {
                 let g = make();
                 // Binning: the same triangles kept, with the same facing, under the same bands.
                 let verts = vertex::project_mesh(&mesh, &camera, w, h);
-                let scalar = setup::setup_scalar(verts, &mesh.indices, cull, w, h, 32);
+                let scalar = setup::bin_all(verts, &mesh.indices, cull, (w, h), 32, false);
                 let kept =
                     |g: &setup::Geometry| g.kept().map(|k| (k.tri, k.facing)).collect::<Vec<_>>();
                 assert_eq!(kept(&g), kept(&scalar), "cull {cull:?}");
