@@ -550,8 +550,14 @@ impl<'a> Geometry<'a> {
     }
 
     /// [`Geometry::setup_band`] eight triangles at a time: the small ones set up in SIMD lanes
-    /// ([`setup8::setup8`]), the others one by one by [`triangle`], each in its place in the input order.
-    /// Only for a sink that is [`PieceSink::batched`] on a CPU with AVX2, with `blend` the frame's attributes.
+    /// ([`setup8::setup8_head`], [`setup8::setup8_tail`]), the others one by one by [`triangle`], each in its
+    /// place in the input order. Only for a sink that is [`PieceSink::batched`] on a CPU with AVX2, with
+    /// `blend` the frame's attributes.
+    ///
+    /// The small triangles of a batch are tested for hiding before any of the batch is drawn, and the rest of
+    /// their setup is skipped when every one is hidden. Testing early is sound: the depths a test reads only
+    /// decrease as triangles are drawn, so a piece hidden now is hidden at its turn; one that only the later
+    /// test would find hidden cannot win a pixel either, so drawing it changes nothing.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     #[allow(unsafe_code)]
@@ -566,18 +572,34 @@ impl<'a> Geometry<'a> {
         let mut batch = Batch::zeroed();
         for c in &self.chunks {
             for tris in c.band(b).chunks(setup8::LANES) {
-                // SAFETY: the caller checked AVX2 and the lengths of `blend`'s slices.
-                let small = unsafe {
-                    setup8::setup8(
+                // SAFETY: the caller checked AVX2.
+                let Some((mut small, head)) = (unsafe {
+                    setup8::setup8_head(
                         &self.verts,
-                        blend,
                         tris,
                         self.cull == Cull::Back,
                         self.width,
                         self.height,
                         &mut batch,
                     )
+                }) else {
+                    continue;
                 };
+                let mut hidden = 0u32;
+                let mut lanes = small;
+                while lanes != 0 {
+                    let l = lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    let [x0, x1, y0, y1] = batch.pixel_box(l);
+                    if sink.hidden(&PixelBox { x0, x1, y0, y1 }, batch.floor[l]) {
+                        hidden |= 1 << l;
+                    }
+                }
+                if small & !hidden != 0 {
+                    // SAFETY: AVX2, `head` from this batch, and the caller checked `blend`'s lengths. A lane
+                    // whose planes overflow leaves the lanes for the scalar setup (unless it is hidden).
+                    small = hidden | unsafe { setup8::setup8_tail(blend, &head, &mut batch) };
+                }
                 for (l, &[t, i0, i1, i2]) in tris.iter().enumerate() {
                     let idx = [i0, i1, i2];
                     if small & (1 << l) == 0 {
@@ -585,11 +607,11 @@ impl<'a> Geometry<'a> {
                         continue;
                     }
                     // What `triangle` does with an unclipped triangle, from the lanes' values.
-                    let [x0, x1, y0, y1] = batch.pixel_box(l);
+                    let [x0, _, y0, _] = batch.pixel_box(l);
                     if (r0..r1).contains(&y0) {
                         out.drawn += 1;
                     }
-                    if sink.hidden(&PixelBox { x0, x1, y0, y1 }, batch.floor[l]) {
+                    if hidden & (1 << l) != 0 {
                         continue;
                     }
                     let record = out.records.len() as u32;

@@ -128,34 +128,55 @@ impl Batch {
     }
 }
 
-/// Sets up the binned triangles `tris` (at most [`LANES`]) into `out`, for a `width`×`height` image, culling
-/// back faces when `cull_back`, with the vertex attributes `blend` blended over each. Returns the mask of small
-/// lanes.
+/// What [`setup8_head`] keeps in registers for [`setup8_tail`]: the lanes' vertex indices and snapped values.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Head8 {
+    vi: [[u32; LANES]; 3],
+    xs: [__m256i; 3],
+    ys: [__m256i; 3],
+    inv_w: [__m256; 3],
+    area: __m256i,
+    back: __m256i,
+    x0: __m256i,
+    y0: __m256i,
+    /// All ones in the lanes that are small so far.
+    ok: __m256i,
+}
+
+/// The first half of the setup of the binned triangles `tris` (at most [`LANES`]) into `out`, for a
+/// `width`×`height` image, culling back faces when `cull_back`: what the hidden test needs, the pixel box,
+/// the depth plane and its floor (and the facing). Returns the mask of the lanes small so far and what
+/// [`setup8_tail`] needs to finish them, or `None` when there are no triangles.
+///
+/// The split lets a band test a batch's triangles for hiding before the rest of their setup, and skip that rest
+/// when every one is hidden: on the vase, 44% of the batches (the inside wall behind the outside wall).
 ///
 /// # Safety
-/// The CPU must have AVX2; `blend`'s slices must have at least `verts.len()` entries (`back` may be empty when
-/// `cull_back`).
+/// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 // Indexed loops: the lanes' arrays run in parallel (vertex, coefficient, component).
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
-pub(crate) unsafe fn setup8(
+#[allow(clippy::needless_range_loop)]
+pub(crate) unsafe fn setup8_head(
     verts: &Vertices,
-    blend: Blend<'_>,
     tris: &[Binned],
     cull_back: bool,
     width: u32,
     height: u32,
     out: &mut Batch,
-) -> u32 {
+) -> Option<(u32, Head8)> {
     let n = tris.len().min(LANES);
     if n == 0 || verts.is_empty() {
-        return 0;
+        return None;
     }
-    let (vi, valid) = fetch(verts.len(), n, |l| Some(&tris[l][1..]));
-    // SAFETY (whole body): AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range,
-    // and the stores go to `out`'s arrays of eight lanes.
+    // SAFETY (whole body): AVX2 is present (the caller's promise); `fetch` and `fetch_binned8` keep every
+    // vertex index in range, and the stores go to `out`'s arrays of eight lanes.
     unsafe {
+        let (vi, valid) = match <&[Binned; LANES]>::try_from(tris) {
+            Ok(full) => fetch_binned8(verts.len(), full),
+            Err(_) => fetch(verts.len(), n, |l| Some(&tris[l][1..])),
+        };
         let c = classify8(verts, &vi, valid, cull_back, width, height);
         let Lanes {
             xs,
@@ -173,7 +194,6 @@ pub(crate) unsafe fn setup8(
             d2y,
             ..
         } = c;
-        let zero = _mm256_setzero_si256();
         let mut ok = _mm256_and_si256(c.simple, c.keep);
         ok = _mm256_and_si256(
             ok,
@@ -181,42 +201,6 @@ pub(crate) unsafe fn setup8(
         );
         let depth = vi.map(|v| load_depth8(verts, &v));
         let one = 1i32 << SUBPIXEL_BITS;
-        let half = one / 2;
-
-        // The edge opposite vertex i runs from vertex i + 1 to i + 2 when the area is positive (the order
-        // `Piece::in_box` keeps), the other way when it is negative (`in_box` swaps two vertices). Its value at a
-        // point is the same cross product from either end, so reversing only negates the direction vector.
-        let cx = _mm256_add_epi32(
-            _mm256_slli_epi32::<{ SUBPIXEL_BITS as i32 }>(x0),
-            _mm256_set1_epi32(half),
-        );
-        let cy = _mm256_add_epi32(
-            _mm256_slli_epi32::<{ SUBPIXEL_BITS as i32 }>(y0),
-            _mm256_set1_epi32(half),
-        );
-        let edges: [[__m256i; 3]; 3] = std::array::from_fn(|i| {
-            let (p, q) = ((i + 1) % 3, (i + 2) % 3);
-            let dx = _mm256_sign_epi32(_mm256_sub_epi32(xs[q], xs[p]), area);
-            let dy = _mm256_sign_epi32(_mm256_sub_epi32(ys[q], ys[p]), area);
-            let raw = _mm256_sub_epi32(
-                _mm256_mullo_epi32(dx, _mm256_sub_epi32(cy, ys[p])),
-                _mm256_mullo_epi32(dy, _mm256_sub_epi32(cx, xs[p])),
-            );
-            // Top-left: `dy < 0 || (dy == 0 && dx > 0)`; the bias is 1 on every other edge.
-            let top_left = _mm256_or_si256(
-                _mm256_cmpgt_epi32(zero, dy),
-                _mm256_and_si256(_mm256_cmpeq_epi32(dy, zero), _mm256_cmpgt_epi32(dx, zero)),
-            );
-            // `top_left` is −1 (true) or 0, so `raw − 1 − top_left` is `raw − !top_left`.
-            let v = _mm256_add_epi32(
-                _mm256_sub_epi32(raw, _mm256_set1_epi32(1)),
-                _mm256_sub_epi32(zero, top_left),
-            );
-            let a = _mm256_mullo_epi32(_mm256_sub_epi32(zero, dy), _mm256_set1_epi32(one));
-            let b = _mm256_mullo_epi32(dx, _mm256_set1_epi32(one));
-            [v, a, b]
-        });
-
         // The depth plane (`snapped_depth`), in two halves of four `f64` lanes.
         let fone = f64::from(one as u32);
         let lo = |v: __m256i| _mm256_cvtepi32_pd(_mm256_castsi256_si128(v));
@@ -296,6 +280,98 @@ pub(crate) unsafe fn setup8(
         }
         _mm256_storeu_ps(out.floor.as_mut_ptr(), to_ps(floor));
 
+        for (dst, v) in out.bx.iter_mut().zip([x0, x1, y0, y1]) {
+            _mm256_storeu_si256(dst.as_mut_ptr().cast(), v);
+        }
+        out.back = _mm256_movemask_ps(_mm256_castsi256_ps(back)) as u32;
+        let head = Head8 {
+            vi,
+            xs,
+            ys,
+            inv_w,
+            area,
+            back,
+            x0,
+            y0,
+            ok,
+        };
+        Some((_mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32, head))
+    }
+}
+
+/// The rest of the setup that [`setup8_head`] began into `out`: the exact edge functions, the perspective
+/// planes and the attributes `blend` blended over each triangle. Returns the mask of the small lanes (those
+/// of the head whose perspective planes are finite as well).
+///
+/// # Safety
+/// The CPU must have AVX2; `head` must come from [`setup8_head`] with `out`; `blend`'s slices must have at
+/// least as many entries as that call's `verts` (`back` may be empty when back faces are culled).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+// Indexed loops: the lanes' arrays run in parallel (vertex, coefficient, component).
+#[allow(clippy::needless_range_loop)]
+pub(crate) unsafe fn setup8_tail(blend: Blend<'_>, head: &Head8, out: &mut Batch) -> u32 {
+    let Head8 {
+        vi,
+        xs,
+        ys,
+        inv_w,
+        area,
+        back,
+        x0,
+        y0,
+        mut ok,
+    } = *head;
+    // SAFETY (whole body): AVX2 is present (the caller's promise); `head.vi` is in range, and the stores go to
+    // `out`'s arrays of eight lanes.
+    unsafe {
+        let zero = _mm256_setzero_si256();
+        let one = 1i32 << SUBPIXEL_BITS;
+        let half = one / 2;
+        // The edge opposite vertex i runs from vertex i + 1 to i + 2 when the area is positive (the order
+        // `Piece::in_box` keeps), the other way when it is negative (`in_box` swaps two vertices). Its value at a
+        // point is the same cross product from either end, so reversing only negates the direction vector.
+        let cx = _mm256_add_epi32(
+            _mm256_slli_epi32::<{ SUBPIXEL_BITS as i32 }>(x0),
+            _mm256_set1_epi32(half),
+        );
+        let cy = _mm256_add_epi32(
+            _mm256_slli_epi32::<{ SUBPIXEL_BITS as i32 }>(y0),
+            _mm256_set1_epi32(half),
+        );
+        let edges: [[__m256i; 3]; 3] = std::array::from_fn(|i| {
+            let (p, q) = ((i + 1) % 3, (i + 2) % 3);
+            let dx = _mm256_sign_epi32(_mm256_sub_epi32(xs[q], xs[p]), area);
+            let dy = _mm256_sign_epi32(_mm256_sub_epi32(ys[q], ys[p]), area);
+            let raw = _mm256_sub_epi32(
+                _mm256_mullo_epi32(dx, _mm256_sub_epi32(cy, ys[p])),
+                _mm256_mullo_epi32(dy, _mm256_sub_epi32(cx, xs[p])),
+            );
+            // Top-left: `dy < 0 || (dy == 0 && dx > 0)`; the bias is 1 on every other edge.
+            let top_left = _mm256_or_si256(
+                _mm256_cmpgt_epi32(zero, dy),
+                _mm256_and_si256(_mm256_cmpeq_epi32(dy, zero), _mm256_cmpgt_epi32(dx, zero)),
+            );
+            // `top_left` is −1 (true) or 0, so `raw − 1 − top_left` is `raw − !top_left`.
+            let v = _mm256_add_epi32(
+                _mm256_sub_epi32(raw, _mm256_set1_epi32(1)),
+                _mm256_sub_epi32(zero, top_left),
+            );
+            let a = _mm256_mullo_epi32(_mm256_sub_epi32(zero, dy), _mm256_set1_epi32(one));
+            let b = _mm256_mullo_epi32(dx, _mm256_set1_epi32(one));
+            [v, a, b]
+        });
+
+        let lo = |v: __m256i| _mm256_cvtepi32_pd(_mm256_castsi256_si128(v));
+        let hi = |v: __m256i| _mm256_cvtepi32_pd(_mm256_extracti128_si256::<1>(v));
+        let halves = |v: __m256i| [lo(v), hi(v)];
+        let to_ps = |v: [__m256d; 2]| _mm256_set_m128(_mm256_cvtpd_ps(v[1]), _mm256_cvtpd_ps(v[0]));
+        let finite = |v: __m256| {
+            let e = _mm256_set1_epi32(0x7f80_0000);
+            let bits = _mm256_and_si256(_mm256_castps_si256(v), e);
+            _mm256_xor_si256(_mm256_cmpeq_epi32(bits, e), _mm256_set1_epi32(-1))
+        };
+
         // The perspective planes (`snapped_planes`): each edge coefficient over its vertex's `w`, in `f64`.
         let mut planes = [[_mm256_setzero_ps(); 3]; 3];
         for i in 0..3 {
@@ -366,10 +442,6 @@ pub(crate) unsafe fn setup8(
             }
         }
         _mm256_storeu_si256(out.area.as_mut_ptr().cast(), area);
-        for (dst, v) in out.bx.iter_mut().zip([x0, x1, y0, y1]) {
-            _mm256_storeu_si256(dst.as_mut_ptr().cast(), v);
-        }
-        out.back = _mm256_movemask_ps(_mm256_castsi256_ps(back)) as u32;
         _mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32
     }
 }
@@ -517,6 +589,44 @@ unsafe fn fetch_run8(vertices: usize, run: &[u32; 24]) -> ([[u32; LANES]; 3], u3
             pick(0x49, 0x92, [2, 5, 0, 3, 6, 1, 4, 7]),
         ];
         // `i < vertices` unsigned: `min(i, vertices − 1) == i` (`vertices` is at least 1 here).
+        let last =
+            _mm256_set1_epi32(vertices.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
+        let mut vi = [[0u32; LANES]; 3];
+        let mut all = _mm256_set1_epi32(-1);
+        for (k, &i) in idx.iter().enumerate() {
+            let ok = _mm256_cmpeq_epi32(_mm256_min_epu32(i, last), i);
+            all = _mm256_and_si256(all, ok);
+            _mm256_storeu_si256(vi[k].as_mut_ptr().cast(), _mm256_and_si256(i, ok));
+        }
+        (vi, _mm256_movemask_ps(_mm256_castsi256_ps(all)) as u32)
+    }
+}
+
+/// [`fetch`] of eight band-list entries `[triangle, i0, i1, i2]`: four loads, and a transpose in lanes.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn fetch_binned8(vertices: usize, tris: &[Binned; LANES]) -> ([[u32; LANES]; 3], u32) {
+    // SAFETY: the loads read the 32 values of `tris`, the stores write the 3 × 8 of `vi`.
+    unsafe {
+        let p = tris.as_ptr().cast::<__m256i>();
+        let [a, b, c, d] = [0, 1, 2, 3].map(|k| _mm256_loadu_si256(p.add(k)));
+        // Vector k holds entries 2k and 2k + 1, one per 128-bit half. Within the halves, a 4×4 transpose of
+        // entries (0, 2, 4, 6 | 1, 3, 5, 7) gives each vertex's indices in the lane order 0 2 4 6 | 1 3 5 7,
+        // which one permute puts in entry order.
+        let (ab_lo, ab_hi) = (_mm256_unpacklo_epi32(a, b), _mm256_unpackhi_epi32(a, b));
+        let (cd_lo, cd_hi) = (_mm256_unpacklo_epi32(c, d), _mm256_unpackhi_epi32(c, d));
+        let order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+        let idx = [
+            _mm256_unpackhi_epi64(ab_lo, cd_lo),
+            _mm256_unpacklo_epi64(ab_hi, cd_hi),
+            _mm256_unpackhi_epi64(ab_hi, cd_hi),
+        ]
+        .map(|v| _mm256_permutevar8x32_epi32(v, order));
+        // `i < vertices` unsigned, as in `fetch_run8`.
         let last =
             _mm256_set1_epi32(vertices.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
         let mut vi = [[0u32; LANES]; 3];
