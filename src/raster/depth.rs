@@ -283,7 +283,7 @@ fn draw_spans(p: &Piece, attrs: Option<&AttrPlanes>, ys: i32, ye: i32, t: &mut D
 fn hidden_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
     let w = p.x1 - p.x0;
     if w > 16 {
-        return hidden(p, ys, ye, z_floor, t);
+        return hidden_wide_avx2(p, ys, ye, z_floor, t);
     }
     let floor = _mm256_set1_ps(z_floor);
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
@@ -314,6 +314,42 @@ fn hidden_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) 
         );
         if _mm256_movemask_ps(le) != 0xff {
             return false;
+        }
+    }
+    true
+}
+
+/// [`hidden_avx2`] of a box wider than sixteen pixels (the union of a batch's boxes): each row eight lanes at a
+/// time, lanes past the box counting as hidden.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn hidden_wide_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
+    let w = (p.x1 - p.x0) as usize;
+    let chunks = w.div_ceil(8);
+    let floor = _mm256_set1_ps(z_floor);
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let past = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+        lane,
+        _mm256_set1_epi32((w - 1 - 8 * (chunks - 1)) as i32),
+    ));
+    let (r0, rows) = ((ys - t.y0) as usize, (ye - ys) as usize);
+    let first = r0 * t.pitch + p.x0 as usize;
+    // A row's last chunk ends at most seven columns past the box, inside the row's padding.
+    let zs = &t.z[first..first + (rows - 1) * t.pitch + 8 * chunks];
+    let zp = zs.as_ptr();
+    for k in 0..rows {
+        let at = k * t.pitch;
+        for c in 0..chunks {
+            // SAFETY: `at + 8·c + 8 <= zs.len()`, so the lanes lie inside `zs`; unaligned loads are allowed.
+            let z = unsafe { _mm256_loadu_ps(zp.add(at + 8 * c)) };
+            let mut le = _mm256_cmp_ps::<_CMP_LE_OQ>(z, floor);
+            if c == chunks - 1 {
+                le = _mm256_or_ps(le, past);
+            }
+            if _mm256_movemask_ps(le) != 0xff {
+                return false;
+            }
         }
     }
     true
@@ -515,5 +551,88 @@ unsafe fn store_blend(p: *mut f32, old: __m256, new: __m256, mask: __m256) {
     unsafe {
         std::arch::asm!("/* {0} */", inout(ymm_reg) v, options(pure, nomem, nostack, preserves_flags));
         _mm256_storeu_ps(p, v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::raster::coverage::STAMP;
+
+    /// The cleared depth (the bands' far value).
+    const FAR: f32 = 1.0;
+
+    /// The hidden test in lanes (boxes up to sixteen pixels, and wider ones such as a batch's union box, eight
+    /// columns at a time) decides as the scalar test does, box by box: random boxes of 1 to 48 columns, from the
+    /// band's first column to its last (lanes past the box reading the row padding), over a z-buffer whose
+    /// depths lie at, just above and just below the floor.
+    #[test]
+    fn hidden_in_lanes_equals_the_scalar_test() {
+        if !has_stamp() {
+            return;
+        }
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move |n: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % n
+        };
+        let (width, rows, pitch) = (100usize, 8usize, 100 + 32);
+        let floor = 0.5f32;
+        let (mut hidden_count, mut tests) = (0, 0);
+        for round in 0..4000 {
+            // Mostly at or below the floor, so that some boxes are hidden; now and then one pixel above it.
+            let mut z = vec![FAR; pitch * rows + STAMP as usize];
+            for y in 0..rows {
+                for x in 0..width {
+                    z[y * pitch + x] = match next(400) {
+                        0 => f32::from_bits(floor.to_bits() + 1),
+                        1 => FAR,
+                        2 => floor,
+                        _ => floor - next(1000) as f32 * 1e-4,
+                    };
+                }
+            }
+            // The padding past each row holds values the test must not read as inside the box.
+            for y in 0..rows {
+                z[y * pitch + width..(y + 1) * pitch].fill(FAR);
+            }
+            let (mut id, mut extent) = (vec![0u32; z.len()], vec![(u32::MAX, 0); rows]);
+            let t = DepthRows {
+                z: &mut z,
+                id: &mut id,
+                ids: false,
+                n: [&mut [], &mut [], &mut [], &mut []],
+                components: 0,
+                extent: &mut extent,
+                pitch,
+                y0: 64,
+            };
+            for _ in 0..8 {
+                let w = 1 + next(48) as i32;
+                let x0 = next((width as i32 - w + 1) as u64) as i32;
+                let y0 = 64 + next(rows as u64) as i32;
+                let y1 = y0 + 1 + next((64 + rows as i32 - y0) as u64) as i32;
+                let b = PixelBox {
+                    x0,
+                    x1: x0 + w,
+                    y0,
+                    y1,
+                };
+                let want = hidden(&b, y0, y1, floor, &t);
+                // SAFETY: the CPU has AVX2 (`has_stamp`).
+                #[allow(unsafe_code)]
+                let got = unsafe { hidden_avx2(&b, y0, y1, floor, &t) };
+                assert_eq!(got, want, "round {round}: box {b:?}");
+                hidden_count += usize::from(want);
+                tests += 1;
+            }
+        }
+        // Both answers, for narrow and wide boxes alike.
+        assert!(
+            hidden_count * 10 > tests && hidden_count * 10 < tests * 9,
+            "{hidden_count} of {tests} boxes hidden"
+        );
     }
 }

@@ -585,15 +585,28 @@ impl<'a> Geometry<'a> {
                 }) else {
                     continue;
                 };
+                // Hidden triangles come in runs (a wall behind a wall), so the tests stop at the first small
+                // triangle that is not hidden: the rest of the batch is drawn untested. Drawing a hidden piece
+                // changes no pixel; testing every lane of a visible batch cost more than it saved.
                 let mut hidden = 0u32;
                 let mut lanes = small;
+                // First the union of their boxes under the least of their floors: one test for a batch of the
+                // inside wall instead of eight (the depths behind it are far nearer than any floor).
+                if small.count_ones() > 1 {
+                    let [x0, x1, y0, y1] = batch.union;
+                    if sink.hidden(&PixelBox { x0, x1, y0, y1 }, batch.union_floor) {
+                        hidden = small;
+                        lanes = 0;
+                    }
+                }
                 while lanes != 0 {
                     let l = lanes.trailing_zeros() as usize;
                     lanes &= lanes - 1;
                     let [x0, x1, y0, y1] = batch.pixel_box(l);
-                    if sink.hidden(&PixelBox { x0, x1, y0, y1 }, batch.floor[l]) {
-                        hidden |= 1 << l;
+                    if !sink.hidden(&PixelBox { x0, x1, y0, y1 }, batch.floor[l]) {
+                        break;
                     }
+                    hidden |= 1 << l;
                 }
                 if small & !hidden != 0 {
                     // SAFETY: AVX2, `head` from this batch, and the caller checked `blend`'s lengths. A lane
@@ -738,6 +751,11 @@ pub(crate) fn bin_all<'a>(
         // `b0..b1 + 1`, not `b0..=b1`: an inclusive range's iterator tests an extra flag every step (measured: a
         // sixth of this loop's time). `b1` is below the band count, so `b1 + 1` cannot overflow.
         for &(b0, b1) in &span {
+            // Most triangles lie in one band.
+            if b0 == b1 {
+                start[b0 as usize + 1] += 1;
+                continue;
+            }
             for b in b0..b1 + 1 {
                 start[b as usize + 1] += 1;
             }
@@ -755,6 +773,12 @@ pub(crate) fn bin_all<'a>(
                 indices[3 * t + 1],
                 indices[3 * t + 2],
             ];
+            if b0 == b1 {
+                let f = &mut fill[b0 as usize];
+                items[*f as usize] = item;
+                *f += 1;
+                continue;
+            }
             for b in b0..b1 + 1 {
                 items[fill[b as usize] as usize] = item;
                 fill[b as usize] += 1;
@@ -815,6 +839,27 @@ fn bin_chunk8(
                 shift,
             )
         };
+        let all = (1u32 << n) - 1;
+        if bins.simple & all == all {
+            // The lanes decided every triangle (nearly always): visit only the kept ones.
+            let mut lanes = bins.keep & all;
+            while lanes != 0 {
+                let l = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                let facing = if bins.back & (1 << l) != 0 {
+                    Facing::Back
+                } else {
+                    Facing::Front
+                };
+                kept.push(Kept {
+                    tri: (t0 + l) as u32,
+                    facing,
+                });
+                span.push((bins.b0[l], bins.b1[l]));
+            }
+            t0 += n;
+            continue;
+        }
         for l in 0..n {
             let t = t0 + l;
             let bit = 1u32 << l;

@@ -67,6 +67,11 @@ pub(crate) struct Batch {
     pub depth: [[f32; LANES]; 3],
     /// The depth floor of the hidden test.
     pub floor: [f32; LANES],
+    /// The union of the pixel boxes of the lanes small after [`setup8_head`] (as `bx`), and the least of their
+    /// floors: when that box is hidden under that floor, so is every one of them.
+    pub union: [i32; 4],
+    /// See [`Batch::union`].
+    pub union_floor: f32,
     /// Perspective planes `e_i = E_i / w_i` per vertex: value at `(x0, y0)`, change in x, change in y.
     pub planes: [[[f32; LANES]; 3]; 3],
     /// Blended attributes per component (a normal and a zero, or a colour and a one): value at `(x0, y0)`,
@@ -86,6 +91,8 @@ impl Batch {
             edge: [[[0; LANES]; 3]; 3],
             depth: [[0.0; LANES]; 3],
             floor: [0.0; LANES],
+            union: [0; 4],
+            union_floor: 0.0,
             planes: [[[0.0; LANES]; 3]; 3],
             normal: [[[0.0; LANES]; 4]; 3],
             back: 0,
@@ -283,6 +290,36 @@ pub(crate) unsafe fn setup8_head(
         for (dst, v) in out.bx.iter_mut().zip([x0, x1, y0, y1]) {
             _mm256_storeu_si256(dst.as_mut_ptr().cast(), v);
         }
+        // The union box and least floor over the lanes `ok`: the others are blended to values that lose.
+        let reduce = |v: __m256i, neutral: i32, min: bool| {
+            let v = _mm256_blendv_epi8(_mm256_set1_epi32(neutral), v, ok);
+            let pick = |a, b| {
+                if min {
+                    _mm256_min_epi32(a, b)
+                } else {
+                    _mm256_max_epi32(a, b)
+                }
+            };
+            let v = pick(v, _mm256_permute2x128_si256::<1>(v, v));
+            let v = pick(v, _mm256_shuffle_epi32::<0b0100_1110>(v));
+            let v = pick(v, _mm256_shuffle_epi32::<0b1011_0001>(v));
+            _mm256_cvtsi256_si32(v)
+        };
+        out.union = [
+            reduce(x0, i32::MAX, true),
+            reduce(x1, i32::MIN, false),
+            reduce(y0, i32::MAX, true),
+            reduce(y1, i32::MIN, false),
+        ];
+        let f = _mm256_blendv_ps(
+            _mm256_set1_ps(f32::INFINITY),
+            _mm256_loadu_ps(out.floor.as_ptr()),
+            _mm256_castsi256_ps(ok),
+        );
+        let f = _mm256_min_ps(f, _mm256_permute2f128_ps::<1>(f, f));
+        let f = _mm256_min_ps(f, _mm256_shuffle_ps::<0b0100_1110>(f, f));
+        let f = _mm256_min_ps(f, _mm256_shuffle_ps::<0b1011_0001>(f, f));
+        out.union_floor = _mm256_cvtss_f32(f);
         out.back = _mm256_movemask_ps(_mm256_castsi256_ps(back)) as u32;
         let head = Head8 {
             vi,
@@ -902,6 +939,14 @@ mod tests {
                 y0: batch.bx[2][l],
                 y1: batch.bx[3][l],
             };
+            // The batch's union box holds the lane's box, under a floor at most the lane's.
+            let [ux0, ux1, uy0, uy1] = batch.union;
+            assert!(
+                ux0 <= b.x0 && b.x1 <= ux1 && uy0 <= b.y0 && b.y1 <= uy1,
+                "union {:?} misses {b:?}",
+                batch.union
+            );
+            assert!(batch.union_floor <= batch.floor[l]);
             let area = i64::from(batch.area[l]);
             let mut piece = Piece::in_box(s, area, b, record);
             piece.depth = batch.depth_plane(l);
