@@ -1,8 +1,9 @@
 //! Renders the render benchmark's frame over and over and prints the frame times: a harness to run under a
 //! profiler (`perf record`), where criterion's statistics get in the way.
 //!
-//! Run: `cargo run --release --example frames -- [vase|sphere|empty] [faceted|gouraud|phong] [FRAMES]`
-//! (defaults: vase, phong, 200). `empty` is the vase's frame with every triangle removed: the cost of a frame
+//! Run: `cargo run --release --example frames -- [vase|sphere|empty] [faceted|gouraud|phong] [FRAMES] [fresh]`
+//! (defaults: vase, phong, 200; `fresh` renders each frame into a new image with `raster::render`, as the
+//! benchmark's per-mode figures do). `empty` is the vase's frame with every triangle removed: the cost of a frame
 //! that draws nothing (vertex stage, bands, and writing the background into all 1024² pixels), the floor under
 //! every other figure. The frame is the bench's: 1024×1024, 256 segments, the default scene's framing and light
 //! rig, rendered with `raster::render_into` into one reused image. `RAYON_NUM_THREADS=1` gives a single-core
@@ -35,6 +36,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map_err(|e| format!("frame count {s:?} is not a whole number: {e}"))
     })?;
     let frames = frames.max(1);
+    let fresh = match args.get(3).map(String::as_str) {
+        None => false,
+        Some("fresh") => true,
+        Some(other) => return Err(format!("unknown option {other:?}: expected fresh").into()),
+    };
 
     let opts = RevolveOptions::default().with_segments(256).with_uvs(false);
     let (mut mesh, _) = revolve(&profile, &opts)?;
@@ -52,7 +58,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut ms: Vec<f64> = (0..frames)
         .map(|_| {
             let t = Instant::now();
-            raster::render_into(&mut image, &mesh, &camera, &prepared, &opts);
+            if fresh {
+                // The old image freed first, as criterion drops each frame's before the next.
+                image.pixels = Vec::new();
+                image = raster::render(&mesh, &camera, &lighting, &opts).0;
+            } else {
+                raster::render_into(&mut image, &mesh, &camera, &prepared, &opts);
+            }
             t.elapsed().as_secs_f64() * 1e3
         })
         .collect();

@@ -303,8 +303,12 @@ pub fn render_into<S: SurfaceShader>(
     let prefilled = image.pixels.len() != n;
     if prefilled {
         image.pixels = Vec::new();
-        let mut pixels = Vec::with_capacity(n);
-        pixels.par_extend(rayon::iter::repeat_n(background.to_array(), n));
+        // Eight pixels per item, so that each is stored as three 32-byte moves (see `fill_pixels`).
+        let mut groups = Vec::with_capacity(n.div_ceil(8));
+        let group = std::hint::black_box([background.to_array(); 8]);
+        groups.par_extend(rayon::iter::repeat_n(group, n.div_ceil(8)));
+        let mut pixels = groups.into_flattened();
+        pixels.truncate(n);
         image.pixels = pixels;
     }
     (image.width, image.height) = (width, height);
@@ -403,14 +407,20 @@ pub(crate) fn sanitize(c: Vec3) -> Vec3 {
     Vec3::new(f(c.x), f(c.y), f(c.z))
 }
 
-/// Sets every pixel of `out` to `c`, four pixels (three 16-byte stores) at a time: `slice::fill` stores a
-/// 12-byte pixel as two scalar writes, and the background fill of a large image is a visible part of a frame.
+/// Sets every pixel of `out` to `c`, eight pixels (96 bytes, written as 16- or 32-byte stores) at a time:
+/// `slice::fill` and a copy of `[c; 4]` both store a 12-byte pixel as two scalar writes, and the background fill
+/// of a large image is a visible part of a frame.
 #[inline]
 pub(crate) fn fill_pixels(out: &mut [[f32; 3]], c: [f32; 3]) {
-    let quad = [c; 4];
-    let (quads, rest) = out.as_chunks_mut::<4>();
-    for q in quads {
-        *q = quad;
+    let mut pattern = [0.0f32; 24];
+    for (k, v) in pattern.iter_mut().enumerate() {
+        *v = c[k % 3];
+    }
+    // Opaque to the optimiser, which would otherwise see three repeated values and store them one by one again.
+    let pattern = std::hint::black_box(pattern);
+    let (groups, rest) = out.as_chunks_mut::<8>();
+    for g in groups {
+        g.as_flattened_mut().copy_from_slice(&pattern);
     }
     rest.fill(c);
 }
