@@ -154,8 +154,9 @@ impl Lighting {
             }
             let h = l + v;
             let hl = h.length();
+            // `N·Ĥ` with the unit half vector `Ĥ = H / |H|` (what the prepared path stores per frame).
             let spec = if hl > HALF_VECTOR_EPSILON {
-                specular_power(n.dot(h) / hl, m.shininess)
+                specular_power(n.dot(h / hl), m.shininess)
             } else {
                 0.0
             };
@@ -178,14 +179,14 @@ struct Material8 {
     exponent: Exponent,
 }
 
-/// A directional light under a distant viewer in eight AVX2 lanes: `L`, `H = L + V`, `|H|`, whether it adds a
-/// highlight, and its colour.
+/// A directional light under a distant viewer in eight AVX2 lanes: `L`, the unit half vector `Ĥ`, whether it
+/// adds a highlight, and its colour.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub(crate) struct Light8 {
     l: [__m256; 3],
+    /// The unit half vector `Ĥ`.
     h: [__m256; 3],
-    hl: __m256,
     highlight: bool,
     color: [__m256; 3],
 }
@@ -218,7 +219,7 @@ impl Material8 {
             return;
         }
         let spec = if light.highlight {
-            self.exponent.power8(_mm256_div_ps(dot(&light.h), light.hl))
+            self.exponent.power8(dot(&light.h))
         } else {
             _mm256_setzero_ps()
         };
@@ -395,8 +396,8 @@ impl Exponent {
 /// One light of a [`PreparedLighting`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum PreparedLight {
-    /// Directional light with a distant viewer: `L`, and `H = L + V` with its length (zero length: no
-    /// highlight), both fixed for the frame.
+    /// Directional light with a distant viewer: `L`, and the unit half vector `Ĥ = H / |H|` of `H = L + V`
+    /// with `|H|` (at most [`HALF_VECTOR_EPSILON`]: no highlight, and `Ĥ` is not used), fixed for the frame.
     DistantHalf {
         direction: Vec3,
         half: Vec3,
@@ -414,7 +415,7 @@ enum PreparedLight {
 }
 
 impl PreparedLight {
-    /// `(L, H, |H|, colour)` of a directional light under a distant viewer ([`PreparedLight::DistantHalf`]), the
+    /// `(L, Ĥ, |H|, colour)` of a directional light under a distant viewer ([`PreparedLight::DistantHalf`]), the
     /// only kind the lane kernels light; `None` for any other.
     #[inline(always)]
     fn distant_half(&self) -> Option<(Vec3, Vec3, f32, Vec3)> {
@@ -464,10 +465,11 @@ impl PreparedLighting {
             .map(|light| match (light.kind, lighting.viewer) {
                 (LightKind::Directional { direction }, Viewer::Distant(v)) => {
                     let half = direction + v;
+                    let half_len = half.length();
                     PreparedLight::DistantHalf {
                         direction,
-                        half,
-                        half_len: half.length(),
+                        half: half / half_len,
+                        half_len,
                         color: light.color,
                     }
                 }
@@ -514,16 +516,17 @@ impl PreparedLighting {
         self.needs_position
     }
 
-    /// One light's `B·[k_d·(N·L) + k_s·(N·H/|H|)^n_s]` times `ac` (its attenuated colour; a directional light
-    /// passes its colour, which is what `1.0 · I` is exactly). Zero when `N·L <= 0`.
+    /// One light's `B·[k_d·(N·L) + k_s·(N·Ĥ)^n_s]` times `ac` (its attenuated colour; a directional light
+    /// passes its colour, which is what `1.0 · I` is exactly), with `hu` the unit half vector `H / |H|` and `hl`
+    /// the length `|H|` that gates the highlight. Zero when `N·L <= 0`.
     #[inline(always)]
-    fn term(&self, n: Vec3, l: Vec3, h: Vec3, hl: f32, ac: Vec3) -> Vec3 {
+    fn term(&self, n: Vec3, l: Vec3, hu: Vec3, hl: f32, ac: Vec3) -> Vec3 {
         let nl = n.dot(l);
         if nl <= 0.0 {
             return Vec3::ZERO; // B_j = 0
         }
         let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
-            self.exponent.power(n.dot(h) / hl)
+            self.exponent.power(n.dot(hu))
         } else {
             0.0
         };
@@ -566,7 +569,7 @@ impl PreparedLighting {
                 continue;
             }
             let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
-                let c = (nx * h.x + ny * h.y + nz * h.z) / hl;
+                let c = nx * h.x + ny * h.y + nz * h.z;
                 Vec4::from_array(self.exponent.power4(c.to_array()))
             } else {
                 Vec4::ZERO
@@ -633,7 +636,6 @@ impl PreparedLighting {
         Some(Light8 {
             l: lanes(l),
             h: lanes(h),
-            hl: _mm256_set1_ps(hl),
             highlight: !self.no_specular && hl > HALF_VECTOR_EPSILON,
             color: lanes(color),
         })
@@ -661,7 +663,6 @@ impl PreparedLighting {
         let mut lights = [Light8 {
             l: zero,
             h: zero,
-            hl: zero[0],
             highlight: false,
             color: zero,
         }; N];
@@ -701,8 +702,7 @@ impl PreparedLighting {
                 continue;
             }
             let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
-                self.exponent
-                    .power16(_mm512_div_ps(dot(h), _mm512_set1_ps(hl)))
+                self.exponent.power16(dot(h))
             } else {
                 _mm512_setzero_ps()
             };
@@ -741,7 +741,8 @@ impl PreparedLighting {
                 } => self.term(n, direction, half, half_len, color),
                 PreparedLight::Directional { direction, color } => {
                     let h = direction + v;
-                    self.term(n, direction, h, h.length(), color)
+                    let hl = h.length();
+                    self.term(n, direction, h / hl, hl, color)
                 }
                 PreparedLight::Point {
                     position,
@@ -754,7 +755,8 @@ impl PreparedLighting {
                     let a = if denom > 1.0 { 1.0 / denom } else { 1.0 };
                     let l = to.normalize_or_zero();
                     let h = l + v;
-                    self.term(n, l, h, h.length(), a * color)
+                    let hl = h.length();
+                    self.term(n, l, h / hl, hl, a * color)
                 }
             };
         }
