@@ -316,16 +316,19 @@ impl Exponent {
             _mm256_cvtps_pd(_mm256_castps256_ps128(c)),
             _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(c)),
         ];
-        let mut r = [_mm256_set1_pd(1.0); 2];
-        loop {
+        // `power`'s loop, starting at the lowest set bit of `e` (at least 1 here): its product `1 · b` is `b`
+        // exactly, so that multiplication is skipped.
+        for _ in 0..e.trailing_zeros() {
+            b = [_mm256_mul_pd(b[0], b[0]), _mm256_mul_pd(b[1], b[1])];
+        }
+        let mut r = b;
+        e >>= e.trailing_zeros() + 1;
+        while e != 0 {
+            b = [_mm256_mul_pd(b[0], b[0]), _mm256_mul_pd(b[1], b[1])];
             if e & 1 != 0 {
                 r = [_mm256_mul_pd(r[0], b[0]), _mm256_mul_pd(r[1], b[1])];
             }
             e >>= 1;
-            if e == 0 {
-                break;
-            }
-            b = [_mm256_mul_pd(b[0], b[0]), _mm256_mul_pd(b[1], b[1])];
         }
         _mm256_set_m128(_mm256_cvtpd_ps(r[1]), _mm256_cvtpd_ps(r[0]))
     }
