@@ -25,12 +25,13 @@
 //!    at most sixteen pixels wide, extents where the edge functions are exact in `i32`: nearly every triangle
 //!    of a finely revolved mesh) are set up eight at a time in SIMD lanes (`setup8.rs`) with the same integer
 //!    and float operations, so every value is the scalar setup's bit for bit. Before an unclipped triangle's
-//!    perspective planes
-//!    and shade record are made, the depth pass is asked whether its piece is *hidden*: every pixel of its box
-//!    in the band already holds a depth at or below a proven lower bound of the piece's own depth (the least
-//!    vertex depth less the `f32` evaluation's error bound). A hidden piece could not win a single depth test,
-//!    so dropping it changes no pixel; on the vase it drops most of the inside wall, drawn after the outside
-//!    wall in front of it. A triangle touching a plane is clipped in
+//!    perspective planes and shade record are made, the depth pass is asked whether its piece is *hidden*:
+//!    every pixel of its box in the band already holds a depth at or below a proven lower bound of the piece's
+//!    own depth (the least vertex depth less the `f32` evaluation's error bound). A hidden piece could not win a
+//!    single depth test, so dropping it changes no pixel; on the vase it drops most of the inside wall, drawn
+//!    after the outside wall in front of it. A batch of eight is tested before any of it is drawn (depths only
+//!    decrease, so a piece hidden then is hidden at its turn): first the union of its boxes under the least of
+//!    its floors, then lane by lane up to the first that is not hidden. A triangle touching a plane is clipped in
 //!    homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range), far `z <= w`, a tiny
 //!    `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with Sutherland–Hodgman, so
 //!    nothing behind the eye is ever drawn and every coordinate that reaches fixed point is bounded. The far
