@@ -6,10 +6,10 @@
 //! between them. [`setup8_head`] computes what the test needs: the pixel box, the depth plane and its floor,
 //! and the union of the small lanes' boxes under the least of their floors (one test that hides a whole batch
 //! of a wall behind a wall). [`setup8_tail`] computes the rest, skipped when every small lane is hidden: the
-//! exact edge functions, the perspective planes, and the blended normals or colours. A lane is *small* when its triangle
-//! is valid, inside every clip plane, not culled, its box holds a pixel centre and is at most
-//! [`STAMP`](super::coverage::STAMP) pixels wide, its vertices' extent is below [`MAX_EXTENT_X`] by
-//! [`MAX_EXTENT_Y`] fixed-point units, and its depth plane and perspective planes are finite. Every other lane
+//! exact edge functions, the perspective planes, and the blended normals or colours. A lane is *small* when
+//! its triangle is valid, inside every clip plane, not culled, its box holds a pixel centre and is at most
+//! [`STAMP`] pixels wide, its vertices' extent is below [`MAX_EXTENT_X`] by [`MAX_EXTENT_Y`] fixed-point
+//! units, and its depth plane and perspective planes are finite. Every other lane
 //! (an invalid or clipped triangle, a wide one, a plane that overflows) is set up by the scalar path, in its
 //! place in the order, so the result does not depend on which path a triangle took.
 //!
