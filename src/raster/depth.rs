@@ -275,56 +275,11 @@ fn draw_spans(p: &Piece, attrs: Option<&AttrPlanes>, ys: i32, ye: i32, t: &mut D
     });
 }
 
-/// [`hidden`] with AVX2: a box at most 16 pixels wide is tested a row of one or two halves of eight lanes at
-/// a time (lanes past the box count as hidden); a wider one goes to [`hidden`].
+/// [`hidden`] with AVX2: each row of the box eight lanes at a time, lanes past the box counting as hidden.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
 fn hidden_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
-    let w = p.x1 - p.x0;
-    if w > 16 {
-        return hidden_wide_avx2(p, ys, ye, z_floor, t);
-    }
-    let floor = _mm256_set1_ps(z_floor);
-    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    let past =
-        |h: i32| _mm256_castsi256_ps(_mm256_cmpgt_epi32(lane, _mm256_set1_epi32(w - 1 - 8 * h)));
-    let (past0, past1) = (past(0), past(1));
-    let halves = if w > 8 { 2 } else { 1 };
-    let (r0, rows) = ((ys - t.y0) as usize, (ye - ys) as usize);
-    let first = r0 * t.pitch + p.x0 as usize;
-    let zs = &t.z[first..first + (rows - 1) * t.pitch + 8 * halves];
-    let zp = zs.as_ptr();
-    for k in 0..rows {
-        let at = k * t.pitch;
-        // SAFETY: `at + 8·halves <= zs.len()`, so the lanes lie inside `zs`; unaligned loads are allowed.
-        let (z0, z1) = unsafe {
-            (
-                _mm256_loadu_ps(zp.add(at)),
-                if halves == 2 {
-                    _mm256_loadu_ps(zp.add(at + 8))
-                } else {
-                    floor
-                },
-            )
-        };
-        let le = _mm256_and_ps(
-            _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(z0, floor), past0),
-            _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(z1, floor), past1),
-        );
-        if _mm256_movemask_ps(le) != 0xff {
-            return false;
-        }
-    }
-    true
-}
-
-/// [`hidden_avx2`] of a box wider than sixteen pixels (the union of a batch's boxes): each row eight lanes at a
-/// time, lanes past the box counting as hidden.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn hidden_wide_avx2(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bool {
     let w = (p.x1 - p.x0) as usize;
     let chunks = w.div_ceil(8);
     let floor = _mm256_set1_ps(z_floor);
@@ -562,8 +517,8 @@ mod tests {
     /// The cleared depth (the bands' far value).
     const FAR: f32 = 1.0;
 
-    /// The hidden test in lanes (boxes up to sixteen pixels, and wider ones such as a batch's union box, eight
-    /// columns at a time) decides as the scalar test does, box by box: random boxes of 1 to 48 columns, from the
+    /// The hidden test in lanes (eight columns at a time, boxes of one lane to several, such as a batch's union
+    /// box) decides as the scalar test does, box by box: random boxes of 1 to 48 columns, from the
     /// band's first column to its last (lanes past the box reading the row padding), over a z-buffer whose
     /// depths lie at, just above and just below the floor.
     #[test]

@@ -627,17 +627,7 @@ unsafe fn fetch_run8(vertices: usize, run: &[u32; 24]) -> ([[u32; LANES]; 3], u3
             pick(0x24, 0x49, [1, 4, 7, 2, 5, 0, 3, 6]),
             pick(0x49, 0x92, [2, 5, 0, 3, 6, 1, 4, 7]),
         ];
-        // `i < vertices` unsigned: `min(i, vertices − 1) == i` (`vertices` is at least 1 here).
-        let last =
-            _mm256_set1_epi32(vertices.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
-        let mut vi = [[0u32; LANES]; 3];
-        let mut all = _mm256_set1_epi32(-1);
-        for (k, &i) in idx.iter().enumerate() {
-            let ok = _mm256_cmpeq_epi32(_mm256_min_epu32(i, last), i);
-            all = _mm256_and_si256(all, ok);
-            _mm256_storeu_si256(vi[k].as_mut_ptr().cast(), _mm256_and_si256(i, ok));
-        }
-        (vi, _mm256_movemask_ps(_mm256_castsi256_ps(all)) as u32)
+        checked_indices(vertices, idx)
     }
 }
 
@@ -665,18 +655,27 @@ unsafe fn fetch_binned8(vertices: usize, tris: &[Binned; LANES]) -> ([[u32; LANE
             _mm256_unpackhi_epi64(ab_hi, cd_hi),
         ]
         .map(|v| _mm256_permutevar8x32_epi32(v, order));
-        // `i < vertices` unsigned, as in `fetch_run8`.
-        let last =
-            _mm256_set1_epi32(vertices.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
-        let mut vi = [[0u32; LANES]; 3];
-        let mut all = _mm256_set1_epi32(-1);
-        for (k, &i) in idx.iter().enumerate() {
-            let ok = _mm256_cmpeq_epi32(_mm256_min_epu32(i, last), i);
-            all = _mm256_and_si256(all, ok);
-            _mm256_storeu_si256(vi[k].as_mut_ptr().cast(), _mm256_and_si256(i, ok));
-        }
-        (vi, _mm256_movemask_ps(_mm256_castsi256_ps(all)) as u32)
+        checked_indices(vertices, idx)
     }
+}
+
+/// The three vertices' indices `idx` of eight triangles as [`fetch`] returns them: any at or past `vertices`
+/// replaced by 0, and the mask of lanes whose three are all in range.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn checked_indices(vertices: usize, idx: [__m256i; 3]) -> ([[u32; LANES]; 3], u32) {
+    // `i < vertices` unsigned: `min(i, vertices − 1) == i` (`vertices` is at least 1 here).
+    let last = _mm256_set1_epi32(vertices.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
+    let mut vi = [[0u32; LANES]; 3];
+    let mut all = _mm256_set1_epi32(-1);
+    for (k, &i) in idx.iter().enumerate() {
+        let ok = _mm256_cmpeq_epi32(_mm256_min_epu32(i, last), i);
+        all = _mm256_and_si256(all, ok);
+        // SAFETY: the store writes the eight values of `vi[k]`.
+        unsafe { _mm256_storeu_si256(vi[k].as_mut_ptr().cast(), _mm256_and_si256(i, ok)) };
+    }
+    (vi, _mm256_movemask_ps(_mm256_castsi256_ps(all)) as u32)
 }
 
 /// What [`classify8`] finds for eight triangles, in lanes (masks are all ones or zero per lane).
