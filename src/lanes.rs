@@ -11,12 +11,18 @@ use std::arch::x86_64::*;
 
 use glam::Vec4;
 
-/// `v[0..8]` in eight lanes (lane `i` is `v[i]`); panics if `v` is shorter.
+/// `v` in eight lanes (lane `i` is `v[i]`). An array, not a slice: a slice costs a length check per half.
 #[target_feature(enable = "avx2")]
 #[inline]
-pub(crate) fn load8(v: &[f32]) -> __m256 {
-    let (lo, hi) = (Vec4::from_slice(&v[..4]), Vec4::from_slice(&v[4..8]));
+pub(crate) fn load8(v: &[f32; 8]) -> __m256 {
+    let (lo, hi) = (Vec4::from_slice(&v[..4]), Vec4::from_slice(&v[4..]));
     _mm256_set_m128(hi.into(), lo.into())
+}
+
+/// The eight values of `v` from `at` (panics past its end): one bounds check.
+#[inline(always)]
+pub(crate) fn at8(v: &[f32], at: usize) -> &[f32; 8] {
+    v[at..at + 8].try_into().unwrap()
 }
 
 /// The eight lanes of `v` in order.
@@ -122,12 +128,12 @@ mod tests {
 
     #[target_feature(enable = "avx2")]
     fn interleave8(out: &mut [[f32; 3]], c: &[Vec<f32>; 3]) {
-        store_rgb8(out, c.each_ref().map(|v| load8(v)));
+        store_rgb8(out, c.each_ref().map(|v| load8(at8(v, 0))));
     }
 
     #[target_feature(enable = "avx2")]
     fn round_trip8(v: &[f32]) -> [f32; 8] {
-        to_array8(load8(v))
+        to_array8(load8(at8(v, 0)))
     }
 
     #[target_feature(enable = "avx512f")]

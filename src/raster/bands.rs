@@ -451,10 +451,10 @@ fn for_each_group<const N: usize>(
         // is `FAR`), so a group writes the background there.
         let end = (lo + (hi - lo).div_ceil(N) * N).min(w);
         fill_outside(orow, lo, end, background, s.prefilled);
-        let mut x = lo;
-        while x < hi {
-            count += group(r * p + x, &mut orow[x..end.min(x + N)]);
-            x += N;
+        // Chunks, not `orow[x..end.min(x + N)]` per group: that slicing and its checks (a division by the
+        // pixel's 12 bytes among them) were a tenth of the resolve's instructions.
+        for (g, o) in orow[lo..end].chunks_mut(N).enumerate() {
+            count += group(r * p + lo + g * N, o);
         }
     }
     count
@@ -566,7 +566,7 @@ fn resolve_lanes8<const N: usize>(
 #[inline]
 fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
     use std::arch::x86_64::*;
-    let n: [__m256; 3] = std::array::from_fn(|c| lanes::load8(&s.n[c][at..]));
+    let n: [__m256; 3] = std::array::from_fn(|c| lanes::load8(lanes::at8(&s.n[c], at)));
     let d = _mm256_add_ps(
         _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
         _mm256_mul_ps(n[2], n[2]),
@@ -594,7 +594,7 @@ fn resolve8(
     use std::arch::x86_64::*;
     let far = _mm256_set1_ps(FAR);
     for_each_group::<8>(s, background, out, |at, o| {
-        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(&s.z[at..]), far);
+        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(lanes::at8(&s.z, at)), far);
         let covered = _mm256_movemask_ps(cover) as u32;
         if covered == 0 {
             if !s.prefilled {
@@ -688,7 +688,8 @@ fn resolve_colors4(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u
 fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
     use std::arch::x86_64::*;
     resolve8(s, background, out, |at| {
-        let [r, g, b, w]: [__m256; 4] = std::array::from_fn(|c| lanes::load8(&s.n[c][at..]));
+        let [r, g, b, w]: [__m256; 4] =
+            std::array::from_fn(|c| lanes::load8(lanes::at8(&s.n[c], at)));
         let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(w, _mm256_setzero_ps());
         [r, g, b].map(|v| _mm256_and_ps(_mm256_div_ps(v, w), positive))
     })
