@@ -151,33 +151,23 @@ impl PieceSink for DepthSink<'_, true> {
     }
 
     /// The stamp straight from the lanes' values: a small triangle's box fits a stamp and its edges are exact
-    /// `i32` over the box (see `setup8.rs`), so there is nothing to check.
+    /// `i32` over the box (see `setup8.rs`), so there is nothing to check. The stamp reads the batch itself
+    /// ([`LaneSource`]): copying the lane's planes into a piece and attribute planes first cost about fifty
+    /// instructions a triangle.
     #[inline(always)]
-    fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, attrs: Option<&AttrPlanes>) {
-        let [x0, x1, y0, y1] = batch.pixel_box(l);
+    fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {
+        let [_, _, y0, y1] = batch.pixel_box(l);
         let Some((ys, ye)) = self.rows.band_rows(y0, y1) else {
             return;
         };
-        // Wrapping: the value at row `ys` is exact in `i32`, so arithmetic modulo 2³² gives it.
-        let dy = ys - y0;
-        let edge = |i: usize| {
-            let [v, a, b] = &batch.edge[i];
-            StampEdge {
-                v: v[l].wrapping_add(b[l].wrapping_mul(dy)),
-                a: a[l],
-                b: b[l],
-            }
-        };
-        let edges = [edge(0), edge(1), edge(2)];
-        let p = StampPiece {
-            x0,
-            x1,
-            y0,
-            depth: batch.depth_plane(l),
+        let src = LaneSource {
+            batch,
+            l,
             record,
+            dy: ys - y0,
         };
         // SAFETY: as in `hidden`.
-        unsafe { stamp_piece(&p, attrs, edges, ys, ye, &mut self.rows) }
+        unsafe { stamp_piece(&src, blend, ys, ye, &mut self.rows) }
     }
 }
 
@@ -325,76 +315,157 @@ fn stamp_avx2(
     let Some(edges) = p.stamp_edges(y_start, y_end) else {
         return false;
     };
-    let sp = StampPiece {
-        x0: p.x0,
-        x1: p.x1,
-        y0: p.y0,
-        depth: p.depth,
-        record: p.record,
+    let none = AttrPlanes::default();
+    let src = PieceSource {
+        p,
+        attrs: attrs.unwrap_or(&none),
+        edges,
     };
-    stamp_piece(&sp, attrs, edges, y_start, y_end, t);
+    stamp_piece(&src, attrs.is_some(), y_start, y_end, t);
     true
 }
 
-/// What the stamp reads of a piece besides its edges.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct StampPiece {
-    /// First column of the box.
-    pub x0: i32,
-    /// Last column + 1 (at most [`STAMP`](super::coverage::STAMP) past `x0`).
-    pub x1: i32,
-    /// First row of the box (the depth plane's origin row).
-    pub y0: i32,
+/// What the stamp reads of a piece: its box, depth plane, record id, edges at its first column and row, and the
+/// planes of its blended attributes. Two kinds: a piece set up by the scalar path ([`PieceSource`]) and a lane
+/// of a batch ([`LaneSource`]), each read where it lies.
+trait StampSource {
+    /// First column of the box, last column + 1 (at most [`STAMP`](super::coverage::STAMP) past it), and first
+    /// row (the depth plane's origin row).
+    fn columns_row(&self) -> (i32, i32, i32);
     /// Depth plane relative to `(x0, y0)`.
-    pub depth: DepthPlane,
+    fn depth(&self) -> DepthPlane;
     /// Record id written where the piece wins.
-    pub record: u32,
+    fn record(&self) -> u32;
+    /// Edge `i` at the first column of the stamp's first row, exact in `i32`.
+    fn edge(&self, i: usize) -> StampEdge;
+    /// Component `c` of the attribute planes: value at the origin pixel, change per pixel in x and in y.
+    fn attr(&self, c: usize) -> (f32, f32, f32);
+    /// The attribute planes' origin pixel.
+    fn attr_origin(&self) -> (i32, i32);
 }
 
-/// Draws `p` with exact `i32` edges `edges` (at its first column and row `y_start`) over rows
-/// `y_start..y_end` (inside both its box and the band) into `t`, with one or two halves of eight lanes.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn stamp_piece(
-    p: &StampPiece,
-    attrs: Option<&AttrPlanes>,
+/// A piece of the scalar setup, its attribute planes (all zero when it has none) and its stamp edges.
+struct PieceSource<'a> {
+    p: &'a Piece,
+    attrs: &'a AttrPlanes,
     edges: [StampEdge; 3],
-    y_start: i32,
-    y_end: i32,
-    t: &mut DepthRows<'_>,
-) {
-    let none = AttrPlanes::default();
-    // A `match`, not `Option::map_or`: that generic call was compiled out of line, without AVX2, so every
-    // stamp paid a call and two `vzeroupper` with every vector register spilled around it.
-    let (n, k) = match attrs {
-        Some(n) => (n, t.components),
-        None => (&none, 0),
-    };
-    match (p.x1 - p.x0 <= 8, k) {
-        (true, 0) => stamp_halves::<1, 0>(p, n, edges, y_start, y_end, t),
-        (false, 0) => stamp_halves::<2, 0>(p, n, edges, y_start, y_end, t),
-        (true, 3) => stamp_halves::<1, 3>(p, n, edges, y_start, y_end, t),
-        (false, 3) => stamp_halves::<2, 3>(p, n, edges, y_start, y_end, t),
-        (true, _) => stamp_halves::<1, 4>(p, n, edges, y_start, y_end, t),
-        (false, _) => stamp_halves::<2, 4>(p, n, edges, y_start, y_end, t),
+}
+
+impl StampSource for PieceSource<'_> {
+    #[inline(always)]
+    fn columns_row(&self) -> (i32, i32, i32) {
+        (self.p.x0, self.p.x1, self.p.y0)
+    }
+    #[inline(always)]
+    fn depth(&self) -> DepthPlane {
+        self.p.depth
+    }
+    #[inline(always)]
+    fn record(&self) -> u32 {
+        self.p.record
+    }
+    #[inline(always)]
+    fn edge(&self, i: usize) -> StampEdge {
+        self.edges[i]
+    }
+    #[inline(always)]
+    fn attr(&self, c: usize) -> (f32, f32, f32) {
+        (self.attrs.n[c], self.attrs.dx[c], self.attrs.dy[c])
+    }
+    #[inline(always)]
+    fn attr_origin(&self) -> (i32, i32) {
+        (self.attrs.ox, self.attrs.oy)
     }
 }
 
-/// [`stamp_avx2`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`; the first `K` components of
-/// `attrs` (none, the three of a normal or the four of a colour blend) are written where the piece wins, each
-/// lane made as [`AttrRow::at`](super::setup::AttrRow::at) makes it.
+/// Lane `l` of a batch of small triangles, drawn from `dy` rows below its box's first row; its attribute
+/// planes' origin is its box's corner.
+struct LaneSource<'a> {
+    batch: &'a Batch,
+    l: usize,
+    record: u32,
+    dy: i32,
+}
+
+impl StampSource for LaneSource<'_> {
+    #[inline(always)]
+    fn columns_row(&self) -> (i32, i32, i32) {
+        let b = &self.batch.bx;
+        (b[0][self.l], b[1][self.l], b[2][self.l])
+    }
+    #[inline(always)]
+    fn depth(&self) -> DepthPlane {
+        self.batch.depth_plane(self.l)
+    }
+    #[inline(always)]
+    fn record(&self) -> u32 {
+        self.record
+    }
+    #[inline(always)]
+    fn edge(&self, i: usize) -> StampEdge {
+        let [v, a, b] = &self.batch.edge[i];
+        let l = self.l;
+        // Wrapping: the value at row `y0 + dy` is exact in `i32`, so arithmetic modulo 2³² gives it.
+        StampEdge {
+            v: v[l].wrapping_add(b[l].wrapping_mul(self.dy)),
+            a: a[l],
+            b: b[l],
+        }
+    }
+    #[inline(always)]
+    fn attr(&self, c: usize) -> (f32, f32, f32) {
+        let n = &self.batch.normal;
+        (n[0][c][self.l], n[1][c][self.l], n[2][c][self.l])
+    }
+    #[inline(always)]
+    fn attr_origin(&self) -> (i32, i32) {
+        let b = &self.batch.bx;
+        (b[0][self.l], b[2][self.l])
+    }
+}
+
+/// Draws `src` over rows `y_start..y_end` (inside both its box and the band) into `t`, with one or two halves
+/// of eight lanes, and its attribute planes when `attrs`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn stamp_halves<const H: usize, const K: usize>(
-    p: &StampPiece,
-    attrs: &AttrPlanes,
-    edges: [StampEdge; 3],
+fn stamp_piece<S: StampSource>(
+    src: &S,
+    attrs: bool,
     y_start: i32,
     y_end: i32,
     t: &mut DepthRows<'_>,
 ) {
+    let k = if attrs { t.components } else { 0 };
+    let (x0, x1, _) = src.columns_row();
+    match (x1 - x0 <= 8, k) {
+        (true, 0) => stamp_halves::<1, 0, S>(src, y_start, y_end, t),
+        (false, 0) => stamp_halves::<2, 0, S>(src, y_start, y_end, t),
+        (true, 3) => stamp_halves::<1, 3, S>(src, y_start, y_end, t),
+        (false, 3) => stamp_halves::<2, 3, S>(src, y_start, y_end, t),
+        (true, _) => stamp_halves::<1, 4, S>(src, y_start, y_end, t),
+        (false, _) => stamp_halves::<2, 4, S>(src, y_start, y_end, t),
+    }
+}
+
+/// [`stamp_piece`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`; the first `K` components of
+/// the attribute planes (none, the three of a normal or the four of a colour blend) are written where the
+/// piece wins, each lane made with the operations of [`AttrPlanes::row`] and
+/// [`AttrRow::at`](super::setup::AttrRow::at).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
+    src: &S,
+    y_start: i32,
+    y_end: i32,
+    t: &mut DepthRows<'_>,
+) {
+    let (px0, px1, py0) = src.columns_row();
+    let edges = [src.edge(0), src.edge(1), src.edge(2)];
+    let (ox, oy) = src.attr_origin();
+    let planes: [(f32, f32, f32); 4] =
+        std::array::from_fn(|c| if c < K { src.attr(c) } else { (0.0, 0.0, 0.0) });
     let lane: [__m256i; H] = std::array::from_fn(|h| {
         let o = 8 * h as i32;
         _mm256_setr_epi32(o, o + 1, o + 2, o + 3, o + 4, o + 5, o + 6, o + 7)
@@ -406,15 +477,15 @@ fn stamp_halves<const H: usize, const K: usize>(
     let b = edges.map(|e| _mm256_set1_epi32(e.b));
     // All ones in lanes past the box (which may lie past the image's right edge): or-ed into the edge values,
     // it makes their sign negative, i.e. not covered.
-    let last = _mm256_set1_epi32(p.x1 - p.x0 - 1);
+    let last = _mm256_set1_epi32(px1 - px0 - 1);
     let past = lane.map(|l| _mm256_cmpgt_epi32(l, last));
-    let d = p.depth;
+    let d = src.depth();
     let dzdx = _mm256_set1_ps(d.dzdx);
     let dz = lane.map(|l| _mm256_mul_ps(dzdx, _mm256_cvtepi32_ps(l)));
-    let record = _mm256_castsi256_ps(_mm256_set1_epi32(p.record as i32));
+    let record = _mm256_castsi256_ps(_mm256_set1_epi32(src.record() as i32));
     // The piece's rows of the buffers, bounds-checked once: row `k` of the stamp starts at `k · pitch`.
     let (r0, rows) = ((y_start - t.y0) as usize, (y_end - y_start) as usize);
-    let first = r0 * t.pitch + p.x0 as usize;
+    let first = r0 * t.pitch + px0 as usize;
     let len = (rows - 1) * t.pitch + 8 * H;
     let zs = &mut t.z[first..first + len];
     let ids = &mut t.id[first..first + len];
@@ -426,23 +497,25 @@ fn stamp_halves<const H: usize, const K: usize>(
         *ptr = buf[first..first + len].as_mut_ptr();
     }
     let ndx: [[__m256; H]; 4] = std::array::from_fn(|c| {
-        let dx = _mm256_set1_ps(attrs.dx[c]);
+        let dx = _mm256_set1_ps(planes[c].1);
         lane.map(|l| {
-            let k = _mm256_add_epi32(l, _mm256_set1_epi32(p.x0 - attrs.ox));
+            let k = _mm256_add_epi32(l, _mm256_set1_epi32(px0 - ox));
             _mm256_mul_ps(dx, _mm256_cvtepi32_ps(k))
         })
     });
+    // `AttrPlanes::row` lane by lane: `n + dy·(y − oy)`.
+    let (n0, ndy) = (
+        planes.map(|p| _mm256_set1_ps(p.0)),
+        planes.map(|p| _mm256_set1_ps(p.2)),
+    );
     let write_ids = t.ids;
-    let (x0, x1) = (p.x0 as u32, p.x1 as u32);
-    let mut row_dy = (y_start - p.y0) as f32;
+    let (x0, x1) = (px0 as u32, px1 as u32);
+    let mut row_dy = (y_start - py0) as f32;
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
         let zr = _mm256_set1_ps(d.z0 + d.dzdy * row_dy);
-        let nrow = if K > 0 {
-            attrs
-                .row(y_start + k as i32)
-                .n
-                .to_array()
-                .map(|v| _mm256_set1_ps(v))
+        let nrow: [__m256; 4] = if K > 0 {
+            let ky = _mm256_set1_ps((y_start + k as i32 - oy) as f32);
+            std::array::from_fn(|c| _mm256_add_ps(n0[c], _mm256_mul_ps(ndy[c], ky)))
         } else {
             [_mm256_setzero_ps(); 4]
         };

@@ -413,10 +413,11 @@ pub(crate) trait PieceSink {
         false
     }
 
-    /// Takes the piece of the small triangle in lane `l` of `batch` (record id `record`), which is what
-    /// [`PieceSink::draw`] would be given for it; the default makes that piece and draws it.
+    /// Takes the piece of the small triangle in lane `l` of `batch` (record id `record`), with its blended
+    /// attributes when `blend` ([`Batch::attr_planes`]), which is what [`PieceSink::draw`] would be given for
+    /// it; the default makes that piece and draws it.
     #[inline(always)]
-    fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, attrs: Option<&AttrPlanes>) {
+    fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {
         let s = [0, 1, 2].map(|k| [i64::from(batch.s[k][0][l]), i64::from(batch.s[k][1][l])]);
         let b = PixelBox {
             x0: batch.bx[0][l],
@@ -426,7 +427,7 @@ pub(crate) trait PieceSink {
         };
         let mut piece = Piece::in_box(s, i64::from(batch.area[l]), b, record);
         piece.depth = batch.depth_plane(l);
-        self.draw(&piece, attrs);
+        self.draw(&piece, blend.then(|| batch.attr_planes(l)).as_ref());
     }
 }
 
@@ -628,15 +629,10 @@ impl<'a> Geometry<'a> {
                         continue;
                     }
                     let record = out.records.len() as u32;
-                    let attrs = (!matches!(blend, setup8::Blend::None)).then(|| AttrPlanes {
-                        n: batch.normal_plane(0, l),
-                        dx: batch.normal_plane(1, l),
-                        dy: batch.normal_plane(2, l),
-                        ox: x0,
-                        oy: y0,
-                    });
-                    sink.draw_small(&batch, l, record, attrs.as_ref());
+                    let blends = !matches!(blend, setup8::Blend::None);
+                    sink.draw_small(&batch, l, record, blends);
                     if self.records {
+                        let attrs = blends.then(|| batch.attr_planes(l));
                         let planes = PerspectivePlanes {
                             e: batch.perspective(l),
                             ox: x0,

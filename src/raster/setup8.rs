@@ -38,7 +38,7 @@ use std::arch::x86_64::*;
 
 use super::clip::{CLIP_MASK, INVALID};
 use super::coverage::{DepthPlane, STAMP, SUBPIXEL_BITS};
-use super::setup::Binned;
+use super::setup::{AttrPlanes, Binned};
 use super::vertex::{Head, Vertices};
 use glam::{Vec3, Vec4};
 
@@ -113,6 +113,18 @@ impl Batch {
     pub(crate) fn normal_plane(&self, k: usize, l: usize) -> Vec4 {
         let n = &self.normal[k];
         Vec4::new(n[0][l], n[1][l], n[2][l], n[3][l])
+    }
+
+    /// Lane `l`'s blended attribute planes, with its box's corner as their origin.
+    #[inline(always)]
+    pub(crate) fn attr_planes(&self, l: usize) -> AttrPlanes {
+        AttrPlanes {
+            n: self.normal_plane(0, l),
+            dx: self.normal_plane(1, l),
+            dy: self.normal_plane(2, l),
+            ox: self.bx[0][l],
+            oy: self.bx[2][l],
+        }
     }
 
     /// Lane `l`'s perspective planes, per vertex `[value, change in x, change in y]`.
@@ -932,7 +944,9 @@ mod tests {
             true
         }
 
-        fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, attrs: Option<&AttrPlanes>) {
+        fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {
+            let attrs = blend.then(|| batch.attr_planes(l));
+            let attrs = attrs.as_ref();
             let s = [0, 1, 2].map(|k| [i64::from(batch.s[k][0][l]), i64::from(batch.s[k][1][l])]);
             let b = crate::raster::coverage::PixelBox {
                 x0: batch.bx[0][l],
