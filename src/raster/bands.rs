@@ -452,7 +452,7 @@ fn for_each_group<const N: usize>(
         let end = (lo + (hi - lo).div_ceil(N) * N).min(w);
         fill_outside(orow, lo, end, background, s.prefilled);
         // Chunks, not `orow[x..end.min(x + N)]` per group: that slicing and its checks (a division by the
-        // pixel's 12 bytes among them) were a tenth of the resolve's instructions.
+        // pixel's 12 bytes among them) were a sixth of the resolve's instructions.
         for (g, o) in orow[lo..end].chunks_mut(N).enumerate() {
             count += group(r * p + lo + g * N, o);
         }
