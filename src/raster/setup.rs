@@ -763,12 +763,9 @@ pub(crate) fn bin_all<'a>(
         let mut items = vec![[0; 4]; start[bands] as usize];
         for (k, &(b0, b1)) in kept.iter().zip(&span) {
             let t = k.tri as usize;
-            let item = [
-                k.tri,
-                indices[3 * t],
-                indices[3 * t + 1],
-                indices[3 * t + 2],
-            ];
+            // One bounds check for the three indices, not one each.
+            let &[i0, i1, i2]: &[u32; 3] = indices[3 * t..3 * t + 3].try_into().unwrap();
+            let item = [k.tri, i0, i1, i2];
             if b0 == b1 {
                 let f = &mut fill[b0 as usize];
                 items[*f as usize] = item;
