@@ -571,10 +571,11 @@ impl<'a> Geometry<'a> {
         sink: &mut impl PieceSink,
     ) {
         let mut batch = Batch::zeroed();
+        let mut head = setup8::Head8::zeroed();
         for c in &self.chunks {
             for tris in c.band(b).chunks(setup8::LANES) {
                 // SAFETY: the caller checked AVX2.
-                let Some((mut small, head)) = (unsafe {
+                let Some(mut small) = (unsafe {
                     setup8::setup8_head(
                         &self.verts,
                         tris,
@@ -582,6 +583,7 @@ impl<'a> Geometry<'a> {
                         self.width,
                         self.height,
                         &mut batch,
+                        &mut head,
                     )
                 }) else {
                     continue;

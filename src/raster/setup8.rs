@@ -149,7 +149,9 @@ impl Batch {
     }
 }
 
-/// What [`setup8_head`] keeps in registers for [`setup8_tail`]: the lanes' vertex indices and snapped values.
+/// What [`setup8_head`] keeps for [`setup8_tail`]: the lanes' vertex indices and snapped values. Written through
+/// a reference the band keeps: returned by value, it was copied by a `memcpy` call per batch (1% of a frame's
+/// instructions).
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub(crate) struct Head8 {
@@ -165,10 +167,23 @@ pub(crate) struct Head8 {
     ok: __m256i,
 }
 
+#[cfg(target_arch = "x86_64")]
+impl Head8 {
+    /// A head with every lane zero, for [`setup8_head`] to overwrite.
+    pub(crate) fn zeroed() -> Head8 {
+        // SAFETY: every field is integers or floats (in arrays or vector registers), for which all-zero bytes
+        // are a valid value.
+        #[allow(unsafe_code)]
+        unsafe {
+            std::mem::zeroed()
+        }
+    }
+}
+
 /// The first half of the setup of the binned triangles `tris` (at most [`LANES`]) into `out`, for a
 /// `width`×`height` image, culling back faces when `cull_back`: what the hidden test needs, the pixel box,
-/// the depth plane and its floor (and the facing). Returns the mask of the lanes small so far and what
-/// [`setup8_tail`] needs to finish them, or `None` when there are no triangles.
+/// the depth plane and its floor (and the facing), and into `head` what [`setup8_tail`] needs to finish them.
+/// Returns the mask of the lanes small so far, or `None` when there are no triangles.
 ///
 /// The split lets a band test a batch's triangles for hiding before the rest of their setup, and skip that rest
 /// when every one is hidden: on the vase, 44% of the batches (the inside wall behind the outside wall).
@@ -186,7 +201,8 @@ pub(crate) unsafe fn setup8_head(
     width: u32,
     height: u32,
     out: &mut Batch,
-) -> Option<(u32, Head8)> {
+    head: &mut Head8,
+) -> Option<u32> {
     let n = tris.len().min(LANES);
     if n == 0 || verts.is_empty() {
         return None;
@@ -335,7 +351,7 @@ pub(crate) unsafe fn setup8_head(
         let f = _mm256_min_ps(f, _mm256_shuffle_ps::<0b1011_0001>(f, f));
         out.union_floor = _mm256_cvtss_f32(f);
         out.back = _mm256_movemask_ps(_mm256_castsi256_ps(back)) as u32;
-        let head = Head8 {
+        *head = Head8 {
             vi,
             xs,
             ys,
@@ -346,7 +362,7 @@ pub(crate) unsafe fn setup8_head(
             y0,
             ok,
         };
-        Some((_mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32, head))
+        Some(_mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32)
     }
 }
 
