@@ -252,13 +252,22 @@ impl<const N: usize> Lanes8<N> {
 enum Exponent {
     /// `n <= 0`: the highlight term is 1 (see [`specular_power`]).
     Zero,
-    /// A positive integer up to [`Exponent::MAX_INTEGER`]: binary powering in `f64`.
+    /// A positive integer up to [`Exponent::MAX_SMALL`] (the default 60 among them): binary powering in `f32`.
+    Small(u32),
+    /// A larger integer up to [`Exponent::MAX_INTEGER`]: binary powering in `f64`.
     Integer(u32),
     /// Anything else (fractions, huge values, NaN): `powf`.
     General(f32),
 }
 
 impl Exponent {
+    /// Largest integer exponent powered in `f32`. Each of binary powering's products rounds once, and the
+    /// rounding of a value squared `k` times is raised to the `2ᵏ`: the result is within a relative
+    /// `(1 + 2⁻²⁴)ⁿ⁻¹ − 1 ≈ (n − 1) · 2⁻²⁴` of the exact power, at most 7.6e-6 here (about 1/500 of an 8-bit
+    /// step at full strength), for half the instructions of `f64` (no conversions, half the vector width), a
+    /// tenth of a vase frame's resolve.
+    pub(crate) const MAX_SMALL: f32 = 128.0;
+
     /// Largest integer exponent taken by repeated squaring: at most 21 squarings per pixel, and the `f64`
     /// rounding error (about `n · 2⁻⁵³` relative) stays far below one `f32` ulp.
     const MAX_INTEGER: f32 = (1u32 << 20) as f32;
@@ -266,6 +275,8 @@ impl Exponent {
     fn new(n: f32) -> Exponent {
         if n <= 0.0 {
             Exponent::Zero
+        } else if n.fract() == 0.0 && n <= Self::MAX_SMALL {
+            Exponent::Small(n as u32)
         } else if n.fract() == 0.0 && n <= Self::MAX_INTEGER {
             Exponent::Integer(n as u32)
         } else {
@@ -273,14 +284,31 @@ impl Exponent {
         }
     }
 
-    /// [`specular_power`]`(c, n)`: the same value up to the last bit of `powf` (both are within an ulp of the
-    /// exact power; the integer path is exact to ~1e-15 before the final rounding to `f32`).
+    /// [`specular_power`]`(c, n)`: within a relative `(n − 1) · 2⁻²⁴` of the exact power for a small integer
+    /// (see [`Exponent::MAX_SMALL`]), otherwise the same value up to the last bit of `powf` (both are within an
+    /// ulp of the exact power; the `f64` path is exact to ~1e-15 before the final rounding to `f32`).
     #[inline(always)]
     fn power(self, c: f32) -> f32 {
         let c = c.clamp(0.0, 1.0);
         match self {
             Exponent::Zero => 1.0,
             _ if c == 0.0 => 0.0,
+            Exponent::Small(mut e) => {
+                // The loop of `Integer` below, in `f32`: every wider path makes the same products in order.
+                let mut b = c;
+                let mut r = 1.0f32;
+                loop {
+                    if e & 1 != 0 {
+                        r *= b;
+                    }
+                    e >>= 1;
+                    if e == 0 {
+                        break;
+                    }
+                    b *= b;
+                }
+                r
+            }
             Exponent::Integer(mut e) => {
                 let mut b = f64::from(c);
                 let mut r = 1.0f64;
@@ -300,18 +328,38 @@ impl Exponent {
         }
     }
 
-    /// [`Exponent::power`] of eight values at once in AVX2 lanes, lane for lane bit-identical to it: the integer
-    /// path runs `power4`'s `f64` products on two halves of four lanes, anything else goes lane by lane.
+    /// [`Exponent::power`] of eight values at once in AVX2 lanes, lane for lane bit-identical to it: a small
+    /// integer's `f32` products in eight lanes, a larger one's `f64` products on two halves of four lanes,
+    /// anything else lane by lane.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
     fn power8(self, c: __m256) -> __m256 {
-        let Exponent::Integer(mut e) = self else {
-            return lanes::load8(&lanes::to_array8(c).map(|c| self.power(c)));
-        };
         // `f32::clamp(0, 1)`: the bound first, as `max`/`min` return their second operand for a NaN (which stays
         // NaN, as in `power`) and for equal zeros (so −0 stays −0).
-        let c = _mm256_min_ps(_mm256_set1_ps(1.0), _mm256_max_ps(_mm256_setzero_ps(), c));
+        let clamp = |c| _mm256_min_ps(_mm256_set1_ps(1.0), _mm256_max_ps(_mm256_setzero_ps(), c));
+        let mut e = match self {
+            Exponent::Integer(e) => e,
+            Exponent::Small(mut e) => {
+                // `power`'s `f32` loop from the lowest set bit of `e` (at least 1): `1 · b` is `b` exactly.
+                let mut b = clamp(c);
+                for _ in 0..e.trailing_zeros() {
+                    b = _mm256_mul_ps(b, b);
+                }
+                let mut r = b;
+                e >>= e.trailing_zeros() + 1;
+                while e != 0 {
+                    b = _mm256_mul_ps(b, b);
+                    if e & 1 != 0 {
+                        r = _mm256_mul_ps(r, b);
+                    }
+                    e >>= 1;
+                }
+                return r;
+            }
+            _ => return lanes::load8(&lanes::to_array8(c).map(|c| self.power(c))),
+        };
+        let c = clamp(c);
         let mut b = [
             _mm256_cvtps_pd(_mm256_castps256_ps128(c)),
             _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(c)),
@@ -338,11 +386,28 @@ impl Exponent {
     #[target_feature(enable = "avx512f")]
     #[inline]
     fn power16(self, c: __m512) -> __m512 {
-        let Exponent::Integer(mut e) = self else {
-            return lanes::load16(&lanes::to_array16(c).map(|c| self.power(c)));
-        };
         // As in `power8`.
-        let c = _mm512_min_ps(_mm512_set1_ps(1.0), _mm512_max_ps(_mm512_setzero_ps(), c));
+        let clamp = |c| _mm512_min_ps(_mm512_set1_ps(1.0), _mm512_max_ps(_mm512_setzero_ps(), c));
+        let mut e = match self {
+            Exponent::Integer(e) => e,
+            Exponent::Small(mut e) => {
+                let mut b = clamp(c);
+                let mut r = _mm512_set1_ps(1.0);
+                loop {
+                    if e & 1 != 0 {
+                        r = _mm512_mul_ps(r, b);
+                    }
+                    e >>= 1;
+                    if e == 0 {
+                        break;
+                    }
+                    b = _mm512_mul_ps(b, b);
+                }
+                return r;
+            }
+            _ => return lanes::load16(&lanes::to_array16(c).map(|c| self.power(c))),
+        };
+        let c = clamp(c);
         let mut b = [
             _mm512_cvtps_pd(_mm512_castps512_ps256(c)),
             _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
@@ -366,11 +431,27 @@ impl Exponent {
         _mm512_castpd_ps(_mm512_insertf64x4::<1>(lo, _mm256_castps_pd(hi)))
     }
 
-    /// [`Exponent::power`] of four values at once, lane for lane bit-identical to it (the integer path runs
-    /// the same `f64` products in four independent chains).
+    /// [`Exponent::power`] of four values at once, lane for lane bit-identical to it (the integer paths run
+    /// the same products in four independent chains).
     #[inline(always)]
     fn power4(self, c: [f32; 4]) -> [f32; 4] {
         match self {
+            Exponent::Small(mut e) => {
+                // `power`'s `f32` loop in four lanes (`clamp` as there; 0^e = 0 for e >= 1).
+                let mut b = Vec4::from_array(c.map(|c| c.clamp(0.0, 1.0)));
+                let mut r = Vec4::ONE;
+                loop {
+                    if e & 1 != 0 {
+                        r *= b;
+                    }
+                    e >>= 1;
+                    if e == 0 {
+                        break;
+                    }
+                    b *= b;
+                }
+                r.to_array()
+            }
             Exponent::Integer(mut e) => {
                 // `clamp` as in `power`; 0 needs no special case here: 0^e = 0 for e >= 1.
                 let mut b = c.map(|c| f64::from(c.clamp(0.0, 1.0)));
@@ -440,8 +521,9 @@ impl PreparedLight {
 /// what the scene needs is computed").
 ///
 /// [`PreparedLighting::shade`] performs the same float operations as [`Lighting::shade`] in the same order,
-/// except that an integer exponent is raised by binary powering in `f64` instead of `powf`: results agree to
-/// an ulp or so of the highlight term.
+/// except that an integer exponent is raised by binary powering instead of `powf`: in `f32` up to
+/// [`Exponent::MAX_SMALL`] (the default 60 among them), within a relative `(n − 1) · 2⁻²⁴` of the highlight
+/// term, and in `f64` above it, within an ulp or so.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreparedLighting {
     /// `k_e + k_a·I_a`.
@@ -598,7 +680,8 @@ impl PreparedLighting {
     /// [`PreparedLighting::shade4`] of eight unit normals at once in AVX2 lanes (`n[0]` the eight x, and so on;
     /// the point does not matter), for lighting that [`PreparedLighting::lights_in_lanes`]: lane `i`
     /// bit-identical to `shade` of normal `i`, the same float operations in the same order (no fused
-    /// multiply-adds) and the integer exponent's `f64` powering in four-lane halves. Any number of lights;
+    /// multiply-adds), a small integer exponent's `f32` powering in eight lanes and a larger one's `f64`
+    /// powering in four-lane halves. Any number of lights;
     /// [`PreparedLighting::lanes8`] is the same with the constants broadcast once, for a fixed number.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
@@ -814,31 +897,46 @@ mod tests {
             .all()
     }
 
+    /// Integer exponents against `powf` (within an ulp of the exact power): `f64` powering to the last bit,
+    /// `f32` powering within its stated bound `(n − 1) · 2⁻²⁴` relative, for every small exponent.
     #[test]
     fn integer_exponent_matches_powf() {
         let mut rng = Rng(0x1234_5678_9abc_def1);
-        for n in [
-            1.0,
-            2.0,
-            3.0,
-            7.0,
-            60.0,
-            61.0,
-            128.0,
-            1000.0,
-            1e6,
-            (1u32 << 20) as f32,
-        ] {
+        let large = [129.0, 1000.0, 1e6, (1u32 << 20) as f32];
+        for n in (1..=Exponent::MAX_SMALL as u32)
+            .map(|n| n as f32)
+            .chain(large)
+        {
             let e = Exponent::new(n);
-            assert!(matches!(e, Exponent::Integer(_)), "{n} should be integer");
+            let small = n <= Exponent::MAX_SMALL;
+            if small {
+                assert_eq!(e, Exponent::Small(n as u32));
+            } else {
+                assert_eq!(e, Exponent::Integer(n as u32));
+            }
+            // powf's own ulp, plus the f32 products' bound (with a margin for its second-order terms).
+            let relative = if small {
+                2f32.powi(-23) + (n - 1.0) * 2f32.powi(-24) * 1.01
+            } else {
+                2e-7
+            };
+            let mut worst = 0.0f32;
             for _ in 0..2000 {
                 // Mostly near 1, where large exponents give values that are not 0.
                 let c = 1.0 - rng.next().powi(3) * rng.next();
                 let (want, got) = (specular_power(c, n), e.power(c));
                 assert!(
-                    (want - got).abs() <= 2e-7 * want + 1e-37,
+                    (want - got).abs() <= relative * want + 1e-37,
                     "{c}^{n}: powf {want}, prepared {got}"
                 );
+                if want > 1e-30 {
+                    worst = worst.max((want - got).abs() / want);
+                }
+                assert_eq!(e.power4([c; 4]), [got; 4], "{c}^{n} in four lanes");
+            }
+            // The bound is not loose by orders of magnitude: f32 powering does round.
+            if small && n >= 32.0 {
+                assert!(worst > 2f32.powi(-24), "{n}: worst relative error {worst}");
             }
             assert_eq!(e.power(0.0), 0.0);
             assert_eq!(e.power(-0.5), 0.0);
