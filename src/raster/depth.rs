@@ -475,13 +475,17 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
         lane.map(|l| _mm256_add_epi32(v, _mm256_mullo_epi32(a, l)))
     });
     let b = edges.map(|e| _mm256_set1_epi32(e.b));
-    // All ones in lanes past the box (which may lie past the image's right edge): or-ed into the edge values,
-    // it makes their sign negative, i.e. not covered.
+    // Lanes past the box (which may lie past the image's right edge) get a NaN depth step: their depth is NaN
+    // in every row, which passes no test (`<` is false for NaN), so nothing is written there and the rows need
+    // no mask of their own.
     let last = _mm256_set1_epi32(px1 - px0 - 1);
-    let past = lane.map(|l| _mm256_cmpgt_epi32(l, last));
+    let past = lane.map(|l| _mm256_castsi256_ps(_mm256_cmpgt_epi32(l, last)));
     let d = src.depth();
     let dzdx = _mm256_set1_ps(d.dzdx);
-    let dz = lane.map(|l| _mm256_mul_ps(dzdx, _mm256_cvtepi32_ps(l)));
+    let dz: [__m256; H] = std::array::from_fn(|h| {
+        let dz = _mm256_mul_ps(dzdx, _mm256_cvtepi32_ps(lane[h]));
+        _mm256_blendv_ps(dz, _mm256_set1_ps(f32::NAN), past[h])
+    });
     let record = _mm256_castsi256_ps(_mm256_set1_epi32(src.record() as i32));
     // The piece's rows of the buffers, bounds-checked once: row `k` of the stamp starts at `k · pitch`.
     let (r0, rows) = ((y_start - t.y0) as usize, (y_end - y_start) as usize);
@@ -503,29 +507,29 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
             _mm256_mul_ps(dx, _mm256_cvtepi32_ps(k))
         })
     });
-    // `AttrPlanes::row` lane by lane: `n + dy·(y − oy)`.
+    // `AttrPlanes::row` lane by lane: `n + dy·(y − oy)`; the depth row likewise, `z0 + dzdy·(y − y0)`, each
+    // lane the scalar operations (the row offsets are small integers, exact in `f32` and stepped exactly).
     let (n0, ndy) = (
         planes.map(|p| _mm256_set1_ps(p.0)),
         planes.map(|p| _mm256_set1_ps(p.2)),
     );
+    let (z0, dzdy) = (_mm256_set1_ps(d.z0), _mm256_set1_ps(d.dzdy));
+    let one = _mm256_set1_ps(1.0);
     let write_ids = t.ids;
     let (x0, x1) = (px0 as u32, px1 as u32);
-    let mut row_dy = (y_start - py0) as f32;
+    let mut row_dy = _mm256_set1_ps((y_start - py0) as f32);
+    let mut ky = _mm256_set1_ps((y_start - oy) as f32);
     for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
-        let zr = _mm256_set1_ps(d.z0 + d.dzdy * row_dy);
+        let zr = _mm256_add_ps(z0, _mm256_mul_ps(dzdy, row_dy));
         let nrow: [__m256; 4] = if K > 0 {
-            let ky = _mm256_set1_ps((y_start + k as i32 - oy) as f32);
             std::array::from_fn(|c| _mm256_add_ps(n0[c], _mm256_mul_ps(ndy[c], ky)))
         } else {
             [_mm256_setzero_ps(); 4]
         };
         for h in 0..H {
             let z = _mm256_add_ps(zr, dz[h]);
-            // Sign bit set: some edge is negative there, or the lane is past the box.
-            let outside = _mm256_or_si256(
-                _mm256_or_si256(e[0][h], e[1][h]),
-                _mm256_or_si256(e[2][h], past[h]),
-            );
+            // Sign bit set: some edge is negative there.
+            let outside = _mm256_or_si256(_mm256_or_si256(e[0][h], e[1][h]), e[2][h]);
             let at = k * t.pitch + 8 * h;
             // SAFETY: `at + 8 <= (rows − 1) · pitch + 8·H = len`, so the eight lanes lie inside `zs` and `ids`;
             // unaligned access is allowed.
@@ -557,7 +561,8 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
                 *e = _mm256_add_epi32(*e, *b);
             }
         }
-        row_dy += 1.0;
+        row_dy = _mm256_add_ps(row_dy, one);
+        ky = _mm256_add_ps(ky, one);
     }
 }
 
