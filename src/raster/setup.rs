@@ -762,7 +762,11 @@ pub(crate) fn bin_all<'a>(
             start[b + 1] += start[b];
         }
         let mut fill = start.clone();
-        let mut items = vec![[0; 4]; start[bands] as usize];
+        // Uninitialised, not zeroed: every slot is written below (zeroing was a `memset` of a megabyte a frame,
+        // 2% of a vase frame's instructions).
+        let n_items = start[bands] as usize;
+        let mut items: Vec<Binned> = Vec::with_capacity(n_items);
+        let slots = &mut items.spare_capacity_mut()[..n_items];
         for (k, &(b0, b1)) in kept.iter().zip(&span) {
             let t = k.tri as usize;
             // One bounds check for the three indices, not one each.
@@ -770,14 +774,21 @@ pub(crate) fn bin_all<'a>(
             let item = [k.tri, i0, i1, i2];
             if b0 == b1 {
                 let f = &mut fill[b0 as usize];
-                items[*f as usize] = item;
+                slots[*f as usize].write(item);
                 *f += 1;
                 continue;
             }
             for b in b0..b1 + 1 {
-                items[fill[b as usize] as usize] = item;
+                slots[fill[b as usize] as usize].write(item);
                 fill[b as usize] += 1;
             }
+        }
+        // SAFETY: slots `0..n_items` are all initialised. Band `b`'s triangles went to `start[b]..`, one slot
+        // each, and there are exactly `start[b + 1] − start[b]` of them (the counts above), so the bands'
+        // ranges tile `0..n_items` and every slot was written once.
+        #[allow(unsafe_code)]
+        unsafe {
+            items.set_len(n_items);
         }
         BinChunk {
             kept,
