@@ -135,6 +135,13 @@ impl PieceSink for DepthSink<'_, true> {
     }
 
     #[inline(always)]
+    fn hidden_in_band(&mut self, b: &PixelBox, z_floor: f32) -> bool {
+        debug_assert!(self.rows.band_rows(b.y0, b.y1) == Some((b.y0, b.y1)));
+        // SAFETY: as in `hidden`.
+        unsafe { hidden_avx2(b, b.y0, b.y1, z_floor, &self.rows) }
+    }
+
+    #[inline(always)]
     fn draw(&mut self, piece: &Piece, attrs: Option<&AttrPlanes>) {
         let Some((ys, ye)) = self.rows.band_rows(piece.y0, piece.y1) else {
             return;
@@ -156,16 +163,10 @@ impl PieceSink for DepthSink<'_, true> {
     /// instructions a triangle.
     #[inline(always)]
     fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {
-        let [_, _, y0, y1] = batch.pixel_box(l);
-        let Some((ys, ye)) = self.rows.band_rows(y0, y1) else {
-            return;
-        };
-        let src = LaneSource {
-            batch,
-            l,
-            record,
-            dy: ys - y0,
-        };
+        // The rows in the band, clipped by the batched setup (never empty).
+        let (ys, ye) = (batch.rows[0][l], batch.rows[1][l]);
+        debug_assert!(self.rows.band_rows(batch.bx[2][l], batch.bx[3][l]) == Some((ys, ye)));
+        let src = LaneSource { batch, l, record };
         // SAFETY: as in `hidden`.
         unsafe { stamp_piece(&src, blend, ys, ye, &mut self.rows) }
     }
@@ -378,13 +379,12 @@ impl StampSource for PieceSource<'_> {
     }
 }
 
-/// Lane `l` of a batch of small triangles, drawn from `dy` rows below its box's first row; its attribute
-/// planes' origin is its box's corner.
+/// Lane `l` of a batch of small triangles, drawn from its first row in the band ([`Batch::rows`]); its
+/// attribute planes' origin is its box's corner.
 struct LaneSource<'a> {
     batch: &'a Batch,
     l: usize,
     record: u32,
-    dy: i32,
 }
 
 impl StampSource for LaneSource<'_> {
@@ -403,11 +403,10 @@ impl StampSource for LaneSource<'_> {
     }
     #[inline(always)]
     fn edge(&self, i: usize) -> StampEdge {
-        let [v, a, b] = &self.batch.edge[i];
+        let [_, a, b] = &self.batch.edge[i];
         let l = self.l;
-        // Wrapping: the value at row `y0 + dy` is exact in `i32`, so arithmetic modulo 2³² gives it.
         StampEdge {
-            v: v[l].wrapping_add(b[l].wrapping_mul(self.dy)),
+            v: self.batch.edge_start[i][l],
             a: a[l],
             b: b[l],
         }

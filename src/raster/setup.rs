@@ -402,6 +402,13 @@ pub(crate) trait PieceSink {
         false
     }
 
+    /// [`PieceSink::hidden`] of a box whose rows lie inside the band and are not empty (a batch's boxes
+    /// clipped to it, [`Batch::rows`]), which a sink may then skip clipping.
+    #[inline(always)]
+    fn hidden_in_band(&mut self, b: &PixelBox, z_floor: f32) -> bool {
+        self.hidden(b, z_floor)
+    }
+
     /// Takes `piece`, which shows in the band, with its triangle's blended attributes when the frame
     /// interpolates them (the depth pass then writes them wherever the piece wins).
     fn draw(&mut self, piece: &Piece, attrs: Option<&AttrPlanes>);
@@ -582,6 +589,7 @@ impl<'a> Geometry<'a> {
                         self.cull == Cull::Back,
                         self.width,
                         self.height,
+                        (r0, r1),
                         &mut batch,
                         &mut head,
                     )
@@ -597,7 +605,7 @@ impl<'a> Geometry<'a> {
                 // inside wall instead of eight (the depths behind it are far nearer than any floor).
                 if small.count_ones() > 1 {
                     let [x0, x1, y0, y1] = batch.union;
-                    if sink.hidden(&PixelBox { x0, x1, y0, y1 }, batch.union_floor) {
+                    if sink.hidden_in_band(&PixelBox { x0, x1, y0, y1 }, batch.union_floor) {
                         hidden = small;
                         lanes = 0;
                     }
@@ -605,8 +613,9 @@ impl<'a> Geometry<'a> {
                 while lanes != 0 {
                     let l = lanes.trailing_zeros() as usize;
                     lanes &= lanes - 1;
-                    let [x0, x1, y0, y1] = batch.pixel_box(l);
-                    if !sink.hidden(&PixelBox { x0, x1, y0, y1 }, batch.floor[l]) {
+                    let [x0, x1, _, _] = batch.pixel_box(l);
+                    let [y0, y1] = [batch.rows[0][l], batch.rows[1][l]];
+                    if !sink.hidden_in_band(&PixelBox { x0, x1, y0, y1 }, batch.floor[l]) {
                         break;
                     }
                     hidden |= 1 << l;

@@ -62,9 +62,15 @@ pub(crate) struct Batch {
     pub area: [i32; LANES],
     /// Pixel box: first column, last column + 1, first row, last row + 1.
     pub bx: [[i32; LANES]; 4],
+    /// The box's rows inside the band (first, last + 1; never empty for a small lane): the rows the hidden
+    /// test reads and the stamp draws, clipped once per batch here rather than once per piece.
+    pub rows: [[i32; LANES]; 2],
     /// The edge opposite each vertex (in the mesh's order), positive inside, bias included: value at the centre
     /// of pixel `(x0, y0)`, change per pixel in x, change per row.
     pub edge: [[[i32; LANES]; 3]; 3],
+    /// Each edge's value at the box's first column on row `rows[0]` (the stamp's first row), exact in `i32`
+    /// as every value over the box is.
+    pub edge_start: [[i32; LANES]; 3],
     /// Depth plane relative to `(x0, y0)`: value, change in x, change in y.
     pub depth: [[f32; LANES]; 3],
     /// The depth floor of the hidden test.
@@ -90,7 +96,9 @@ impl Batch {
             s: [[[0; LANES]; 2]; 3],
             area: [0; LANES],
             bx: [[0; LANES]; 4],
+            rows: [[0; LANES]; 2],
             edge: [[[0; LANES]; 3]; 3],
+            edge_start: [[0; LANES]; 3],
             depth: [[0.0; LANES]; 3],
             floor: [0.0; LANES],
             union: [0; 4],
@@ -180,8 +188,9 @@ impl Head8 {
     }
 }
 
-/// The first half of the setup of the binned triangles `tris` (at most [`LANES`]) into `out`, for a
-/// `width`×`height` image, culling back faces when `cull_back`: what the hidden test needs, the pixel box,
+/// The first half of the setup of the binned triangles `tris` (at most [`LANES`]) into `out`, for the band of
+/// rows `band.0..band.1` of a `width`×`height` image, culling back faces when `cull_back`: what the hidden
+/// test needs, the pixel box and its rows in the band,
 /// the depth plane and its floor (and the facing), and into `head` what [`setup8_tail`] needs to finish them.
 /// Returns the mask of the lanes small so far, or `None` when there are no triangles.
 ///
@@ -200,6 +209,7 @@ pub(crate) unsafe fn setup8_head(
     cull_back: bool,
     width: u32,
     height: u32,
+    band: (i32, i32),
     out: &mut Batch,
     head: &mut Head8,
 ) -> Option<u32> {
@@ -320,6 +330,13 @@ pub(crate) unsafe fn setup8_head(
         for (dst, v) in out.bx.iter_mut().zip([x0, x1, y0, y1]) {
             _mm256_storeu_si256(dst.as_mut_ptr().cast(), v);
         }
+        // The rows in the band; a lane with none there (not binned to this band) is left to the scalar setup.
+        let rs = _mm256_max_epi32(y0, _mm256_set1_epi32(band.0));
+        let re = _mm256_min_epi32(y1, _mm256_set1_epi32(band.1));
+        ok = _mm256_and_si256(ok, _mm256_cmpgt_epi32(re, rs));
+        for (dst, v) in out.rows.iter_mut().zip([rs, re]) {
+            _mm256_storeu_si256(dst.as_mut_ptr().cast(), v);
+        }
         // The union box and least floor over the lanes `ok`: the others are blended to values that lose.
         let reduce = |v: __m256i, neutral: i32, min: bool| {
             let v = _mm256_blendv_epi8(_mm256_set1_epi32(neutral), v, ok);
@@ -338,8 +355,8 @@ pub(crate) unsafe fn setup8_head(
         out.union = [
             reduce(x0, i32::MAX, true),
             reduce(x1, i32::MIN, false),
-            reduce(y0, i32::MAX, true),
-            reduce(y1, i32::MIN, false),
+            reduce(rs, i32::MAX, true),
+            reduce(re, i32::MIN, false),
         ];
         let f = _mm256_blendv_ps(
             _mm256_set1_ps(f32::INFINITY),
@@ -507,6 +524,10 @@ pub(crate) unsafe fn setup8_tail(blend: Blend<'_>, head: &Head8, out: &mut Batch
             for c in 0..3 {
                 _mm256_storeu_si256(out.edge[k][c].as_mut_ptr().cast(), edges[k][c]);
             }
+            // Wrapping: the value at a row of the box is exact in `i32`, so arithmetic modulo 2³² gives it.
+            let dy = _mm256_sub_epi32(_mm256_loadu_si256(out.rows[0].as_ptr().cast()), y0);
+            let start = _mm256_add_epi32(edges[k][0], _mm256_mullo_epi32(edges[k][2], dy));
+            _mm256_storeu_si256(out.edge_start[k].as_mut_ptr().cast(), start);
         }
         _mm256_storeu_si256(out.area.as_mut_ptr().cast(), area);
         _mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32
@@ -970,13 +991,24 @@ mod tests {
                 y0: batch.bx[2][l],
                 y1: batch.bx[3][l],
             };
-            // The batch's union box holds the lane's box, under a floor at most the lane's.
+            // The batch's union box holds the lane's box in the band, under a floor at most the lane's; the
+            // stamp's first row's edge values are the edges' at that row.
             let [ux0, ux1, uy0, uy1] = batch.union;
+            let [ys, ye] = [batch.rows[0][l], batch.rows[1][l]];
             assert!(
-                ux0 <= b.x0 && b.x1 <= ux1 && uy0 <= b.y0 && b.y1 <= uy1,
+                b.y0 <= ys && ys < ye && ye <= b.y1,
+                "rows {ys}..{ye} outside {b:?}"
+            );
+            assert!(
+                ux0 <= b.x0 && b.x1 <= ux1 && uy0 <= ys && ye <= uy1,
                 "union {:?} misses {b:?}",
                 batch.union
             );
+            for i in 0..3 {
+                let [v, _, db] = batch.edge[i].map(|c| i64::from(c[l]));
+                let start = i64::from(batch.edge_start[i][l]);
+                assert_eq!(start, v + db * i64::from(ys - b.y0), "edge {i} at row {ys}");
+            }
             assert!(batch.union_floor <= batch.floor[l]);
             let area = i64::from(batch.area[l]);
             let mut piece = Piece::in_box(s, area, b, record);
