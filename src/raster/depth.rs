@@ -104,6 +104,16 @@ pub(crate) fn with_sink<P: SinkPass>(rows: DepthRows<'_>, pass: P) -> P::Out {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn run_avx2<P: SinkPass>(rows: DepthRows<'_>, pass: P) -> P::Out {
+    // What lets the stamp bounds-check the z-buffer alone: the buffers it writes share its length (and
+    // nothing resizes them while the sink holds them), and it writes as many attribute buffers as there are
+    // (its variants write 0, 3 or 4).
+    let len = rows.z.len();
+    assert!(
+        rows.id.len() == len
+            && matches!(rows.components, 0 | 3 | 4)
+            && rows.n[..rows.components].iter().all(|n| n.len() == len),
+        "depth buffers of unequal lengths or an attribute count the stamp has no variant for"
+    );
     pass.run(&mut DepthSink::<true> { rows })
 }
 
@@ -490,15 +500,17 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
     let (r0, rows) = ((y_start - t.y0) as usize, (y_end - y_start) as usize);
     let first = r0 * t.pitch + px0 as usize;
     let len = (rows - 1) * t.pitch + 8 * H;
-    let zs = &mut t.z[first..first + len];
-    let ids = &mut t.id[first..first + len];
-    let (zp, ip) = (zs.as_mut_ptr(), ids.as_mut_ptr().cast::<f32>());
-    // The first `K` attribute buffers' rows, bounded as `zs` (the others are never touched); lane values
-    // `dx·(x − ox)`.
+    let zp = t.z[first..first + len].as_mut_ptr();
+    // SAFETY: the ids and the first `K` attribute buffers (`K` is at most `t.components`) have the z-buffer's
+    // length (`run_avx2` asserts it; only its sink reaches here), so `first..first + len`, just checked
+    // against the z-buffer, lies inside each of them too. The other attribute buffers are never touched.
+    let ip = unsafe { t.id.as_mut_ptr().add(first).cast::<f32>() };
     let mut np = [std::ptr::null_mut::<f32>(); 4];
     for (ptr, buf) in np.iter_mut().zip(t.n.iter_mut()).take(K) {
-        *ptr = buf[first..first + len].as_mut_ptr();
+        // SAFETY: as for `ip`.
+        *ptr = unsafe { buf.as_mut_ptr().add(first) };
     }
+    // Lane values `dx·(x − ox)`.
     let ndx: [[__m256; H]; 4] = std::array::from_fn(|c| {
         let dx = _mm256_set1_ps(planes[c].1);
         lane.map(|l| {
@@ -530,8 +542,8 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
             // Sign bit set: some edge is negative there.
             let outside = _mm256_or_si256(_mm256_or_si256(e[0][h], e[1][h]), e[2][h]);
             let at = k * t.pitch + 8 * h;
-            // SAFETY: `at + 8 <= (rows − 1) · pitch + 8·H = len`, so the eight lanes lie inside `zs` and `ids`;
-            // unaligned access is allowed.
+            // SAFETY: `at + 8 <= (rows − 1) · pitch + 8·H = len`, so the eight lanes lie inside the rows
+            // `first..first + len` of every buffer written (see `ip`); unaligned access is allowed.
             unsafe {
                 let zb = _mm256_loadu_ps(zp.add(at));
                 // `andnot` keeps the less-than mask where `outside`'s sign is clear; `blendv` reads sign bits.
@@ -544,7 +556,7 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
                     let ib = _mm256_loadu_ps(ip.add(at));
                     store_blend(ip.add(at), ib, record, pass);
                 }
-                // SAFETY: each of the first `K` attribute buffers' slices has `zs`'s bounds.
+                // SAFETY: as above, for each of the first `K` attribute buffers.
                 for c in 0..K {
                     let nb = _mm256_loadu_ps(np[c].add(at));
                     let n = _mm256_add_ps(nrow[c], ndx[c][h]);
