@@ -27,10 +27,10 @@ const PITCH_PAD: usize = 32;
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
 const FAR: f32 = 1.0;
 
-/// Per-band scratch: z-buffer, record ids and each row's extent (columns holding every covered pixel). A pixel is covered exactly when its
-/// depth is below [`FAR`] (the test is *less*), so only the z-buffer is cleared, and only within the extents
-/// the last band touched; ids are read only where the z-buffer was written, and nothing outside a row's extent
-/// is read at all.
+/// Per-band scratch: z-buffer, record ids and the band's columns (holding every covered pixel). A pixel is
+/// covered exactly when its depth is below [`FAR`] (the test is *less*), so only the z-buffer is cleared, and
+/// only within the columns the last band touched; ids are read only where the z-buffer was written, and
+/// nothing outside the columns is read at all.
 struct Scratch {
     z: Vec<f32>,
     id: Vec<u32>,
@@ -38,8 +38,12 @@ struct Scratch {
     /// `z`: empty unless the frame interpolates attribute planes, sized on first use. Read only where the
     /// z-buffer was written.
     n: [Vec<f32>; 4],
-    /// Per row of the band: the columns `lo..hi` every covered pixel lies in (`lo >= hi`: none).
-    extent: Vec<(u32, u32)>,
+    /// The columns `lo..hi` every covered pixel of the band lies in (`lo >= hi`: none): the union of the
+    /// boxes of the pieces drawn. One range for the whole band, not one per row: noting a row's took a
+    /// seventh of the stamp's instructions, and the resolve tests every pixel's depth inside the range anyway.
+    columns: (u32, u32),
+    /// Rows in the band.
+    rows: usize,
     width: usize,
     /// Distance between rows in the buffers: `width` + [`PITCH_PAD`].
     pitch: usize,
@@ -50,7 +54,7 @@ struct Scratch {
     /// Faceted: each record's colour, by record id.
     flat: Vec<[f32; 3]>,
     /// The band's output already holds the background everywhere (a new image, filled in parallel), so the
-    /// resolve writes only inside each row's extent.
+    /// resolve writes only inside the band's columns.
     prefilled: bool,
 }
 
@@ -62,7 +66,8 @@ impl Scratch {
             z: vec![FAR; pitch * rows + STAMP as usize],
             id: vec![0; pitch * rows + STAMP as usize],
             n: [Vec::new(), Vec::new(), Vec::new(), Vec::new()],
-            extent: vec![(u32::MAX, 0); rows],
+            columns: (u32::MAX, 0),
+            rows,
             width,
             pitch,
             row: RowBuffer::new(width),
@@ -73,22 +78,23 @@ impl Scratch {
     }
 
     /// Readies the scratch for a band of `rows` rows (at most the rows it was made for): the z-buffer back to
-    /// [`FAR`] where the previous band wrote it, every extent empty.
+    /// [`FAR`] where the previous band wrote it, its columns empty.
     fn clear(&mut self, rows: usize) {
         let w = self.pitch;
-        for (r, e) in self.extent.iter_mut().enumerate() {
-            if e.0 < e.1 {
-                self.z[r * w + e.0 as usize..r * w + e.1 as usize].fill(FAR);
+        let (lo, hi) = self.columns;
+        if lo < hi {
+            for r in 0..self.rows {
+                self.z[r * w + lo as usize..r * w + hi as usize].fill(FAR);
             }
-            *e = (u32::MAX, 0);
         }
+        self.columns = (u32::MAX, 0);
         // A band's row count only differs for the image's last band; rows added back are at `FAR` already.
         self.z.resize(w * rows + STAMP as usize, FAR);
         self.id.resize(w * rows + STAMP as usize, 0);
         for n in self.n.iter_mut().filter(|n| !n.is_empty()) {
             n.resize(w * rows + STAMP as usize, 0.0);
         }
-        self.extent.resize(rows, (u32::MAX, 0));
+        self.rows = rows;
     }
 
     /// The buffers the depth pass of the band starting at row `y0` writes (the first `components` attribute
@@ -110,7 +116,8 @@ impl Scratch {
             ids,
             n,
             components,
-            extent: &mut self.extent,
+            columns: &mut self.columns,
+            rows: self.rows,
             pitch: self.pitch,
             y0,
         };
@@ -142,8 +149,8 @@ fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R)
 }
 
 /// Setup and depth pass of band `b` starting at row `y0`: setup hands each piece to the depth pass
-/// (`depth.rs`) as it is made, which draws it (the nearest piece's record per pixel, and each row's covered
-/// extent) or finds it hidden.
+/// (`depth.rs`) as it is made, which draws it (the nearest piece's record per pixel, and the band's covered
+/// columns) or finds it hidden.
 fn setup_and_depth(s: &mut Scratch, g: &Geometry, b: usize, y0: i32) {
     let (rows, band) = s.depth_rows(y0, g.attr_components(), g.has_records());
     depth::with_sink(rows, BandSetup { g, b, band });
@@ -200,7 +207,7 @@ fn resolve<M: Mode>(
             irow,
             orow,
             background,
-            s.extent[r],
+            s.columns,
             s.prefilled,
             |id, start, end, orow| {
                 let run = mode.begin(s.band.record(id), y);
@@ -227,7 +234,7 @@ fn resolve_faceted<S: SurfaceShader>(
     let Scratch {
         z,
         id,
-        extent,
+        columns,
         band,
         flat,
         prefilled,
@@ -235,7 +242,7 @@ fn resolve_faceted<S: SurfaceShader>(
     } = s;
     shading.flat_colors(&band.records, flat);
     for (r, orow) in out.chunks_mut(w).enumerate() {
-        let (lo, hi) = match extent[r] {
+        let (lo, hi) = match *columns {
             (lo, hi) if lo < hi => (lo as usize, hi as usize),
             _ => (0, 0),
         };
@@ -256,8 +263,8 @@ fn resolve_faceted<S: SurfaceShader>(
 
 /// Splits one row into runs: every pixel no triangle covers gets `background` in `orow`, and
 /// `run(id, start, end, orow)` is called for every maximal stretch `start..end` of covered pixels showing
-/// record `id`. Covered pixels lie in `extent` (`lo..hi`); outside it the row is filled without a look at
-/// the z-buffer.
+/// record `id`. Covered pixels lie in `columns` (`lo..hi`, the band's); outside them the row is filled
+/// without a look at the z-buffer.
 #[inline(always)]
 fn for_each_run(
     zrow: &[f32],
@@ -352,7 +359,7 @@ fn resolve_phong<S: SurfaceShader>(
     let Scratch {
         z,
         id,
-        extent,
+        columns,
         row,
         band,
         prefilled,
@@ -367,7 +374,7 @@ fn resolve_phong<S: SurfaceShader>(
             irow,
             orow,
             background,
-            extent[r],
+            *columns,
             *prefilled,
             |id, start, end, _| {
                 let run = mode.begin(band.record(id), y);
@@ -428,11 +435,11 @@ fn resolve_normals<S: SurfaceShader>(
     resolve_normals4(s, background, out, shader)
 }
 
-/// The rows of a band for [`resolve_normals`], `N` pixels at a time: `background` outside each row's extent,
-/// and inside it, for each group of `N` pixels from the extent's first, `group(at, out)` with `at` the group's
+/// The rows of a band for [`resolve_normals`], `N` pixels at a time: `background` outside the band's columns,
+/// and inside them, for each group of `N` pixels from the first column, `group(at, out)` with `at` the group's
 /// first index in the scratch buffers (whose `N` values lie inside them: rows are padded by [`PITCH_PAD`] and
-/// the buffers by [`STAMP`], both at least 16) and `out` the group's pixels (lanes past the extent are not
-/// there), which writes them and returns how many it shaded.
+/// the buffers by [`STAMP`], both at least 16) and `out` the group's pixels (lanes past the image's right
+/// edge are not there), which writes them and returns how many it shaded.
 #[inline(always)]
 fn for_each_group<const N: usize>(
     s: &Scratch,
@@ -443,7 +450,7 @@ fn for_each_group<const N: usize>(
     let mut count = 0;
     let (w, p) = (s.width, s.pitch);
     for (r, orow) in out.chunks_mut(w).enumerate() {
-        let (lo, hi) = match s.extent[r] {
+        let (lo, hi) = match s.columns {
             (lo, hi) if lo < hi => (lo as usize, hi as usize),
             _ => (0, 0),
         };
@@ -696,7 +703,7 @@ fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u
 }
 
 /// Setup, depth and resolve for every band, writing every pixel of `pixels` (or, when `prefilled` says they
-/// hold `background` already, every pixel inside the rows' extents); returns the number of shaded pixels and
+/// hold `background` already, every pixel inside the bands' columns); returns the number of shaded pixels and
 /// of drawn triangles.
 pub(crate) fn render_bands<S: SurfaceShader>(
     g: &Geometry,
@@ -882,8 +889,8 @@ mod tests {
 
     /// The depth pass of every band, in a scrambled order through one reused [`Scratch`] (the short last band
     /// first, so the buffers shrink and grow back), equals the pass with a fresh scratch per band: the partial
-    /// clearing (only within the last band's extents) leaves nothing behind, and every covered pixel lies
-    /// inside its row's extent.
+    /// clearing (only within the last band's columns) leaves nothing behind, and every covered pixel lies
+    /// inside its band's columns.
     #[test]
     fn reused_scratch_equals_fresh_scratch() {
         let mesh = two_sided("torus", 19, 29); // overlapping layers in the depth test
@@ -917,7 +924,7 @@ mod tests {
                 assert_eq!(za.to_bits(), zb.to_bits(), "band {b} pixel {i}");
                 if zb < FAR {
                     assert_eq!(s.id[i], id[i], "band {b} pixel {i}");
-                    let (lo, hi) = s.extent[i / s.pitch];
+                    let (lo, hi) = s.columns;
                     let x = (i % s.pitch) as u32;
                     assert!(lo <= x && x < hi, "band {b} pixel {i} outside {lo}..{hi}");
                 }
@@ -926,7 +933,7 @@ mod tests {
     }
 
     /// Hiding a piece whose box is already nearer everywhere changes nothing: per pixel the same depth, the
-    /// same triangle and the same row extents as drawing every piece, with the stamps' test (where the CPU
+    /// same triangle and the same columns as drawing every piece, with the stamps' test (where the CPU
     /// has it) and with the scalar one, and as the render draws (no records, no record ids) the same depths
     /// and blended normals or colours. The vase, drawn outside wall first, hides most of its inside wall.
     #[test]
@@ -1043,7 +1050,7 @@ mod tests {
                         setup_and_depth(&mut got, &g, b, y0);
                     }
                     assert_eq!(got.band.drawn, every.drawn, "{what}, band {b}");
-                    assert_eq!(got.extent, want.extent, "{what}, band {b}");
+                    assert_eq!(got.columns, want.columns, "{what}, band {b}");
                     for (i, (za, zb)) in got.z.iter().zip(&want.z).enumerate() {
                         assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
                         if *zb < FAR {
@@ -1070,7 +1077,7 @@ mod tests {
                     "{what}, band {b}: records made"
                 );
                 assert_eq!(got.band.drawn, every.drawn, "{what}, band {b}");
-                assert_eq!(got.extent, want.extent, "{what}, band {b}");
+                assert_eq!(got.columns, want.columns, "{what}, band {b}");
                 for (i, (za, zb)) in got.z.iter().zip(&want.z).enumerate() {
                     assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
                     let normal = |s: &Scratch| {
@@ -1098,7 +1105,7 @@ mod tests {
     }
 
     /// The stamp's depth pass (where the CPU has one) equals the span-by-span pass bit for bit — depths, record
-    /// ids, blended normals or colours, and row extents — on meshes of small triangles in overlapping layers:
+    /// ids, blended normals or colours, and columns — on meshes of small triangles in overlapping layers:
     /// seen from outside, from inside across the near plane, and cut by the image's right and bottom edges
     /// (stamp lanes past the image, the last row's padding).
     #[test]
@@ -1155,7 +1162,7 @@ mod tests {
                         two_halves += usize::from(p.x1 - p.x0 > 8);
                     }
                 }
-                assert_eq!(st.extent, spans.extent, "{what}, band {b}");
+                assert_eq!(st.columns, spans.columns, "{what}, band {b}");
                 for (i, (za, zb)) in st.z.iter().zip(&spans.z).enumerate() {
                     assert_eq!(za.to_bits(), zb.to_bits(), "{what}, band {b}, pixel {i}");
                     if *zb < FAR {

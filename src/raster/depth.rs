@@ -1,7 +1,7 @@
 //! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
 //! the winner's record id kept (or its blended attributes, a normal or colours, when the frame interpolates
-//! [`AttrPlanes`]), and each row's extent noted: the columns of the boxes of the pieces drawn over it, which hold
-//! every covered pixel.
+//! [`AttrPlanes`]), and the band's columns noted: those of the boxes of the pieces drawn, which hold every
+//! covered pixel (one range for the band: a range per row cost a seventh of the stamp's instructions).
 //!
 //! Setup hands the band's pieces over one at a time, in input order ([`DepthSink`]), so the winner of a tie
 //! is the earlier piece. Before an unclipped triangle's piece is set up in full, setup asks whether it is
@@ -17,7 +17,7 @@
 //!   each row of the box is tested eight or sixteen pixels at once, branch-free. The three edge functions are
 //!   `i32` lanes (exact: [`Piece::stamp_edges`] refuses a piece whose values could leave `i32`), the depths
 //!   `f32` lanes made by the spans' float operations in the same order (`z = (z0 + dzdy·(y − y0)) +
-//!   dzdx·(x − x0)`), so every depth, winner and extent equals the spans'; attributes likewise (the operations
+//!   dzdx·(x − x0)`), so every depth, winner and column range equals the spans'; attributes likewise (the operations
 //!   of [`AttrRow::at`](super::setup::AttrRow::at)). Lanes that are not covered or fail the test are written
 //!   back unchanged: a stamp's row may run past the image's right edge into the row's padding columns (or, on
 //!   the last row, into the buffers' padding of [`STAMP`](super::coverage::STAMP) values), which no other
@@ -37,7 +37,7 @@ use super::coverage::{DepthPlane, Piece, PixelBox, StampEdge};
 use super::setup::{AttrPlanes, PieceSink};
 use super::setup8::Batch;
 
-/// The z-buffer, record ids and row extents one band's depth pass writes.
+/// The z-buffer, record ids and column range one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {
     /// Depths, a row every `pitch` values, followed by [`STAMP`](super::coverage::STAMP) values of padding.
     pub z: &'a mut [f32],
@@ -52,8 +52,10 @@ pub(crate) struct DepthRows<'a> {
     pub n: [&'a mut [f32]; 4],
     /// How many of `n` the pass writes.
     pub components: usize,
-    /// Per row: the columns `lo..hi` every covered pixel lies in (`lo >= hi`: none).
-    pub extent: &'a mut [(u32, u32)],
+    /// The columns `lo..hi` every covered pixel of the band lies in (`lo >= hi`: none).
+    pub columns: &'a mut (u32, u32),
+    /// Rows in the band.
+    pub rows: usize,
     /// Distance between rows: the image width and some padding columns (see `bands.rs`).
     pub pitch: usize,
     /// The band's first row.
@@ -186,7 +188,7 @@ impl DepthRows<'_> {
     /// The rows `ys..ye` of a box's rows `y0..y1` inside the band, or `None` when there are none.
     #[inline(always)]
     fn band_rows(&self, y0: i32, y1: i32) -> Option<(i32, i32)> {
-        let end = self.y0 + self.extent.len() as i32;
+        let end = self.y0 + self.rows as i32;
         let (ys, ye) = (y0.max(self.y0), y1.min(end));
         (ys < ye).then_some((ys, ye))
     }
@@ -243,10 +245,9 @@ fn hidden(p: &PixelBox, ys: i32, ye: i32, z_floor: f32, t: &DepthRows<'_>) -> bo
 fn draw_spans(p: &Piece, attrs: Option<&AttrPlanes>, ys: i32, ye: i32, t: &mut DepthRows<'_>) {
     let (y0, pitch) = (t.y0, t.pitch);
     let d = p.depth;
-    // The extent of every row of the box, covered or not, as the stamp notes it.
-    for e in &mut t.extent[(ys - y0) as usize..(ye - y0) as usize] {
-        *e = (e.0.min(p.x0 as u32), e.1.max(p.x1 as u32));
-    }
+    // The box's columns, covered or not, as the stamp notes them.
+    let c = &mut *t.columns;
+    *c = (c.0.min(p.x0 as u32), c.1.max(p.x1 as u32));
     p.for_each_span(ys, ye, |y, xs, xe| {
         let r = (y - y0) as usize;
         let row = r * pitch;
@@ -530,7 +531,11 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
     let (x0, x1) = (px0 as u32, px1 as u32);
     let mut row_dy = _mm256_set1_ps((y_start - py0) as f32);
     let mut ky = _mm256_set1_ps((y_start - oy) as f32);
-    for (k, ext) in t.extent[r0..r0 + rows].iter_mut().enumerate() {
+    // The box's columns, whether or not a row covers any of them: the resolve tests each pixel's depth inside
+    // the band's columns anyway, and the exact covered columns cost a fifth of a row (masks, bit counts).
+    let c = &mut *t.columns;
+    *c = (c.0.min(x0), c.1.max(x1));
+    for k in 0..rows {
         let zr = _mm256_add_ps(z0, _mm256_mul_ps(dzdy, row_dy));
         let nrow: [__m256; 4] = if K > 0 {
             std::array::from_fn(|c| _mm256_add_ps(n0[c], _mm256_mul_ps(ndy[c], ky)))
@@ -564,9 +569,6 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
                 }
             }
         }
-        // The box's columns, whether or not this row covers any of them: the resolve tests each pixel's depth
-        // inside an extent anyway, and the exact covered columns cost a fifth of the row (masks, bit counts).
-        *ext = (ext.0.min(x0), ext.1.max(x1));
         for (e, b) in e.iter_mut().zip(&b) {
             for e in e.iter_mut() {
                 *e = _mm256_add_epi32(*e, *b);
@@ -642,14 +644,15 @@ mod tests {
             for y in 0..rows {
                 z[y * pitch + width..(y + 1) * pitch].fill(FAR);
             }
-            let (mut id, mut extent) = (vec![0u32; z.len()], vec![(u32::MAX, 0); rows]);
+            let (mut id, mut columns) = (vec![0u32; z.len()], (u32::MAX, 0));
             let t = DepthRows {
                 z: &mut z,
                 id: &mut id,
                 ids: false,
                 n: [&mut [], &mut [], &mut [], &mut []],
                 components: 0,
-                extent: &mut extent,
+                columns: &mut columns,
+                rows,
                 pitch,
                 y0: 64,
             };

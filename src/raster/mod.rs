@@ -49,16 +49,16 @@
 //! 5. **depth** (`depth.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
 //!    winner's record id is kept (faceted, and Phong whose shader needs the surface point), or the winner's
 //!    blended vertex attributes (`AttrPlanes` evaluated at the pixel: the normal for Phong without a surface
-//!    point, the colours and their perspective divisor for Gouraud), and each row's extent (the columns of the
-//!    boxes of the pieces drawn over it, which hold every covered pixel) is noted. This is a deferred design:
+//!    point, the colours and their perspective divisor for Gouraud), and the band's columns (those of the
+//!    boxes of the pieces drawn, which hold every covered pixel) are noted. This is a deferred design:
 //!    nothing is shaded yet, so hidden surfaces cost no lighting. On x86-64 CPUs with AVX2 (detected at run
 //!    time) a piece at most sixteen pixels wide is tested a row of eight or sixteen pixels at a time (the
 //!    *stamp*: exact `i32` edge functions and the same float depths, so the result is bit for bit the
 //!    span-by-span pass's), and so is the hidden test. The crate's `unsafe` code is the stamp's (`depth.rs`), the
 //!    lane kernels of `setup8.rs` and `vertex8.rs`, and the calls into them and into the wide resolves after
 //!    the run-time checks (`setup.rs`, `vertex.rs`, `bands.rs`).
-//! 6. **resolve** (`fragment.rs`, `bands.rs`): every covered pixel is shaded exactly once; outside a row's
-//!    extent the background is filled without reading the z-buffer. From blended attributes, a row is resolved
+//! 6. **resolve** (`fragment.rs`, `bands.rs`): every covered pixel is shaded exactly once; outside the band's
+//!    columns the background is filled without reading the z-buffer. From blended attributes, a row is resolved
 //!    a group of four, eight or sixteen pixels at a time: Phong renormalises and lights the normals, Gouraud
 //!    divides the colours. Otherwise run by run (a run is a stretch of one row showing one triangle, whose
 //!    vertex data is fetched once): faceted looks each pixel's triangle colour up in a table; Phong with a
