@@ -297,8 +297,8 @@ pub fn render_into<S: SurfaceShader>(
         ..RenderStats::default()
     };
     let n = width as usize * height as usize;
-    // A new buffer is filled with the background in parallel, and the bands then write only inside each row's
-    // extent. `vec![[0.0; 3]; n]` (calloc) got its 12 MB at 1024² back from the heap after the first frame and
+    // A new buffer is filled with the background in parallel, and the bands then write only inside their
+    // columns. `vec![[0.0; 3]; n]` (calloc) got its 12 MB at 1024² back from the heap after the first frame and
     // zeroed it on one thread (6% of `render`'s samples, the other core idle), and the bands wrote the
     // background over it again. Fresh pages fault in parallel here too.
     let prefilled = image.pixels.len() != n;
