@@ -733,6 +733,32 @@ impl PreparedLighting {
         self.lights.len()
     }
 
+    /// Whether [`PreparedLighting::shade8`] (and [`Lanes8::shade`]) gives a finite colour for every unit or zero
+    /// normal, so the resolve need not test: only directional lights under a distant viewer (no attenuation),
+    /// each `L` and `Ĥ` finite (so `N·L` and `N·Ĥ` are at most 1 and rounding), and per channel `|base| +
+    /// Σ |I_j|·(|k_d| + |k_s|)`, computed in `f64` with a margin for that rounding, below a quarter of
+    /// `f32::MAX` (a NaN anywhere fails the comparison). Every scene with ordinary values qualifies.
+    pub(crate) fn colours_always_finite(&self) -> bool {
+        if !self.all_distant {
+            return false;
+        }
+        let a = |v: Vec3| v.to_array().map(|c| f64::from(c).abs());
+        let (base, kd, ks) = (a(self.base), a(self.diffuse), a(self.specular));
+        (0..3).all(|k| {
+            let mut bound = base[k];
+            for light in &self.lights {
+                let Some((l, h, _, color)) = light.distant_half() else {
+                    return false;
+                };
+                if !(l.is_finite() && h.is_finite()) {
+                    return false;
+                }
+                bound += a(color)[k] * (kd[k] + ks[k]) * 1.01;
+            }
+            bound < f64::from(f32::MAX) / 4.0
+        })
+    }
+
     /// This lighting's constants broadcast to eight lanes once, when it [lights in
     /// lanes](PreparedLighting::lights_in_lanes) and has exactly `N` lights: [`Lanes8::shade`] is then
     /// [`PreparedLighting::shade8`] bit for bit, with the loop over the lights unrolled and nothing reloaded
@@ -994,6 +1020,60 @@ mod tests {
             .shade16([axis(0), axis(1), axis(2)])
             .map(|v| lanes::to_array16(v));
         std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
+    }
+
+    /// The resolve skips its finiteness test exactly when `colours_always_finite` promises every colour is
+    /// finite: true for ordinary distant rigs and for colours near the bound (whose shading, at every unit
+    /// normal, is then finite), false for a point light, a NaN direction or colours past the bound.
+    #[test]
+    fn always_finite_promise_holds() {
+        let mut rng = Rng(0x51f1_5eed_0bad_cafe);
+        let rig = |colors: &[Vec3], direction: Vec3| Lighting {
+            material: Material {
+                emission: Vec3::splat(0.01),
+                ambient: Vec3::splat(0.1),
+                diffuse: Vec3::splat(0.8),
+                specular: Vec3::splat(0.5),
+                shininess: 60.0,
+            },
+            ambient: Vec3::splat(0.2),
+            lights: colors
+                .iter()
+                .map(|&color| Light {
+                    kind: LightKind::Directional { direction },
+                    color,
+                })
+                .collect(),
+            viewer: Viewer::Distant(Vec3::Z),
+        };
+        // A quarter of `f32::MAX` over three lights of `k_d + k_s = 1.3` each, less a little: still promised.
+        let near = Vec3::splat(f32::MAX / 4.0 / 3.0 / 1.3 / 1.02);
+        for (colors, promised) in [
+            (vec![Vec3::ONE, Vec3::splat(0.5), Vec3::splat(0.3)], true),
+            (vec![near; 3], true),
+            (vec![near * 1.1; 3], false),
+            (vec![Vec3::splat(f32::MAX); 1], false),
+        ] {
+            let prepared =
+                PreparedLighting::new(&rig(&colors, Vec3::new(0.3, 0.5, 0.8).normalize()));
+            assert_eq!(prepared.colours_always_finite(), promised, "{colors:?}");
+            if promised {
+                for _ in 0..2000 {
+                    let n = rng.unit();
+                    let c = prepared.shade(Vec3::ZERO, n);
+                    assert!(c.is_finite(), "{colors:?} at {n}: {c}");
+                }
+                assert!(prepared.shade(Vec3::ZERO, Vec3::ZERO).is_finite());
+            }
+        }
+        let nan = PreparedLighting::new(&rig(&[Vec3::ONE], Vec3::NAN));
+        assert!(!nan.colours_always_finite());
+        let mut point = rig(&[Vec3::ONE], Vec3::Z);
+        point.lights[0].kind = LightKind::Point {
+            position: Vec3::Z,
+            attenuation: [1.0, 0.0, 0.0],
+        };
+        assert!(!PreparedLighting::new(&point).colours_always_finite());
     }
 
     #[test]

@@ -548,7 +548,12 @@ fn resolve_normals8(
         4 => resolve_lanes8::<4>(s, background, out, lighting),
         _ => None,
     };
-    fixed.unwrap_or_else(|| resolve8(s, background, out, |at| lighting.shade8(unit8(s, at))))
+    let finite = lighting.colours_always_finite();
+    fixed.unwrap_or_else(|| {
+        resolve8(s, background, out, finite, |at| {
+            lighting.shade8(unit8(s, at))
+        })
+    })
 }
 
 /// [`resolve_normals8`] through [`PreparedLighting::lanes8`] with `N` lights; `None` when the lighting has
@@ -563,7 +568,10 @@ fn resolve_lanes8<const N: usize>(
     lighting: &PreparedLighting,
 ) -> Option<u64> {
     let rig = lighting.lanes8::<N>()?;
-    Some(resolve8(s, background, out, |at| rig.shade(unit8(s, at))))
+    let finite = lighting.colours_always_finite();
+    Some(resolve8(s, background, out, finite, |at| {
+        rig.shade(unit8(s, at))
+    }))
 }
 
 /// The eight blended normals from `at` in the band's buffers, made unit as [`unit4`] makes them: `(x·x + y·y) +
@@ -588,7 +596,8 @@ fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
 
 /// The eight-lane row driver of [`resolve_normals8`] and [`resolve_colors8`]: per group of eight pixels from
 /// `at`, `color(at)` gives their channels in lanes (called only when one of them is covered); covered pixels
-/// get them (made finite by [`sanitize`] unless every covered lane already is), the others the background.
+/// get them (made finite by [`sanitize`] unless every covered lane already is, which `finite` promises
+/// without a test: [`PreparedLighting::colours_always_finite`]), the others the background.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
@@ -596,10 +605,12 @@ fn resolve8(
     s: &Scratch,
     background: [f32; 3],
     out: &mut [[f32; 3]],
+    finite: bool,
     color: impl Fn(usize) -> [std::arch::x86_64::__m256; 3],
 ) -> u64 {
     use std::arch::x86_64::*;
     let far = _mm256_set1_ps(FAR);
+    let always_finite = finite;
     for_each_group::<8>(s, background, out, |at, o| {
         let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(lanes::at8(&s.z, at)), far);
         let covered = _mm256_movemask_ps(cover) as u32;
@@ -611,10 +622,12 @@ fn resolve8(
         }
         let c = color(at);
         // Every covered lane finite: `|r + g + b| < ∞` (false for NaN), as in `resolve_normals4`.
-        let sum = _mm256_add_ps(_mm256_add_ps(c[0], c[1]), c[2]);
-        let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
-        let below = _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY));
-        let finite = (_mm256_movemask_ps(below) as u32 | !covered) & 0xff == 0xff;
+        let finite = always_finite || {
+            let sum = _mm256_add_ps(_mm256_add_ps(c[0], c[1]), c[2]);
+            let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), sum);
+            let below = _mm256_cmp_ps::<_CMP_LT_OQ>(magnitude, _mm256_set1_ps(f32::INFINITY));
+            (_mm256_movemask_ps(below) as u32 | !covered) & 0xff == 0xff
+        };
         if finite && o.len() == 8 {
             // A whole group, branch-free: the background blended into the uncovered lanes, then interleaved.
             let c = [0, 1, 2].map(|k| _mm256_blendv_ps(_mm256_set1_ps(background[k]), c[k], cover));
@@ -694,7 +707,7 @@ fn resolve_colors4(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u
 #[target_feature(enable = "avx2")]
 fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
     use std::arch::x86_64::*;
-    resolve8(s, background, out, |at| {
+    resolve8(s, background, out, false, |at| {
         let [r, g, b, w]: [__m256; 4] =
             std::array::from_fn(|c| lanes::load8(lanes::at8(&s.n[c], at)));
         let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(w, _mm256_setzero_ps());
