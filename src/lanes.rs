@@ -19,12 +19,6 @@ pub(crate) fn load8(v: &[f32; 8]) -> __m256 {
     _mm256_set_m128(hi.into(), lo.into())
 }
 
-/// The eight values of `v` from `at` (panics past its end): one bounds check.
-#[inline(always)]
-pub(crate) fn at8(v: &[f32], at: usize) -> &[f32; 8] {
-    v[at..at + 8].try_into().unwrap()
-}
-
 /// The eight lanes of `v` in order.
 #[target_feature(enable = "avx2")]
 #[inline]
@@ -128,12 +122,12 @@ mod tests {
 
     #[target_feature(enable = "avx2")]
     fn interleave8(out: &mut [[f32; 3]], c: &[Vec<f32>; 3]) {
-        store_rgb8(out, c.each_ref().map(|v| load8(at8(v, 0))));
+        store_rgb8(out, c.each_ref().map(|v| load8(v[..8].try_into().unwrap())));
     }
 
     #[target_feature(enable = "avx2")]
     fn round_trip8(v: &[f32]) -> [f32; 8] {
-        to_array8(load8(at8(v, 0)))
+        to_array8(load8(v[..8].try_into().unwrap()))
     }
 
     #[target_feature(enable = "avx512f")]

@@ -551,7 +551,9 @@ fn resolve_normals8(
     let finite = lighting.colours_always_finite();
     fixed.unwrap_or_else(|| {
         resolve8(s, background, out, finite, |at| {
-            lighting.shade8(unit8(s, at))
+            // SAFETY: `at` comes from `resolve8` (see `load8_at`).
+            #[allow(unsafe_code)]
+            lighting.shade8(unsafe { unit8(s, at) })
         })
     })
 }
@@ -570,7 +572,9 @@ fn resolve_lanes8<const N: usize>(
     let rig = lighting.lanes8::<N>()?;
     let finite = lighting.colours_always_finite();
     Some(resolve8(s, background, out, finite, |at| {
-        rig.shade(unit8(s, at))
+        // SAFETY: `at` comes from `resolve8` (see `load8_at`).
+        #[allow(unsafe_code)]
+        rig.shade(unsafe { unit8(s, at) })
     }))
 }
 
@@ -579,9 +583,11 @@ fn resolve_lanes8<const N: usize>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
+#[allow(unsafe_code)]
+unsafe fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
     use std::arch::x86_64::*;
-    let n: [__m256; 3] = std::array::from_fn(|c| lanes::load8(lanes::at8(&s.n[c], at)));
+    // SAFETY: the caller's promise, as `load8_at`'s.
+    let n: [__m256; 3] = std::array::from_fn(|c| unsafe { load8_at(&s.n[c], at) });
     let d = _mm256_add_ps(
         _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
         _mm256_mul_ps(n[2], n[2]),
@@ -592,6 +598,22 @@ fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
     );
     let scale = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
     n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok))
+}
+
+/// Lanes `buf[at..at + 8]`, unchecked but for a debug assertion (a bounds check per load was a twentieth of
+/// the resolve's instructions).
+///
+/// # Safety
+/// `at + 8 <= buf.len()`: true of every group [`resolve8`] hands out, in every band buffer (it asserts the
+/// buffers' lengths once per band).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+#[allow(unsafe_code)]
+unsafe fn load8_at(buf: &[f32], at: usize) -> std::arch::x86_64::__m256 {
+    debug_assert!(at + 8 <= buf.len());
+    // SAFETY: the caller's promise; unaligned loads are allowed.
+    unsafe { std::arch::x86_64::_mm256_loadu_ps(buf.as_ptr().add(at)) }
 }
 
 /// The eight-lane row driver of [`resolve_normals8`] and [`resolve_colors8`]: per group of eight pixels from
@@ -609,10 +631,20 @@ fn resolve8(
     color: impl Fn(usize) -> [std::arch::x86_64::__m256; 3],
 ) -> u64 {
     use std::arch::x86_64::*;
+    // What makes `load8_at`'s unchecked loads sound: every group's eight values lie inside the band's rows of
+    // the z-buffer (`for_each_group`: `at + 8 <= (r + 1)·pitch`, as rows are padded by more than seven), and
+    // the attribute buffers the colours read have its length.
+    let rows = out.len() / s.width.max(1);
+    assert!(
+        rows * s.pitch <= s.z.len() && s.n.iter().all(|n| n.is_empty() || n.len() == s.z.len()),
+        "band buffers shorter than the band"
+    );
     let far = _mm256_set1_ps(FAR);
     let always_finite = finite;
     for_each_group::<8>(s, background, out, |at, o| {
-        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes::load8(lanes::at8(&s.z, at)), far);
+        // SAFETY: see the assertion above.
+        #[allow(unsafe_code)]
+        let cover = _mm256_cmp_ps::<_CMP_LT_OQ>(unsafe { load8_at(&s.z, at) }, far);
         let covered = _mm256_movemask_ps(cover) as u32;
         if covered == 0 {
             if !s.prefilled {
@@ -708,8 +740,9 @@ fn resolve_colors4(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u
 fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
     use std::arch::x86_64::*;
     resolve8(s, background, out, false, |at| {
-        let [r, g, b, w]: [__m256; 4] =
-            std::array::from_fn(|c| lanes::load8(lanes::at8(&s.n[c], at)));
+        // SAFETY: `at` comes from `resolve8` (see `load8_at`).
+        #[allow(unsafe_code)]
+        let [r, g, b, w]: [__m256; 4] = std::array::from_fn(|c| unsafe { load8_at(&s.n[c], at) });
         let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(w, _mm256_setzero_ps());
         [r, g, b].map(|v| _mm256_and_ps(_mm256_div_ps(v, w), positive))
     })

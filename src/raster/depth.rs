@@ -26,7 +26,8 @@
 //! The `unsafe` code here (the rest of the crate's: the lane kernels of `setup8.rs` and `vertex8.rs`, the calls
 //! into them, and those into the wide resolves): the call into the AVX2 pass after the run-time check, the AVX2
 //! functions called from the sink only that pass makes, and the unaligned loads and stores of eight lanes, each
-//! inside a slice bounds-checked once per piece.
+//! inside the z-buffer's rows bounds-checked once per piece (the other buffers have its length, asserted once
+//! per band in `run_avx2`).
 
 #![allow(unsafe_code)]
 
