@@ -521,8 +521,8 @@ impl PreparedLight {
 /// what the scene needs is computed").
 ///
 /// [`PreparedLighting::shade`] performs the same float operations as [`Lighting::shade`] in the same order,
-/// except that an integer exponent is raised by binary powering instead of `powf`: in `f32` up to
-/// [`Exponent::MAX_SMALL`] (the default 60 among them), within a relative `(n − 1) · 2⁻²⁴` of the highlight
+/// except that an integer exponent is raised by binary powering instead of `powf`: in `f32` up to 128 (the
+/// default 60 among them), within a relative `(n − 1) · 2⁻²⁴` of the highlight
 /// term, and in `f64` above it, within an ulp or so.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreparedLighting {
