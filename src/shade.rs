@@ -17,7 +17,7 @@
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
-use glam::{Vec3, Vec4};
+use glam::{DVec4, Vec3, Vec4};
 
 #[cfg(target_arch = "x86_64")]
 use crate::lanes;
@@ -293,37 +293,9 @@ impl Exponent {
         match self {
             Exponent::Zero => 1.0,
             _ if c == 0.0 => 0.0,
-            Exponent::Small(mut e) => {
-                // The loop of `Integer` below, in `f32`: every wider path makes the same products in order.
-                let mut b = c;
-                let mut r = 1.0f32;
-                loop {
-                    if e & 1 != 0 {
-                        r *= b;
-                    }
-                    e >>= 1;
-                    if e == 0 {
-                        break;
-                    }
-                    b *= b;
-                }
-                r
-            }
-            Exponent::Integer(mut e) => {
-                let mut b = f64::from(c);
-                let mut r = 1.0f64;
-                loop {
-                    if e & 1 != 0 {
-                        r *= b;
-                    }
-                    e >>= 1;
-                    if e == 0 {
-                        break;
-                    }
-                    b *= b;
-                }
-                r as f32
-            }
+            // Every wider path makes the same products in the same order.
+            Exponent::Small(e) => binary_power(c, 1.0, e),
+            Exponent::Integer(e) => binary_power(f64::from(c), 1.0, e) as f32,
             Exponent::General(n) => c.powf(n),
         }
     }
@@ -436,44 +408,35 @@ impl Exponent {
     #[inline(always)]
     fn power4(self, c: [f32; 4]) -> [f32; 4] {
         match self {
-            Exponent::Small(mut e) => {
-                // `power`'s `f32` loop in four lanes (`clamp` as there; 0^e = 0 for e >= 1).
-                let mut b = Vec4::from_array(c.map(|c| c.clamp(0.0, 1.0)));
-                let mut r = Vec4::ONE;
-                loop {
-                    if e & 1 != 0 {
-                        r *= b;
-                    }
-                    e >>= 1;
-                    if e == 0 {
-                        break;
-                    }
-                    b *= b;
-                }
-                r.to_array()
+            // `power`'s loops in four lanes (`clamp` as there; 0 needs no special case: 0^e = 0 for e >= 1).
+            Exponent::Small(e) => {
+                let b = Vec4::from_array(c.map(|c| c.clamp(0.0, 1.0)));
+                binary_power(b, Vec4::ONE, e).to_array()
             }
-            Exponent::Integer(mut e) => {
-                // `clamp` as in `power`; 0 needs no special case here: 0^e = 0 for e >= 1.
-                let mut b = c.map(|c| f64::from(c.clamp(0.0, 1.0)));
-                let mut r = [1.0f64; 4];
-                loop {
-                    if e & 1 != 0 {
-                        for (r, b) in r.iter_mut().zip(&b) {
-                            *r *= *b;
-                        }
-                    }
-                    e >>= 1;
-                    if e == 0 {
-                        break;
-                    }
-                    for b in &mut b {
-                        *b *= *b;
-                    }
-                }
-                r.map(|r| r as f32)
+            Exponent::Integer(e) => {
+                let b = DVec4::from_array(c.map(|c| f64::from(c.clamp(0.0, 1.0))));
+                binary_power(b, DVec4::ONE, e).to_array().map(|r| r as f32)
             }
             _ => c.map(|c| self.power(c)),
         }
+    }
+}
+
+/// `b^e` by binary powering from `one`: at each bit of `e` from the lowest, `r *= b` where the bit is set,
+/// then `b *= b`. The one loop of every scalar and four-lane path (`f32`, `f64`, `Vec4`, `DVec4`), so they
+/// make the same products in the same order; the wider lanes repeat it with intrinsics.
+#[inline(always)]
+fn binary_power<T: Copy + std::ops::Mul<Output = T>>(mut b: T, one: T, mut e: u32) -> T {
+    let mut r = one;
+    loop {
+        if e & 1 != 0 {
+            r = r * b;
+        }
+        e >>= 1;
+        if e == 0 {
+            return r;
+        }
+        b = b * b;
     }
 }
 
