@@ -550,7 +550,7 @@ fn resolve_normals8(
     };
     let finite = lighting.colours_always_finite();
     fixed.unwrap_or_else(|| {
-        resolve8(s, background, out, finite, |at| {
+        resolve8(s, background, out, (finite, 3), |at| {
             // SAFETY: `at` comes from `resolve8` (see `load8_at`).
             #[allow(unsafe_code)]
             lighting.shade8(unsafe { unit8(s, at) })
@@ -571,7 +571,7 @@ fn resolve_lanes8<const N: usize>(
 ) -> Option<u64> {
     let rig = lighting.lanes8::<N>()?;
     let finite = lighting.colours_always_finite();
-    Some(resolve8(s, background, out, finite, |at| {
+    Some(resolve8(s, background, out, (finite, 3), |at| {
         // SAFETY: `at` comes from `resolve8` (see `load8_at`).
         #[allow(unsafe_code)]
         rig.shade(unsafe { unit8(s, at) })
@@ -604,8 +604,8 @@ unsafe fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
 /// the resolve's instructions).
 ///
 /// # Safety
-/// `at + 8 <= buf.len()`: true of every group [`resolve8`] hands out, in every band buffer (it asserts the
-/// buffers' lengths once per band).
+/// `at + 8 <= buf.len()`: true of every group [`resolve8`] hands out, in the z-buffer and in the attribute
+/// buffers it is told its colours read (it asserts their lengths once per band).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
@@ -619,7 +619,8 @@ unsafe fn load8_at(buf: &[f32], at: usize) -> std::arch::x86_64::__m256 {
 /// The eight-lane row driver of [`resolve_normals8`] and [`resolve_colors8`]: per group of eight pixels from
 /// `at`, `color(at)` gives their channels in lanes (called only when one of them is covered); covered pixels
 /// get them (made finite by [`sanitize`] unless every covered lane already is, which `finite` promises
-/// without a test: [`PreparedLighting::colours_always_finite`]), the others the background.
+/// without a test: [`PreparedLighting::colours_always_finite`]), the others the background. `color` reads
+/// the first `reads` attribute buffers.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
@@ -627,16 +628,16 @@ fn resolve8(
     s: &Scratch,
     background: [f32; 3],
     out: &mut [[f32; 3]],
-    finite: bool,
+    (finite, reads): (bool, usize),
     color: impl Fn(usize) -> [std::arch::x86_64::__m256; 3],
 ) -> u64 {
     use std::arch::x86_64::*;
     // What makes `load8_at`'s unchecked loads sound: every group's eight values lie inside the band's rows of
     // the z-buffer (`for_each_group`: `at + 8 <= (r + 1)·pitch`, as rows are padded by more than seven), and
-    // the attribute buffers the colours read have its length.
-    let rows = out.len() / s.width.max(1);
+    // the `reads` attribute buffers `color` reads have its length.
+    let rows = out.len().div_ceil(s.width.max(1));
     assert!(
-        rows * s.pitch <= s.z.len() && s.n.iter().all(|n| n.is_empty() || n.len() == s.z.len()),
+        rows * s.pitch <= s.z.len() && s.n[..reads].iter().all(|n| n.len() == s.z.len()),
         "band buffers shorter than the band"
     );
     let far = _mm256_set1_ps(FAR);
@@ -739,7 +740,7 @@ fn resolve_colors4(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u
 #[target_feature(enable = "avx2")]
 fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
     use std::arch::x86_64::*;
-    resolve8(s, background, out, false, |at| {
+    resolve8(s, background, out, (false, 4), |at| {
         // SAFETY: `at` comes from `resolve8` (see `load8_at`).
         #[allow(unsafe_code)]
         let [r, g, b, w]: [__m256; 4] = std::array::from_fn(|c| unsafe { load8_at(&s.n[c], at) });
