@@ -172,15 +172,11 @@ impl Lighting {
 struct Material8 {
     /// `k_e + k_a·I_a`, per channel.
     base: [__m256; 3],
-    /// `k_d`, per channel.
-    kd: [__m256; 3],
-    /// `k_s`, per channel.
-    ks: [__m256; 3],
     exponent: Exponent,
 }
 
 /// A directional light under a distant viewer in eight AVX2 lanes: `L`, the unit half vector `Ĥ`, whether it
-/// adds a highlight, and its colour.
+/// adds a highlight, and its colour times the material's diffuse and specular colours.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub(crate) struct Light8 {
@@ -188,7 +184,10 @@ pub(crate) struct Light8 {
     /// The unit half vector `Ĥ`.
     h: [__m256; 3],
     highlight: bool,
-    color: [__m256; 3],
+    /// `I·k_d`, per channel.
+    diffuse: [__m256; 3],
+    /// `I·k_s`, per channel.
+    specular: [__m256; 3],
 }
 
 /// [`PreparedLighting`] with `N` directional lights under a distant viewer, its constants in eight AVX2 lanes
@@ -223,12 +222,9 @@ impl Material8 {
         } else {
             _mm256_setzero_ps()
         };
-        for (c, ((kd, ks), i)) in c
-            .iter_mut()
-            .zip(self.kd.iter().zip(&self.ks).zip(&light.color))
-        {
-            let ds = _mm256_add_ps(_mm256_mul_ps(*kd, nl), _mm256_mul_ps(*ks, spec));
-            *c = _mm256_add_ps(*c, _mm256_and_ps(_mm256_mul_ps(*i, ds), lit));
+        for (c, (d, s)) in c.iter_mut().zip(light.diffuse.iter().zip(&light.specular)) {
+            let ds = _mm256_add_ps(_mm256_mul_ps(*d, nl), _mm256_mul_ps(*s, spec));
+            *c = _mm256_add_ps(*c, _mm256_and_ps(ds, lit));
         }
     }
 }
@@ -484,9 +480,10 @@ impl PreparedLight {
 /// what the scene needs is computed").
 ///
 /// [`PreparedLighting::shade`] performs the same float operations as [`Lighting::shade`] in the same order,
-/// except that an integer exponent is raised by binary powering instead of `powf`: in `f32` up to 128 (the
-/// default 60 among them), within a relative `(n − 1) · 2⁻²⁴` of the highlight
-/// term, and in `f64` above it, within an ulp or so.
+/// except two, each agreeing to rounding: a light's colour multiplies the material's diffuse and specular
+/// colours before the sum (`(I·k_d)·(N·L) + (I·k_s)·s`, the products made once per frame), and an integer
+/// exponent is raised by binary powering instead of `powf`: in `f32` up to 128 (the default 60 among them),
+/// within a relative `(n − 1) · 2⁻²⁴` of the highlight term, and in `f64` above it, within an ulp or so.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreparedLighting {
     /// `k_e + k_a·I_a`.
@@ -564,9 +561,11 @@ impl PreparedLighting {
         self.needs_position
     }
 
-    /// One light's `B·[k_d·(N·L) + k_s·(N·Ĥ)^n_s]` times `ac` (its attenuated colour; a directional light
-    /// passes its colour, which is what `1.0 · I` is exactly), with `hu` the unit half vector `H / |H|` and `hl`
-    /// the length `|H|` that gates the highlight. Zero when `N·L <= 0`.
+    /// One light's `B·[(ac·k_d)·(N·L) + (ac·k_s)·(N·Ĥ)^n_s]`, with `ac` its attenuated colour (a directional
+    /// light passes its colour, which is what `1.0 · I` is exactly), `hu` the unit half vector `H / |H|` and
+    /// `hl` the length `|H|` that gates the highlight. Zero when `N·L <= 0`. The colour multiplies the
+    /// material first (once per light and frame in the lanes), not the sum: three multiplications fewer per
+    /// light and pixel, and the same value to rounding.
     #[inline(always)]
     fn term(&self, n: Vec3, l: Vec3, hu: Vec3, hl: f32, ac: Vec3) -> Vec3 {
         let nl = n.dot(l);
@@ -578,7 +577,7 @@ impl PreparedLighting {
         } else {
             0.0
         };
-        ac * (self.diffuse * nl + self.specular * spec)
+        (ac * self.diffuse) * nl + (ac * self.specular) * spec
     }
 
     /// [`PreparedLighting::shade`] at four points at once in structure-of-arrays form (`p[0]` the four x,
@@ -622,13 +621,12 @@ impl PreparedLighting {
             } else {
                 Vec4::ZERO
             };
-            let (kd, ks) = (self.diffuse, self.specular);
+            let (kd, ks) = (color * self.diffuse, color * self.specular);
             // Unlit lanes add nothing, as `shade` skips the light there (`c + 0 == c`).
-            let term =
-                |i: f32, d: f32, s: f32| Vec4::select(lit, i * (d * nl + s * spec), Vec4::ZERO);
-            r += term(color.x, kd.x, ks.x);
-            g += term(color.y, kd.y, ks.y);
-            b += term(color.z, kd.z, ks.z);
+            let term = |d: f32, s: f32| Vec4::select(lit, d * nl + s * spec, Vec4::ZERO);
+            r += term(kd.x, ks.x);
+            g += term(kd.y, ks.y);
+            b += term(kd.z, ks.z);
         }
         [r, g, b]
     }
@@ -668,8 +666,6 @@ impl PreparedLighting {
         let lanes = |v: Vec3| [v.x, v.y, v.z].map(|c| _mm256_set1_ps(c));
         Material8 {
             base: lanes(self.base),
-            kd: lanes(self.diffuse),
-            ks: lanes(self.specular),
             exponent: self.exponent,
         }
     }
@@ -686,7 +682,9 @@ impl PreparedLighting {
             l: lanes(l),
             h: lanes(h),
             highlight: !self.no_specular && hl > HALF_VECTOR_EPSILON,
-            color: lanes(color),
+            // What `term` multiplies first.
+            diffuse: lanes(color * self.diffuse),
+            specular: lanes(color * self.specular),
         })
     }
 
@@ -739,7 +737,8 @@ impl PreparedLighting {
             l: zero,
             h: zero,
             highlight: false,
-            color: zero,
+            diffuse: zero,
+            specular: zero,
         }; N];
         for (out, light) in lights.iter_mut().zip(&self.lights) {
             *out = self.light8(light)?;
@@ -781,18 +780,15 @@ impl PreparedLighting {
             } else {
                 _mm512_setzero_ps()
             };
-            let (kd, ks) = (self.diffuse, self.specular);
-            for (c, (i, d, s)) in c.iter_mut().zip([
-                (color.x, kd.x, ks.x),
-                (color.y, kd.y, ks.y),
-                (color.z, kd.z, ks.z),
-            ]) {
+            // What `term` multiplies first.
+            let (kd, ks) = (color * self.diffuse, color * self.specular);
+            for (c, (d, s)) in c.iter_mut().zip([(kd.x, ks.x), (kd.y, ks.y), (kd.z, ks.z)]) {
                 let ds = _mm512_add_ps(
                     _mm512_mul_ps(_mm512_set1_ps(d), nl),
                     _mm512_mul_ps(_mm512_set1_ps(s), spec),
                 );
                 // Unlit lanes add +0, as `shade` skips the light there (`c + 0 == c`).
-                *c = _mm512_add_ps(*c, _mm512_maskz_mul_ps(lit, _mm512_set1_ps(i), ds));
+                *c = _mm512_add_ps(*c, _mm512_maskz_mov_ps(lit, ds));
             }
         }
         c
