@@ -496,6 +496,8 @@ pub struct PreparedLighting {
     viewer: Viewer,
     lights: Vec<PreparedLight>,
     needs_position: bool,
+    /// [`PreparedLighting::colours_always_finite`], decided once per frame.
+    always_finite: bool,
     /// Every light is [`PreparedLight::DistantHalf`]: [`PreparedLighting::shade4`] runs in SIMD lanes.
     all_distant: bool,
 }
@@ -541,7 +543,7 @@ impl PreparedLighting {
             || lights
                 .iter()
                 .any(|l| matches!(l, PreparedLight::Point { .. }));
-        PreparedLighting {
+        let mut prepared = PreparedLighting {
             base: m.emission + m.ambient * lighting.ambient,
             diffuse: m.diffuse,
             specular: m.specular,
@@ -553,7 +555,10 @@ impl PreparedLighting {
                 .all(|l| matches!(l, PreparedLight::DistantHalf { .. })),
             lights,
             needs_position,
-        }
+            always_finite: false,
+        };
+        prepared.always_finite = prepared.finite_bound_holds();
+        prepared
     }
 
     /// Whether [`PreparedLighting::shade`] depends on the point `p` (a point light or a local viewer).
@@ -698,8 +703,14 @@ impl PreparedLighting {
     /// normal, so the resolve need not test: only directional lights under a distant viewer (no attenuation),
     /// each `L` and `Ĥ` finite (so `N·L` and `N·Ĥ` are at most 1 and rounding), and per channel `|base| +
     /// Σ |I_j|·(|k_d| + |k_s|)`, computed in `f64` with a margin for that rounding, below a quarter of
-    /// `f32::MAX` (a NaN anywhere fails the comparison). Every scene with ordinary values qualifies.
+    /// `f32::MAX` (a NaN anywhere fails the comparison). Every scene with ordinary values qualifies. Decided
+    /// once, when the lighting is prepared.
     pub(crate) fn colours_always_finite(&self) -> bool {
+        self.always_finite
+    }
+
+    /// The test behind [`PreparedLighting::colours_always_finite`].
+    fn finite_bound_holds(&self) -> bool {
         if !self.all_distant {
             return false;
         }

@@ -548,8 +548,8 @@ fn resolve_normals8(
         4 => resolve_lanes8::<4>(s, background, out, lighting),
         _ => None,
     };
-    let finite = lighting.colours_always_finite();
     fixed.unwrap_or_else(|| {
+        let finite = lighting.colours_always_finite();
         resolve8(s, background, out, (finite, 3), |at| {
             // SAFETY: `at` comes from `resolve8` (see `load8_at`).
             #[allow(unsafe_code)]
