@@ -492,6 +492,11 @@ impl<'a> Geometry<'a> {
         matches!(self.attrs, Some(Attributes::Colors { .. }))
     }
 
+    /// How many triangles are binned under band `b`: the scheduler's estimate of the band's cost.
+    pub(crate) fn band_len(&self, b: usize) -> usize {
+        self.chunks.iter().map(|c| c.band(b).len()).sum()
+    }
+
     /// How many components the depth pass writes per pixel: those of the attributes, 0 without.
     pub(crate) fn attr_components(&self) -> usize {
         self.attrs.as_ref().map_or(0, Attributes::components)
@@ -808,7 +813,11 @@ pub(crate) fn bin_all<'a>(
     let chunks: Vec<BinChunk> = if n_chunks <= 1 || bands == 0 {
         (0..n_chunks).map(chunk).collect()
     } else {
-        (0..n_chunks).into_par_iter().map(chunk).collect()
+        (0..n_chunks)
+            .into_par_iter()
+            .with_max_len(1)
+            .map(chunk)
+            .collect()
     };
     Geometry {
         verts,

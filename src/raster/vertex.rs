@@ -202,6 +202,7 @@ fn project_batched(positions: &[[f32; 3]], m: &Mat4, size: (f32, f32)) -> Vertic
                 .zip(d.par_chunks_mut(JOB))
                 .zip(p.par_chunks_mut(JOB))
                 .zip(positions.par_chunks(JOB))
+                .with_max_len(1)
                 .for_each(job);
         }
     }
