@@ -270,13 +270,35 @@ pub(crate) enum Facing {
     Unknown,
 }
 
-/// One triangle that survived binning: its index and facing (what Gouraud's choice of vertices to light needs).
+/// One triangle that survived binning: its index and facing (what Gouraud's choice of vertices to light needs),
+/// and the bands its box touches.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Kept {
     /// Mesh triangle index.
     pub tri: u32,
     /// Its facing.
     pub facing: Facing,
+    /// First band of its box.
+    b0: u32,
+    /// Last band of its box (inclusive).
+    b1: u32,
+}
+
+/// Lists `k` as kept and counts it under each of its bands (`count[b + 1]` for band `b`: the counting sort's
+/// first pass, done as the triangle is kept rather than in a second loop over the kept list).
+#[inline(always)]
+fn keep(kept: &mut Vec<Kept>, count: &mut [u32], k: Kept) {
+    // Most triangles lie in one band. `b0..b1 + 1`, not `b0..=b1`: an inclusive range's iterator tests an
+    // extra flag every step (measured: a sixth of the count's time). `b1` is below the band count, so `b1 + 1`
+    // cannot overflow.
+    if k.b0 == k.b1 {
+        count[k.b0 as usize + 1] += 1;
+    } else {
+        for b in k.b0..k.b1 + 1 {
+            count[b as usize + 1] += 1;
+        }
+    }
+    kept.push(k);
 }
 
 /// The binned triangles of one run of [`CHUNK`] consecutive triangles.
@@ -733,7 +755,9 @@ pub(crate) fn bin_all<'a>(
     let chunk = |c: usize| {
         let range = c * CHUNK..((c + 1) * CHUNK).min(triangles);
         let mut kept = Vec::with_capacity(range.len());
-        let mut span = Vec::with_capacity(range.len());
+        // A counting sort of the kept triangles by band, so every band's list is in input order: the counts
+        // are taken as triangles are kept.
+        let mut start = vec![0u32; bands + 1];
         let (triples, _) = indices[3 * range.start..3 * range.end].as_chunks::<3>();
         if batched {
             bin_chunk8(
@@ -744,31 +768,23 @@ pub(crate) fn bin_all<'a>(
                 (width, height),
                 band_rows,
                 &mut kept,
-                &mut span,
+                &mut start,
             );
         } else {
             for (t, &idx) in range.zip(triples) {
                 if let Some((facing, b0, b1)) = bin(&verts, idx, cull, width, height, band_rows) {
-                    kept.push(Kept {
-                        tri: t as u32,
-                        facing,
-                    });
-                    span.push((b0, b1));
+                    let tri = t as u32;
+                    keep(
+                        &mut kept,
+                        &mut start,
+                        Kept {
+                            tri,
+                            facing,
+                            b0,
+                            b1,
+                        },
+                    );
                 }
-            }
-        }
-        // A counting sort of the kept triangles by band, so every band's list is in input order.
-        let mut start = vec![0u32; bands + 1];
-        // `b0..b1 + 1`, not `b0..=b1`: an inclusive range's iterator tests an extra flag every step (measured: a
-        // sixth of this loop's time). `b1` is below the band count, so `b1 + 1` cannot overflow.
-        for &(b0, b1) in &span {
-            // Most triangles lie in one band.
-            if b0 == b1 {
-                start[b0 as usize + 1] += 1;
-                continue;
-            }
-            for b in b0..b1 + 1 {
-                start[b as usize + 1] += 1;
             }
         }
         for b in 0..bands {
@@ -780,11 +796,11 @@ pub(crate) fn bin_all<'a>(
         let n_items = start[bands] as usize;
         let mut items: Vec<Binned> = Vec::with_capacity(n_items);
         let slots = &mut items.spare_capacity_mut()[..n_items];
-        for (k, &(b0, b1)) in kept.iter().zip(&span) {
-            let t = k.tri as usize;
+        for &Kept { tri, b0, b1, .. } in &kept {
+            let t = tri as usize;
             // One bounds check for the three indices, not one each.
             let &[i0, i1, i2]: &[u32; 3] = indices[3 * t..3 * t + 3].try_into().unwrap();
-            let item = [k.tri, i0, i1, i2];
+            let item = [tri, i0, i1, i2];
             if b0 == b1 {
                 let f = &mut fill[b0 as usize];
                 slots[*f as usize].write(item);
@@ -843,7 +859,7 @@ fn bin_chunk8(
     (width, height): (u32, u32),
     band_rows: u32,
     kept: &mut Vec<Kept>,
-    span: &mut Vec<(u32, u32)>,
+    count: &mut [u32],
 ) {
     let shift = band_rows.trailing_zeros();
     let mut t0 = range.start;
@@ -874,11 +890,17 @@ fn bin_chunk8(
                 } else {
                     Facing::Front
                 };
-                kept.push(Kept {
-                    tri: (t0 + l) as u32,
-                    facing,
-                });
-                span.push((bins.b0[l], bins.b1[l]));
+                let (tri, b0, b1) = ((t0 + l) as u32, bins.b0[l], bins.b1[l]);
+                keep(
+                    kept,
+                    count,
+                    Kept {
+                        tri,
+                        facing,
+                        b0,
+                        b1,
+                    },
+                );
             }
             t0 += n;
             continue;
@@ -893,21 +915,32 @@ fn bin_chunk8(
                     } else {
                         Facing::Front
                     };
-                    kept.push(Kept {
-                        tri: t as u32,
-                        facing,
-                    });
-                    span.push((bins.b0[l], bins.b1[l]));
+                    let (tri, b0, b1) = (t as u32, bins.b0[l], bins.b1[l]);
+                    keep(
+                        kept,
+                        count,
+                        Kept {
+                            tri,
+                            facing,
+                            b0,
+                            b1,
+                        },
+                    );
                 }
                 continue;
             }
             let idx = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
             if let Some((facing, b0, b1)) = bin(verts, idx, cull, width, height, band_rows) {
-                kept.push(Kept {
-                    tri: t as u32,
-                    facing,
-                });
-                span.push((b0, b1));
+                keep(
+                    kept,
+                    count,
+                    Kept {
+                        tri: t as u32,
+                        facing,
+                        b0,
+                        b1,
+                    },
+                );
             }
         }
         t0 += n;
