@@ -878,6 +878,17 @@ fn bin_chunk8(
                 shift,
             )
         };
+        // Lane `l`'s triangle, where the lanes decided and kept it.
+        let lane = |l: usize| Kept {
+            tri: (t0 + l) as u32,
+            facing: if bins.back & (1 << l) != 0 {
+                Facing::Back
+            } else {
+                Facing::Front
+            },
+            b0: bins.b0[l],
+            b1: bins.b1[l],
+        };
         let all = (1u32 << n) - 1;
         if bins.simple & all == all {
             // The lanes decided every triangle (nearly always): visit only the kept ones.
@@ -885,22 +896,7 @@ fn bin_chunk8(
             while lanes != 0 {
                 let l = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                let facing = if bins.back & (1 << l) != 0 {
-                    Facing::Back
-                } else {
-                    Facing::Front
-                };
-                let (tri, b0, b1) = ((t0 + l) as u32, bins.b0[l], bins.b1[l]);
-                keep(
-                    kept,
-                    count,
-                    Kept {
-                        tri,
-                        facing,
-                        b0,
-                        b1,
-                    },
-                );
+                keep(kept, count, lane(l));
             }
             t0 += n;
             continue;
@@ -910,22 +906,7 @@ fn bin_chunk8(
             let bit = 1u32 << l;
             if bins.simple & bit != 0 {
                 if bins.keep & bit != 0 {
-                    let facing = if bins.back & bit != 0 {
-                        Facing::Back
-                    } else {
-                        Facing::Front
-                    };
-                    let (tri, b0, b1) = (t as u32, bins.b0[l], bins.b1[l]);
-                    keep(
-                        kept,
-                        count,
-                        Kept {
-                            tri,
-                            facing,
-                            b0,
-                            b1,
-                        },
-                    );
+                    keep(kept, count, lane(l));
                 }
                 continue;
             }
