@@ -1459,6 +1459,75 @@ mod tests {
         assert!(back_faces > 20, "only {back_faces} back faces lit");
     }
 
+    /// Gouraud lights only the vertices of kept triangles (marked in parallel, per side); the image is the one
+    /// drawn from every vertex lit, on one thread and on three, for a closed mesh and an open two-sided one.
+    #[test]
+    fn gouraud_marked_vertices_give_the_all_lit_image() {
+        let mut closed = revolve(
+            &Shape::parse("torus").unwrap().profile(19),
+            &RevolveOptions::default().with_segments(29),
+        )
+        .unwrap()
+        .0;
+        closed.closed = true;
+        let outside = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        let open = two_sided("sphere", 17, 23);
+        for (mesh, camera) in [
+            (&closed, outside),
+            (&open, outside),
+            (&open, grazing_camera()),
+        ] {
+            let (w, h) = (61u32, 53u32);
+            let cull = if mesh.closed {
+                setup::Cull::Back
+            } else {
+                setup::Cull::None
+            };
+            let geometry = || {
+                let verts = vertex::project_mesh(mesh, &camera, w, h);
+                setup::setup(verts, &mesh.indices, cull, w, h, 8)
+            };
+            let prepared = PreparedLighting::new(&distant_lighting(&camera));
+            let draw = |g: &Geometry, shading: &FrameShading<'_, PreparedLighting>| {
+                let mut px = vec![[f32::NAN; 3]; (w * h) as usize];
+                let counts = render_bands(g, shading, w, Vec3::splat(0.1), false, &mut px);
+                (px, counts)
+            };
+            let mut all = geometry();
+            let lit = FrameShading::new(mesh, &prepared, Shading::Gouraud);
+            let back = if mesh.closed {
+                Vec::new()
+            } else {
+                lit.vertex_colors(-1.0, None)
+            };
+            all.interpolate_colors(lit.vertex_colors(1.0, None), back, false);
+            let want = draw(&all, &lit);
+            assert!(want.1.0 > 500, "only {} pixels drawn", want.1.0);
+            for threads in [1, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let got = pool.install(|| {
+                    let mut g = geometry();
+                    let shading =
+                        FrameShading::for_geometry(mesh, &prepared, Shading::Gouraud, &mut g);
+                    draw(&g, &shading)
+                });
+                assert_eq!(got.1, want.1, "{threads} threads");
+                let same = got
+                    .0
+                    .iter()
+                    .zip(&want.0)
+                    .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+                assert!(
+                    same,
+                    "{threads} threads: marked lighting differs from all lit"
+                );
+            }
+        }
+    }
+
     /// `mesh` through `camera` at 61×53 with bands of `rows` rows: pixels, shaded pixels, drawn triangles.
     fn render_rows(
         mesh: &Mesh,

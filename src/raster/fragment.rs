@@ -17,6 +17,7 @@
 //! and a ray caster can call [`FrameShading::color`] with its own hit points.
 
 use std::borrow::Cow;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
@@ -160,18 +161,33 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             g.interpolate_normals(mesh, false);
         }
         if mode == Shading::Gouraud {
+            // The vertices of the kept triangles, marked in parallel (binning's chunks; a flag set twice is
+            // still set). A closed mesh's back colours are never made, so its back flags are not needed.
             let n = mesh.positions.len();
-            let (mut front, mut back) = (vec![false; n], vec![false; n]);
+            let flags =
+                |n: usize| -> Vec<AtomicBool> { (0..n).map(|_| AtomicBool::new(false)).collect() };
+            let (front, back) = (flags(n), flags(if mesh.closed { 0 } else { n }));
             let tri = |t: u32| &mesh.indices[3 * t as usize..3 * t as usize + 3];
-            for k in g.kept() {
-                // A clipped triangle's facing is decided in setup: light its vertices both ways.
-                if k.facing != Facing::Back {
-                    tri(k.tri).iter().for_each(|&v| front[v as usize] = true);
+            let set = |flags: &[AtomicBool], t: u32| {
+                for &v in tri(t) {
+                    flags[v as usize].store(true, Ordering::Relaxed);
                 }
-                if k.facing != Facing::Front {
-                    tri(k.tri).iter().for_each(|&v| back[v as usize] = true);
+            };
+            g.kept_chunks().for_each(|kept| {
+                for k in kept {
+                    // A clipped triangle's facing is decided in setup: light its vertices both ways.
+                    if k.facing != Facing::Back {
+                        set(&front, k.tri);
+                    }
+                    if k.facing != Facing::Front && !mesh.closed {
+                        set(&back, k.tri);
+                    }
                 }
-            }
+            });
+            let plain = |f: Vec<AtomicBool>| -> Vec<bool> {
+                f.into_iter().map(AtomicBool::into_inner).collect()
+            };
+            let (front, back) = (plain(front), plain(back));
             let front = s.vertex_colors(1.0, Some(&front));
             let back = if mesh.closed {
                 Vec::new()
@@ -227,13 +243,14 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
                 return [Vec3::ZERO; 4];
             }
             let at = |i: usize| i.min(ps.len() - 1);
-            let p: [Vec3; 4] = std::array::from_fn(|i| Vec3::from(ps[at(i)]));
-            let m: [Vec3; 4] =
-                std::array::from_fn(|i| sign * Vec3::from(ms[at(i)]).normalize_or_zero());
-            let c = lanes4(self.shader, p, m);
+            let soa = |v: &[[f32; 3]]| {
+                [0, 1, 2].map(|k| Vec4::from_array([0, 1, 2, 3].map(|i| v[at(i)][k])))
+            };
+            let m = normalize_or_zero4(soa(ms)).map(|c| sign * c);
+            let [r, g, b] = self.shader.shade4(soa(ps), m).map(|v| v.to_array());
             std::array::from_fn(|i| {
                 if i < ps.len() && is_used(i) {
-                    c[i]
+                    Vec3::new(r[i], g[i], b[i])
                 } else {
                     Vec3::ZERO
                 }
@@ -462,6 +479,17 @@ pub(crate) fn unit4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
     [x, y, z].map(|c| Vec4::select(ok, c * s, Vec4::ZERO))
 }
 
+/// glam's `Vec3::normalize_or_zero` of four vectors in structure-of-arrays form, lane for lane bit-identical to
+/// it: `(x·x + y·y) + z·z`, its square root, the reciprocal, kept where that is finite and positive. Four
+/// square roots and divisions in one instruction each, where Gouraud's vertex lighting made one per vertex.
+#[inline(always)]
+fn normalize_or_zero4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
+    let rcp = Vec4::ONE / (x * x + y * y + z * z).sqrt();
+    // NaN fails both comparisons.
+    let ok = rcp.cmplt(Vec4::splat(f32::INFINITY)) & rcp.cmpgt(Vec4::ZERO);
+    [x, y, z].map(|c| Vec4::select(ok, c * rcp, Vec4::ZERO))
+}
+
 /// `v` normalised, or zero when its length is zero (opposite normals cancelling) or not finite: what
 /// `normalize_or_zero` does, without moving the float to an integer register for the finiteness test.
 #[inline(always)]
@@ -472,5 +500,45 @@ fn unit(v: Vec3A) -> Vec3 {
         Vec3::from(v * (1.0 / d.sqrt()))
     } else {
         Vec3::ZERO
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `normalize_or_zero4` is glam's `normalize_or_zero` lane for lane, bit for bit: ordinary vectors over sixty
+    /// decades of length, and the edge cases (zero, subnormal squares, a reciprocal near overflow, squares that
+    /// overflow, infinite and NaN components, negative zeros).
+    #[test]
+    fn normalize_or_zero4_equals_glam_lane_by_lane() {
+        let mut vs = vec![
+            Vec3::ZERO,
+            Vec3::new(1e-25, 0.0, 0.0),
+            Vec3::new(1e-20, 2e-21, 0.0),
+            Vec3::new(1e-23, 1e-23, 1e-23),
+            Vec3::new(f32::MIN_POSITIVE, 0.0, 0.0),
+            Vec3::new(3e19, 1.0, 0.0),
+            Vec3::new(2e38, 2e38, 0.0),
+            Vec3::new(f32::INFINITY, 0.0, 1.0),
+            Vec3::new(f32::NAN, 1.0, 0.0),
+            Vec3::new(-0.0, -0.0, -1.0),
+        ];
+        for k in 0..400 {
+            let t = k as f32;
+            let v = Vec3::new((0.37 * t).sin(), (1.91 * t).cos(), 0.5 * (0.73 * t).sin());
+            vs.push(v * 10f32.powi(k % 60 - 30));
+        }
+        for chunk in vs.chunks(4) {
+            let at = |i: usize| chunk[i.min(chunk.len() - 1)];
+            let soa = [0, 1, 2].map(|k| Vec4::from_array([0, 1, 2, 3].map(|i| at(i)[k])));
+            let got = normalize_or_zero4(soa).map(|v| v.to_array());
+            for (k, lanes) in got.iter().enumerate() {
+                for (i, v) in lanes.iter().enumerate() {
+                    let want = at(i).normalize_or_zero()[k];
+                    assert_eq!(v.to_bits(), want.to_bits(), "{:?}", at(i));
+                }
+            }
+        }
     }
 }

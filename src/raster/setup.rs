@@ -704,8 +704,14 @@ impl<'a> Geometry<'a> {
     }
 
     /// Every triangle that survived binning, in input order.
+    #[cfg(test)]
     pub(crate) fn kept(&self) -> impl Iterator<Item = &Kept> {
         self.chunks.iter().flat_map(|c| &c.kept)
+    }
+
+    /// The triangles that survived binning, one slice per binning chunk, in parallel.
+    pub(crate) fn kept_chunks(&self) -> impl ParallelIterator<Item = &[Kept]> {
+        self.chunks.par_iter().with_max_len(1).map(|c| &c.kept[..])
     }
 }
 
