@@ -1389,18 +1389,17 @@ mod tests {
         local
     }
 
-    /// Lighting vertices (Gouraud) and faces (faceted) four at a time gives each exactly the colour `shade`
-    /// gives it one by one: with the prepared and the general lighting, distant and local, every vertex or
+    /// Lighting vertices (Gouraud) four or eight at a time and faces (faceted) four at a time gives each exactly
+    /// the colour `shade` gives it one by one: with the prepared and the general lighting, distant and local, every vertex or
     /// every third one (a vertex count that is not a multiple of four), both sides, and every record of every
     /// band of a two-sided torus (back faces included).
     #[test]
     fn batched_vertex_and_face_colours_equal_shade() {
         let mesh = two_sided("torus", 13, 10);
         let n = mesh.positions.len();
-        assert_ne!(
-            n % 4,
-            0,
-            "{n} vertices: pick a size with a short last group"
+        assert!(
+            !n.is_multiple_of(4),
+            "{n} vertices: pick a size with a short last group (of four, so of eight too)"
         );
         let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
         let used: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();

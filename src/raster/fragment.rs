@@ -234,6 +234,15 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black).
     pub(crate) fn vertex_colors(&self, sign: f32, used: Option<&[bool]>) -> Vec<Vec3> {
         let n = self.mesh.positions.len();
+        #[cfg(target_arch = "x86_64")]
+        if let Some(l) = self.shader.as_prepared()
+            && l.lights_in_lanes()
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of `vertex_colors8`.
+            #[allow(unsafe_code)]
+            return unsafe { vertex_colors8(l, &self.normals[..n], sign, used) };
+        }
         // Four vertices at a time through `shade4` (whose lanes equal `shade`); a short last group repeats its
         // last vertex, and a group with no used vertex is not lit at all.
         type Group<'m> = (usize, (&'m [[f32; 3]], &'m [[f32; 3]]));
@@ -477,6 +486,69 @@ pub(crate) fn unit4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
     let ok = d.cmpgt(Vec4::splat(f32::MIN_POSITIVE)) & d.cmplt(Vec4::splat(f32::INFINITY));
     let s = Vec4::ONE / d.sqrt();
     [x, y, z].map(|c| Vec4::select(ok, c * s, Vec4::ZERO))
+}
+
+/// [`FrameShading::vertex_colors`] eight vertices at a time in AVX2 lanes through [`PreparedLighting::shade8`],
+/// for lighting that [`PreparedLighting::lights_in_lanes`] (no point needed): each lane is the four-lane
+/// path's colour bit for bit, as the normals are made unit with [`normalize_or_zero4`]'s operations and `shade8`
+/// equals `shade` lane by lane. A short last group repeats its last vertex; a group with no used vertex is not
+/// lit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn vertex_colors8(
+    l: &PreparedLighting,
+    normals: &[[f32; 3]],
+    sign: f32,
+    used: Option<&[bool]>,
+) -> Vec<Vec3> {
+    use std::arch::x86_64::*;
+    let eight = |(g, ms): (usize, &[[f32; 3]])| -> [Vec3; 8] {
+        let is_used = |i: usize| used.is_none_or(|u| u[8 * g + i]);
+        if !(0..ms.len()).any(is_used) {
+            return [Vec3::ZERO; 8];
+        }
+        let at = |i: usize| i.min(ms.len() - 1);
+        let [x, y, z] =
+            [0, 1, 2].map(|k| crate::lanes::load8(&std::array::from_fn(|i| ms[at(i)][k])));
+        let d = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
+            _mm256_mul_ps(z, z),
+        );
+        let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
+        let ok = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(rcp, _mm256_set1_ps(f32::INFINITY)),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
+        );
+        // `sign · select(ok, c·rcp, 0)`, as the four-lane path: masked lanes are +0 before the sign.
+        let n = [x, y, z].map(|c| {
+            _mm256_mul_ps(
+                _mm256_set1_ps(sign),
+                _mm256_and_ps(_mm256_mul_ps(c, rcp), ok),
+            )
+        });
+        let mut rgb = [[0.0f32; 3]; 8];
+        crate::lanes::store_rgb8(&mut rgb, l.shade8(n));
+        std::array::from_fn(|i| {
+            if i < ms.len() && is_used(i) {
+                Vec3::from(rgb[i])
+            } else {
+                Vec3::ZERO
+            }
+        })
+    };
+    let groups: Vec<[Vec3; 8]> = if normals.len() < PARALLEL_MIN {
+        normals.chunks(8).enumerate().map(eight).collect()
+    } else {
+        normals
+            .par_chunks(8)
+            .enumerate()
+            .with_min_len(64)
+            .map(eight)
+            .collect()
+    };
+    let mut colors = groups.into_flattened();
+    colors.truncate(normals.len());
+    colors
 }
 
 /// glam's `Vec3::normalize_or_zero` of four vectors in structure-of-arrays form, lane for lane bit-identical to
