@@ -56,7 +56,8 @@
 //!    *stamp*: exact `i32` edge functions and the same float depths, so the result is bit for bit the
 //!    span-by-span pass's), and so is the hidden test. The crate's `unsafe` code is the stamp's (`depth.rs`), the
 //!    lane kernels of `setup8.rs` and `vertex8.rs`, the calls into them and into the wide resolves after the
-//!    run-time checks (`setup.rs`, `vertex.rs`, `bands.rs`), and the eight-lane resolve's loads (`bands.rs`).
+//!    run-time checks (`setup.rs`, `vertex.rs`, `bands.rs`, `fragment.rs`), and the eight-lane resolve's loads
+//!    (`bands.rs`).
 //! 6. **resolve** (`fragment.rs`, `bands.rs`): every covered pixel is shaded exactly once; outside the band's
 //!    columns the background is filled without reading the z-buffer. From blended attributes, a row is resolved
 //!    a group of four, eight or sixteen pixels at a time: Phong renormalises and lights the normals, Gouraud
