@@ -1458,18 +1458,24 @@ mod tests {
         assert!(back_faces > 20, "only {back_faces} back faces lit");
     }
 
-    /// Gouraud lights only the vertices of kept triangles (marked in parallel, per side); the image is the one
-    /// drawn from every vertex lit, on one thread and on three, for a closed mesh and an open two-sided one.
-    #[test]
-    fn gouraud_marked_vertices_give_the_all_lit_image() {
-        let mut closed = revolve(
+    /// A closed torus (back faces culled) and a camera that frames it from outside.
+    fn closed_torus() -> (Mesh, Camera) {
+        let mut torus = revolve(
             &Shape::parse("torus").unwrap().profile(19),
             &RevolveOptions::default().with_segments(29),
         )
         .unwrap()
         .0;
-        closed.closed = true;
+        torus.closed = true;
         let outside = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        (torus, outside)
+    }
+
+    /// Gouraud lights only the vertices of kept triangles (marked in parallel, per side); the image is the one
+    /// drawn from every vertex lit, on one thread and on three, for a closed mesh and an open two-sided one.
+    #[test]
+    fn gouraud_marked_vertices_give_the_all_lit_image() {
+        let (closed, outside) = closed_torus();
         let open = two_sided("sphere", 17, 23);
         for (mesh, camera) in [
             (&closed, outside),
@@ -1554,14 +1560,7 @@ mod tests {
     /// every drawn triangle is counted in exactly one band. One band of the whole height is the reference.
     #[test]
     fn output_does_not_depend_on_the_band_height() {
-        let mut closed = revolve(
-            &Shape::parse("torus").unwrap().profile(19),
-            &RevolveOptions::default().with_segments(29),
-        )
-        .unwrap()
-        .0;
-        closed.closed = true;
-        let outside = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        let (closed, outside) = closed_torus();
         // An eye just inside a two-sided sphere, looking along its wall: triangles cross the near plane and
         // the guard band, so clipped polygons reach across many bands.
         let grazing = grazing_camera();
