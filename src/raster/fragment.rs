@@ -328,12 +328,59 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// equal `shade`, so each is [`FrameShading::color`]'s faceted colour).
     pub(crate) fn flat_colors(&self, records: &[ShadeRecord], out: &mut Vec<[f32; 3]>) {
         out.clear();
+        #[cfg(target_arch = "x86_64")]
+        if let Some(l) = self.shader.as_prepared()
+            && l.lights_in_lanes()
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of `flat_colors8`.
+            #[allow(unsafe_code)]
+            unsafe {
+                self.flat_colors8(l, records, out)
+            };
+            return;
+        }
         for group in records.chunks(4) {
             let at = |i: usize| &group[i.min(group.len() - 1)];
             let faces: [(Vec3, Vec3); 4] =
                 std::array::from_fn(|i| self.face(at(i).verts, at(i).back));
             let c = lanes4(self.shader, faces.map(|f| f.0), faces.map(|f| f.1));
             out.extend(c[..group.len()].iter().map(|&c| sanitize(c).to_array()));
+        }
+    }
+
+    /// [`FrameShading::flat_colors`] eight triangles at a time in AVX2 lanes through [`PreparedLighting::shade8`],
+    /// for lighting that [`PreparedLighting::lights_in_lanes`] (the centroid is not needed): each face normal is
+    /// the cross product of [`FrameShading::face`], made unit with its operations in lanes
+    /// ([`normalize_or_zero8`]) and turned over by its sign bit where seen from behind (`-n`), so every colour
+    /// is the four-lane path's bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn flat_colors8(&self, l: &PreparedLighting, records: &[ShadeRecord], out: &mut Vec<[f32; 3]>) {
+        use std::arch::x86_64::*;
+        for group in records.chunks(8) {
+            let at = |i: usize| &group[i.min(group.len() - 1)];
+            let cross: [Vec3; 8] = std::array::from_fn(|i| {
+                let [a, b, c] = at(i)
+                    .verts
+                    .map(|v| Vec3::from(self.mesh.positions[v as usize]));
+                (b - a).cross(c - a)
+            });
+            let m = [0, 1, 2].map(|k| crate::lanes::load8(&cross.map(|v| v[k])));
+            let back =
+                crate::lanes::load8(&std::array::from_fn(
+                    |i| {
+                        if at(i).back { -0.0 } else { 0.0 }
+                    },
+                ));
+            let n = normalize_or_zero8(m).map(|c| _mm256_xor_ps(c, back));
+            let mut rgb = [[0.0f32; 3]; 8];
+            crate::lanes::store_rgb8(&mut rgb, l.shade8(n));
+            out.extend(
+                rgb[..group.len()]
+                    .iter()
+                    .map(|&c| sanitize(Vec3::from(c)).to_array()),
+            );
         }
     }
 
@@ -508,24 +555,9 @@ fn vertex_colors8(
             return [Vec3::ZERO; 8];
         }
         let at = |i: usize| i.min(ms.len() - 1);
-        let [x, y, z] =
-            [0, 1, 2].map(|k| crate::lanes::load8(&std::array::from_fn(|i| ms[at(i)][k])));
-        let d = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
-            _mm256_mul_ps(z, z),
-        );
-        let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
-        let ok = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_LT_OQ>(rcp, _mm256_set1_ps(f32::INFINITY)),
-            _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
-        );
+        let m = [0, 1, 2].map(|k| crate::lanes::load8(&std::array::from_fn(|i| ms[at(i)][k])));
         // `sign · select(ok, c·rcp, 0)`, as the four-lane path: masked lanes are +0 before the sign.
-        let n = [x, y, z].map(|c| {
-            _mm256_mul_ps(
-                _mm256_set1_ps(sign),
-                _mm256_and_ps(_mm256_mul_ps(c, rcp), ok),
-            )
-        });
+        let n = normalize_or_zero8(m).map(|c| _mm256_mul_ps(_mm256_set1_ps(sign), c));
         let mut rgb = [[0.0f32; 3]; 8];
         crate::lanes::store_rgb8(&mut rgb, l.shade8(n));
         std::array::from_fn(|i| {
@@ -549,6 +581,26 @@ fn vertex_colors8(
     let mut colors = groups.into_flattened();
     colors.truncate(normals.len());
     colors
+}
+
+/// [`normalize_or_zero4`] of eight vectors in AVX2 lanes, the same operations (so glam's `normalize_or_zero`
+/// lane for lane, bit for bit).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn normalize_or_zero8([x, y, z]: [std::arch::x86_64::__m256; 3]) -> [std::arch::x86_64::__m256; 3] {
+    use std::arch::x86_64::*;
+    let d = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
+        _mm256_mul_ps(z, z),
+    );
+    let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
+    // NaN fails both comparisons; a failed lane is +0, as `Vec4::select(ok, c·rcp, 0)`.
+    let ok = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_LT_OQ>(rcp, _mm256_set1_ps(f32::INFINITY)),
+        _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
+    );
+    [x, y, z].map(|c| _mm256_and_ps(_mm256_mul_ps(c, rcp), ok))
 }
 
 /// glam's `Vec3::normalize_or_zero` of four vectors in structure-of-arrays form, lane for lane bit-identical to
