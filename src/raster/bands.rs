@@ -1389,10 +1389,10 @@ mod tests {
         local
     }
 
-    /// Lighting vertices (Gouraud) four or eight at a time and faces (faceted) four at a time gives each exactly
-    /// the colour `shade` gives it one by one: with the prepared and the general lighting, distant and local, every vertex or
-    /// every third one (a vertex count that is not a multiple of four), both sides, and every record of every
-    /// band of a two-sided torus (back faces included).
+    /// Lighting vertices (Gouraud) and faces (faceted) four or eight at a time gives each exactly the colour
+    /// `shade` gives it one by one: with the prepared lighting (eight lanes where distant) and the general one,
+    /// distant and local, every vertex or every third one (a vertex count that is not a multiple of four), both
+    /// sides, and every record of every band of a two-sided torus (back faces included).
     #[test]
     fn batched_vertex_and_face_colours_equal_shade() {
         let mesh = two_sided("torus", 13, 10);

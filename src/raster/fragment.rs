@@ -231,7 +231,8 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         self.shader
     }
 
-    /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black).
+    /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black): eight at a
+    /// time in AVX2 lanes where [`vertex_colors8`] can, otherwise four at a time.
     pub(crate) fn vertex_colors(&self, sign: f32, used: Option<&[bool]>) -> Vec<Vec3> {
         let n = self.mesh.positions.len();
         #[cfg(target_arch = "x86_64")]
@@ -324,8 +325,9 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 
     /// The faceted colour of each record's triangle into `out` (by record id), made finite by [`sanitize`]
-    /// (what the write stage does to every colour), four triangles at a time through `shade4` (whose lanes
-    /// equal `shade`, so each is [`FrameShading::color`]'s faceted colour).
+    /// (what the write stage does to every colour), eight triangles at a time in AVX2 lanes where
+    /// [`FrameShading::flat_colors8`] can, otherwise four at a time through `shade4` (whose lanes equal `shade`,
+    /// so each is [`FrameShading::color`]'s faceted colour).
     pub(crate) fn flat_colors(&self, records: &[ShadeRecord], out: &mut Vec<[f32; 3]>) {
         out.clear();
         #[cfg(target_arch = "x86_64")]
@@ -367,13 +369,9 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
                 (b - a).cross(c - a)
             });
             let m = [0, 1, 2].map(|k| crate::lanes::load8(&cross.map(|v| v[k])));
-            let back =
-                crate::lanes::load8(&std::array::from_fn(
-                    |i| {
-                        if at(i).back { -0.0 } else { 0.0 }
-                    },
-                ));
-            let n = normalize_or_zero8(m).map(|c| _mm256_xor_ps(c, back));
+            let flip: [f32; 8] = std::array::from_fn(|i| if at(i).back { -0.0 } else { 0.0 });
+            let flip = crate::lanes::load8(&flip);
+            let n = normalize_or_zero8(m).map(|c| _mm256_xor_ps(c, flip));
             let mut rgb = [[0.0f32; 3]; 8];
             crate::lanes::store_rgb8(&mut rgb, l.shade8(n));
             out.extend(
