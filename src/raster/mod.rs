@@ -74,8 +74,9 @@
 //!    image. Bands run in parallel on rayon's threads, which take them from one shared queue, heaviest first
 //!    (by the number of triangles binned under each), so the threads finish together; every value depends
 //!    only on the pixel and the triangle, and triangles are drawn in input order within a band, so the output
-//!    is bit-identical for any thread count, any schedule and any band height. Each thread keeps its band scratch (z-buffer, ids, pieces, records) from frame to
-//!    frame, so a frame allocates little beyond the bin lists.
+//!    is bit-identical for any thread count, any schedule and any band height. Each thread keeps its band
+//!    scratch (z-buffer, ids, pieces, records) from frame to frame, so a frame allocates little beyond the bin
+//!    lists.
 //!
 //! Clipping interpolates no attributes: a clipped vertex is a point of the original triangle, and the
 //! homogeneous plane equations of the *original* triangle give its perspective-correct barycentrics everywhere
