@@ -11,6 +11,7 @@
 //! - [`tangent`]: tangent estimators (forward, central, weighted, analytic) and in-plane normals.
 //! - [`revolve`](mod@revolve): sweeping the profile about +y into a [`Mesh`], with poles, seams, creases, caps and cut faces.
 //! - [`mesh`]: the plain output buffer and its structural checks.
+//! - [`tolerance`]: accuracy as a parameter: the segment (and shape point) count that meets a chord or normal-error bound.
 //! - [`export`]: glTF 2.0 (`.gltf`/`.glb`) and OBJ writers that take `&Mesh` and any `Write`.
 //! - [`camera`], [`shade`], [`raster`], [`scene`], [`image`], [`compare`]: the software renderer
 //!   ([`text`]: the bitmap font for the comparison image's labels).
@@ -34,5 +35,6 @@ pub mod scene;
 pub mod shade;
 pub mod tangent;
 pub mod text;
+pub mod tolerance;
 
 pub use mesh::Mesh;

@@ -16,6 +16,7 @@ use revolve::raster::{self, Shading};
 use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
 use revolve::scene::{MAX_IMAGE_SIZE, Scene, enclosing_sphere};
 use revolve::tangent::Estimator;
+use revolve::tolerance;
 
 /// Surfaces of revolution: profile curves to meshes with accurate normals, glTF/OBJ files, and
 /// faceted / Gouraud / Phong renderings.
@@ -160,10 +161,14 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
             *slot = n;
         }
     }
-    let mesh = if cmd.profile.is_obj() {
-        revolve::import::read_obj(Path::new(&cmd.profile.profile))?
+    let (mesh, chosen) = if cmd.profile.is_obj() {
+        (
+            revolve::import::read_obj(Path::new(&cmd.profile.profile))?,
+            String::new(),
+        )
     } else {
-        cmd.profile.revolve(cmd.segments)?.0
+        let (mesh, report) = cmd.profile.revolve(cmd.segments)?;
+        (mesh, report.chosen_counts())
     };
     let (camera, lighting, mut opts) = scene.resolve_mesh(&mesh);
     opts.shading = cmd.shading;
@@ -176,7 +181,7 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
         .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
     if !cmd.quiet {
         println!(
-            "{} -> {}: {}x{} {}, {} triangles ({} drawn), {} shaded pixels, {ms:.1} ms",
+            "{} -> {}: {}x{} {}, {} triangles ({} drawn){chosen}, {} shaded pixels, {ms:.1} ms",
             cmd.profile.profile,
             cmd.output.display(),
             opts.width,
@@ -202,6 +207,11 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     if cmd.segments.is_empty() {
         bail!("--segments needs at least one count");
     }
+    let rows_asked = if cmd.profile.tolerance.is_some() || cmd.profile.max_normal_error.is_some() {
+        1
+    } else {
+        cmd.segments.len()
+    };
     if !(16..=MAX_PANEL_SIZE).contains(&cmd.panel) {
         bail!(
             "--panel {} is out of range: expected 16 to {MAX_PANEL_SIZE}",
@@ -215,21 +225,27 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     };
     // No more pixels than the largest render (`--width` and `--height` at their limit): a layout past that would
     // not fit in memory on most machines, and its allocation failing aborts the process.
-    let (width, height) = image_size(cmd.segments.len(), &opts);
+    let (width, height) = image_size(rows_asked, &opts);
     if u64::from(width) * u64::from(height) > u64::from(MAX_IMAGE_SIZE).pow(2) {
         bail!(
             "--panel {} with {} segment counts makes a {width}x{height} image: more pixels than the largest \
              render ({MAX_IMAGE_SIZE}x{MAX_IMAGE_SIZE}); use fewer segment counts or a smaller --panel",
             cmd.panel,
-            cmd.segments.len()
+            rows_asked
         );
     }
     let scene = cmd.scene.load()?;
-    let prof = cmd.profile.load()?;
-    let mut meshes = Vec::with_capacity(cmd.segments.len());
-    for &s in &cmd.segments {
-        let (mesh, _) = revolve_named(&prof, &cmd.profile.options(s), &cmd.profile.profile)?;
-        meshes.push((s, mesh));
+    let (prof, _) = cmd.profile.load()?;
+    // With a tolerance there is one row, at the segment count it chooses.
+    let counts = if cmd.profile.tolerance.is_some() || cmd.profile.max_normal_error.is_some() {
+        &[RevolveOptions::DEFAULT_SEGMENTS][..]
+    } else {
+        &cmd.segments[..]
+    };
+    let mut meshes = Vec::with_capacity(counts.len());
+    for &s in counts {
+        let (mesh, report) = revolve_named(&prof, &cmd.profile.options(s), &cmd.profile.profile)?;
+        meshes.push((report.segments, mesh));
     }
     // One camera and one set of lights for every panel, framed on the finest mesh; panels are square.
     let finest = meshes
@@ -254,7 +270,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
             image.width,
             image.height,
             rows.len(),
-            cmd.segments
+            rows.iter().map(|(s, _)| *s).collect::<Vec<_>>()
         );
     }
     Ok(())
@@ -299,14 +315,55 @@ struct ProfileArgs {
     #[arg(long, default_value_t = RevolveOptions::DEFAULT_MERGE_TOLERANCE, allow_negative_numbers = true)]
     merge_tolerance: f64,
 
-    /// Number of points sampled on a built-in @shape.
-    #[arg(long, default_value_t = 64)]
-    points: usize,
+    /// Number of points sampled on a built-in @shape [default: 64, or chosen by --tolerance or
+    /// --max-normal-error].
+    #[arg(long)]
+    points: Option<usize>,
+
+    /// Ask for accuracy instead of segments: the smallest segment count whose chord error (the mesh's largest
+    /// distance from the surface of revolution of the profile polyline) is at most T, in the profile's units.
+    /// For a round @shape without --points, half of T goes to choosing the points (the polyline's distance
+    /// from the exact curve) and half to the segments, so the mesh lies within T of the exact surface.
+    #[arg(
+        long,
+        value_name = "T",
+        conflicts_with = "segments",
+        allow_negative_numbers = true
+    )]
+    tolerance: Option<f64>,
+
+    /// Ask for accuracy instead of segments: the smallest segment count whose faceted normal error (the
+    /// largest angle between a face normal and the surface's normal at its corners) is at most DEG degrees.
+    /// For a round @shape without --points, half goes to choosing the points, as with --tolerance.
+    #[arg(
+        long,
+        value_name = "DEG",
+        conflicts_with = "segments",
+        allow_negative_numbers = true
+    )]
+    max_normal_error: Option<f64>,
 }
 
+/// Points sampled on a built-in @shape when neither --points nor a tolerance says otherwise.
+const DEFAULT_SHAPE_POINTS: usize = 64;
+
 impl ProfileArgs {
+    /// Whether the tolerances are split between the profile's points and the segments: a round @shape whose
+    /// point count the user left to the tolerance.
+    fn splits_budget(&self) -> bool {
+        self.points.is_none()
+            && self
+                .profile
+                .strip_prefix('@')
+                .and_then(|spec| Shape::parse(spec).ok())
+                .is_some_and(|shape| !shape.is_polyline())
+    }
+
     fn options(&self, segments: u32) -> RevolveOptions {
+        let share = if self.splits_budget() { 0.5 } else { 1.0 };
         RevolveOptions {
+            tolerance: self.tolerance.map(|t| t * share),
+            max_normal_error_deg: self.max_normal_error.map(|d| d * share),
             segments,
             sweep_deg: self.sweep,
             start_deg: self.start,
@@ -331,23 +388,103 @@ impl ProfileArgs {
             .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
     }
 
-    fn load(&self) -> Result<Profile> {
-        if let Some(spec) = self.profile.strip_prefix('@') {
-            let shape = Shape::parse(spec).map_err(anyhow::Error::msg)?;
-            if self.points < 3 {
-                bail!(
-                    "--points {} is too few: a shape needs at least 3",
-                    self.points
-                );
-            }
-            return Ok(shape.profile(self.points).with_source(self.profile.clone()));
-        }
-        Ok(profile::load(Path::new(&self.profile))?)
+    /// The profile, and for a @shape whose points a tolerance chose, how many.
+    fn load(&self) -> Result<(Profile, Option<usize>)> {
+        self.check_tolerances()?;
+        let Some(spec) = self.profile.strip_prefix('@') else {
+            return Ok((profile::load(Path::new(&self.profile))?, None));
+        };
+        let shape = Shape::parse(spec).map_err(anyhow::Error::msg)?;
+        let (points, chosen) = match self.points {
+            Some(n) if n < 3 => bail!("--points {n} is too few: a shape needs at least 3"),
+            Some(n) => (n, None),
+            None => match self.shape_points(&shape)? {
+                Some(n) => (n, Some(n)),
+                None => (DEFAULT_SHAPE_POINTS, None),
+            },
+        };
+        Ok((
+            shape.profile(points).with_source(self.profile.clone()),
+            chosen,
+        ))
     }
 
+    /// The point count a tolerance asks of a round shape (half the budget, see [`ProfileArgs::splits_budget`]);
+    /// `None` without a tolerance, or for a polyline shape.
+    fn shape_points(&self, shape: &Shape) -> Result<Option<usize>> {
+        let err = |e: tolerance::ToleranceError| {
+            anyhow::Error::new(e).context(format!("cannot sample {}", self.profile))
+        };
+        let mut n: Option<usize> = None;
+        if let Some(t) = self.tolerance {
+            let by_t = tolerance::shape_points_for_tolerance(shape, 0.5 * t).map_err(err)?;
+            n = n.max(by_t);
+        }
+        if let Some(deg) = self.max_normal_error {
+            let by_deg = tolerance::shape_points_for_normal_error(shape, 0.5 * deg).map_err(err)?;
+            n = n.max(by_deg);
+        }
+        Ok(n)
+    }
+
+    /// Checks the tolerances as the user gave them (before any share of them is passed on).
+    fn check_tolerances(&self) -> Result<()> {
+        if let Some(t) = self.tolerance {
+            tolerance::check_tolerance("--tolerance", t)?;
+        }
+        if let Some(deg) = self.max_normal_error {
+            tolerance::check_angle("--max-normal-error", deg)?;
+        }
+        if self.is_obj() && (self.tolerance.is_some() || self.max_normal_error.is_some()) {
+            bail!(
+                "{}: --tolerance and --max-normal-error choose how finely a profile is revolved; an OBJ mesh is drawn as it is",
+                self.profile
+            );
+        }
+        Ok(())
+    }
+
+    /// [`revolve_named`]'s errors, except that a mesh too large for the limits, asked for by a tolerance, names
+    /// the flag to change (not the segments the user did not give).
+    fn revolve_error(&self, e: RevolveError, points: Option<usize>) -> anyhow::Error {
+        let flag = match (self.tolerance, self.max_normal_error) {
+            (Some(t), _) => format!("--tolerance {t:?}"),
+            (None, Some(d)) => format!("--max-normal-error {d:?}"),
+            (None, None) => return named_error(e, &self.profile),
+        };
+        let asks = points
+            .map(|p| format!("{p} profile points and "))
+            .unwrap_or_default();
+        let (what, why) = match e {
+            RevolveError::TooManyVertices { vertices } => (
+                format!("{vertices} vertices"),
+                "more than 32-bit indices can address".to_string(),
+            ),
+            RevolveError::OutOfMemory {
+                vertices, bytes, ..
+            } => (
+                format!("{vertices} vertices"),
+                format!(
+                    "{:.1} GiB, more memory than this machine can allocate",
+                    bytes as f64 / (1u64 << 30) as f64
+                ),
+            ),
+            e => return named_error(e, &self.profile),
+        };
+        anyhow::anyhow!(
+            "cannot revolve {}: {flag} asks for {asks}a mesh of {what}, {why}: choose a larger tolerance",
+            self.profile
+        )
+    }
+
+    /// Revolves the profile with `segments` (or the count the tolerances choose).
     fn revolve(&self, segments: u32) -> Result<(Mesh, Report)> {
-        let prof = self.load()?;
-        revolve_named(&prof, &self.options(segments), &self.profile)
+        let (prof, points) = self.load()?;
+        let opts = self.options(segments);
+        let (mesh, mut report) =
+            revolve(&prof, &opts).map_err(|e| self.revolve_error(e, points))?;
+        report.points_chosen = points;
+        Ok((mesh, report))
     }
 }
 
@@ -371,14 +508,20 @@ struct MeshCmd {
 
 /// Revolves, naming the input in errors that do not already name it (option errors).
 fn revolve_named(prof: &Profile, opts: &RevolveOptions, name: &str) -> Result<(Mesh, Report)> {
-    revolve(prof, opts).map_err(|e| match e {
+    revolve(prof, opts).map_err(|e| named_error(e, name))
+}
+
+/// A revolution error, naming the input where the error itself does not (option errors).
+fn named_error(e: RevolveError, name: &str) -> anyhow::Error {
+    match e {
         RevolveError::BadOption { .. }
         | RevolveError::TooManyVertices { .. }
-        | RevolveError::OutOfMemory { .. } => {
+        | RevolveError::OutOfMemory { .. }
+        | RevolveError::Tolerance(_) => {
             anyhow::Error::new(e).context(format!("cannot revolve {name}"))
         }
         e => e.into(),
-    })
+    }
 }
 
 fn refuse_overwriting_input(input: Option<&Path>, output: &Path) -> Result<()> {

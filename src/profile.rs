@@ -676,6 +676,59 @@ impl Shape {
         Ok(shape)
     }
 
+    /// Whether the shape's profile is a polyline (cylinder, cone), exact at any number of points.
+    pub fn is_polyline(&self) -> bool {
+        matches!(self, Shape::Cylinder { .. } | Shape::Cone { .. })
+    }
+
+    /// The exact curve's point at normalised parameter `s` in [0, 1], as [`Shape::profile`] samples it: angle
+    /// for the round shapes (from the south pole for a sphere or ellipsoid, from the outer equator
+    /// counter-clockwise for a torus), arc length for the polylines.
+    pub fn point_at(&self, s: f64) -> DVec2 {
+        match *self {
+            Shape::Sphere { radius } => Self::round_point(s, radius, radius),
+            Shape::Ellipsoid { a, b } => Self::round_point(s, a, b),
+            Shape::Torus { major, minor } => {
+                let t = TAU * s;
+                DVec2::new(major + minor * t.cos(), minor * t.sin())
+            }
+            Shape::Cylinder { radius, height } => Self::polyline_point(
+                s,
+                &[
+                    DVec2::ZERO,
+                    DVec2::new(radius, 0.0),
+                    DVec2::new(radius, height),
+                    DVec2::new(0.0, height),
+                ],
+            ),
+            Shape::Cone { radius, height } => Self::polyline_point(
+                s,
+                &[
+                    DVec2::ZERO,
+                    DVec2::new(radius, 0.0),
+                    DVec2::new(0.0, height),
+                ],
+            ),
+        }
+    }
+
+    fn round_point(s: f64, a: f64, b: f64) -> DVec2 {
+        let t = -0.5 * PI + PI * s;
+        DVec2::new((a * t.cos()).max(0.0), b * t.sin())
+    }
+
+    fn polyline_point(s: f64, corners: &[DVec2]) -> DVec2 {
+        let lens: Vec<f64> = corners.windows(2).map(|w| (w[1] - w[0]).length()).collect();
+        let mut along = s.clamp(0.0, 1.0) * lens.iter().sum::<f64>();
+        for (w, &l) in corners.windows(2).zip(&lens) {
+            if along <= l {
+                return w[0].lerp(w[1], if l > 0.0 { along / l } else { 0.0 });
+            }
+            along -= l;
+        }
+        corners[corners.len() - 1]
+    }
+
     /// The exact profile sampled with `n` points (at least 3; 4 for a torus), uniformly in the curve's
     /// natural parameter (angle for round shapes, arc length for the polyline shapes).
     pub fn profile(&self, n: usize) -> Profile {

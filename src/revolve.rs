@@ -29,6 +29,7 @@ use spade::{
 use crate::mesh::Mesh;
 use crate::profile::{Prepared, Profile, ProfileError, signed_area};
 use crate::tangent::{self, Estimator, PointTangent};
+use crate::tolerance::{self, Outline, ToleranceError};
 
 /// Settings of a revolution. Every knob that changes the output is here, with a documented default.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +56,15 @@ pub struct RevolveOptions {
     /// [`crate::profile::F32_MERGE_STEPS`] f32 steps of the largest coordinate (see
     /// [`crate::profile::merge_distance`]). Default [`RevolveOptions::DEFAULT_MERGE_TOLERANCE`].
     pub merge_tolerance: f64,
+    /// Ask for accuracy instead of a segment count: when set, the segment count is the smallest whose chord
+    /// error (the mesh's largest distance from the surface of revolution of the prepared profile polyline, in
+    /// the profile's units; see [`crate::tolerance::chord_error`]) is at most this, and `segments` is ignored.
+    /// Default `None`.
+    pub tolerance: Option<f64>,
+    /// Like `tolerance`, for the faceted normal error in degrees (the largest angle between a face normal and
+    /// the surface's normal at its corners; [`crate::tolerance::faceted_normal_error`]). With both set, the
+    /// larger of the two counts is used, so both hold. Default `None`.
+    pub max_normal_error_deg: Option<f64>,
 }
 
 impl RevolveOptions {
@@ -117,6 +127,16 @@ impl RevolveOptions {
         self.merge_tolerance = tol;
         self
     }
+    /// Asks for a chord error of at most `tol` (profile units) instead of a segment count.
+    pub fn with_tolerance(mut self, tol: f64) -> Self {
+        self.tolerance = Some(tol);
+        self
+    }
+    /// Asks for a faceted normal error of at most `deg` degrees instead of a segment count.
+    pub fn with_max_normal_error(mut self, deg: f64) -> Self {
+        self.max_normal_error_deg = Some(deg);
+        self
+    }
 
     fn validate(&self) -> Result<(), RevolveError> {
         let bad = |name: &'static str, value: String, rule: &'static str| {
@@ -150,6 +170,12 @@ impl RevolveOptions {
                 "degrees from 0 to 180",
             );
         }
+        if let Some(t) = self.tolerance {
+            tolerance::check_tolerance("tolerance", t)?;
+        }
+        if let Some(deg) = self.max_normal_error_deg {
+            tolerance::check_angle("max normal error", deg)?;
+        }
         if !(self.merge_tolerance.is_finite() && (0.0..=0.01).contains(&self.merge_tolerance)) {
             return bad(
                 "merge tolerance",
@@ -173,6 +199,8 @@ impl Default for RevolveOptions {
             caps: false,
             flip: false,
             merge_tolerance: Self::DEFAULT_MERGE_TOLERANCE,
+            tolerance: None,
+            max_normal_error_deg: None,
         }
     }
 }
@@ -183,6 +211,9 @@ pub enum RevolveError {
     /// The profile is invalid.
     #[error(transparent)]
     Profile(#[from] ProfileError),
+    /// A tolerance is out of range or cannot be met within the mesh's limits.
+    #[error(transparent)]
+    Tolerance(#[from] ToleranceError),
     /// An option is out of range.
     #[error("{name} = {value} is out of range: expected {rule}")]
     BadOption {
@@ -251,6 +282,12 @@ pub enum RevolveError {
 /// What a revolution did, for the one-line summary.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Report {
+    /// Segments around the axis: the count asked for, or the one a tolerance chose.
+    pub segments: u32,
+    /// Whether `segments` was chosen by a tolerance (the summary then names it).
+    pub segments_chosen: bool,
+    /// The profile points a tolerance chose for a built-in shape (set by the caller that sampled it).
+    pub points_chosen: Option<usize>,
     /// Output vertex count.
     pub vertices: usize,
     /// Output triangle count.
@@ -285,6 +322,21 @@ pub struct Report {
     pub closed: bool,
 }
 
+impl Report {
+    /// `", 128 segments chosen"` (and the profile points, when chosen too) when a tolerance chose them, else
+    /// empty: the part of a summary line that says what a tolerance picked.
+    pub fn chosen_counts(&self) -> String {
+        match (self.segments_chosen, self.points_chosen) {
+            (true, Some(p)) => {
+                format!(", {} segments and {p} profile points chosen", self.segments)
+            }
+            (true, None) => format!(", {} segments chosen", self.segments),
+            (false, Some(p)) => format!(", {p} profile points chosen"),
+            (false, None) => String::new(),
+        }
+    }
+}
+
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
@@ -299,6 +351,10 @@ impl fmt::Display for Report {
             }
         )?;
         let mut notes = Vec::new();
+        let chosen = self.chosen_counts();
+        if !chosen.is_empty() {
+            notes.push(chosen.trim_start_matches(", ").to_string());
+        }
         if self.merged > 0 {
             notes.push(format!("merged {} near-duplicate point(s)", self.merged));
         }
@@ -409,8 +465,10 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         ..Report::default()
     };
     let columns = columns(&prep, &tangents, crease, opts.uvs, &mut report);
+    report.segments = chosen_segments(&prep, capped, opts)?;
+    report.segments_chosen = opts.tolerance.is_some() || opts.max_normal_error_deg.is_some();
 
-    let s = opts.segments as usize;
+    let s = report.segments as usize;
     let full = opts.sweep_deg == 360.0;
     let wrap = full && !opts.uvs;
     let theta0 = opts.start_deg.to_radians();
@@ -870,6 +928,46 @@ fn reverse_open(prep: &mut Prepared) {
             *pair = [-pair[1], -pair[0]];
         }
     }
+}
+
+/// The segment count: `opts.segments`, or the smallest that meets the options' tolerances, measured against
+/// the surface of revolution of the prepared points (with the caps' radii, when capped).
+fn chosen_segments(
+    prep: &Prepared,
+    capped: bool,
+    opts: &RevolveOptions,
+) -> Result<u32, RevolveError> {
+    if opts.tolerance.is_none() && opts.max_normal_error_deg.is_none() {
+        return Ok(opts.segments);
+    }
+    let points = if capped {
+        capped_polygon(&prep.points)
+    } else {
+        prep.points.clone()
+    };
+    let outline = Outline {
+        points: &points,
+        closed: prep.closed,
+    };
+    let max = u64::from(RevolveOptions::MAX_SEGMENTS);
+    let mut s = 3;
+    if let Some(t) = opts.tolerance {
+        s = s.max(tolerance::segments_for_tolerance(
+            outline,
+            opts.sweep_deg,
+            t,
+            max,
+        )?);
+    }
+    if let Some(deg) = opts.max_normal_error_deg {
+        s = s.max(tolerance::segments_for_normal_error(
+            outline,
+            opts.sweep_deg,
+            deg,
+            max,
+        )?);
+    }
+    Ok(s)
 }
 
 /// The region a capped open profile bounds: the profile plus the cap centres on the axis.
