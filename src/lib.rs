@@ -14,12 +14,16 @@
 //! - [`export`]: glTF 2.0 (`.gltf`/`.glb`) and OBJ writers that take `&Mesh` and any `Write`.
 //! - [`camera`], [`shade`], [`raster`], [`scene`], [`image`], [`compare`]: the software renderer
 //!   ([`text`]: the bitmap font for the comparison image's labels).
+//! - [`exact`], [`reference`]: the built-in shapes' exact surfaces (ray intersection, normals, distances in
+//!   `f64`) and an exact ray-cast reference image, independent of the rasterizer, to measure meshes and the
+//!   rasterizer against.
 //!
 //! Conventions (y up, right-handed, CCW seen from outside, outside to the right of the profile's direction of
 //! travel) are those of the project's SPEC and are restated where they matter.
 
 pub mod camera;
 pub mod compare;
+pub mod exact;
 pub mod export;
 pub mod image;
 pub mod import;
@@ -29,6 +33,7 @@ pub mod mesh;
 pub mod output;
 pub mod profile;
 pub mod raster;
+pub mod reference;
 pub mod revolve;
 pub mod scene;
 pub mod shade;
