@@ -212,7 +212,7 @@ fn angle_between(a: DVec3, b: DVec3) -> f64 {
 /// sorts out; non-finite roots are dropped.
 fn quadratic(a: f64, hb: f64, c: f64, out: &mut [f64; 2]) -> usize {
     let disc = hb * hb - a * c;
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return 0;
     }
     let q = -(hb + disc.sqrt().copysign(hb));
@@ -293,8 +293,7 @@ fn real_roots(p: &[f64], lo: f64, hi: f64, out: &mut [f64; 4]) -> usize {
             let nc = real_roots(&d[..len - 1], lo, hi, &mut crit);
             let mut a = lo;
             let mut fa = poly_eval(p, a);
-            for k in 0..=nc {
-                let b = if k < nc { crit[k] } else { hi };
+            for b in crit[..nc].iter().copied().chain([hi]) {
                 let fb = poly_eval(p, b);
                 if fa == 0.0 {
                     push(out, a);
@@ -503,14 +502,16 @@ impl ExactSurface {
     /// skips them (so a ray starting inside the solid sees the far side only where it re-enters, e.g. the other
     /// side of a torus's hole).
     ///
-    /// Method: the ray is normalised, clipped to a sphere [`CLIP_MARGIN`] times the bounding sphere and
+    /// Method: the ray is normalised, clipped to a sphere 1.25 times the bounding sphere and
     /// re-originated at the clipped entry point, so that every coefficient below is O(size) however far the
     /// ray starts (an eye 10⁶ sizes away loses nothing to cancellation). Then, per part: closed-form stable
     /// quadratics for the sphere, the ellipsoid (y scaled by a/b to a sphere), the cylinder's side and the
     /// cone's side (the double cone's quadratic, keeping `0 ≤ y ≤ h`), plane-and-disc tests for the flat caps.
-    /// The torus's quartic (in coordinates scaled by the size) has its real roots isolated by
-    /// [`real_roots`], and each is refined by Newton steps on the implicit function itself. The nearest
-    /// front-facing candidate wins; its `t` is clamped to `[t_min, t_max]` against the last bit of rounding.
+    /// The torus's quartic (in coordinates scaled by the size) has its real roots isolated recursively (the
+    /// roots of its derivative split the range into monotone pieces, each holding at most one root, found by
+    /// safeguarded Newton steps), and each is refined by Newton steps on the implicit function itself. The
+    /// nearest front-facing candidate wins; its `t` is clamped to `[t_min, t_max]` against the last bit of
+    /// rounding.
     ///
     /// A degenerate ray (`dir` zero or non-finite, `origin` non-finite, NaN bounds) or a shape without a surface
     /// returns `None`; nothing panics or produces NaN.
@@ -543,13 +544,13 @@ impl ExactSurface {
         let b = oc.dot(u);
         let perp = oc - b * u;
         let h2 = rc * rc - perp.length_squared();
-        if !(h2 > 0.0) {
+        if h2.is_nan() || h2 <= 0.0 {
             return None;
         }
         let h = h2.sqrt();
         let lo = (-b - h).max(s_min);
         let hi = (-b + h).min(s_max);
-        if !(lo <= hi) {
+        if lo.is_nan() || hi.is_nan() || lo > hi {
             return None;
         }
         let entry = origin + lo * u;
@@ -662,7 +663,8 @@ impl ExactSurface {
     /// ```
     ///
     /// Each real root in range is refined by up to four Newton steps on `F = (ρ − R)² + y² − r²` evaluated
-    /// directly (kept only while `|F|` decreases), which removes the quartic's own rounding.
+    /// directly (kept only while `|F|` decreases and `F'` keeps its sign), which removes the quartic's own
+    /// rounding.
     fn intersect_torus(&self, o: DVec3, major: f64, minor: f64, near: &mut Nearest) {
         let u = near.u;
         let l = self.radius;
@@ -708,7 +710,9 @@ impl ExactSurface {
                     break;
                 }
                 let (fn_, dfn, pn, drn, radn) = implicit(next);
-                if fn_.abs() < fs.abs() {
+                // Kept only while |F| decreases on the same monotone branch (F' of the same sign): near a tangent
+                // ray's pair of close roots a step must not jump from the entering root to the exiting one.
+                if fn_.abs() < fs.abs() && (dfn < 0.0) == (df < 0.0) {
                     (s, fs, df, p, dr, radial) = (next, fn_, dfn, pn, drn, radn);
                 } else {
                     break;
@@ -789,7 +793,7 @@ impl ExactSurface {
 
     /// Unsigned distance from `p` to the surface, computed exactly in the meridian half-plane
     /// (`ρ = √(x² + z²)`, `y`), where the surface of revolution's distance is the outline's: the circle's
-    /// `| |q − c| − r |` (sphere, torus), Eberly's bracketed bisection for the ellipse (see [`ellipse_nearest`]:
+    /// `| |q − c| − r |` (sphere, torus), Eberly's bracketed bisection for the ellipse (its nearest point is
     /// exact to the last bits, inside and outside), the distance to the segments for the cylinder's and cone's
     /// polylines. `f64::INFINITY` for a shape without a surface, NaN for a non-finite `p`.
     pub fn distance(&self, p: DVec3) -> f64 {

@@ -14,7 +14,7 @@
 //! - [`export`]: glTF 2.0 (`.gltf`/`.glb`) and OBJ writers that take `&Mesh` and any `Write`.
 //! - [`camera`], [`shade`], [`raster`], [`scene`], [`image`], [`compare`]: the software renderer
 //!   ([`text`]: the bitmap font for the comparison image's labels).
-//! - [`exact`], [`reference`]: the built-in shapes' exact surfaces (ray intersection, normals, distances in
+//! - [`exact`], [`reference`](mod@reference): the built-in shapes' exact surfaces (ray intersection, normals, distances in
 //!   `f64`) and an exact ray-cast reference image, independent of the rasterizer, to measure meshes and the
 //!   rasterizer against.
 //!
