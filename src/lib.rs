@@ -22,6 +22,7 @@
 //! Conventions (y up, right-handed, CCW seen from outside, outside to the right of the profile's direction of
 //! travel) are those of the project's SPEC and are restated where they matter.
 
+pub mod accuracy;
 pub mod camera;
 pub mod compare;
 pub mod exact;
@@ -31,6 +32,7 @@ pub mod import;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
 pub mod mesh;
+pub mod metrics;
 pub mod output;
 pub mod profile;
 pub mod raster;

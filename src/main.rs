@@ -35,6 +35,143 @@ enum Command {
     Render(RenderCmd),
     /// Render faceted, Gouraud and Phong side by side, one row per segment count, into one PNG.
     Compare(CompareCmd),
+    /// Measure what accuracy costs in time: built-in shapes at many segment counts, every estimator and mode,
+    /// against exact ray-cast references; writes results.csv, summary.md, error_vs_time.svg and heat maps.
+    Accuracy(AccuracyCmd),
+}
+
+#[derive(Args, Debug)]
+struct AccuracyCmd {
+    /// Output folder (created if missing; must be empty unless --force).
+    #[arg(long, short = 'o')]
+    output: PathBuf,
+
+    /// The reduced sweep: segments 4,8,16,32,64, estimators central,analytic, 160-pixel images, 3 runs per
+    /// timing (under a minute on 2 cores). Lists given explicitly still override it.
+    #[arg(long)]
+    quick: bool,
+
+    /// Shapes (comma-separated): sphere, ellipsoid, torus, cylinder, cone [default: sphere,torus,ellipsoid].
+    #[arg(long, value_delimiter = ',')]
+    shapes: Option<Vec<String>>,
+
+    /// Scenes (comma-separated): specular (one key light, n_s = 200), rig (the default three lights), point (an
+    /// attenuated point light and a local viewer) [default: specular,rig,point].
+    #[arg(long, value_delimiter = ',')]
+    scenes: Option<Vec<String>>,
+
+    /// Shading modes (comma-separated) [default: faceted,gouraud,phong].
+    #[arg(long, value_delimiter = ',')]
+    modes: Option<Vec<Shading>>,
+
+    /// Segment counts (comma-separated) [default: 4,8,16,32,64,128,256,512,1024].
+    #[arg(long, short = 's', value_delimiter = ',')]
+    segments: Option<Vec<u32>>,
+
+    /// Tangent estimators (comma-separated); the first one is charted and heat-mapped
+    /// [default: forward,central,weighted,analytic].
+    #[arg(long, short = 'e', value_delimiter = ',')]
+    estimators: Option<Vec<Estimator>>,
+
+    /// Side of the square images in pixels [default: 384; 160 with --quick].
+    #[arg(long)]
+    size: Option<u32>,
+
+    /// Timed runs per measurement; the median is reported [default: 5; 3 with --quick].
+    #[arg(long)]
+    repeats: Option<usize>,
+
+    /// Profile points per shape [default: follow the segments: S/2+1 on a half circle, S around a torus's tube].
+    #[arg(long)]
+    points: Option<usize>,
+
+    /// Segment count of the error heat maps (the nearest swept count is used).
+    #[arg(long, default_value_t = revolve::accuracy::StudyOptions::DEFAULT_HEATMAP_SEGMENTS)]
+    heatmap_segments: u32,
+
+    /// Replace the study's files in a non-empty output folder.
+    #[arg(long)]
+    force: bool,
+
+    /// Print nothing on success.
+    #[arg(long, short = 'q')]
+    quiet: bool,
+}
+
+fn run_accuracy(cmd: &AccuracyCmd) -> Result<()> {
+    use revolve::accuracy::{StudyOptions, StudyScene, run, write_study};
+    use std::io::IsTerminal;
+    let mut opts = if cmd.quick {
+        StudyOptions::quick()
+    } else {
+        StudyOptions::default()
+    };
+    if let Some(s) = &cmd.shapes {
+        opts.shapes = s.clone();
+    }
+    if let Some(s) = &cmd.scenes {
+        opts.scenes = s
+            .iter()
+            .map(|k| StudyScene::parse(k))
+            .collect::<Result<_, _>>()
+            .map_err(anyhow::Error::msg)?;
+    }
+    if let Some(m) = &cmd.modes {
+        opts.modes = m.clone();
+    }
+    if let Some(s) = &cmd.segments {
+        opts.segments = s.clone();
+    }
+    if let Some(e) = &cmd.estimators {
+        opts.estimators = e.clone();
+    }
+    if let Some(n) = cmd.size {
+        opts.size = n;
+    }
+    if let Some(n) = cmd.repeats {
+        opts.repeats = n;
+    }
+    opts.points = cmd.points;
+    opts.heatmap_segments = cmd.heatmap_segments;
+    opts.validate().map_err(anyhow::Error::msg)?;
+    // Refuse a non-empty folder before the work, not after it.
+    if cmd.output.is_dir() && !cmd.force && std::fs::read_dir(&cmd.output)?.next().is_some() {
+        bail!(
+            "{}: the folder is not empty; choose another -o or pass --force to replace the study's files in it",
+            cmd.output.display()
+        );
+    }
+    if cmd.output.exists() && !cmd.output.is_dir() {
+        bail!("{}: exists and is not a folder", cmd.output.display());
+    }
+    let bar = if std::io::stderr().is_terminal() && !cmd.quiet {
+        let bar = indicatif::ProgressBar::new(opts.case_count() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} cases, {elapsed} (eta {eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let start = Instant::now();
+    let study =
+        run(&opts, &mut |done, _| bar.set_position(done as u64)).map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
+    let files = write_study(&study, &cmd.output, cmd.force)
+        .with_context(|| format!("{}: cannot write the study", cmd.output.display()))?;
+    if !cmd.quiet {
+        println!(
+            "accuracy -> {}: {} cases in {:.1} s; wrote {}",
+            cmd.output.display(),
+            study.rows.len(),
+            start.elapsed().as_secs_f64(),
+            files.join(", ")
+        );
+    }
+    Ok(())
 }
 
 /// Scene settings shared by `render` and `compare`.
@@ -565,6 +702,7 @@ fn main() -> ExitCode {
         Command::Mesh(cmd) => run_mesh(cmd),
         Command::Render(cmd) => run_render(cmd),
         Command::Compare(cmd) => run_compare(cmd),
+        Command::Accuracy(cmd) => run_accuracy(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
