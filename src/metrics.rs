@@ -313,8 +313,9 @@ pub fn normal_error(mesh: &Mesh, surface: &ExactSurface) -> NormalError {
 
 /// The largest distance of `mesh` from `surface`, in the surface's units (the chord error against the exact
 /// surface: the polyline's sag from the curve and the rings' sag between segments together). Each triangle is
-/// sampled at its three edge midpoints and its centroid, where a flat triangle between points on a curved
-/// surface lies farthest from it (a chord sags most at its middle).
+/// sampled where a flat triangle whose corners lie on a curved surface lies farthest from it: its three edge
+/// midpoints (a chord sags most at its middle), its centroid, and its circumcentre clamped into the triangle
+/// (the deepest point under a sphere through its corners: exact for a sphere, close on the other shapes).
 pub fn surface_distance(mesh: &Mesh, surface: &ExactSurface) -> f64 {
     (0..mesh.triangle_count())
         .into_par_iter()
@@ -327,12 +328,45 @@ pub fn surface_distance(mesh: &Mesh, surface: &ExactSurface) -> f64 {
                 (b + c) * 0.5,
                 (c + a) * 0.5,
                 (a + b + c) / 3.0,
+                clamped_circumcentre(a, b, c),
             ]
             .into_iter()
             .map(|p| surface.distance(p))
             .fold(0.0, f64::max)
         })
         .reduce(|| 0.0, f64::max)
+}
+
+/// The circumcentre of triangle `abc`, or, when it lies outside the triangle, the nearest point of the
+/// triangle's edges to it; the centroid for a degenerate triangle.
+fn clamped_circumcentre(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (u, v) = (b - a, c - a);
+    let w = u.cross(v);
+    let w2 = w.length_squared();
+    if w2.is_nan() || w2 <= 0.0 {
+        return (a + b + c) / 3.0;
+    }
+    let centre =
+        a + (u.length_squared() * v.cross(w) + v.length_squared() * w.cross(u)) / (2.0 * w2);
+    // Inside when the centre is on the inner side of every edge.
+    let inside = [(a, b), (b, c), (c, a)]
+        .iter()
+        .all(|&(p, q)| (q - p).cross(centre - p).dot(w) >= 0.0);
+    if inside {
+        return centre;
+    }
+    let nearest_on = |p: DVec3, q: DVec3| {
+        let d = q - p;
+        let t = ((centre - p).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+        p + d * t
+    };
+    [nearest_on(a, b), nearest_on(b, c), nearest_on(c, a)]
+        .into_iter()
+        .min_by(|x, y| {
+            x.distance_squared(centre)
+                .total_cmp(&y.distance_squared(centre))
+        })
+        .unwrap_or(centre)
 }
 
 /// Which pixels `mesh` covers in a `width`×`height` render by `camera` (row-major): the rasterizer's own depth
