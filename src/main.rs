@@ -68,7 +68,7 @@ struct AccuracyCmd {
     #[arg(long, short = 's', value_delimiter = ',')]
     segments: Option<Vec<u32>>,
 
-    /// Tangent estimators (comma-separated); the first one is charted and heat-mapped
+    /// Tangent estimators (comma-separated); central (or else the first) is charted and heat-mapped
     /// [default: forward,central,weighted,analytic].
     #[arg(long, short = 'e', value_delimiter = ',')]
     estimators: Option<Vec<Estimator>>,

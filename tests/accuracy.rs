@@ -359,7 +359,7 @@ fn a_small_study_writes_every_file() {
             assert!(fine.chord_error < r.chord_error / 8.0);
         }
     }
-    // The heat maps are at the swept count nearest to 10 (8), with the first estimator.
+    // The heat maps are at the swept count nearest to 10 (8), with the charted (central) estimator.
     assert_eq!(study.heatmaps.len(), 2 * 2 * 3);
     assert!(
         study

@@ -19,10 +19,10 @@ fn mode_color(mode: Shading) -> RGBColor {
     }
 }
 
-/// The SVG text of the chart for the study's first estimator.
+/// The SVG text of the chart, for the study's [`super::StudyOptions::charted_estimator`].
 pub fn error_vs_time_svg(study: &Study) -> Result<String, String> {
     let o = &study.options;
-    let est = o.estimators[0];
+    let est = o.charted_estimator();
     let combos: Vec<(String, super::StudyScene)> = o
         .shapes
         .iter()
@@ -71,6 +71,8 @@ pub fn error_vs_time_svg(study: &Study) -> Result<String, String> {
                 .map_err(|e| e.to_string())?;
             chart
                 .configure_mesh()
+                .x_labels(6)
+                .y_labels(6)
                 .x_desc("mesh + render time, ms")
                 .y_desc("RMSE, 8-bit steps")
                 .label_style(("sans-serif", 11))

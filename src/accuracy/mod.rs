@@ -128,7 +128,7 @@ pub struct StudyOptions {
     pub repeats: usize,
     /// Profile points, or `None` to follow the segments (module docs). Default `None`.
     pub points: Option<usize>,
-    /// The coarse segment count whose error heat maps are written (with the first estimator swept). Default
+    /// The coarse segment count whose error heat maps are written (with [`StudyOptions::charted_estimator`]). Default
     /// [`StudyOptions::DEFAULT_HEATMAP_SEGMENTS`]; when it is not among `segments`, the nearest one is used.
     pub heatmap_segments: u32,
 }
@@ -217,6 +217,16 @@ impl StudyOptions {
             * self.modes.len()
             * self.segments.len()
             * self.estimators.len()
+    }
+
+    /// The estimator the summary, the chart and the heat maps show: central (the lecture's, and the CLI's
+    /// default) when it is swept, else the first one swept.
+    pub fn charted_estimator(&self) -> Estimator {
+        if self.estimators.contains(&Estimator::Central) {
+            Estimator::Central
+        } else {
+            self.estimators.first().copied().unwrap_or_default()
+        }
     }
 
     /// The segment count of the heat maps: `heatmap_segments`, or the swept count nearest to it.
@@ -417,7 +427,7 @@ pub fn run(
                         let (render_ms, (image, _)) =
                             timed(options.repeats, || render(&mesh, &camera, lighting, &opts));
                         let error = metrics::image_error(reference, &image, &covered, &interior);
-                        if segments == heat_segments && estimator == options.estimators[0] {
+                        if segments == heat_segments && estimator == options.charted_estimator() {
                             heatmaps.push(heatmap(
                                 name, *scene, mode, segments, estimator, size, reference, &image,
                                 &covered,

@@ -111,7 +111,7 @@ fn combos(study: &Study) -> Vec<(String, StudyScene)> {
 /// match Phong's error at the heat-map count, and the vertex-normal error of each estimator.
 pub fn summary_markdown(study: &Study) -> String {
     let o = &study.options;
-    let est = o.estimators[0];
+    let est = o.charted_estimator();
     let mut s = String::new();
     let _ = writeln!(s, "# revolve accuracy: what accuracy costs in time\n");
     let _ = writeln!(
