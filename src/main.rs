@@ -163,12 +163,12 @@ fn run_accuracy(cmd: &AccuracyCmd) -> Result<()> {
     let files = write_study(&study, &cmd.output, cmd.force)
         .with_context(|| format!("{}: cannot write the study", cmd.output.display()))?;
     if !cmd.quiet {
+        let maps = files.iter().filter(|f| f.starts_with("heatmap-")).count();
         println!(
-            "accuracy -> {}: {} cases in {:.1} s; wrote {}",
+            "accuracy -> {}: {} cases in {:.1} s; wrote results.csv, summary.md, error_vs_time.svg and {maps} heat maps",
             cmd.output.display(),
             study.rows.len(),
             start.elapsed().as_secs_f64(),
-            files.join(", ")
         );
     }
     Ok(())
