@@ -117,7 +117,7 @@ fn image_error_counts_steps_exactly() {
     }
     render.pixels[50][1] = level(130);
     let interior = vec![true; 100];
-    let e = metrics::image_error(&reference, &render, &vec![true; 100], &interior);
+    let e = metrics::image_error(&reference, &render, &[true; 100], &interior);
     // 300 samples: 9 of 2 steps, 1 of 10: RMSE = √((9·4 + 100) / 300).
     assert!(
         (e.rmse - ((9.0 * 4.0 + 100.0) / 300.0f64).sqrt()).abs() < 1e-12,
@@ -132,7 +132,7 @@ fn image_error_counts_steps_exactly() {
     // Pixels outside the interior do not count.
     let mut only_first_row = vec![false; 100];
     only_first_row[..10].iter_mut().for_each(|b| *b = true);
-    let e = metrics::image_error(&reference, &render, &vec![true; 100], &only_first_row);
+    let e = metrics::image_error(&reference, &render, &[true; 100], &only_first_row);
     assert_eq!((e.pixels, e.max), (10, 2.0));
 }
 
@@ -176,9 +176,9 @@ fn interior_keeps_the_margin_from_every_silhouette() {
     let covered: Vec<bool> = (0..w * w).map(|i| inside(i % w, i / w)).collect();
     let mut reference = reference_from(vec![[0.5; 3]; w * w], covered.clone(), w as u32);
     // A depth step along column 20 (a silhouette inside the object): left half at depth 1, right half at 5.
-    for i in 0..w * w {
+    for (i, depth) in reference.depth.iter_mut().enumerate() {
         if covered[i] && i % w > 20 {
-            reference.depth[i] = 5.0;
+            *depth = 5.0;
         }
     }
     let camera = revolve::camera::Camera {
@@ -196,9 +196,9 @@ fn interior_keeps_the_margin_from_every_silhouette() {
         "a small depth step is no silhouette"
     );
     // A jump of 100 units is.
-    for i in 0..w * w {
+    for (i, depth) in reference.depth.iter_mut().enumerate() {
         if covered[i] && i % w > 20 {
-            reference.depth[i] = 101.0;
+            *depth = 101.0;
         }
     }
     let mask = interior_mask(&reference, &covered, &camera, 2);
