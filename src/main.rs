@@ -452,8 +452,8 @@ struct ProfileArgs {
     #[arg(long, default_value_t = RevolveOptions::DEFAULT_MERGE_TOLERANCE, allow_negative_numbers = true)]
     merge_tolerance: f64,
 
-    /// Number of points sampled on a built-in @shape [default: 64, or chosen by --tolerance or
-    /// --max-normal-error].
+    /// Number of points sampled on a built-in @shape; when not given, --tolerance and --max-normal-error
+    /// choose it for a round shape [default: 64].
     #[arg(long)]
     points: Option<usize>,
 

@@ -736,7 +736,14 @@ fn mesh_help_lists_every_flag_with_its_default() {
     }
     // Switches (no value, so no default) and the required output.
     for flag in [
-        "--no-uvs", "--caps", "--flip", "--quiet", "--output", "--help",
+        "--no-uvs",
+        "--caps",
+        "--flip",
+        "--quiet",
+        "--output",
+        "--help",
+        "--tolerance",
+        "--max-normal-error",
     ] {
         block(flag);
     }

@@ -10,7 +10,7 @@
 //!   step of the segments (`S/2 + 1` points over a sphere's or ellipsoid's half circle, `S` around a torus's
 //!   tube, `S/2 + 1` along the polyline shapes), so "segments" is the mesh's resolution in both directions.
 //! - **Times are medians** of [`StudyOptions::repeats`] in-process runs, on rayon's thread pool as the CLI runs
-//!   them: `mesh_ms` is [`revolve`](crate::revolve::revolve) alone, `render_ms` is [`render`] alone (a new image each
+//!   them: `mesh_ms` is [`revolve`] alone, `render_ms` is [`render`] alone (a new image each
 //!   run, as `revolve render` draws it). Errors are measured once, outside the timed runs.
 //! - Everything measured is deterministic except the times.
 
@@ -33,8 +33,10 @@ use crate::scene::{Scene, default_lights};
 use crate::shade::{Light, LightKind, Lighting, Viewer};
 use crate::tangent::Estimator;
 
-pub use chart::error_vs_time_svg;
-pub use report::{CSV_COLUMNS, heatmap_image, summary_markdown, write_csv, write_study};
+pub use chart::{RMSE_FLOOR, error_vs_time_svg};
+pub use report::{
+    CSV_COLUMNS, HEATMAP_FULL_SCALE, heatmap_image, summary_markdown, write_csv, write_study,
+};
 
 /// The lighting of a study scene, placed relative to the shape's camera and bounding sphere.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
