@@ -20,7 +20,7 @@
 //!   rasterizer against.
 //!
 //! Conventions (y up, right-handed, CCW seen from outside, outside to the right of the profile's direction of
-//! travel) are those of the project's SPEC and are restated where they matter.
+//! travel) are those of `docs/conventions.md` (cited as "SPEC §N") and are restated where they matter.
 
 pub mod accuracy;
 pub mod camera;

@@ -16,7 +16,7 @@
 //! - Triangles wind counter-clockwise seen from outside.
 //!
 //! Accuracy: with `S` segments the chord error of a ring of radius r is `r·(1 − cos(π·sweep/(360°·S)))`,
-//! about `r·π²/(2S²)` for a full sweep — halving it costs twice the segments.
+//! about `r·π²/(2S²)` for a full sweep — halving it costs √2 times the segments.
 
 use std::fmt;
 
