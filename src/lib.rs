@@ -25,6 +25,7 @@
 pub mod accuracy;
 pub mod camera;
 pub mod compare;
+pub mod echo;
 pub mod exact;
 pub mod export;
 pub mod image;

@@ -534,6 +534,10 @@ impl ProfileArgs {
         let shape = Shape::parse(spec).map_err(anyhow::Error::msg)?;
         let (points, chosen) = match self.points {
             Some(n) if n < 3 => bail!("--points {n} is too few: a shape needs at least 3"),
+            Some(n) if n > tolerance::MAX_SHAPE_POINTS => bail!(
+                "--points {n} is too many: a shape is sampled with at most {}",
+                tolerance::MAX_SHAPE_POINTS
+            ),
             Some(n) => (n, None),
             None => match self.shape_points(&shape)? {
                 Some(n) => (n, Some(n)),

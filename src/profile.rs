@@ -28,6 +28,8 @@ use std::path::Path;
 
 use glam::DVec2;
 
+use crate::echo;
+
 /// Where a problem is: a source (a file name, or `<input>` for text parsed without one) and a 1-based line.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Location {
@@ -55,7 +57,7 @@ pub enum ProfileError {
         message: String,
     },
     /// A line that is neither a point, `closed`, a comment nor blank.
-    #[error("{at}: expected `x y` (two numbers) or `closed`, found `{text}`")]
+    #[error("{at}: expected `x y` (two numbers) or `closed`, found `{}`", crate::echo::text(text))]
     BadLine {
         /// Where.
         at: Location,
@@ -63,7 +65,7 @@ pub enum ProfileError {
         text: String,
     },
     /// A token that is not a number.
-    #[error("{at}: `{text}` is not a number")]
+    #[error("{at}: `{}` is not a number", crate::echo::text(text))]
     NotANumber {
         /// Where.
         at: Location,
@@ -71,7 +73,7 @@ pub enum ProfileError {
         text: String,
     },
     /// NaN or infinity.
-    #[error("{at}: {text} is not a finite number")]
+    #[error("{at}: {} is not a finite number", crate::echo::text(text))]
     NotFinite {
         /// Where.
         at: Location,
@@ -80,7 +82,8 @@ pub enum ProfileError {
     },
     /// A negative radius: the profile would cross the axis of revolution.
     #[error(
-        "{at}: x = {x} is negative: the profile crosses the axis (x is the radius and must be >= 0)"
+        "{at}: x = {} is negative: the profile crosses the axis (x is the radius and must be >= 0)",
+        crate::echo::number(*x)
     )]
     NegativeRadius {
         /// Where.
@@ -107,6 +110,58 @@ pub enum ProfileError {
         need: usize,
         /// How many distinct points there are (after merging near-duplicates).
         found: usize,
+    },
+    /// Too few points are left once those closer than the merge distance are merged.
+    #[error(
+        "{source_name}: only {found} of its {points} points lie farther apart than {} (the merge distance: the output's f32 coordinates cannot tell closer points apart), and a{closed} profile needs {need}: scale the profile up or move it nearer the origin",
+        crate::echo::number(*distance)
+    )]
+    MergedAway {
+        /// File name or `<input>`.
+        source_name: String,
+        /// " closed" or "n open".
+        closed: &'static str,
+        /// How many are needed.
+        need: usize,
+        /// How many are left.
+        found: usize,
+        /// How many there were.
+        points: usize,
+        /// The merge distance.
+        distance: f64,
+    },
+    /// A coordinate beyond what the output's `f32` can hold.
+    #[error(
+        "{at}: {} is beyond the range of the output's f32 coordinates (at most {:e} in magnitude)",
+        crate::echo::text(text), f32::MAX
+    )]
+    BeyondF32 {
+        /// Where.
+        at: Location,
+        /// The token.
+        text: String,
+    },
+    /// A first line that names columns instead of giving a point.
+    #[error(
+        "{at}: `{}` looks like a column header, not a point: start it with # to make it a comment",
+        crate::echo::text(text)
+    )]
+    Header {
+        /// Where.
+        at: Location,
+        /// The line.
+        text: String,
+    },
+    /// Numbers written with decimal commas.
+    #[error(
+        "{at}: `{}` uses decimal commas; write the point as `{}` (a decimal point, the two numbers separated by a space)",
+        crate::echo::text(text), crate::echo::text(&text.replace(',', "."))
+    )]
+    DecimalComma {
+        /// Where.
+        at: Location,
+        /// The line.
+        text: String,
     },
     /// A closed profile runs along the axis more than once, so it is not one solid.
     #[error(
@@ -331,11 +386,13 @@ impl Profile {
         let mut closed = self.closed;
         let need = if closed { 3 } else { 2 };
         if pts.len() < need {
-            return Err(ProfileError::TooFewPoints {
+            return Err(ProfileError::MergedAway {
                 source_name: self.source.clone(),
                 closed: if closed { " closed" } else { "n open" },
                 need,
                 found: pts.len(),
+                points: self.points.len(),
+                distance: eps,
             });
         }
         // A closed profile with an edge along the axis is a solid: open it at that edge.
@@ -506,6 +563,8 @@ pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
     let mut points = Vec::new();
     let mut lines = Vec::new();
     let mut closed_at: Option<usize> = None;
+    // A byte-order mark (as some editors on Windows write) is not part of the first line.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         let at = || Location {
@@ -522,6 +581,12 @@ pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
             }
             closed_at = Some(line);
             continue;
+        }
+        if is_decimal_comma_pair(body) {
+            return Err(ProfileError::DecimalComma {
+                at: at(),
+                text: body.to_string(),
+            });
         }
         let tokens: Vec<&str> = if body.contains(',') {
             let parts: Vec<&str> = body.split(',').map(str::trim).collect();
@@ -545,6 +610,12 @@ pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
                 text: raw.trim().to_string(),
             });
         }
+        if points.is_empty() && tokens.iter().all(|t| looks_like_a_name(t)) {
+            return Err(ProfileError::Header {
+                at: at(),
+                text: body.to_string(),
+            });
+        }
         let mut xy = [0.0; 2];
         for (k, tok) in tokens.iter().enumerate() {
             let v: f64 = tok.parse().map_err(|_| ProfileError::NotANumber {
@@ -553,6 +624,12 @@ pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
             })?;
             if !v.is_finite() {
                 return Err(ProfileError::NotFinite {
+                    at: at(),
+                    text: tok.to_string(),
+                });
+            }
+            if v.abs() > f64::from(f32::MAX) {
+                return Err(ProfileError::BeyondF32 {
                     at: at(),
                     text: tok.to_string(),
                 });
@@ -569,6 +646,32 @@ pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
         source.to_string(),
         Some(&lines),
     )
+}
+
+/// Whether a line is two numbers written with decimal commas (`0,1 0,25`): two whitespace-separated tokens,
+/// each digits, one comma, digits.
+fn is_decimal_comma_pair(body: &str) -> bool {
+    let tokens: Vec<&str> = body.split_whitespace().collect();
+    tokens.len() == 2
+        && tokens.iter().all(|t| {
+            let t = t.strip_prefix('-').unwrap_or(t);
+            t.split_once(',').is_some_and(|(a, b)| {
+                !a.is_empty()
+                    && !b.is_empty()
+                    && a.bytes().all(|c| c.is_ascii_digit())
+                    && b.bytes().all(|c| c.is_ascii_digit())
+            })
+        })
+}
+
+/// Whether a token reads as a column name (`x`, `radius`, `height_mm`): a letter first, then letters, digits,
+/// `_` or brackets, and not a number Rust would parse (`inf`, `NaN`).
+fn looks_like_a_name(t: &str) -> bool {
+    t.parse::<f64>().is_err()
+        && t.chars().next().is_some_and(char::is_alphabetic)
+        && t
+            .chars()
+            .all(|c| c.is_alphanumeric() || matches!(c, '_' | '(' | ')' | '[' | ']'))
 }
 
 /// Reads and parses a profile file; errors name the file and line.
@@ -628,15 +731,43 @@ impl Shape {
         for kv in params.split(',').filter(|s| !s.is_empty()) {
             let (k, v) = kv
                 .split_once('=')
-                .ok_or_else(|| format!("`{kv}` in `{spec}`: expected key=value"))?;
-            let v: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| format!("`{v}` in `{spec}` is not a number"))?;
+                .ok_or_else(|| {
+                    format!(
+                        "`{}` in `{}`: expected key=value",
+                        echo::text(kv),
+                        echo::text(spec)
+                    )
+                })?;
+            let v: f64 = v.trim().parse().map_err(|_| {
+                format!(
+                    "`{}` in `{}` is not a number",
+                    echo::text(v),
+                    echo::text(spec)
+                )
+            })?;
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("`{kv}` in `{spec}`: must be a positive number"));
+                return Err(format!(
+                    "`{}` in `{}`: must be a positive number",
+                    echo::text(kv),
+                    echo::text(spec)
+                ));
             }
-            get.insert(k.trim().to_string(), v);
+            if !(Self::MIN_SIZE..=Self::MAX_SIZE).contains(&v) {
+                return Err(format!(
+                    "`{}` in `{}`: a shape's sizes must be from {:e} to {:e}",
+                    echo::text(kv),
+                    echo::text(spec),
+                    Self::MIN_SIZE,
+                    Self::MAX_SIZE
+                ));
+            }
+            if get.insert(k.trim().to_string(), v).is_some() {
+                return Err(format!(
+                    "`{}` is given twice in `{}`",
+                    echo::text(k.trim()),
+                    echo::text(spec)
+                ));
+            }
         }
         let mut take = |k: &str, default: f64| get.remove(k).unwrap_or(default);
         let shape = match name {
@@ -661,19 +792,61 @@ impl Shape {
             },
             _ => {
                 return Err(format!(
-                    "unknown shape `{name}`: expected sphere, ellipsoid, torus, cylinder or cone"
+                    "unknown shape `{}`: expected sphere, ellipsoid, torus, cylinder or cone",
+                    echo::text(name)
                 ));
             }
         };
         if let Some(k) = get.keys().next() {
-            return Err(format!("`{k}` is not a parameter of {name}"));
+            return Err(format!(
+                "`{}` is not a parameter of {name}",
+                echo::text(k)
+            ));
         }
         if let Shape::Torus { major, minor } = shape
             && minor >= major
         {
-            return Err(format!("torus needs r < R (got R={major}, r={minor})"));
+            return Err(format!(
+                "torus needs r < R (got R={}, r={})",
+                echo::number(major),
+                echo::number(minor)
+            ));
+        }
+        let sizes = shape.sizes();
+        let (lo, hi) = sizes
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        if hi > Self::MAX_RATIO * lo {
+            return Err(format!(
+                "`{}`: its largest size is more than {:e} times its smallest, finer than the output's f32 \
+                 coordinates can draw",
+                echo::text(spec),
+                Self::MAX_RATIO
+            ));
         }
         Ok(shape)
+    }
+
+    /// The smallest size (radius, height) a shape may have: far above `f32`'s smallest normal number, so that
+    /// every stored coordinate and every normal's arithmetic stays normal.
+    pub const MIN_SIZE: f64 = 1e-15;
+    /// The largest size a shape may have: far below `f32::MAX`, so that squared lengths stay finite.
+    pub const MAX_SIZE: f64 = 1e15;
+    /// The largest ratio of a shape's sizes: `f32` tells apart about one part in 1.7·10⁷, and a profile keeps
+    /// only points at least [`F32_MERGE_STEPS`] of its steps apart, so a feature smaller than 10⁻⁵ of the shape
+    /// would merge away.
+    pub const MAX_RATIO: f64 = 1e5;
+
+    /// The shape's sizes (radii, heights, semi-axes).
+    fn sizes(&self) -> Vec<f64> {
+        match *self {
+            Shape::Sphere { radius } => vec![radius],
+            Shape::Ellipsoid { a, b } => vec![a, b],
+            Shape::Torus { major, minor } => vec![major, minor],
+            Shape::Cylinder { radius, height } | Shape::Cone { radius, height } => {
+                vec![radius, height]
+            }
+        }
     }
 
     /// Whether the shape's profile is a polyline (cylinder, cone), exact at any number of points.
@@ -731,6 +904,11 @@ impl Shape {
 
     /// The exact profile sampled with `n` points (at least 3; 4 for a torus), uniformly in the curve's
     /// natural parameter (angle for round shapes, arc length for the polyline shapes).
+    ///
+    /// # Panics
+    ///
+    /// If the shape's sizes are outside what [`Shape::parse`] accepts (a non-finite, zero or negative size, or
+    /// sizes so far apart that the sampled points coincide); every shape `parse` returns samples without panic.
     pub fn profile(&self, n: usize) -> Profile {
         let n = n.max(3);
         // A closed curve's last sample would repeat its first.

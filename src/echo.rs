@@ -1,0 +1,30 @@
+//! User text and numbers as error messages show them: control characters escaped (a terminal never receives an
+//! escape sequence or a NUL from a file), long text cut (a 50 MB token is not echoed whole), and numbers in their
+//! shortest round-trip form with an exponent where that is shorter (`1e300`, not 301 digits).
+
+/// The most characters of user text an error message repeats.
+pub const MAX_ECHO_CHARS: usize = 80;
+
+/// `s` as an error message may show it: control characters (and the byte-order mark) written as escapes such
+/// as `\u{1b}`, and everything past [`MAX_ECHO_CHARS`] characters replaced by `…`.
+pub fn text(s: &str) -> String {
+    let mut out = String::new();
+    for (n, c) in s.chars().enumerate() {
+        if n == MAX_ECHO_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() || c == '\u{feff}' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// `v` in its shortest form that reads back to the same `f64`, with an exponent for very large or small
+/// magnitudes (Rust's `{:?}`: `0.1`, `1e-7`, `1e300`, `-0.0`, `NaN`, `inf`).
+pub fn number(v: f64) -> String {
+    format!("{v:?}")
+}
