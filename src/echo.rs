@@ -23,8 +23,13 @@ pub fn text(s: &str) -> String {
     out
 }
 
-/// `v` in its shortest form that reads back to the same `f64`, with an exponent for very large or small
-/// magnitudes (Rust's `{:?}`: `0.1`, `1e-7`, `1e300`, `-0.0`, `NaN`, `inf`).
+/// `v` in its shortest form that reads back to the same `f64`: plain decimals for magnitudes from 1e-5 up to
+/// 1e16 (`0.1`, `-1`, `250000`), an exponent beyond them (`1e-7`, `1e300`); `NaN` and `inf` as Rust writes them.
 pub fn number(v: f64) -> String {
-    format!("{v:?}")
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }

@@ -284,6 +284,7 @@ fn check_png(path: &Path) -> Result<()> {
 fn run_render(cmd: &RenderCmd) -> Result<()> {
     check_png(&cmd.output)?;
     refuse_overwriting_input(Some(Path::new(&cmd.profile.profile)), &cmd.output)?;
+    refuse_overwriting_input(cmd.scene.scene.as_deref(), &cmd.output)?;
     let mut scene = cmd.scene.load()?;
     // The scene file's limits, checked before the mesh is made: a larger image would not fit in memory on most
     // machines (a 65536² one needs 48 GiB of `f32` pixels), and its allocation failing aborts the process.
@@ -335,6 +336,7 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
 fn run_compare(cmd: &CompareCmd) -> Result<()> {
     check_png(&cmd.output)?;
     refuse_overwriting_input(cmd.profile.input_path(), &cmd.output)?;
+    refuse_overwriting_input(cmd.scene.scene.as_deref(), &cmd.output)?;
     if cmd.profile.is_obj() {
         bail!(
             "{}: compare revolves a profile at several segment counts; it takes no OBJ mesh",
@@ -589,8 +591,8 @@ impl ProfileArgs {
     /// the flag to change (not the segments the user did not give).
     fn revolve_error(&self, e: RevolveError, points: Option<usize>) -> anyhow::Error {
         let flag = match (self.tolerance, self.max_normal_error) {
-            (Some(t), _) => format!("--tolerance {t:?}"),
-            (None, Some(d)) => format!("--max-normal-error {d:?}"),
+            (Some(t), _) => format!("--tolerance {}", revolve::echo::number(t)),
+            (None, Some(d)) => format!("--max-normal-error {}", revolve::echo::number(d)),
             (None, None) => return named_error(e, &self.profile),
         };
         let asks = points
@@ -670,8 +672,9 @@ fn refuse_overwriting_input(input: Option<&Path>, output: &Path) -> Result<()> {
         && revolve::output::same_file(input, output)
     {
         bail!(
-            "{}: output would replace the input profile; choose another -o",
-            output.display()
+            "{}: output would replace the input {}; choose another -o",
+            output.display(),
+            input.display()
         );
     }
     Ok(())
@@ -701,6 +704,12 @@ fn run_mesh(cmd: &MeshCmd) -> Result<()> {
 }
 
 fn main() -> ExitCode {
+    // Ctrl-C, SIGTERM and SIGHUP abandon the run: its temporary files go with it (130 = 128 + SIGINT, the
+    // shell's convention for a run ended by a signal).
+    let _ = ctrlc::set_handler(|| {
+        revolve::output::remove_temporaries();
+        std::process::exit(130);
+    });
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Mesh(cmd) => run_mesh(cmd),

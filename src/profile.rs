@@ -57,7 +57,10 @@ pub enum ProfileError {
         message: String,
     },
     /// A line that is neither a point, `closed`, a comment nor blank.
-    #[error("{at}: expected `x y` (two numbers) or `closed`, found `{}`", crate::echo::text(text))]
+    #[error(
+        "{at}: expected `x y` (two numbers) or `closed`, found `{}`",
+        crate::echo::text(text)
+    )]
     BadLine {
         /// Where.
         at: Location,
@@ -133,7 +136,8 @@ pub enum ProfileError {
     /// A coordinate beyond what the output's `f32` can hold.
     #[error(
         "{at}: {} is beyond the range of the output's f32 coordinates (at most {:e} in magnitude)",
-        crate::echo::text(text), f32::MAX
+        crate::echo::text(text),
+        f32::MAX
     )]
     BeyondF32 {
         /// Where.
@@ -669,8 +673,7 @@ fn is_decimal_comma_pair(body: &str) -> bool {
 fn looks_like_a_name(t: &str) -> bool {
     t.parse::<f64>().is_err()
         && t.chars().next().is_some_and(char::is_alphabetic)
-        && t
-            .chars()
+        && t.chars()
             .all(|c| c.is_alphanumeric() || matches!(c, '_' | '(' | ')' | '[' | ']'))
 }
 
@@ -729,15 +732,13 @@ impl Shape {
         let (name, params) = spec.split_once(':').unwrap_or((spec, ""));
         let mut get = std::collections::HashMap::new();
         for kv in params.split(',').filter(|s| !s.is_empty()) {
-            let (k, v) = kv
-                .split_once('=')
-                .ok_or_else(|| {
-                    format!(
-                        "`{}` in `{}`: expected key=value",
-                        echo::text(kv),
-                        echo::text(spec)
-                    )
-                })?;
+            let (k, v) = kv.split_once('=').ok_or_else(|| {
+                format!(
+                    "`{}` in `{}`: expected key=value",
+                    echo::text(kv),
+                    echo::text(spec)
+                )
+            })?;
             let v: f64 = v.trim().parse().map_err(|_| {
                 format!(
                     "`{}` in `{}` is not a number",
@@ -798,10 +799,7 @@ impl Shape {
             }
         };
         if let Some(k) = get.keys().next() {
-            return Err(format!(
-                "`{}` is not a parameter of {name}",
-                echo::text(k)
-            ));
+            return Err(format!("`{}` is not a parameter of {name}", echo::text(k)));
         }
         if let Shape::Torus { major, minor } = shape
             && minor >= major
@@ -813,9 +811,9 @@ impl Shape {
             ));
         }
         let sizes = shape.sizes();
-        let (lo, hi) = sizes
-            .iter()
-            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let (lo, hi) = sizes.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
         if hi > Self::MAX_RATIO * lo {
             return Err(format!(
                 "`{}`: its largest size is more than {:e} times its smallest, finer than the output's f32 \

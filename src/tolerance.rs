@@ -204,7 +204,7 @@ pub fn check_tolerance(name: &'static str, t: f64) -> Result<(), ToleranceError>
     } else {
         Err(ToleranceError::BadBound {
             name,
-            value: format!("{t:?}"),
+            value: crate::echo::number(t),
             rule: "a positive distance in the profile's units",
         })
     }
@@ -217,7 +217,7 @@ pub fn check_angle(name: &'static str, deg: f64) -> Result<(), ToleranceError> {
     } else {
         Err(ToleranceError::BadBound {
             name,
-            value: format!("{deg:?}"),
+            value: crate::echo::number(deg),
             rule: "an angle in degrees, 0 < angle < 90",
         })
     }
@@ -262,7 +262,7 @@ fn segments_meeting(
     };
     Err(ToleranceError::TooManySegments {
         name,
-        value: format!("{value:?}"),
+        value: crate::echo::number(value),
         needed,
         limit: max_segments,
     })
@@ -398,7 +398,7 @@ fn shape_points_meeting(
     if !meets(MAX_SHAPE_POINTS as u64) {
         return Err(ToleranceError::TooManyPoints {
             name,
-            value: format!("{value:?}"),
+            value: crate::echo::number(value),
             limit: MAX_SHAPE_POINTS,
         });
     }

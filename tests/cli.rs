@@ -975,7 +975,7 @@ fn output_into_a_missing_directory_or_onto_a_directory_is_a_clear_error() {
         dir.run(&["mesh", &gallery("cone.txt"), "-o", out])
             .fails(&[out]);
         assert!(
-            !dir.listing().iter().any(|n| n.contains(".tmp-")),
+            !dir.listing().iter().any(|n| n.starts_with(".rv-")),
             "temporary file left: {:?}",
             dir.listing()
         );
@@ -986,7 +986,7 @@ fn output_into_a_missing_directory_or_onto_a_directory_is_a_clear_error() {
     dir.run(&["mesh", &gallery("cone.txt"), "-o", "g.gltf"])
         .fails(&["g.gltf"]);
     assert!(
-        !dir.listing().iter().any(|n| n.contains(".tmp-")),
+        !dir.listing().iter().any(|n| n.starts_with(".rv-")),
         "temporary file left: {:?}",
         dir.listing()
     );

@@ -533,17 +533,16 @@ fn gltf_with_separate_bin_round_trips_through_files() {
 }
 
 #[test]
-fn gltf_bin_uri_is_percent_encoded() {
+fn gltf_bin_name_is_uri_safe() {
+    // trimesh and assimp do not decode a percent-encoded buffer URI: the .bin's name needs none.
     let dir = TempDir::new("gltf-uri");
     let path = dir.path("my model #1.gltf");
     export::save(&tetrahedron(), &path).unwrap();
     let root: gltf::json::Root =
         gltf::json::deserialize::from_slice(&fs::read(&path).unwrap()).unwrap();
-    assert_eq!(
-        root.buffers[0].uri.as_deref(),
-        Some("my%20model%20%231.bin")
-    );
-    assert!(dir.path("my model #1.bin").is_file());
+    assert_eq!(root.buffers[0].uri.as_deref(), Some("my_model__1.bin"));
+    assert!(dir.path("my_model__1.bin").is_file());
+    assert_eq!(export::gltf_bin_path(&path), dir.path("my_model__1.bin"));
 }
 
 #[test]
@@ -1060,8 +1059,7 @@ fn write_validator_samples() {
             written.push(path);
         }
     }
-    // A name that needs percent-encoding, in a subfolder: trimesh 5.2.4 does not decode buffer URIs, so
-    // only the glTF validator is meant to read this one.
+    // A name with a space, in a subfolder: its .bin is `with_space.bin`, a URI every reader takes as it is.
     fs::create_dir_all(dir.join("uri")).unwrap();
     let spaced = dir.join("uri").join("with space.gltf");
     export::save(&quad_with_uvs(), &spaced).unwrap();

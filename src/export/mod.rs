@@ -18,12 +18,12 @@ pub mod gltf;
 pub mod obj;
 
 use std::fmt;
-use std::fs::{self, File};
+use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::Mesh;
-use crate::output::{temp_path, write_atomic};
+use crate::output::{TempFile, commit_pair, write_atomic};
 
 /// How far from 1 a normal's length may be before the glTF writers refuse the mesh. The mesh's own
 /// contract is 1e-6 (SPEC §4); the Khronos validator flags normals off by more than about 5e-4.
@@ -140,10 +140,11 @@ impl ExportError {
 /// and renamed over `path` only once complete; on any error the temporary file is removed and an existing
 /// `path` is left untouched.
 ///
-/// For `.gltf` the buffer goes to `STEM.bin` beside it (referenced by a relative, percent-encoded URI). Both
-/// temporary files are written and synced first, then the `.bin` is renamed into place, then the `.gltf`;
-/// on failure both temporaries are removed. The one window left: if the second rename fails, the new
-/// `.bin` is already in place beside the old `.gltf` (if there was one).
+/// For `.gltf` the buffer goes to the `.bin` file [`gltf_bin_path`] names, beside it. Both temporary files are
+/// written and synced first, then renamed as a pair ([`crate::output::commit_pair`]): the `.bin`, then the
+/// `.gltf`, under a lock on the folder, so two runs writing the same pair cannot leave one's `.gltf` beside the
+/// other's `.bin`; if the `.gltf`'s rename fails, the old `.bin` is put back. A reader that opens the pair
+/// between the two renames can still see the new `.bin` beside the old `.gltf`.
 pub fn save(mesh: &Mesh, path: &Path) -> Result<(), ExportError> {
     match Format::from_path(path)? {
         Format::Glb => write_atomic(path, |w| gltf::write_glb(mesh, w)).map_err(|e| e.at(path)),
@@ -152,9 +153,25 @@ pub fn save(mesh: &Mesh, path: &Path) -> Result<(), ExportError> {
     }
 }
 
-/// The `.bin` file that [`save`] writes beside a `.gltf` file: same folder, same stem.
+/// The `.bin` file that [`save`] writes beside a `.gltf` file: same folder, the `.gltf`'s stem with every
+/// character but ASCII letters, digits, `-`, `.` and `_` replaced by `_` (`my egg.gltf` → `my_egg.bin`). The
+/// buffer's URI then needs no percent-encoding, which several readers (trimesh, assimp) do not decode.
 pub fn gltf_bin_path(gltf_path: &Path) -> PathBuf {
-    gltf_path.with_extension("bin")
+    let stem = gltf_path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let safe: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '.' | '_') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    gltf_path.with_file_name(format!("{safe}.bin"))
 }
 
 /// Writes `path` (`.gltf`) and its `.bin` as described in [`save`].
@@ -162,36 +179,25 @@ fn save_gltf_pair(mesh: &Mesh, path: &Path) -> Result<(), ExportError> {
     let bin_path = gltf_bin_path(path);
     let bin_name = bin_path.file_name().unwrap_or_default();
     let bin_uri = percent_encode(bin_name.as_encoded_bytes());
-    let json_tmp = temp_path(path);
-    let bin_tmp = temp_path(&bin_path);
-
-    let result = (|| {
-        let mut json = TrackedFile::create(&json_tmp, path)?;
-        let mut bin = TrackedFile::create(&bin_tmp, &bin_path)?;
-        if let Err(e) = gltf::write_gltf(mesh, &mut json, &mut bin, &bin_uri) {
-            // Name the file whose writer failed; a non-I/O error concerns neither.
-            let failed = if bin.failed { &bin_path } else { path };
-            return Err(e.at(failed));
+    let io_at = |target: &Path| {
+        let target = target.to_path_buf();
+        move |error| ExportError::Io {
+            path: target.clone(),
+            error,
         }
-        json.finish()?;
-        bin.finish()?;
-        rename(&bin_tmp, &bin_path)?;
-        rename(&json_tmp, path)?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&json_tmp);
-        let _ = fs::remove_file(&bin_tmp);
+    };
+    let json_tmp = TempFile::create(path).map_err(io_at(path))?;
+    let bin_tmp = TempFile::create(&bin_path).map_err(io_at(&bin_path))?;
+    let mut json = TrackedFile::create(&json_tmp, path)?;
+    let mut bin = TrackedFile::create(&bin_tmp, &bin_path)?;
+    if let Err(e) = gltf::write_gltf(mesh, &mut json, &mut bin, &bin_uri) {
+        // Name the file whose writer failed; a non-I/O error concerns neither.
+        let failed = if bin.failed { &bin_path } else { path };
+        return Err(e.at(failed));
     }
-    result
-}
-
-/// Renames `from` to `to`, naming `to` in the error.
-fn rename(from: &Path, to: &Path) -> Result<(), ExportError> {
-    fs::rename(from, to).map_err(|error| ExportError::Io {
-        path: to.to_path_buf(),
-        error,
-    })
+    json.finish()?;
+    bin.finish()?;
+    commit_pair(bin_tmp, json_tmp).map_err(|(path, error)| ExportError::Io { path, error })
 }
 
 /// A buffered temporary file that remembers whether a write to it failed, so an error from a writer that
@@ -206,12 +212,15 @@ struct TrackedFile {
 }
 
 impl TrackedFile {
-    /// Creates the temporary file `tmp` that will become `target`.
-    fn create(tmp: &Path, target: &Path) -> Result<TrackedFile, ExportError> {
-        let file = File::create(tmp).map_err(|error| ExportError::Io {
-            path: target.to_path_buf(),
-            error,
-        })?;
+    /// A writer into the temporary file `tmp` that will become `target`.
+    fn create(tmp: &TempFile, target: &Path) -> Result<TrackedFile, ExportError> {
+        let file = File::options()
+            .write(true)
+            .open(tmp.path())
+            .map_err(|error| ExportError::Io {
+                path: target.to_path_buf(),
+                error,
+            })?;
         Ok(TrackedFile {
             inner: BufWriter::with_capacity(1 << 20, file),
             target: target.to_path_buf(),
