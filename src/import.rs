@@ -73,10 +73,28 @@ pub enum ImportError {
 
 /// Reads the OBJ file at `path` into one [`Mesh`] (see the module docs for what is converted).
 pub fn read_obj(path: &Path) -> Result<Mesh, ImportError> {
-    let file = File::open(path).map_err(|error| ImportError::Open {
+    let open = |error| ImportError::Open {
         path: path.to_path_buf(),
         error,
-    })?;
+    };
+    let file = File::open(path).map_err(open)?;
+    // A device or a pipe has no length to check before reading, and `/dev/zero` never ends: only regular files,
+    // and none larger than the cap.
+    let meta = file.metadata().map_err(open)?;
+    if !meta.is_file() || meta.len() > crate::limits::MAX_OBJ_BYTES {
+        return Err(open(io::Error::new(
+            io::ErrorKind::InvalidData,
+            if meta.is_file() {
+                format!(
+                    "{} bytes, more than the {} GiB revolve reads from an OBJ file",
+                    meta.len(),
+                    crate::limits::MAX_OBJ_BYTES >> 30
+                )
+            } else {
+                "not a regular file".to_string()
+            },
+        )));
+    }
     read_obj_from(&mut BufReader::with_capacity(1 << 20, file), path)
 }
 

@@ -32,6 +32,7 @@ pub mod image;
 pub mod import;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
+pub mod limits;
 pub mod mesh;
 pub mod metrics;
 pub mod output;

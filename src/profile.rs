@@ -680,9 +680,11 @@ fn looks_like_a_name(t: &str) -> bool {
 /// Reads and parses a profile file; errors name the file and line.
 pub fn load(path: &Path) -> Result<Profile, ProfileError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ProfileError::Io {
-        path: name.clone(),
-        message: e.to_string(),
+    let text = crate::limits::read_text(path, crate::limits::MAX_PROFILE_BYTES).map_err(|e| {
+        ProfileError::Io {
+            path: name.clone(),
+            message: e.to_string(),
+        }
     })?;
     parse_named(&text, &name)
 }

@@ -547,15 +547,12 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
     if nv > u32::MAX as u64 || 3 * nt > isize::MAX as u64 / 4 {
         return Err(RevolveError::TooManyVertices { vertices: nv });
     }
-    // Check the memory first: a failed allocation below would abort the process. More than the machine's memory
-    // and swap together is refused outright (Linux tells them in /proc/meminfo). Otherwise the buffers' total is
-    // reserved once and freed untouched, which asks the OS for the same address space in one piece: where that
-    // succeeds each buffer can be had. The probe touches no page and costs a map and an unmap.
+    // Check the memory first: a failed allocation below would abort the process, and a process past its cgroup's
+    // limit is killed. More than `limits::memory_limit` (memory and swap, what is available, the cgroup, the
+    // address-space limit) is refused outright; otherwise the buffers' total is reserved once and freed
+    // untouched, which asks for the same address space in one piece (a map and an unmap, no page touched).
     let bytes = nv * (12 + 12 + if opts.uvs { 8 } else { 0 }) + nt * 12;
-    let beyond_the_machine = memory_and_swap().is_some_and(|total| bytes > total);
-    if beyond_the_machine
-        || usize::try_from(bytes).map_or(true, |b| Vec::<u8>::new().try_reserve_exact(b).is_err())
-    {
+    if crate::limits::check_memory(bytes).is_err() {
         return Err(RevolveError::OutOfMemory {
             vertices: nv,
             triangles: nt,
@@ -1273,20 +1270,4 @@ fn zero_area(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> bool {
     u[1] * v[2] - u[2] * v[1] == 0.0
         && u[2] * v[0] - u[0] * v[2] == 0.0
         && u[0] * v[1] - u[1] * v[0] == 0.0
-}
-
-/// The machine's memory and swap together, in bytes, where the OS says (Linux: `MemTotal` and `SwapTotal` in
-/// `/proc/meminfo`); `None` elsewhere or when the file cannot be read.
-fn memory_and_swap() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let kib = |key: &str| -> Option<u64> {
-        let line = info.lines().find(|l| l.starts_with(key))?;
-        line[key.len()..]
-            .trim()
-            .trim_end_matches("kB")
-            .trim()
-            .parse()
-            .ok()
-    };
-    Some((kib("MemTotal:")? + kib("SwapTotal:").unwrap_or(0)).saturating_mul(1024))
 }

@@ -268,12 +268,12 @@ impl fmt::Display for Location {
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     /// The file could not be read.
-    #[error("{}: cannot read scene file: {source}", path.display())]
+    #[error("{}: cannot read scene file: {error}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message itself, so it is not a `source` that a report would print twice).
+        error: std::io::Error,
     },
     /// Not valid TOML, or not this schema: a syntax error, an unknown key or a value of the wrong type.
     #[error("{at}: {}{message}", key.as_deref().map(|k| format!("{k}: ")).unwrap_or_default())]
@@ -547,10 +547,13 @@ impl Scene {
 
     /// Reads and parses the scene file at `path`; every error names the file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text =
+            crate::limits::read_text(path, crate::limits::MAX_SCENE_BYTES).map_err(|error| {
+                SceneError::Read {
+                    path: path.to_path_buf(),
+                    error,
+                }
+            })?;
         Scene::parse(&text).map_err(|e| e.with_file(path))
     }
 
