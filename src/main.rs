@@ -162,6 +162,9 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
         }
     }
     let (mesh, chosen) = if cmd.profile.is_obj() {
+        // Refuses --tolerance and --max-normal-error for an OBJ (`ProfileArgs::load` checks them, but an OBJ
+        // never goes through it: they were silently ignored).
+        cmd.profile.check_tolerances()?;
         (
             revolve::import::read_obj(Path::new(&cmd.profile.profile))?,
             String::new(),

@@ -10,12 +10,24 @@
 //! meridian half-plane `(ρ, y)`, with `ρ` the distance from the axis, the quad covers the region between the
 //! profile segment `AB` and the same segment pulled toward the axis by `cos β`, with `β = sweep / (2S)` half the
 //! wedge angle: a ring edge's midpoint sits at `(A.x cos β, A.y)`, a radial sag of `A.x·(1 − cos β)`. The
-//! distance from the segment is convex over the quad, so it is largest at a corner of that region; the chord
-//! error is therefore the largest distance, over every strip, of the two ring-edge midpoints and the diagonal's
-//! midpoint `(√(m² cos² β + (Δx/2)² sin² β), ȳ)` from the polyline (the strip's own segment and its two
-//! neighbours: the nearest parts of the surface, unless the profile comes back within the chord error of
-//! itself). For a profile whose widest strip runs parallel to the axis this is `x_max·(1 − cos β)`, about
-//! `x_max·β²/2`: halving the error costs √2 times the segments.
+//! distance from the segment is convex over the quad, so it is largest at a corner of that region. The distance
+//! from the *polyline* is the smallest of the distances from its segments, and near a corner another segment
+//! may be the nearer one: there the largest distance lies on the pulled edge (from `(A.x cos β, A.y)` to
+//! `(B.x cos β, B.y)`, the quad's line in the wedge's middle plane) where two segments' lines are equally far
+//! (inside a locally convex profile the distance is the smallest of the lines' distances, linear along that
+//! edge, so its largest value is at an end of the edge or at such a crossing; outside one the distance is
+//! convex, largest at a corner). The chord error is therefore the largest distance from the polyline, over
+//! every strip, of the two ring-edge midpoints, the diagonal's midpoint `(√(m² cos² β + (Δx/2)² sin² β), ȳ)`
+//! and the points of the pulled edge equally far from the lines of two of the segments `k − 1`, `k`, `k + 1`
+//! and those nearest to the corners. Each point's distance is measured to the strip's own segment and to the
+//! segments on each side for as long as the profile stays within reach of the point (see
+//! [`Outline::distance_near`]): the nearest parts of the surface, unless the profile comes back within the
+//! chord error of itself. For a profile whose widest strip runs parallel to the axis this is
+//! `x_max·(1 − cos β)`, about `x_max·β²/2`: halving the error costs √2 times the segments.
+//!
+//! This is exact while the quads stay clear of the profile's medial axis. A quad pulled in past it (a few
+//! segments around a thin part: a torus's tube of radius 0.3 at 4 segments is crossed through its centre) is
+//! deepest inside, and the chord error then comes out low; such a mesh no longer resembles the surface.
 //!
 //! **Faceted normal error.** Each quad is planar, so its face normal is its segment's in-plane normal `n`
 //! turned to the wedge's middle angle, and the surface's normal at the quad's sides is the same `n` turned by
@@ -41,6 +53,10 @@ pub const MAX_SHAPE_POINTS: usize = 1 << 24;
 
 /// Strips shorter than this many profile points are measured on the calling thread.
 const PARALLEL_MIN: usize = 4096;
+
+/// The most segments [`Outline::distance_near`] walks on each side of a strip. Past it the distance found so
+/// far is kept: an upper bound, so the chord error can only come out larger (more segments, never fewer).
+const NEAR_WALK: usize = 16;
 
 /// A profile polyline in the meridian half-plane, `x` the distance from the axis, as the mesh revolves it.
 #[derive(Debug, Clone, Copy)]
@@ -79,6 +95,44 @@ impl Outline<'_> {
             return None;
         };
         Some((self.points[k as usize], self.points[((k + 1) % n) as usize]))
+    }
+
+    /// Distance from `p` to the outline near strip `k`: its own segment, then the segments on each side in
+    /// turn, for as long as the outline stays within `|p − end| + best` of the strip's end it leaves from (the
+    /// farthest from that end a segment nearer to `p` than the best distance so far can reach; the outline is
+    /// taken not to come back once it has left), at most [`NEAR_WALK`] segments each way.
+    ///
+    /// Why more than the two neighbours: with few segments a ring-edge midpoint is pulled far toward the axis,
+    /// past several short segments of the profile (a cone's ring at its rim, pulled in by half at 3 segments,
+    /// lies on its base several segments away): measured against the neighbours only, its distance, and so the
+    /// segment count, came out too large.
+    ///
+    /// Returns the distance and the (unreduced) index of the segment it was measured to.
+    fn distance_near(&self, p: DVec2, k: isize) -> (f64, isize) {
+        let Some((a, b)) = self.segment(k) else {
+            return (f64::INFINITY, k);
+        };
+        let mut best = (segment_distance(p, a, b), k);
+        let steps = NEAR_WALK.min(self.segment_count().saturating_sub(1)) as isize;
+        for (dir, end) in [(-1, a), (1, b)] {
+            let from_end = p.distance(end);
+            for i in 1..=steps {
+                let j = k + dir * i;
+                let Some((s, e)) = self.segment(j) else {
+                    break;
+                };
+                let d = segment_distance(p, s, e);
+                if d < best.0 {
+                    best = (d, j);
+                }
+                // The next segment starts at this one's far end: stop once that is out of reach.
+                let far = if dir < 0 { s } else { e };
+                if far.distance(end) > from_end + best.0 {
+                    break;
+                }
+            }
+        }
+        best
     }
 
     /// The largest value of `strip(k)` over every strip.
@@ -120,12 +174,7 @@ pub fn chord_error(outline: Outline<'_>, sweep_deg: f64, segments: u64) -> f64 {
         let Some((a, b)) = outline.segment(k) else {
             return 0.0;
         };
-        let near = |p: DVec2, ks: &[isize]| {
-            ks.iter()
-                .filter_map(|&j| outline.segment(j))
-                .map(|(s, e)| segment_distance(p, s, e))
-                .fold(f64::INFINITY, f64::min)
-        };
+        let near = |p: DVec2| outline.distance_near(p, k);
         let m = 0.5 * (a.x + b.x);
         let half_dx = 0.5 * (b.x - a.x);
         let diagonal = DVec2::new(
@@ -134,16 +183,59 @@ pub fn chord_error(outline: Outline<'_>, sweep_deg: f64, segments: u64) -> f64 {
         );
         let ring_a = DVec2::new(a.x * cos, a.y);
         let ring_b = DVec2::new(b.x * cos, b.y);
-        near(ring_a, &[k - 1, k])
-            .max(near(ring_b, &[k, k + 1]))
-            .max(near(diagonal, &[k - 1, k, k + 1]))
+        let mut worst = 0.0f64;
+        // The segments whose lines can cross on the pulled edge: the strip's own, its neighbours, and the
+        // nearest to each corner (no allocation: this runs for every strip at every count tried).
+        let mut nearest = [k - 1, k, k + 1, 0, 0, 0];
+        let mut count = 3;
+        for p in [ring_a, ring_b, diagonal] {
+            let (d, j) = near(p);
+            worst = worst.max(d);
+            if !nearest[..count].contains(&j) {
+                nearest[count] = j;
+                count += 1;
+            }
+        }
+        let nearest = &nearest[..count];
+        // Where the pulled edge `ring_a → ring_b` is equally far from the lines of two of those segments
+        // (module docs). Without these, a strip whose neighbour is nearer at its deepest corner was measured at
+        // its corners only: a cone's side strip at the rim, whose corner `(r cos β, 0)` lies on the base, came
+        // out ~1% shallower than the mesh, so the mesh could exceed the tolerance.
+        // A line's signed distance along the edge, `c + u·d` at `ring_a.lerp(ring_b, u)`.
+        let along = |j: isize| {
+            let (s, e) = outline.segment(j).filter(|(s, e)| s != e)?;
+            let n = normal_of(e - s);
+            Some((n.dot(ring_a - s), n.dot(ring_b - ring_a)))
+        };
+        let mut lines = [None; 6];
+        for (line, &j) in lines.iter_mut().zip(nearest) {
+            *line = along(j);
+        }
+        for (i, li) in lines[..count].iter().enumerate() {
+            let Some((ci, di)) = *li else { continue };
+            for &(cj, dj) in lines[i + 1..count].iter().flatten() {
+                for sign in [1.0, -1.0] {
+                    let u = (sign * cj - ci) / (di - sign * dj);
+                    if u > 0.0 && u < 1.0 {
+                        let p = ring_a.lerp(ring_b, u);
+                        // No farther than the strip's own segment: only then worth the walk.
+                        if segment_distance(p, a, b) > worst {
+                            worst = worst.max(near(p).0);
+                        }
+                    }
+                }
+            }
+        }
+        worst
     })
 }
 
 /// The faceted normal error of revolving `outline` by `sweep_deg` in `segments` segments, in radians: the
 /// largest angle between a triangle's face normal and the surface's normal at its corners (module docs).
 pub fn faceted_normal_error(outline: Outline<'_>, sweep_deg: f64, segments: u64) -> f64 {
-    let cos_beta = half_wedge(sweep_deg, segments).cos();
+    let beta = half_wedge(sweep_deg, segments);
+    let (sin_beta, cos_beta) = beta.sin_cos();
+    let versine = 2.0 * (0.5 * beta).sin().powi(2); // 1 − cos β, without cancellation
     outline.max_over_strips(|k| {
         let Some((a, b)) = outline.segment(k) else {
             return 0.0;
@@ -152,7 +244,11 @@ pub fn faceted_normal_error(outline: Outline<'_>, sweep_deg: f64, segments: u64)
             return 0.0; // along the axis: no surface
         }
         let n = normal_of(b - a);
-        (n.x * n.x * cos_beta + n.y * n.y).clamp(-1.0, 1.0).acos()
+        // The angle between `(n_ρ, n_y, 0)` and `(n_ρ cos β, n_y, n_ρ sin β)` as atan2(|cross|, dot):
+        // `acos(n_ρ² cos β + n_y²)` loses half the digits for small angles (at 1e-4° it chose ~100
+        // segments too many of 1.6 million, at 2e-5° 18 thousand of 9 million).
+        let cross = n.x.abs() * (sin_beta * sin_beta + (n.y * versine).powi(2)).sqrt();
+        cross.atan2(n.x * n.x * cos_beta + n.y * n.y)
     })
 }
 
@@ -224,12 +320,12 @@ pub fn check_angle(name: &'static str, deg: f64) -> Result<(), ToleranceError> {
 }
 
 /// The smallest count in `lo..=hi` for which `meets` holds, given that it holds at `hi` and that it is
-/// monotone (false then true): plain bisection, so `count − 1` fails whenever `count > lo`.
+/// monotone (false then true): plain bisection, so `count − 1` fails whenever `count > lo`. `lo` itself is
+/// tried last, not first: the coarsest counts are the costliest to measure (see [`Outline::distance_near`])
+/// and are only reached when the answer is near them.
 fn smallest_meeting(lo: u64, hi: u64, meets: impl Fn(u64) -> bool) -> u64 {
-    let (mut bad, mut good) = (lo, hi);
-    if meets(lo) {
-        return lo;
-    }
+    // `bad` is a count known to fail, or `lo − 1`, below the range.
+    let (mut bad, mut good) = (lo - 1, hi);
     while good - bad > 1 {
         let mid = bad + (good - bad) / 2;
         if meets(mid) {
@@ -256,7 +352,7 @@ fn segments_meeting(
         return Ok(u32::try_from(s).unwrap_or(u32::MAX));
     }
     let needed = if meets(SEARCH_LIMIT) {
-        smallest_meeting(max_segments, SEARCH_LIMIT, meets).to_string()
+        smallest_meeting(max_segments + 1, SEARCH_LIMIT, meets).to_string()
     } else {
         format!("more than {SEARCH_LIMIT}")
     };
@@ -348,7 +444,11 @@ pub fn shape_normal_error(shape: &Shape, n: usize) -> f64 {
         .map(|k| {
             let k1 = (k + 1) % pts.len();
             let seg = normal_of(pts[k1] - pts[k]);
-            let angle = |t: DVec2| seg.dot(normal_of(t)).clamp(-1.0, 1.0).acos();
+            // atan2(|cross|, dot), not acos(dot), which loses half the digits for small angles.
+            let angle = |t: DVec2| {
+                let n = normal_of(t);
+                seg.perp_dot(n).abs().atan2(seg.dot(n))
+            };
             angle(der[k][1]).max(angle(der[k1][0]))
         })
         .fold(0.0, f64::max)
@@ -395,14 +495,20 @@ fn shape_points_meeting(
         3
     };
     let meets = |n: u64| meets(n as usize);
-    if !meets(MAX_SHAPE_POINTS as u64) {
-        return Err(ToleranceError::TooManyPoints {
-            name,
-            value: format!("{value:?}"),
-            limit: MAX_SHAPE_POINTS,
-        });
+    // Measuring `n` points costs `O(n)`: bracket the answer by doubling from `lo`, so the search costs a small
+    // multiple of the answer's own measurement. (It used to measure MAX_SHAPE_POINTS, 16.7M points, first, for
+    // every shape given a tolerance: `@sphere --tolerance 1e-3`, 51 points, took 44 s in a debug build.)
+    let (mut lo, mut hi) = (lo as u64, lo as u64);
+    while !meets(hi) {
+        if hi == MAX_SHAPE_POINTS as u64 {
+            return Err(ToleranceError::TooManyPoints {
+                name,
+                value: format!("{value:?}"),
+                limit: MAX_SHAPE_POINTS,
+            });
+        }
+        lo = hi + 1;
+        hi = (2 * hi).min(MAX_SHAPE_POINTS as u64);
     }
-    Ok(Some(
-        smallest_meeting(lo, MAX_SHAPE_POINTS as u64, meets) as usize
-    ))
+    Ok(Some(smallest_meeting(lo, hi, meets) as usize))
 }
