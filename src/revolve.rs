@@ -836,7 +836,7 @@ fn columns(
             };
             let from_horizontal = seg.y.abs().atan2(seg.x.abs());
             let nrm = tangent::normal_of(t);
-            if from_horizontal <= crease {
+            if !tangent::sharper_than(from_horizontal, crease) {
                 let sign = if nrm.y != 0.0 {
                     nrm.y.signum()
                 } else if i == 0 {

@@ -97,6 +97,17 @@ pub fn turn_angle(a: DVec2, b: DVec2) -> f64 {
     a.perp_dot(b).atan2(a.dot(b)).abs()
 }
 
+/// How close to the crease angle a turn may be and still count as smooth, relative to the angle: a profile
+/// sampled to turn by exactly the crease angle (a 12-point torus turns by 30° at every point) computes its turns
+/// with rounding errors of about 1e-15, and without this margin some of its points would split and others not.
+pub const CREASE_RELATIVE_TOLERANCE: f64 = 1e-9;
+
+/// Whether a turn of `turn` radians is sharper than the `crease` angle: `turn > crease·(1 + 1e-9)`. A turn equal
+/// to the crease angle within [`CREASE_RELATIVE_TOLERANCE`] is on the smooth side, the same for every point.
+pub fn sharper_than(turn: f64, crease: f64) -> bool {
+    turn > crease * (1.0 + CREASE_RELATIVE_TOLERANCE)
+}
+
 /// Computes the tangent at every point of a prepared profile: no two consecutive points coincide.
 ///
 /// `derivatives` (per point `[incoming, outgoing]`) is used only by [`Estimator::Analytic`], which then
@@ -134,8 +145,8 @@ pub fn tangents(
             return false;
         }
         match analytic {
-            Some(d) => turn_angle(d[i][0], d[i][1]) > crease,
-            None => turn_angle(u[chord_in(i)], u[chord_out(i)]) > crease,
+            Some(d) => sharper_than(turn_angle(d[i][0], d[i][1]), crease),
+            None => sharper_than(turn_angle(u[chord_in(i)], u[chord_out(i)]), crease),
         }
     };
     let crease_at: Vec<bool> = (0..n).map(is_crease).collect();

@@ -240,3 +240,71 @@ fn profile_entirely_on_the_axis_is_an_error_or_empty_not_a_panic() {
         Err(e) => assert!(!e.to_string().is_empty()),
     }
 }
+
+/// A profile sampled to turn by exactly the crease angle at every point decides the same way at every point:
+/// rounding of the computed turn (about 1e-15) must not split some points and not others.
+#[test]
+fn turn_equal_to_the_crease_angle_decides_alike_at_every_point() {
+    // A 12-point torus turns by 30° at every point: no point splits at the default 30°, every one just below.
+    let torus = revolve::profile::Shape::parse("torus").unwrap().profile(12);
+    // (The chords turn; `analytic` measures the exact curve's turn, zero on a torus, so it never splits.)
+    for estimator in [Estimator::Forward, Estimator::Central, Estimator::Weighted] {
+        let opts = RevolveOptions::default()
+            .with_segments(12)
+            .with_estimator(estimator);
+        let (_, at) = revolve(&torus, &opts).unwrap();
+        assert_eq!(at.creases, 0, "{estimator:?} at 30°");
+        let (_, below) = revolve(&torus, &opts.with_crease(29.999)).unwrap();
+        assert_eq!(below.creases, 12, "{estimator:?} at 29.999°");
+    }
+    // Regular polygons with N sides turn by exactly 360°/N: at a crease angle of 360°/N none splits.
+    for n in [6usize, 8, 9, 12, 24, 36] {
+        let pts: Vec<DVec2> = (0..n)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / n as f64;
+                DVec2::new(2.0 + t.cos(), t.sin())
+            })
+            .collect();
+        let prof = Profile::new(pts, true).unwrap();
+        let step = 360.0 / n as f64;
+        let opts = RevolveOptions::default().with_segments(8).with_crease(step);
+        assert_eq!(
+            revolve(&prof, &opts).unwrap().1.creases,
+            0,
+            "{n}-gon at {step}°"
+        );
+        let split = opts.with_crease(step * (1.0 - 1e-6));
+        assert_eq!(
+            revolve(&prof, &split).unwrap().1.creases,
+            n,
+            "{n}-gon just below"
+        );
+    }
+}
+
+/// An end segment that meets the axis at exactly the crease angle from a right angle is a smooth pole at both
+/// ends of a symmetric profile (or an apex at both), never one of each.
+#[test]
+fn pole_at_exactly_the_crease_angle_decides_alike_at_both_ends() {
+    for crease in [10.0f64, 30.0, 45.0, 60.0] {
+        let h = crease.to_radians().tan();
+        let prof = Profile::new(
+            vec![
+                DVec2::new(0.0, 0.0),
+                DVec2::new(1.0, h),
+                DVec2::new(1.0, h + 1.0),
+                DVec2::new(0.0, 2.0 * h + 1.0),
+            ],
+            false,
+        )
+        .unwrap();
+        let opts = RevolveOptions::default()
+            .with_segments(16)
+            .with_crease(crease);
+        let (mesh, at) = revolve(&prof, &opts).unwrap();
+        sound(&mesh, "pole at the crease angle");
+        assert_eq!((at.poles, at.apexes), (2, 0), "crease {crease}°");
+        let (_, below) = revolve(&prof, &opts.with_crease(crease * (1.0 - 1e-6))).unwrap();
+        assert_eq!((below.poles, below.apexes), (0, 2), "just below {crease}°");
+    }
+}

@@ -741,7 +741,12 @@ fn noisy_text() -> impl Strategy<Value = String> {
 /// Checks one parse result against the text: errors about a line name a real line whose text holds the
 /// offending token; the rest name the source; successes hold only finite points with `x >= 0`.
 fn check_parse(text: &str) -> Result<(), TestCaseError> {
-    let lines: Vec<&str> = text.lines().collect();
+    // The parser drops a leading byte-order mark (an editor's, not part of the first line).
+    let lines: Vec<&str> = text
+        .strip_prefix('\u{feff}')
+        .unwrap_or(text)
+        .lines()
+        .collect();
     let line_of = |at: &profile::Location| -> Result<&str, TestCaseError> {
         prop_assert_eq!(&at.source, "<input>");
         prop_assert!(
@@ -793,6 +798,15 @@ fn check_parse(text: &str) -> Result<(), TestCaseError> {
                 ProfileError::DuplicateClosed { at } => {
                     let body = line_of(at)?.split('#').next().unwrap().trim();
                     prop_assert!(body.eq_ignore_ascii_case("closed"));
+                }
+                ProfileError::Header { at, text } | ProfileError::DecimalComma { at, text } => {
+                    let body = line_of(at)?.split('#').next().unwrap().trim();
+                    prop_assert_eq!(body, text.as_str());
+                }
+                ProfileError::BeyondF32 { at, text } => {
+                    prop_assert!(line_of(at)?.contains(text.as_str()), "{}", shown);
+                    let v: f64 = text.parse().unwrap();
+                    prop_assert!(v.abs() > f64::from(f32::MAX));
                 }
                 ProfileError::TooFewPoints { .. } => {}
                 other => prop_assert!(false, "unexpected error from parse: {other:?}"),
