@@ -250,14 +250,14 @@ pub enum RevolveError {
         bytes: u64,
     },
     /// The mesh would need features finer than f32 can store (e.g. far too many segments for a tiny sweep).
-    #[error(
-        "{source_name}: {why}: the output's f32 coordinates cannot resolve it (use fewer segments, or move the profile nearer the origin)"
-    )]
+    #[error("{source_name}: {why}: the output's f32 coordinates cannot resolve it ({advice})")]
     BelowPrecision {
         /// The profile's source.
         source_name: String,
         /// What collapsed.
         why: String,
+        /// The knob that helps.
+        advice: &'static str,
     },
     /// A cap of an open profile would cut through the profile itself.
     #[error(
@@ -1162,15 +1162,20 @@ fn check_f32(mesh: &mut Mesh, flat_start: usize, source: &str) -> Result<usize, 
         let [a, b, c] = [0, 1, 2].map(|k| pos[tri[k] as usize]);
         a == b || b == c || a == c || zero_area(a, b, c)
     };
-    let below = |why: &str| RevolveError::BelowPrecision {
+    let below = |why: &str, advice: &'static str| RevolveError::BelowPrecision {
         source_name: source.to_string(),
         why: why.to_string(),
+        advice,
     };
     for t in mesh.indices[flat_start..].chunks_exact(3) {
         let f = face_cross(pos, t);
         let n = mesh.normals[t[0] as usize].map(f64::from);
         if f[0] * n[0] + f[1] * n[1] + f[2] * n[2] <= 0.0 {
-            return Err(below("a cap or cut-face triangle is too thin"));
+            return Err(below(
+                "a cap or cut-face triangle is too thin",
+                "the flat face's outline has points too close together for its size: use fewer profile \
+                 points (--points for a @shape), a full sweep, or no --caps",
+            ));
         }
     }
     // Almost always there is nothing to drop: look in parallel first, compact only if needed.
@@ -1178,7 +1183,10 @@ fn check_f32(mesh: &mut Mesh, flat_start: usize, source: &str) -> Result<usize, 
         return Ok(0);
     }
     if mesh.closed {
-        return Err(below("neighbouring vertices coincide"));
+        return Err(below(
+            "neighbouring vertices coincide",
+            "use fewer segments or profile points, or move the profile nearer the origin",
+        ));
     }
     let before = mesh.indices.len() / 3;
     let mut w = 0;
