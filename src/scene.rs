@@ -98,6 +98,15 @@ pub const DEFAULT_VIEWER: ViewerKind = ViewerKind::Distant;
 pub const DEFAULT_AMBIENT_LIGHT: Vec3 = Vec3::splat(0.1);
 /// Default emission `k_e`.
 pub const DEFAULT_EMISSION: Vec3 = Vec3::ZERO;
+/// The largest colour component a scene may give (material, light, ambient, background): HDR light intensities
+/// stay far below it, and the largest sum of products the lighting forms (a light times a material colour,
+/// summed over [`MAX_LIGHTS`] lights) stays finite in `f32`.
+pub const MAX_COLOR: f32 = 1e6;
+
+/// The most lights a scene may have: each light adds its work to every shaded pixel, so ten thousand lights
+/// would turn a 20 ms render into minutes.
+pub const MAX_LIGHTS: usize = 256;
+
 /// Default light intensity `I_j` of a `[[light]]` without `color`.
 pub const DEFAULT_LIGHT_COLOR: Vec3 = Vec3::ONE;
 /// Default point-light attenuation `[a0, a1, a2]`: none.
@@ -327,7 +336,9 @@ impl SceneError {
 // ---------------------------------------------------------------------------------------------------------------
 // The file as written: every field optional and spanned, so validation can point at it.
 
-type Arr3 = Spanned<[f64; 3]>;
+/// A three-number array as written: any length is read, so that a wrong one is named with its place (serde's
+/// fixed-size arrays take the first three and ignore the rest).
+type Arr3 = Spanned<Vec<f64>>;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -427,36 +438,63 @@ impl Checker<'_> {
         }
     }
 
+    /// Exactly three numbers.
+    fn three(&self, v: &Arr3, key: &str) -> Result<[f64; 3], SceneError> {
+        <[f64; 3]>::try_from(v.get_ref().as_slice()).map_err(|_| {
+            self.invalid(
+                v.span(),
+                key,
+                format!("must be exactly three numbers, got {}", v.get_ref().len()),
+            )
+        })
+    }
+
     fn vec3(&self, v: &Arr3, key: &str) -> Result<Vec3, SceneError> {
-        let a = v.get_ref().map(|x| x as f32);
+        let a = self.three(v, key)?.map(|x| x as f32);
         if a.iter().all(|x| x.is_finite()) {
             Ok(Vec3::from(a))
         } else {
             Err(self.invalid(
                 v.span(),
                 key,
-                format!("must be three finite numbers (f32), got {:?}", v.get_ref()),
+                format!(
+                    "must be three finite numbers (f32), got [{}]",
+                    v.get_ref()
+                        .iter()
+                        .map(|&x| crate::echo::number(x))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
             ))
         }
     }
 
     fn color(&self, v: &Arr3, key: &str) -> Result<Vec3, SceneError> {
         let c = self.vec3(v, key)?;
-        if c.min_element() >= 0.0 {
-            Ok(c)
-        } else {
+        if c.min_element() < 0.0 {
             Err(self.invalid(
                 v.span(),
                 key,
                 format!("colour components must be >= 0, got {:?}", c.to_array()),
             ))
+        } else if c.max_element() > MAX_COLOR {
+            Err(self.invalid(
+                v.span(),
+                key,
+                format!(
+                    "colour components must be at most {MAX_COLOR:e} (larger products of colours overflow f32), got {:?}",
+                    c.to_array()
+                ),
+            ))
+        } else {
+            Ok(c)
         }
     }
 
     /// A non-zero direction, normalised in f64 so that tiny but non-zero vectors survive.
     fn direction(&self, v: &Arr3, key: &str) -> Result<Vec3, SceneError> {
         self.vec3(v, key)?;
-        let d = DVec3::from(*v.get_ref());
+        let d = DVec3::from(self.three(v, key)?);
         let len = d.length();
         if len > 0.0 && len.is_finite() {
             Ok((d / len).as_vec3().normalize_or(Vec3::Y))
@@ -614,6 +652,16 @@ impl Scene {
         }
 
         if let Some(lights) = raw.light {
+            if lights.len() > MAX_LIGHTS {
+                return Err(ck.invalid(
+                    lights[MAX_LIGHTS].span(),
+                    "light",
+                    format!(
+                        "{} lights, more than the {MAX_LIGHTS} a scene may have (each adds its work to every pixel)",
+                        lights.len()
+                    ),
+                ));
+            }
             let mut out = Vec::with_capacity(lights.len());
             for (i, l) in lights.iter().enumerate() {
                 out.push(Self::validate_light(l, &format!("light[{i}]"), ck)?);

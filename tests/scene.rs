@@ -234,7 +234,32 @@ fn wrong_types_name_key_and_line() {
     check_err("[image]\nwidth = 800.5\n", 2, "image.width", "invalid type");
     check_err("[image]\nheight = -4\n", 2, "image.height", "invalid value");
     check_err("[image]\nlinear = 1\n", 2, "image.linear", "invalid type");
-    check_err("ambient = [0.1, 0.1]\n", 1, "ambient", "length 2");
+    check_err(
+        "ambient = [0.1, 0.1]\n",
+        1,
+        "ambient",
+        "exactly three numbers, got 2",
+    );
+    // Not three numbers: too many, or one that is no number, named with the key and line.
+    check_err(
+        "[image]\nbackground = [0.1, 0.2, 0.3, 0.4]\n",
+        2,
+        "image.background",
+        "exactly three numbers, got 4",
+    );
+    check_err(
+        "ambient = [0.1, 0.1, 0.1, \"junk\"]\n",
+        1,
+        "ambient",
+        "invalid type",
+    );
+    // Colours large enough that their products overflow f32 are refused.
+    check_err(
+        "[material]\ndiffuse = [1e30, 1, 1]\n",
+        2,
+        "material.diffuse",
+        "at most 1e6",
+    );
     check_err(
         "[camera]\neye = [1, 2,\n  \"three\"]\n",
         3,
@@ -909,5 +934,23 @@ fn default_lights_follow_the_camera_and_show_a_highlight() {
     assert!(
         peak > peak_diffuse + 0.3,
         "highlight {peak} vs diffuse {peak_diffuse}"
+    );
+}
+
+/// More lights than a scene may have is refused with the count and the limit, before any work.
+#[test]
+fn too_many_lights_are_refused() {
+    let one = "[[light]]\ntype = \"directional\"\ndirection = [0, 1, 0]\n";
+    let ok = one.repeat(revolve::scene::MAX_LIGHTS);
+    assert_eq!(
+        Scene::parse(&ok).unwrap().lights.unwrap().len(),
+        revolve::scene::MAX_LIGHTS
+    );
+    let e = Scene::parse(&one.repeat(revolve::scene::MAX_LIGHTS + 1)).unwrap_err();
+    let shown = e.to_string();
+    assert!(
+        shown.contains(&format!("{} lights", revolve::scene::MAX_LIGHTS + 1))
+            && shown.contains(&revolve::scene::MAX_LIGHTS.to_string()),
+        "{shown}"
     );
 }
