@@ -5,8 +5,10 @@
 //! one [`Mesh`]. What is filled in or converted:
 //! - **Normals**: the file's normals when every vertex of a part has one (renormalised only when their
 //!   length is off by more than 1e-6, so unit normals keep their bits); a vertex with no normal, or a zero
-//!   one, gets the area-weighted normal of its triangles (the sum of their cross products, in f64;
-//!   degenerate triangles add nothing). A vertex used by no non-degenerate triangle gets `(0, 1, 0)`.
+//!   one, gets per corner the area-weighted normal of those of its triangles within the crease angle of the
+//!   corner's own face (the sum of their cross products, in f64; degenerate triangles add nothing), split into
+//!   one vertex per distinct normal, so a cube keeps flat sides. A vertex used by no non-degenerate triangle
+//!   gets `(0, 1, 0)`.
 //! - **Texture coordinates**: kept only when every vertex has one, flipped back from OBJ's bottom-left
 //!   origin to glTF's top-left (`v = 1 − v'`, in f32).
 //! - [`Mesh::closed`]: set when the mesh is a closed, consistently wound 2-manifold once vertices are welded
@@ -15,11 +17,15 @@
 //! Material libraries (`mtllib`) are not opened: only geometry is read.
 
 use std::fs::File;
-use std::io::{self, BufRead, BufReader};
+use std::io::{self, BufRead, BufReader, Read};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use crate::Mesh;
+
+/// Default crease angle for the normals an OBJ file lacks, degrees: the profile's default, so an imported cube
+/// has flat sides and an imported sphere is smooth.
+pub const DEFAULT_CREASE_DEG: f64 = crate::revolve::RevolveOptions::DEFAULT_CREASE_DEG;
 
 /// The normal given to a vertex that no non-degenerate triangle touches: +y, the up axis.
 pub const FALLBACK_NORMAL: [f32; 3] = [0.0, 1.0, 0.0];
@@ -61,6 +67,16 @@ pub enum ImportError {
         /// The file.
         path: PathBuf,
     },
+    /// A line that is wrong before any parser sees it: a face index out of range, or text that is not UTF-8.
+    #[error("{}:{line}: {message}", path.display())]
+    Line {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// More vertices than 32-bit indices can address.
     #[error("{}: {count} vertices do not fit 32-bit indices", path.display())]
     TooLarge {
@@ -72,7 +88,17 @@ pub enum ImportError {
 }
 
 /// Reads the OBJ file at `path` into one [`Mesh`] (see the module docs for what is converted).
+///
+/// The text is checked line by line first ([`check_obj`]): comments may hold any bytes, everything else must be
+/// UTF-8, and every face index must name a vertex, texture coordinate or normal defined before it, so that no
+/// malformed index reaches tobj (whose index arithmetic wraps in release builds and panics in debug ones).
 pub fn read_obj(path: &Path) -> Result<Mesh, ImportError> {
+    read_obj_with_crease(path, DEFAULT_CREASE_DEG)
+}
+
+/// [`read_obj`] with the crease angle (degrees) that splits computed normals where faces meet at a sharper
+/// angle ([`DEFAULT_CREASE_DEG`] by default; 180 gives every vertex one smooth normal).
+pub fn read_obj_with_crease(path: &Path, crease_deg: f64) -> Result<Mesh, ImportError> {
     let open = |error| ImportError::Open {
         path: path.to_path_buf(),
         error,
@@ -95,11 +121,88 @@ pub fn read_obj(path: &Path) -> Result<Mesh, ImportError> {
             },
         )));
     }
-    read_obj_from(&mut BufReader::with_capacity(1 << 20, file), path)
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    BufReader::with_capacity(1 << 20, file)
+        .read_to_end(&mut bytes)
+        .map_err(open)?;
+    let text = check_obj(&bytes, path)?;
+    read_obj_text(&mut text.as_bytes(), path, crease_deg)
+}
+
+/// The OBJ text of `bytes` with every comment removed, after checking each line: non-comment text must be UTF-8,
+/// and each index of an `f` line must be a non-zero integer naming an element defined on an earlier line
+/// (`1 ..= count`, or `-count ..= -1` counting back). Errors name the line.
+pub fn check_obj(bytes: &[u8], path: &Path) -> Result<String, ImportError> {
+    let bad = |line: usize, message: String| ImportError::Line {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut out = String::with_capacity(bytes.len());
+    let mut counts = [0i64; 3]; // v, vt, vn
+    for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = i + 1;
+        let body = match raw.iter().position(|&b| b == b'#') {
+            Some(k) => &raw[..k],
+            None => raw,
+        };
+        let body = std::str::from_utf8(body).map_err(|e| {
+            bad(
+                line,
+                format!(
+                    "not UTF-8 text (byte {} of the line); only comments may hold other bytes",
+                    e.valid_up_to() + 1
+                ),
+            )
+        })?;
+        let mut words = body.split_whitespace();
+        match words.next() {
+            Some("v") => counts[0] += 1,
+            Some("vt") => counts[1] += 1,
+            Some("vn") => counts[2] += 1,
+            Some("f") => {
+                for corner in words {
+                    for (k, part) in corner.split('/').enumerate().take(3) {
+                        if part.is_empty() {
+                            continue; // `v//vn`
+                        }
+                        let what = ["vertex", "texture coordinate", "normal"][k];
+                        let index: i64 = part.parse().map_err(|_| {
+                            bad(
+                                line,
+                                format!("`{}` is not a {what} index", crate::echo::text(part)),
+                            )
+                        })?;
+                        let n = counts[k];
+                        if index == 0 || index > n || index < -n {
+                            return Err(bad(
+                                line,
+                                format!(
+                                    "{what} index {index} is out of range: {n} defined before this line (1 to {n}, or -1 to -{n} counting back)"
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+        out.push_str(body);
+        out.push('\n');
+    }
+    Ok(out)
 }
 
 /// Reads OBJ text from `reader`; `path` is only used to name the source in errors.
 pub fn read_obj_from(reader: &mut dyn BufRead, path: &Path) -> Result<Mesh, ImportError> {
+    read_obj_text(reader, path, DEFAULT_CREASE_DEG)
+}
+
+fn read_obj_text(
+    reader: &mut dyn BufRead,
+    path: &Path,
+    crease_deg: f64,
+) -> Result<Mesh, ImportError> {
     // The update covers tobj's feature-gated fields (`merging`, `reordering`) should feature unification
     // ever turn them on.
     #[allow(clippy::needless_update)]
@@ -123,13 +226,14 @@ pub fn read_obj_from(reader: &mut dyn BufRead, path: &Path) -> Result<Mesh, Impo
     }))
     .map_err(|_| parse_error("malformed face indices (the OBJ parser panicked)".to_owned()))?;
     let (models, _materials) = loaded.map_err(|e| parse_error(e.to_string()))?;
-    assemble(models.iter().map(|m| &m.mesh), path)
+    assemble(models.iter().map(|m| &m.mesh), path, crease_deg)
 }
 
 /// Concatenates tobj's single-indexed meshes into one [`Mesh`], filling in normals and flipping uvs.
 fn assemble<'a>(
     parts: impl Iterator<Item = &'a tobj::Mesh>,
     path: &Path,
+    crease_deg: f64,
 ) -> Result<Mesh, ImportError> {
     let mut mesh = Mesh::default();
     let mut normals: Vec<Option<[f32; 3]>> = Vec::new();
@@ -185,18 +289,119 @@ fn assemble<'a>(
             });
         }
     }
-    mesh.normals = if normals.iter().all(Option::is_some) {
-        normals.into_iter().flatten().collect()
+    if normals.iter().all(Option::is_some) {
+        mesh.normals = normals.into_iter().flatten().collect();
     } else {
-        let computed = area_weighted_normals(&mesh.positions, &mesh.indices);
-        normals
-            .into_iter()
-            .zip(computed)
-            .map(|(given, c)| given.unwrap_or(c))
-            .collect()
-    };
+        crease_normals(&mut mesh, &normals, crease_deg.to_radians());
+    }
     mesh.closed = mesh.check_closed_manifold().is_ok();
     Ok(mesh)
+}
+
+/// Fills in the normals `given` lacks, splitting a vertex where its faces meet at a crease: each corner of a
+/// triangle gets the area-weighted normal of those of the vertex's triangles whose face normal lies within
+/// `crease` radians of its own, so a cube's corner has three normals (flat sides) and a finely tessellated
+/// sphere one (smooth). Corners of one vertex that end with the same normal share one vertex; a vertex with a
+/// normal in the file is kept as it is. The same rule as a profile's crease angle, applied to faces.
+fn crease_normals(mesh: &mut Mesh, given: &[Option<[f32; 3]>], crease: f64) {
+    let pos = |i: u32| mesh.positions[i as usize].map(f64::from);
+    let tris = mesh.indices.len() / 3;
+    // Face cross products (area-weighted normals) in f64; a degenerate face has none.
+    let cross: Vec<Option<[f64; 3]>> = (0..tris)
+        .map(|t| {
+            let [a, b, c] = [0, 1, 2].map(|k| pos(mesh.indices[3 * t + k]));
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let x = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            let len = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+            (len > 0.0 && len.is_finite()).then_some(x)
+        })
+        .collect();
+    let unit = |x: [f64; 3]| {
+        let len = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        x.map(|c| c / len)
+    };
+    // The triangles around each vertex.
+    let n = mesh.positions.len();
+    let mut start = vec![0usize; n + 1];
+    for &i in &mesh.indices {
+        start[i as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut around = vec![0usize; mesh.indices.len()];
+    for (c, &i) in mesh.indices.iter().enumerate() {
+        around[fill[i as usize]] = c / 3;
+        fill[i as usize] += 1;
+    }
+    let cos_crease = crease.cos();
+    let mut positions = Vec::with_capacity(n);
+    let mut uvs = Vec::with_capacity(if mesh.uvs.is_empty() { 0 } else { n });
+    let mut normals = Vec::with_capacity(n);
+    let mut first_copy: Vec<Option<u32>> = vec![None; n];
+    let mut copies: std::collections::HashMap<(u32, [u32; 3]), u32> =
+        std::collections::HashMap::new();
+    let push = |v: usize,
+                normal: [f32; 3],
+                positions: &mut Vec<[f32; 3]>,
+                normals: &mut Vec<[f32; 3]>,
+                uvs: &mut Vec<[f32; 2]>| {
+        let new = positions.len() as u32;
+        positions.push(mesh.positions[v]);
+        normals.push(normal);
+        if !mesh.uvs.is_empty() {
+            uvs.push(mesh.uvs[v]);
+        }
+        new
+    };
+    let mut indices = Vec::with_capacity(mesh.indices.len());
+    for c in 0..mesh.indices.len() {
+        let v = mesh.indices[c] as usize;
+        if let Some(m) = given[v] {
+            let id = *first_copy[v]
+                .get_or_insert_with(|| push(v, m, &mut positions, &mut normals, &mut uvs));
+            indices.push(id);
+            continue;
+        }
+        let own = cross[c / 3].map(unit);
+        let mut sum = [0.0f64; 3];
+        for &f in &around[start[v]..start[v + 1]] {
+            let Some(x) = cross[f] else { continue };
+            let within = match own {
+                Some(o) => {
+                    let u = unit(x);
+                    o[0] * u[0] + o[1] * u[1] + o[2] * u[2] >= cos_crease
+                }
+                None => true, // a degenerate corner takes the vertex's smooth normal
+            };
+            if within {
+                for k in 0..3 {
+                    sum[k] += x[k];
+                }
+            }
+        }
+        let len = (sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]).sqrt();
+        let normal = if len > 0.0 && len.is_finite() {
+            sum.map(|s| (s / len) as f32)
+        } else {
+            FALLBACK_NORMAL
+        };
+        let key = (v as u32, normal.map(f32::to_bits));
+        let id = *copies
+            .entry(key)
+            .or_insert_with(|| push(v, normal, &mut positions, &mut normals, &mut uvs));
+        indices.push(id);
+    }
+    mesh.positions = positions;
+    mesh.normals = normals;
+    mesh.uvs = uvs;
+    mesh.indices = indices;
 }
 
 /// `m` itself when it is unit length within [`UNIT_TOLERANCE`], renormalised when it is finite and
@@ -289,6 +494,70 @@ mod tests {
         assert_eq!(m.normals, vec![[0.0, 0.0, 1.0]; 3]);
         assert!(!m.closed);
         assert!(m.uvs.is_empty());
+    }
+
+    const CUBE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+        f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+
+    #[test]
+    fn a_cube_without_normals_gets_flat_sides() {
+        // Each of the 8 corners meets three faces at 90°, past the 30° crease: three vertices per corner, each
+        // with its face's axis-aligned normal, and the mesh is still closed once welded by position.
+        let m = parse(CUBE).unwrap();
+        assert_eq!(m.vertex_count(), 24);
+        for t in 0..m.triangle_count() {
+            let f = m.face_cross(t);
+            let len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            for v in m.triangle(t) {
+                let n = m.normals[v as usize].map(f64::from);
+                let cos = (n[0] * f[0] + n[1] * f[1] + n[2] * f[2]) / len;
+                assert!(
+                    (cos - 1.0).abs() < 1e-12,
+                    "corner normal {n:?} of face {f:?}"
+                );
+            }
+        }
+        assert!(m.closed);
+        // With creases off (180°) every corner is one smooth vertex pointing out of the corner (the fanned
+        // quads weight its three faces unequally, so within 20° of the diagonal rather than on it).
+        let text = check_obj(CUBE.as_bytes(), Path::new("cube.obj")).unwrap();
+        let smooth = read_obj_text(&mut text.as_bytes(), Path::new("cube.obj"), 180.0).unwrap();
+        assert_eq!(smooth.vertex_count(), 8);
+        for (p, n) in smooth.positions.iter().zip(&smooth.normals) {
+            let out = p.map(|c| (c - 0.5) / 0.75f32.sqrt());
+            let cos: f32 = (0..3).map(|k| out[k] * n[k]).sum();
+            assert!(cos > 20f32.to_radians().cos(), "{p:?}: {n:?}");
+        }
+    }
+
+    #[test]
+    fn face_indices_are_checked_with_their_line_before_tobj() {
+        let bad = |text: &str| {
+            check_obj(text.as_bytes(), Path::new("m.obj"))
+                .unwrap_err()
+                .to_string()
+        };
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        let e = bad(&format!("{tri}f 1 2 -6148914691236517207\n"));
+        assert!(
+            e.starts_with("m.obj:4:") && e.contains("out of range"),
+            "{e}"
+        );
+        assert!(bad(&format!("{tri}f 1 2 4\n")).contains("vertex index 4 is out of range"));
+        assert!(bad(&format!("{tri}f 1 2 0\n")).contains("index 0"));
+        assert!(bad(&format!("{tri}f 1/1 2/1 3/1\n")).contains("texture coordinate index 1"));
+        assert!(bad(&format!("{tri}f 1//2 2//2 3//2\n")).contains("normal index 2"));
+        assert!(bad(&format!("{tri}f 1 2 x\n")).contains("`x` is not a vertex index"));
+        // Counting back from the last definition is fine, and comments may hold any bytes.
+        let mut ok = format!("{tri}vn 0 0 1\nf -3//1 -2//-1 -1//1 # ").into_bytes();
+        ok.extend_from_slice(b"caf\xe9\n");
+        let text = check_obj(&ok, Path::new("m.obj")).unwrap();
+        assert!(!text.contains('#'));
+        // Outside a comment, bytes that are not UTF-8 are named with the line.
+        let e = check_obj(b"v 0 0 0\nv 1 \xff 0\n", Path::new("m.obj"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("m.obj:2:") && e.contains("UTF-8"), "{e}");
     }
 
     #[test]

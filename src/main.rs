@@ -304,7 +304,10 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
         // never goes through it: they were silently ignored).
         cmd.profile.check_tolerances()?;
         (
-            revolve::import::read_obj(Path::new(&cmd.profile.profile))?,
+            revolve::import::read_obj_with_crease(
+                Path::new(&cmd.profile.profile),
+                cmd.profile.crease,
+            )?,
             String::new(),
         )
     } else {

@@ -705,7 +705,8 @@ fn import_read_obj_round_trip() {
 fn import_computes_normals_for_obj_without_them() {
     let dir = TempDir::new("import-normals");
     let path = dir.path("bare.obj");
-    // The tetrahedron's faces, no `vn`: area-weighted normals of a regular tetrahedron point at the corners.
+    // The tetrahedron's faces, no `vn`: smooth area-weighted normals of a regular tetrahedron point at the
+    // corners.
     let t = tetrahedron();
     let mut text = String::new();
     for p in &t.positions {
@@ -715,12 +716,27 @@ fn import_computes_normals_for_obj_without_them() {
         text += &format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
     }
     fs::write(&path, text).unwrap();
-    let back = import::read_obj(&path).unwrap();
+    // With creases off, one smooth vertex per corner, pointing at it.
+    let back = import::read_obj_with_crease(&path, 180.0).unwrap();
     assert!(back.closed);
     assert_eq!(back.problems(1e-6), Vec::<String>::new());
     for (n, want) in back.normals.iter().zip(&t.normals) {
         for k in 0..3 {
             assert!((n[k] - want[k]).abs() < 1e-6, "{n:?} vs {want:?}");
+        }
+    }
+    // At the default 30° crease the faces (which meet at about 109°) are flat: a vertex per corner of each
+    // face, carrying its face's normal, and the mesh still closed once welded by position.
+    let flat = import::read_obj(&path).unwrap();
+    assert_eq!(flat.vertex_count(), 12);
+    assert!(flat.closed);
+    assert_eq!(flat.problems(1e-6), Vec::<String>::new());
+    for t in 0..flat.triangle_count() {
+        let f = flat.face_cross(t);
+        let len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        for v in flat.triangle(t) {
+            let n = flat.normals[v as usize].map(f64::from);
+            assert!(((n[0] * f[0] + n[1] * f[1] + n[2] * f[2]) / len - 1.0).abs() < 1e-6);
         }
     }
 }
