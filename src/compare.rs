@@ -121,44 +121,69 @@ pub fn compare_with_report(
     background: Vec3,
     opts: &CompareOptions,
 ) -> (Image, Vec<PanelReport>) {
-    let panel = opts.panel.clamp(1, MAX_PANEL_SIZE);
-    let gutter = opts.gutter.min(MAX_GUTTER);
-    let (width, height) = image_size(rows.len(), opts);
-    let mut out = Image::filled(width, height, opts.gutter_color.to_array());
+    let mut out = canvas(rows.len(), opts);
     let mut reports = Vec::with_capacity(rows.len() * Shading::ALL.len());
-
     for (r, &(segments, mesh)) in rows.iter().enumerate() {
-        for (c, &shading) in Shading::ALL.iter().enumerate() {
-            let ropts = RenderOptions {
-                width: panel,
-                height: panel,
-                background,
-                shading,
-            };
-            let start = Instant::now();
-            let (mut img, stats) = render(mesh, camera, lighting, &ropts);
-            let millis = start.elapsed().as_secs_f64() * 1e3;
-            let report = PanelReport {
-                row: r,
-                segments,
-                shading,
-                triangles: mesh.triangle_count(),
-                stats,
-                millis,
-            };
-            if opts.label {
-                let scale =
-                    opts.label_scale
-                        .unwrap_or(if panel >= LABEL_SCALE_2_FROM { 2 } else { 1 });
-                draw_label(&mut img, &report, scale.clamp(1, 8));
-            }
-            let x = c as u32 * (panel + gutter);
-            let y = (r as u32).saturating_mul(panel + gutter);
-            out.blit(&img, x, y);
-            reports.push(report);
-        }
+        reports.extend(draw_row(
+            &mut out, r, segments, mesh, camera, lighting, background, opts,
+        ));
     }
     (out, reports)
+}
+
+/// The empty comparison image for `rows` rows: [`image_size`], filled with the gutter colour. With
+/// [`draw_row`] a caller can make one row's mesh at a time, so that only one mesh is held at once.
+pub fn canvas(rows: usize, opts: &CompareOptions) -> Image {
+    let (width, height) = image_size(rows, opts);
+    Image::filled(width, height, opts.gutter_color.to_array())
+}
+
+/// Renders `mesh` in every mode into row `row` of `out` (a [`canvas`]), labelled with `segments`, and returns
+/// the row's three [`PanelReport`]s.
+#[allow(clippy::too_many_arguments)]
+pub fn draw_row(
+    out: &mut Image,
+    row: usize,
+    segments: u32,
+    mesh: &Mesh,
+    camera: &Camera,
+    lighting: &Lighting,
+    background: Vec3,
+    opts: &CompareOptions,
+) -> Vec<PanelReport> {
+    let panel = opts.panel.clamp(1, MAX_PANEL_SIZE);
+    let gutter = opts.gutter.min(MAX_GUTTER);
+    let mut reports = Vec::with_capacity(Shading::ALL.len());
+    for (c, &shading) in Shading::ALL.iter().enumerate() {
+        let ropts = RenderOptions {
+            width: panel,
+            height: panel,
+            background,
+            shading,
+        };
+        let start = Instant::now();
+        let (mut img, stats) = render(mesh, camera, lighting, &ropts);
+        let millis = start.elapsed().as_secs_f64() * 1e3;
+        let report = PanelReport {
+            row,
+            segments,
+            shading,
+            triangles: mesh.triangle_count(),
+            stats,
+            millis,
+        };
+        if opts.label {
+            let scale = opts
+                .label_scale
+                .unwrap_or(if panel >= LABEL_SCALE_2_FROM { 2 } else { 1 });
+            draw_label(&mut img, &report, scale.clamp(1, 8));
+        }
+        let x = c as u32 * (panel + gutter);
+        let y = (row as u32).saturating_mul(panel + gutter);
+        out.blit(&img, x, y);
+        reports.push(report);
+    }
+    reports
 }
 
 /// The two label lines of a panel: a long form, and a short one for panels too narrow for it.

@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
 use revolve::Mesh;
-use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, compare, image_size};
+use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, image_size};
 use revolve::image::PngCompression;
 use revolve::profile::{self, Profile, Shape};
 use revolve::raster::{self, Shading};
@@ -387,23 +387,42 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     } else {
         &cmd.segments[..]
     };
-    let mut meshes = Vec::with_capacity(counts.len());
-    for &s in counts {
-        let (mesh, report) = revolve_named(&prof, &cmd.profile.options(s), &cmd.profile.profile)?;
-        meshes.push((report.segments, mesh));
-    }
-    // One camera and one set of lights for every panel, framed on the finest mesh; panels are square.
-    let finest = meshes
+    // One camera and one set of lights for every panel, framed on the finest mesh; panels are square. The
+    // meshes are made one row at a time, so only one is held at once (and the finest, for framing, first).
+    let finest = counts
         .iter()
-        .max_by_key(|(s, _)| *s)
-        .map(|(_, m)| m)
-        .unwrap();
-    let (center, radius) = enclosing_sphere(finest).unwrap_or((glam::Vec3::ZERO, 1.0));
+        .copied()
+        .max()
+        .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
+    let (first, report) = revolve_named(&prof, &cmd.profile.options(finest), &cmd.profile.profile)?;
+    let (center, radius) = enclosing_sphere(&first).unwrap_or((glam::Vec3::ZERO, 1.0));
     // Frame a slightly larger sphere so the labels along each panel's top edge do not cover the object.
     let camera = scene.camera_for_sphere(center, radius * COMPARE_LABEL_ROOM, 1.0);
     let lighting = scene.lighting(&camera);
-    let rows: Vec<(u32, &Mesh)> = meshes.iter().map(|(s, m)| (*s, m)).collect();
-    let image = compare(&rows, &camera, &lighting, scene.image.background, &opts);
+    let mut image = revolve::compare::canvas(counts.len(), &opts);
+    let mut drawn = Vec::with_capacity(counts.len());
+    let mut finest_mesh = Some((report.segments, first));
+    for (row, &s) in counts.iter().enumerate() {
+        let (segments, mesh) = match finest_mesh.take_if(|_| s == finest) {
+            Some(m) => m,
+            None => {
+                let (mesh, report) =
+                    revolve_named(&prof, &cmd.profile.options(s), &cmd.profile.profile)?;
+                (report.segments, mesh)
+            }
+        };
+        revolve::compare::draw_row(
+            &mut image,
+            row,
+            segments,
+            &mesh,
+            &camera,
+            &lighting,
+            scene.image.background,
+            &opts,
+        );
+        drawn.push(segments);
+    }
     image
         .save_png_with(&cmd.output, scene.image.linear, cmd.png.png_compression)
         .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
@@ -414,8 +433,8 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
             cmd.output.display(),
             image.width,
             image.height,
-            rows.len(),
-            rows.iter().map(|(s, _)| *s).collect::<Vec<_>>()
+            drawn.len(),
+            drawn
         );
     }
     Ok(())
