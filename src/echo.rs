@@ -33,3 +33,13 @@ pub fn number(v: f64) -> String {
         format!("{v:e}")
     }
 }
+
+/// [`number`] for an `f32`: its shortest form as an `f32` (`1e-45`, not the `f64` expansion of the same bits).
+pub fn number_f32(v: f32) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}

@@ -314,6 +314,7 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
         let (mesh, report) = cmd.profile.revolve(cmd.segments)?;
         (mesh, report.chosen_counts())
     };
+    raster::check_scale(&mesh).with_context(|| format!("cannot render {}", cmd.profile.profile))?;
     let (camera, lighting, mut opts) = scene.resolve_mesh(&mesh);
     opts.shading = cmd.shading;
     opts.validate()?;
@@ -323,6 +324,13 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     image
         .save_png_with(&cmd.output, scene.image.linear, cmd.png.png_compression)
         .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
+    if stats.shaded_pixels == 0 && mesh.triangle_count() > 0 {
+        eprintln!(
+            "note: {}: the image shows none of the mesh (the camera sees none of it, or it covers no pixel \
+             centre); check the scene's camera",
+            cmd.profile.profile
+        );
+    }
     if !cmd.quiet {
         println!(
             "{} -> {}: {}x{} {}, {} triangles ({} drawn){chosen}, {} shaded pixels, {ms:.1} ms",

@@ -107,6 +107,15 @@ pub const MAX_COLOR: f32 = 1e6;
 /// would turn a 20 ms render into minutes.
 pub const MAX_LIGHTS: usize = 256;
 
+/// The smallest `camera.near`: below it the f32 projection's terms underflow.
+pub const MIN_NEAR: f32 = 1e-15;
+/// The largest camera distance (`near`, and the mesh sizes [`crate::raster::check_scale`] accepts): beyond it
+/// squared distances overflow f32.
+pub const MAX_DISTANCE: f32 = 1e15;
+/// The largest `far / near`: f32 depth in [0, 1] resolves about 1e-7 near 1, so past 1e9 every point beyond a
+/// few near distances gets the same depth.
+pub const MAX_FAR_NEAR_RATIO: f32 = 1e9;
+
 /// Default light intensity `I_j` of a `[[light]]` without `color`.
 pub const DEFAULT_LIGHT_COLOR: Vec3 = Vec3::ONE;
 /// Default point-light attenuation `[a0, a1, a2]`: none.
@@ -715,7 +724,18 @@ impl Scene {
             c.height = Some(ck.positive(v, "camera.height")?);
         }
         if let Some(v) = &cam.near {
-            c.near = Some(ck.positive(v, "camera.near")?);
+            let near = ck.positive(v, "camera.near")?;
+            if !(MIN_NEAR..=MAX_DISTANCE).contains(&near) {
+                return Err(ck.invalid(
+                    v.span(),
+                    "camera.near",
+                    format!(
+                        "must be from {MIN_NEAR:e} to {MAX_DISTANCE:e} (the f32 projection's range), got {}",
+                        crate::echo::number_f32(near)
+                    ),
+                ));
+            }
+            c.near = Some(near);
         }
         if let Some(v) = &cam.far {
             let far = ck.positive(v, "camera.far")?;
@@ -726,6 +746,17 @@ impl Scene {
                     v.span(),
                     "camera.far",
                     format!("must be > near ({near}), got {far}"),
+                ));
+            }
+            if let Some(near) = c.near
+                && far > near * MAX_FAR_NEAR_RATIO
+            {
+                return Err(ck.invalid(
+                    v.span(),
+                    "camera.far",
+                    format!(
+                        "must be at most {MAX_FAR_NEAR_RATIO:e} × near ({near}): f32 depth cannot tell anything apart past that, got {far}"
+                    ),
                 ));
             }
             c.far = Some(far);

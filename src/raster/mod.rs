@@ -185,6 +185,54 @@ pub enum RenderError {
     /// The background colour has a NaN or infinite channel.
     #[error("background colour {0:?} is not finite")]
     Background(Vec3),
+    /// The mesh is too small or too large (or too far from the origin) for the f32 camera and depth.
+    #[error(
+        "the mesh's size (radius {}, centre {}) is outside what the renderer's f32 camera and depth resolve ({:e} to {:e}): scale it",
+        crate::echo::number_f32(*radius),
+        crate::echo::number_f32(*center),
+        MIN_SCALE,
+        MAX_SCALE
+    )]
+    Scale {
+        /// The enclosing sphere's radius.
+        radius: f32,
+        /// The largest coordinate of its centre, in magnitude.
+        center: f32,
+    },
+}
+
+/// The smallest mesh radius [`check_scale`] accepts: below it the camera's f32 lengths (squares of the
+/// coordinates) underflow and nothing is drawn.
+pub const MIN_SCALE: f32 = 1e-15;
+/// The largest mesh radius and centre coordinate [`check_scale`] accepts: beyond it squared distances overflow.
+pub const MAX_SCALE: f32 = 1e15;
+
+/// Refuses a mesh [`render`] would draw as a blank image for its scale alone: its enclosing sphere's radius
+/// below [`MIN_SCALE`] or above [`MAX_SCALE`], or a centre farther than [`MAX_SCALE`] from the origin. An empty
+/// mesh passes.
+pub fn check_scale(mesh: &Mesh) -> Result<(), RenderError> {
+    // The sphere `scene::enclosing_sphere` frames (the box's middle, out to the farthest vertex), worked out
+    // here in f64 so that the check itself cannot overflow.
+    let Some((lo, hi)) = mesh.bounds() else {
+        return Ok(());
+    };
+    let center = [0, 1, 2].map(|k| 0.5 * (f64::from(lo[k]) + f64::from(hi[k])));
+    let radius = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            (0..3)
+                .map(|k| (f64::from(p[k]) - center[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max) as f32;
+    let c = center.iter().fold(0.0f64, |m, v| m.max(v.abs())) as f32;
+    if (MIN_SCALE..=MAX_SCALE).contains(&radius) && c <= MAX_SCALE {
+        Ok(())
+    } else {
+        Err(RenderError::Scale { radius, center: c })
+    }
 }
 
 /// Per-render settings.
