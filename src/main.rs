@@ -299,6 +299,17 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
             *slot = n;
         }
     }
+    if cmd.profile.is_obj() {
+        let flags = cmd.profile.revolution_flags(cmd.segments);
+        if !flags.is_empty() {
+            bail!(
+                "{}: {} shape how a profile is revolved; an OBJ mesh is drawn as it is (--crease does apply: it \
+                 splits the normals the file lacks)",
+                cmd.profile.profile,
+                flags.join(", ")
+            );
+        }
+    }
     let (mesh, chosen) = if cmd.profile.is_obj() {
         // Refuses --tolerance and --max-normal-error for an OBJ (`ProfileArgs::load` checks them, but an OBJ
         // never goes through it: they were silently ignored).
@@ -651,6 +662,29 @@ impl ProfileArgs {
             "cannot revolve {}: {flag} asks for {asks}a mesh of {what}, {why}: choose a larger tolerance",
             self.profile
         )
+    }
+
+    /// The revolution flags given with other than their defaults (`--segments` from the command), which mean
+    /// nothing for an OBJ mesh: it is drawn as it is.
+    fn revolution_flags(&self, segments: u32) -> Vec<&'static str> {
+        let d = RevolveOptions::default();
+        [
+            ("--segments", segments != d.segments),
+            ("--sweep", self.sweep != d.sweep_deg),
+            ("--start", self.start != d.start_deg),
+            ("--estimator", self.estimator != d.estimator),
+            ("--no-uvs", self.no_uvs),
+            ("--caps", self.caps),
+            ("--flip", self.flip),
+            (
+                "--merge-tolerance",
+                self.merge_tolerance != d.merge_tolerance,
+            ),
+            ("--points", self.points.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
+        .collect()
     }
 
     /// Revolves the profile with `segments` (or the count the tolerances choose).
