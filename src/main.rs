@@ -268,6 +268,24 @@ struct CompareCmd {
     quiet: bool,
 }
 
+/// Bytes of one pixel of a rendered image: linear RGB in `f32`.
+const LINEAR_PIXEL_BYTES: u64 = 12;
+
+/// Refuses a `width`×`height` image (plus `extra` bytes of other buffers) whose buffers would take more memory
+/// than this machine can allocate ([`revolve::limits::check_memory`]), naming `hint` as the remedy: a failed
+/// allocation aborts the process. Per pixel: the linear `f32` RGB pixels, the 8-bit RGB copy the PNG encoder
+/// takes, and as much again for its deflated output at worst (it is kept in memory until written).
+fn check_image_memory(width: u32, height: u32, extra: u64, hint: &str) -> Result<()> {
+    let bytes = u64::from(width) * u64::from(height) * (LINEAR_PIXEL_BYTES + 3 + 3) + extra;
+    if revolve::limits::check_memory(bytes).is_err() {
+        bail!(
+            "a {width}x{height} image would take {:.1} GiB, more memory than this machine can allocate: {hint}",
+            bytes as f64 / (1u64 << 30) as f64
+        );
+    }
+    Ok(())
+}
+
 /// How much larger than the object's bounding sphere `compare` frames, leaving room for the labels.
 const COMPARE_LABEL_ROOM: f32 = 1.15;
 
@@ -314,6 +332,15 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     let (camera, lighting, mut opts) = scene.resolve_mesh(&mesh);
     opts.shading = cmd.shading;
     opts.validate()?;
+    // The image's buffers checked against the memory limits before they are allocated: a 16384² render under a
+    // 2 GB address-space limit aborted ("memory allocation of 3221225472 bytes failed", exit 134) instead of
+    // being refused.
+    check_image_memory(
+        opts.width,
+        opts.height,
+        0,
+        "use a smaller --width and --height (or the scene's [image] size)",
+    )?;
     let start = Instant::now();
     let (image, stats) = raster::render(&mesh, &camera, &lighting, &opts);
     let ms = start.elapsed().as_secs_f64() * 1e3;
@@ -376,6 +403,13 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
             rows_asked
         );
     }
+    // One panel is rendered at a time beside the whole image (see `check_image_memory`).
+    check_image_memory(
+        width,
+        height,
+        u64::from(cmd.panel).pow(2) * LINEAR_PIXEL_BYTES,
+        "use fewer segment counts or a smaller --panel",
+    )?;
     let scene = cmd.scene.load()?;
     let (prof, _) = cmd.profile.load()?;
     // With a tolerance there is one row, at the segment count it chooses.
