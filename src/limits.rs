@@ -22,10 +22,24 @@ pub const MAX_SCENE_BYTES: u64 = 16 << 20;
 /// The largest OBJ file read: 8 GiB.
 pub const MAX_OBJ_BYTES: u64 = 8 << 30;
 
-/// Reads the text file at `path`, refusing one larger than `limit` bytes (after reading at most `limit + 1`).
+/// Reads the text file at `path`, refusing a device and a file larger than `limit` bytes (after reading at most
+/// `limit + 1`).
 /// The error's kind is `InvalidData` for a file too large or not UTF-8.
 pub fn read_text(path: &Path, limit: u64) -> io::Result<String> {
     let file = File::open(path)?;
+    // A device (`/dev/zero`, `/dev/urandom`) is no text file: refused before reading, not after the cap. Pipes
+    // (`/dev/stdin`, a FIFO) are read, up to the cap.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let kind = file.metadata()?.file_type();
+        if kind.is_char_device() || kind.is_block_device() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                "a device, not a regular file",
+            ));
+        }
+    }
     let mut bytes = Vec::new();
     file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
