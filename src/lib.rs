@@ -18,6 +18,10 @@
 //! - [`exact`], [`reference`](mod@reference): the built-in shapes' exact surfaces (ray intersection, normals, distances in
 //!   `f64`) and an exact ray-cast reference image, independent of the rasterizer, to measure meshes and the
 //!   rasterizer against.
+//! - [`metrics`], [`accuracy`]: image and mesh error against those references, and the study that sets them
+//!   beside the time each case took (`revolve accuracy`).
+//! - [`limits`], [`output`], [`echo`]: what a run may use (memory, input sizes), atomic file output, and user text
+//!   and numbers as error messages show them.
 //!
 //! Conventions (y up, right-handed, CCW seen from outside, outside to the right of the profile's direction of
 //! travel) are those of `docs/conventions.md` (cited as "SPEC §N") and are restated where they matter.

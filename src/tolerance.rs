@@ -21,7 +21,7 @@
 //! and the points of the pulled edge equally far from the lines of two of the segments `k − 1`, `k`, `k + 1`
 //! and those nearest to the corners. Each point's distance is measured to the strip's own segment and to the
 //! segments on each side for as long as the profile stays within reach of the point (see
-//! [`Outline::distance_near`]): the nearest parts of the surface, unless the profile comes back within the
+//! `Outline::distance_near`): the nearest parts of the surface, unless the profile comes back within the
 //! chord error of itself. For a profile whose widest strip runs parallel to the axis this is
 //! `x_max·(1 − cos β)`, about `x_max·β²/2`: halving the error costs √2 times the segments.
 //!
