@@ -26,18 +26,18 @@ pub fn text(s: &str) -> String {
 /// `v` in its shortest form that reads back to the same `f64`: plain decimals for magnitudes from 1e-5 up to
 /// 1e16 (`0.1`, `-1`, `250000`), an exponent beyond them (`1e-7`, `1e300`); `NaN` and `inf` as Rust writes them.
 pub fn number(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
+    shortest(v, v.abs())
 }
 
 /// [`number`] for an `f32`: its shortest form as an `f32` (`1e-45`, not the `f64` expansion of the same bits).
 pub fn number_f32(v: f32) -> String {
-    let a = v.abs();
-    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
+    shortest(v, f64::from(v.abs()))
+}
+
+/// Rust's shortest round-trip `Display` or `LowerExp` of `v`, by its magnitude `a` (NaN and infinities, and
+/// zero, in plain form).
+fn shortest<T: std::fmt::Display + std::fmt::LowerExp>(v: T, a: f64) -> String {
+    if a == 0.0 || !a.is_finite() || (1e-5..1e16).contains(&a) {
         format!("{v}")
     } else {
         format!("{v:e}")

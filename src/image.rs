@@ -1,6 +1,8 @@
 //! Linear-light RGB images and their 8-bit sRGB PNG encoding (SPEC §5, §8).
 
 use std::io::{self, Write};
+
+use glam::Vec3;
 use std::path::Path;
 
 /// A linear RGB image, row-major from the top-left, one `[r, g, b]` per pixel.
@@ -396,4 +398,22 @@ mod tests {
                 .contains("\"best\"")
         );
     }
+}
+
+/// A colour as every renderer writes it into an [`Image`]: NaN → 0, ±inf → ±`f32::MAX`, per channel, so that no
+/// NaN or infinity reaches a file (the 8-bit encoding then clamps to [0, 1]).
+#[inline(always)]
+pub fn sanitize(c: Vec3) -> Vec3 {
+    // Fast path: a finite sum means every channel is finite (an infinity or NaN makes the sum inf or NaN).
+    if (c.x + c.y + c.z).is_finite() {
+        return c;
+    }
+    let f = |v: f32| {
+        if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-f32::MAX, f32::MAX)
+        }
+    };
+    Vec3::new(f(c.x), f(c.y), f(c.z))
 }

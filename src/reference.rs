@@ -7,12 +7,12 @@
 //! [`RenderOptions`]. Nothing of [`crate::raster`]'s pipeline (projection, snapping, coverage, depth test) is
 //! used, so an error there cannot cancel itself out here.
 
-use glam::{DMat4, DVec3, Vec3};
+use glam::{DMat4, DVec3};
 use rayon::prelude::*;
 
 use crate::camera::Camera;
 use crate::exact::ExactSurface;
-use crate::image::Image;
+use crate::image::{Image, sanitize};
 use crate::raster::RenderOptions;
 use crate::shade::Lighting;
 
@@ -135,16 +135,4 @@ fn trace(
         color.to_array(),
         if depth.is_finite() { depth } else { f64::MAX },
     ))
-}
-
-/// NaN → 0, ±∞ → ±`f32::MAX`, per channel: what the rasterizer's write stage does to every colour.
-fn sanitize(c: Vec3) -> Vec3 {
-    let f = |v: f32| {
-        if v.is_nan() {
-            0.0
-        } else {
-            v.clamp(-f32::MAX, f32::MAX)
-        }
-    };
-    Vec3::new(f(c.x), f(c.y), f(c.z))
 }

@@ -442,22 +442,9 @@ fn clamp_size(width: u32, height: u32) -> (u32, u32) {
     (width.min(MAX_DIMENSION), height.min(MAX_DIMENSION))
 }
 
-/// NaN → 0, ±inf → ±`f32::MAX`, per channel: what the write stage does to every colour.
-#[inline(always)]
-pub(crate) fn sanitize(c: Vec3) -> Vec3 {
-    // Fast path: a finite sum means every channel is finite (an infinity or NaN makes the sum inf or NaN).
-    if (c.x + c.y + c.z).is_finite() {
-        return c;
-    }
-    let f = |v: f32| {
-        if v.is_nan() {
-            0.0
-        } else {
-            v.clamp(-f32::MAX, f32::MAX)
-        }
-    };
-    Vec3::new(f(c.x), f(c.y), f(c.z))
-}
+/// NaN → 0, ±inf → ±`f32::MAX`, per channel: what the write stage does to every colour ([`crate::image`]'s rule,
+/// shared with the reference renderer).
+pub(crate) use crate::image::sanitize;
 
 /// Sets every pixel of `out` to `c`, eight pixels (96 bytes, written as 16- or 32-byte stores) at a time:
 /// `slice::fill` and a copy of `[c; 4]` both store a 12-byte pixel as two scalar writes, and the background fill
