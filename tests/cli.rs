@@ -1,172 +1,24 @@
-//! End-to-end tests of the `revolve` binary, run in a fresh temporary directory per test (as ripgrep's
-//! `tests/util.rs` does): the summary line against the files it writes (read back with the `gltf` crate and
-//! `tobj`), the effect of every `revolve mesh` flag, the help text and its defaults, and failures — each a
-//! non-zero exit (never a panic) with a message naming the file:line or the value, and no output or
-//! temporary file left behind, an existing output untouched and the input never replaced.
+//! End-to-end tests of the `revolve` binary, run in a fresh temporary directory per test (the harness in
+//! `tests/util/mod.rs`, shared with `tests/robustness.rs` and `tests/tolerance.rs`, as ripgrep's
+//! `tests/util.rs` is): the summary line against the files it writes (read back with the `gltf` crate and
+//! `tobj`), the effect of every `revolve mesh` flag, the help text and its defaults, and failures — each exit
+//! code 1 (clap's 2 for a value it cannot parse), never a panic, with a message naming the file:line or the
+//! value, and no output or temporary file left behind, an existing output untouched and the input never
+//! replaced.
 
 use std::collections::{HashMap, HashSet};
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::Path;
 
 use revolve::Mesh;
 use revolve::revolve::RevolveOptions;
 use revolve::tangent::Estimator;
 
+mod util;
+use util::{Dir, Run, gallery};
+
 // ---------------------------------------------------------------------------------------------------------
-// Harness.
-
-/// A profile from the repository's gallery.
-fn gallery(name: &str) -> String {
-    format!("{}/profiles/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A fresh, empty directory under the system's temporary directory, removed on drop.
-struct Dir {
-    root: PathBuf,
-}
-
-impl Dir {
-    /// A directory unique to this process, test name and call.
-    fn new(name: &str) -> Dir {
-        static NEXT: AtomicUsize = AtomicUsize::new(0);
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
-        let root =
-            std::env::temp_dir().join(format!("revolve-cli-{}-{name}-{n}", std::process::id()));
-        let _ = fs::remove_dir_all(&root);
-        fs::create_dir_all(&root).expect("create the test directory");
-        Dir { root }
-    }
-
-    fn path(&self, rel: &str) -> PathBuf {
-        self.root.join(rel)
-    }
-
-    fn write(&self, rel: &str, contents: impl AsRef<[u8]>) {
-        fs::write(self.path(rel), contents).expect("write a fixture");
-    }
-
-    fn read(&self, rel: &str) -> Vec<u8> {
-        fs::read(self.path(rel)).unwrap_or_else(|e| panic!("read {rel}: {e}"))
-    }
-
-    /// The names in the directory (hidden ones included), sorted.
-    fn listing(&self) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(&self.root)
-            .expect("list the test directory")
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    }
-
-    /// Runs `revolve ARGS` with this directory as the working directory.
-    fn run(&self, args: &[&str]) -> Run {
-        let out = Command::new(env!("CARGO_BIN_EXE_revolve"))
-            .args(args)
-            .current_dir(&self.root)
-            .output()
-            .expect("run the revolve binary");
-        Run {
-            args: args.iter().map(|a| a.to_string()).collect(),
-            code: out.status.code(),
-            stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-            stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-        }
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.root);
-    }
-}
-
-/// What one run of the binary did.
-struct Run {
-    args: Vec<String>,
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-impl Run {
-    /// Asserts success with nothing on stderr.
-    fn ok(&self) -> &Run {
-        assert_eq!(
-            self.code,
-            Some(0),
-            "revolve {:?} failed:\nstdout: {}\nstderr: {}",
-            self.args,
-            self.stdout,
-            self.stderr
-        );
-        assert_eq!(self.stderr, "", "revolve {:?} wrote to stderr", self.args);
-        self
-    }
-
-    /// Asserts a clean failure: an exit code that is neither 0 nor a panic's 101 (nor a signal), nothing
-    /// on stdout, and an `error:` message on stderr containing every one of `needles`.
-    fn fails(&self, needles: &[&str]) -> &Run {
-        let code = self
-            .code
-            .unwrap_or_else(|| panic!("revolve {:?} was killed by a signal", self.args));
-        assert_ne!(
-            code, 0,
-            "revolve {:?} succeeded: {}",
-            self.args, self.stdout
-        );
-        assert_ne!(
-            code, 101,
-            "revolve {:?} panicked:\n{}",
-            self.args, self.stderr
-        );
-        assert!(
-            !self.stderr.contains("panicked"),
-            "revolve {:?}: {}",
-            self.args,
-            self.stderr
-        );
-        assert_eq!(
-            self.stdout, "",
-            "revolve {:?} printed on failure",
-            self.args
-        );
-        assert!(
-            self.stderr.starts_with("error: "),
-            "revolve {:?}: {}",
-            self.args,
-            self.stderr
-        );
-        for needle in needles {
-            assert!(
-                self.stderr.contains(needle),
-                "revolve {:?}: stderr does not name {needle:?}:\n{}",
-                self.args,
-                self.stderr
-            );
-        }
-        self
-    }
-
-    /// The `(vertices, triangles)` of the one summary line on stdout.
-    fn counts(&self) -> (usize, usize) {
-        let lines: Vec<&str> = self.stdout.lines().collect();
-        assert_eq!(lines.len(), 1, "one summary line: {:?}", self.stdout);
-        let number_before = |word: &str| -> usize {
-            let at = lines[0]
-                .find(word)
-                .unwrap_or_else(|| panic!("{word:?} in {:?}", lines[0]));
-            let head = lines[0][..at].trim_end();
-            let digits = &head[head.rfind(' ').map_or(0, |i| i + 1)..];
-            digits
-                .parse()
-                .unwrap_or_else(|_| panic!("a count before {word:?} in {head:?}"))
-        };
-        (number_before(" vertices,"), number_before(" triangles"))
-    }
-}
+// Helpers: outputs read back and measured (the harness itself is in `tests/util/mod.rs`).
 
 /// A mesh read back from a written file, with what the file says about sidedness.
 struct Back {
@@ -768,17 +620,30 @@ fn mesh_help_lists_every_flag_with_its_default() {
 // ---------------------------------------------------------------------------------------------------------
 // Failures: a clean error naming the problem, and nothing left behind.
 
-/// One bad invocation: fixture files to create, the arguments, and what stderr must name.
+/// One bad invocation: fixture files to create, the arguments, the exit code (1, or clap's 2 for a value it
+/// cannot parse) and what stderr must name.
 struct Bad {
     files: &'static [(&'static str, &'static [u8])],
     args: &'static [&'static str],
+    code: i32,
     names: &'static [&'static str],
 }
 
 const VASE: &str = "@VASE";
 
 fn bad_cases() -> Vec<Bad> {
-    let b = |files, args, names| Bad { files, args, names };
+    let b = |files, args, names| Bad {
+        files,
+        args,
+        code: 1,
+        names,
+    };
+    let usage = |args, names| Bad {
+        files: &[],
+        args,
+        code: 2,
+        names,
+    };
     vec![
         b(
             &[("bad.txt", b"0 0\n1 abc\n0 1\n")],
@@ -835,13 +700,13 @@ fn bad_cases() -> Vec<Bad> {
         b(&[], &[VASE, "-o", "out"], &["out", ".glb"]),
         b(&[], &[VASE, "--segments", "2"], &["segments = 2"]),
         b(&[], &[VASE, "-s", "0"], &["segments = 0"]),
-        b(&[], &[VASE, "--segments", "abc"], &["abc", "--segments"]),
+        usage(&[VASE, "--segments", "abc"], &["abc", "--segments"]),
         b(&[], &[VASE, "--sweep", "0"], &["sweep = 0"]),
         b(&[], &[VASE, "--sweep", "400"], &["sweep = 400"]),
         b(&[], &[VASE, "--sweep", "nan"], &["sweep = NaN"]),
         b(&[], &[VASE, "--crease", "200"], &["crease = 200"]),
         b(&[], &[VASE, "--start", "inf"], &["start = inf"]),
-        b(&[], &[VASE, "--estimator", "foo"], &["foo", "forward"]),
+        usage(&[VASE, "--estimator", "foo"], &["foo", "forward"]),
         b(
             &[],
             &[VASE, "--estimator", "analytic"],
@@ -886,7 +751,7 @@ fn bad_input_fails_cleanly_and_leaves_nothing() {
                 args.extend(["-o".to_string(), out.to_string()]);
             }
             let args: Vec<&str> = args.iter().map(String::as_str).collect();
-            dir.run(&args).fails(case.names);
+            dir.run(&args).fails_with(case.code, case.names);
             assert_eq!(dir.listing(), before, "revolve {args:?} left files behind");
         }
     }
@@ -1129,7 +994,7 @@ fn render_errors_name_the_scene_line_or_the_value_and_leave_nothing() {
         "-o",
         "x.png",
     ])
-    .fails(&["flat"]);
+    .fails_with(2, &["flat"]);
     dir.run(&["render", &gallery("vase.txt"), "-o", "x.jpg"])
         .fails(&["x.jpg", ".png"]);
     dir.run(&[
@@ -1313,6 +1178,6 @@ fn png_compression_changes_the_file_size_not_the_pixels() {
         "-o",
         "x.png",
     ])
-    .fails(&["best", "fast, balanced or high"]);
+    .fails_with(2, &["best", "fast, balanced or high"]);
     assert!(!dir.path("x.png").exists());
 }

@@ -2,12 +2,11 @@
 //! flags, inputs that never end, two runs racing for one output, planted symbolic links, failed renames,
 //! permissions, long and unusual output names, signals, outputs that would replace an input, error messages a
 //! user can act on, and memory limits. Each test runs the built binary in a fresh temporary directory (the
-//! harness is the one at the top of `tests/cli.rs`).
+//! harness shared with `tests/cli.rs` and `tests/tolerance.rs`, in `tests/util/mod.rs`).
 
 use std::collections::hash_map::RandomState;
 use std::fs;
 use std::hash::{BuildHasher, Hasher};
-use std::os::unix::fs::PermissionsExt;
 use std::os::unix::process::ExitStatusExt;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -16,185 +15,11 @@ use std::time::{Duration, Instant};
 
 use gltf::json::Value;
 
+mod util;
+use util::{BIN, Dir, Run};
+
 // ---------------------------------------------------------------------------------------------------------
-// Harness.
-
-const BIN: &str = env!("CARGO_BIN_EXE_revolve");
-
-/// A fresh, empty directory under the system's temporary directory, removed on drop.
-struct Dir {
-    root: PathBuf,
-}
-
-impl Dir {
-    /// A directory unique to this process, test name and call.
-    fn new(name: &str) -> Dir {
-        static NEXT: AtomicUsize = AtomicUsize::new(0);
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
-        let root =
-            std::env::temp_dir().join(format!("revolve-rob-{}-{name}-{n}", std::process::id()));
-        let _ = fs::remove_dir_all(&root);
-        fs::create_dir_all(&root).expect("create the test directory");
-        Dir { root }
-    }
-
-    fn path(&self, rel: &str) -> PathBuf {
-        self.root.join(rel)
-    }
-
-    fn write(&self, rel: &str, contents: impl AsRef<[u8]>) {
-        fs::write(self.path(rel), contents).expect("write a fixture");
-    }
-
-    fn read(&self, rel: &str) -> Vec<u8> {
-        fs::read(self.path(rel)).unwrap_or_else(|e| panic!("read {rel}: {e}"))
-    }
-
-    fn mode(&self, rel: &str) -> u32 {
-        fs::metadata(self.path(rel))
-            .unwrap_or_else(|e| panic!("stat {rel}: {e}"))
-            .permissions()
-            .mode()
-            & 0o7777
-    }
-
-    fn chmod(&self, rel: &str, mode: u32) {
-        fs::set_permissions(self.path(rel), fs::Permissions::from_mode(mode)).expect("chmod");
-    }
-
-    /// The names in the directory (hidden ones included), sorted.
-    fn listing(&self) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(&self.root)
-            .expect("list the test directory")
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    }
-
-    /// The revolve temporaries (`.rv-…`) in the directory.
-    fn temporaries(&self) -> Vec<String> {
-        self.listing()
-            .into_iter()
-            .filter(|n| n.starts_with(".rv-"))
-            .collect()
-    }
-
-    fn assert_no_temporaries(&self, what: &str) {
-        let t = self.temporaries();
-        assert!(t.is_empty(), "{what}: temporaries left behind: {t:?}");
-    }
-
-    fn command(&self, args: &[&str]) -> Command {
-        let mut c = Command::new(BIN);
-        c.args(args).current_dir(&self.root);
-        c
-    }
-
-    /// Runs `revolve ARGS` with this directory as the working directory.
-    fn run(&self, args: &[&str]) -> Run {
-        let out = self.command(args).output().expect("run the revolve binary");
-        Run::new(args, out)
-    }
-
-    /// Runs `revolve ARGS`, killing it and failing the test if it has not ended within `limit`.
-    fn run_within(&self, args: &[&str], limit: Duration) -> Run {
-        let mut child = self
-            .command(args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn the revolve binary");
-        let start = Instant::now();
-        while child.try_wait().expect("poll the child").is_none() {
-            if start.elapsed() > limit {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!("revolve {args:?} still running after {limit:?}");
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        Run::new(args, child.wait_with_output().expect("collect the output"))
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.root);
-    }
-}
-
-/// What one run of the binary did.
-struct Run {
-    args: Vec<String>,
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-impl Run {
-    fn new(args: &[&str], out: std::process::Output) -> Run {
-        Run {
-            args: args.iter().map(|a| a.to_string()).collect(),
-            code: out.status.code(),
-            stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-            stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-        }
-    }
-
-    /// Asserts success with nothing on stderr.
-    fn ok(&self) -> &Run {
-        assert_eq!(
-            self.code,
-            Some(0),
-            "revolve {:?} failed:\nstdout: {}\nstderr: {}",
-            self.args,
-            self.stdout,
-            self.stderr
-        );
-        assert_eq!(self.stderr, "", "revolve {:?} wrote to stderr", self.args);
-        self
-    }
-
-    /// Asserts a clean failure: exit code 1 (not a panic's 101, an abort's 134 or a signal), nothing on
-    /// stdout, and an `error:` message on stderr containing every one of `needles`.
-    fn fails(&self, needles: &[&str]) -> &Run {
-        assert_eq!(
-            self.code,
-            Some(1),
-            "revolve {:?}: expected exit code 1:\nstdout: {}\nstderr: {}",
-            self.args,
-            self.stdout,
-            self.stderr
-        );
-        assert!(
-            !self.stderr.contains("panicked"),
-            "revolve {:?}: {}",
-            self.args,
-            self.stderr
-        );
-        assert_eq!(
-            self.stdout, "",
-            "revolve {:?} printed on failure",
-            self.args
-        );
-        assert!(
-            self.stderr.starts_with("error: "),
-            "revolve {:?}: {}",
-            self.args,
-            self.stderr
-        );
-        for needle in needles {
-            assert!(
-                self.stderr.contains(needle),
-                "revolve {:?}: stderr does not name {needle:?}:\n{}",
-                self.args,
-                self.stderr
-            );
-        }
-        self
-    }
-}
+// Helpers: random names and `.gltf` pairs (the harness itself is in `tests/util/mod.rs`).
 
 /// 64 random bits (the standard library's per-process random hash keys, mixed with a counter).
 fn random_u64() -> u64 {
@@ -911,7 +736,7 @@ fn memory_limit_is_respected_under_rlimit() {
             .arg("ulimit -v 1953125 && exec \"$0\" \"$@\"")
             .arg(BIN)
             .args(args)
-            .current_dir(&d.root)
+            .current_dir(d.root())
             .output()
             .expect("run sh");
         Run::new(args, out)

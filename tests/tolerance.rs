@@ -7,9 +7,7 @@
 
 use std::f64::consts::{PI, TAU};
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::Path;
 
 use glam::{DVec2, DVec3};
 use revolve::Mesh;
@@ -17,6 +15,9 @@ use revolve::exact::ExactSurface;
 use revolve::profile::{Profile, Shape};
 use revolve::revolve::{Report, RevolveOptions, revolve};
 use revolve::tolerance::{self, Outline};
+
+mod util;
+use util::{Dir, number_before};
 
 /// The analytic shapes, by the names `Shape::parse` and the CLI's `@shape` take.
 const SHAPES: [&str; 5] = ["sphere", "ellipsoid", "torus", "cylinder", "cone"];
@@ -675,125 +676,8 @@ fn a_shapes_point_count_is_the_smallest_that_meets_the_bound() {
 }
 
 // ---------------------------------------------------------------------------------------------------------
-// 4, 5. Through the binary (the harness of `tests/cli.rs`: a fresh temporary directory per run).
-
-/// A fresh, empty directory under the system's temporary directory, removed on drop.
-struct Dir {
-    root: PathBuf,
-}
-
-impl Dir {
-    fn new(name: &str) -> Dir {
-        static NEXT: AtomicUsize = AtomicUsize::new(0);
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
-        let root = std::env::temp_dir().join(format!(
-            "revolve-tolerance-{}-{name}-{n}",
-            std::process::id()
-        ));
-        let _ = fs::remove_dir_all(&root);
-        fs::create_dir_all(&root).expect("create the test directory");
-        Dir { root }
-    }
-
-    fn path(&self, rel: &str) -> PathBuf {
-        self.root.join(rel)
-    }
-
-    /// The names in the directory, sorted.
-    fn listing(&self) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(&self.root)
-            .expect("list the test directory")
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    }
-
-    /// Runs `revolve ARGS` in this directory.
-    fn run(&self, args: &[&str]) -> Run {
-        let out = Command::new(env!("CARGO_BIN_EXE_revolve"))
-            .args(args)
-            .current_dir(&self.root)
-            .output()
-            .expect("run the revolve binary");
-        Run {
-            args: args.join(" "),
-            code: out.status.code(),
-            stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-            stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-        }
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.root);
-    }
-}
-
-struct Run {
-    args: String,
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-impl Run {
-    /// Asserts success with nothing on stderr, and returns the one summary line.
-    fn ok(&self) -> &str {
-        assert_eq!(
-            self.code,
-            Some(0),
-            "revolve {} failed:\n{}",
-            self.args,
-            self.stderr
-        );
-        assert_eq!(self.stderr, "", "revolve {} wrote to stderr", self.args);
-        let lines: Vec<&str> = self.stdout.lines().collect();
-        assert_eq!(lines.len(), 1, "revolve {}: {:?}", self.args, self.stdout);
-        lines[0]
-    }
-
-    /// Asserts exit code `code`, nothing on stdout, and an `error:` on stderr naming every one of `needles`.
-    fn fails(&self, code: i32, needles: &[&str]) {
-        assert_eq!(
-            self.code,
-            Some(code),
-            "revolve {}: stdout {:?} stderr {:?}",
-            self.args,
-            self.stdout,
-            self.stderr
-        );
-        assert_eq!(self.stdout, "", "revolve {} printed on failure", self.args);
-        assert!(
-            self.stderr.starts_with("error"),
-            "revolve {}: {}",
-            self.args,
-            self.stderr
-        );
-        for needle in needles {
-            assert!(
-                self.stderr.contains(needle),
-                "revolve {}: stderr does not name {needle:?}:\n{}",
-                self.args,
-                self.stderr
-            );
-        }
-    }
-}
-
-/// The number just before `word` in `line`.
-fn number_before(line: &str, word: &str) -> u64 {
-    let at = line
-        .find(word)
-        .unwrap_or_else(|| panic!("{word:?} in {line:?}"));
-    let head = line[..at].trim_end();
-    head[head
-        .rfind(|c: char| !c.is_ascii_digit())
-        .map_or(0, |i| i + 1)..]
-        .parse()
-        .unwrap_or_else(|_| panic!("a number before {word:?} in {line:?}"))
-}
+// 4, 5. Through the binary (the harness shared with `tests/cli.rs`, in `tests/util/mod.rs`: a fresh temporary
+// directory per run).
 
 /// `(N, M)` from a summary's "N segments and M profile points chosen".
 fn chosen_counts(line: &str) -> (u32, usize) {
@@ -834,6 +718,7 @@ fn a_shape_meshed_to_a_tolerance_lies_within_it_of_the_exact_surface() {
             let line = dir
                 .run(&["mesh", &spec, "--tolerance", &tol, "-o", "out.obj"])
                 .ok()
+                .line()
                 .to_string();
             let (segments, points) = chosen_counts(&line);
             // Half of T chose the points and half the segments (the CLI's documented split).
@@ -899,7 +784,7 @@ fn bad_tolerances_fail_cleanly_naming_the_flag_and_leave_nothing() {
     for (flag, value, named) in cases {
         let dir = Dir::new("bad");
         dir.run(&["mesh", "@sphere", flag, value, "-o", "out.obj"])
-            .fails(1, &[named, "out of range"]);
+            .fails(&[named, "out of range"]);
         assert!(
             dir.listing().is_empty(),
             "{flag} {value}: {:?}",
@@ -938,7 +823,7 @@ fn bad_tolerances_fail_cleanly_naming_the_flag_and_leave_nothing() {
         "-o",
         "out.obj",
     ]);
-    run.fails(1, &["tolerance 1e-14", "segments", "10000000"]);
+    run.fails(&["tolerance 1e-14", "segments", "10000000"]);
     let needed = number_before(&run.stderr, " segments, more than");
     let rho = (PI / 126.0).cos();
     let expected = PI / (2.0 * (1e-14 / (2.0 * rho)).sqrt().asin());
@@ -954,7 +839,7 @@ fn bad_tolerances_fail_cleanly_naming_the_flag_and_leave_nothing() {
     // per step, and a far smaller tolerance takes minutes in a debug build.)
     let dir = Dir::new("too-fine");
     dir.run(&["mesh", "@sphere", "--tolerance", "1e-9", "-o", "out.obj"])
-        .fails(1, &["--tolerance 1e-9", "choose a larger tolerance"]);
+        .fails(&["--tolerance 1e-9", "choose a larger tolerance"]);
     assert!(dir.listing().is_empty());
 
     // An OBJ mesh is drawn as it is: a tolerance has nothing to choose.
@@ -962,10 +847,11 @@ fn bad_tolerances_fail_cleanly_naming_the_flag_and_leave_nothing() {
     dir.run(&[
         "mesh", "@sphere", "-s", "8", "--points", "8", "-o", "some.obj",
     ])
-    .ok();
+    .ok()
+    .line();
     for flag in [["--tolerance", "1e-3"], ["--max-normal-error", "5"]] {
         dir.run(&["render", "some.obj", flag[0], flag[1], "-o", "x.png"])
-            .fails(1, &["some.obj", flag[0]]);
+            .fails(&["some.obj", flag[0]]);
         assert_eq!(dir.listing(), ["some.obj"]);
     }
 }
@@ -987,6 +873,7 @@ fn render_and_compare_name_the_segments_a_tolerance_chose() {
             "x.png",
         ])
         .ok()
+        .line()
         .to_string();
     let (segments, points) = chosen_counts(&line);
     // The same counts as the library chooses with half of the tolerance each.
@@ -1011,6 +898,7 @@ fn render_and_compare_name_the_segments_a_tolerance_chose() {
             "c.png",
         ])
         .ok()
+        .line()
         .to_string();
     // One row, at the chosen count.
     assert!(
