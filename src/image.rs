@@ -270,6 +270,24 @@ impl Srgb8Table {
     }
 }
 
+/// A colour as every renderer writes it into an [`Image`]: NaN → 0, ±inf → ±`f32::MAX`, per channel, so that no
+/// NaN or infinity reaches a file (the 8-bit encoding then clamps to [0, 1]).
+#[inline(always)]
+pub fn sanitize(c: Vec3) -> Vec3 {
+    // Fast path: a finite sum means every channel is finite (an infinity or NaN makes the sum inf or NaN).
+    if (c.x + c.y + c.z).is_finite() {
+        return c;
+    }
+    let f = |v: f32| {
+        if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-f32::MAX, f32::MAX)
+        }
+    };
+    Vec3::new(f(c.x), f(c.y), f(c.z))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -398,22 +416,4 @@ mod tests {
                 .contains("\"best\"")
         );
     }
-}
-
-/// A colour as every renderer writes it into an [`Image`]: NaN → 0, ±inf → ±`f32::MAX`, per channel, so that no
-/// NaN or infinity reaches a file (the 8-bit encoding then clamps to [0, 1]).
-#[inline(always)]
-pub fn sanitize(c: Vec3) -> Vec3 {
-    // Fast path: a finite sum means every channel is finite (an infinity or NaN makes the sum inf or NaN).
-    if (c.x + c.y + c.z).is_finite() {
-        return c;
-    }
-    let f = |v: f32| {
-        if v.is_nan() {
-            0.0
-        } else {
-            v.clamp(-f32::MAX, f32::MAX)
-        }
-    };
-    Vec3::new(f(c.x), f(c.y), f(c.z))
 }
