@@ -581,6 +581,7 @@ impl ProfileArgs {
         RevolveOptions {
             tolerance: self.tolerance.map(|t| t * share),
             max_normal_error_deg: self.max_normal_error.map(|d| d * share),
+            max_buffer_bytes: None,
             segments,
             sweep_deg: self.sweep,
             start_deg: self.start,
@@ -723,8 +724,16 @@ impl ProfileArgs {
 
     /// Revolves the profile with `segments` (or the count the tolerances choose).
     fn revolve(&self, segments: u32) -> Result<(Mesh, Report)> {
+        self.revolve_for(segments, None)
+    }
+
+    /// [`ProfileArgs::revolve`], refusing before generating a mesh whose buffers exceed `max_buffer_bytes`.
+    fn revolve_for(&self, segments: u32, max_buffer_bytes: Option<u64>) -> Result<(Mesh, Report)> {
         let (prof, points) = self.load()?;
-        let opts = self.options(segments);
+        let opts = RevolveOptions {
+            max_buffer_bytes,
+            ..self.options(segments)
+        };
         let (mesh, mut report) =
             revolve(&prof, &opts).map_err(|e| self.revolve_error(e, points))?;
         report.points_chosen = points;
@@ -750,6 +759,13 @@ struct MeshCmd {
     quiet: bool,
 }
 
+/// The buffer budget of a `.glb` output: the container's 32-bit length less room for its headers and JSON
+/// chunk (a few KiB), so a mesh too large for it is refused before it is generated, not after.
+fn glb_budget(output: &Path) -> Option<u64> {
+    (revolve::export::Format::from_path(output).ok() == Some(revolve::export::Format::Glb))
+        .then_some(u64::from(u32::MAX) - (1 << 20))
+}
+
 /// Revolves, naming the input in errors that do not already name it (option errors).
 fn revolve_named(prof: &Profile, opts: &RevolveOptions, name: &str) -> Result<(Mesh, Report)> {
     revolve(prof, opts).map_err(|e| named_error(e, name))
@@ -761,6 +777,7 @@ fn named_error(e: RevolveError, name: &str) -> anyhow::Error {
         RevolveError::BadOption { .. }
         | RevolveError::TooManyVertices { .. }
         | RevolveError::OutOfMemory { .. }
+        | RevolveError::BeyondFormat { .. }
         | RevolveError::Tolerance(_) => {
             anyhow::Error::new(e).context(format!("cannot revolve {name}"))
         }
@@ -792,7 +809,9 @@ fn run_mesh(cmd: &MeshCmd) -> Result<()> {
             &revolve::export::gltf_bin_path(&cmd.output),
         )?;
     }
-    let (mesh, report) = cmd.profile.revolve(cmd.segments)?;
+    let (mesh, report) = cmd
+        .profile
+        .revolve_for(cmd.segments, glb_budget(&cmd.output))?;
     revolve::export::save(&mesh, &cmd.output)?;
     if !cmd.quiet {
         println!(

@@ -65,6 +65,10 @@ pub struct RevolveOptions {
     /// the surface's normal at its corners; [`crate::tolerance::faceted_normal_error`]). With both set, the
     /// larger of the two counts is used, so both hold. Default `None`.
     pub max_normal_error_deg: Option<f64>,
+    /// Refuse, before generating it, a mesh whose buffers (positions, normals, texture coordinates and 32-bit
+    /// indices, as the file formats store them) would take more bytes than this: a format's own limit, such as
+    /// the GLB container's 4 GiB. Default `None`.
+    pub max_buffer_bytes: Option<u64>,
 }
 
 impl RevolveOptions {
@@ -201,6 +205,7 @@ impl Default for RevolveOptions {
             merge_tolerance: Self::DEFAULT_MERGE_TOLERANCE,
             tolerance: None,
             max_normal_error_deg: None,
+            max_buffer_bytes: None,
         }
     }
 }
@@ -248,6 +253,23 @@ pub enum RevolveError {
         triangles: u64,
         /// The bytes of its positions, normals, texture coordinates and indices.
         bytes: u64,
+    },
+    /// The mesh's buffers would exceed [`RevolveOptions::max_buffer_bytes`] (a file format's limit): refused
+    /// before generating it.
+    #[error(
+        "{vertices} vertices and {triangles} triangles would take {gib:.2} GiB of buffers, more than the output format holds ({limit_gib:.2} GiB): use fewer segments or points, or write .gltf or .obj",
+        gib = *bytes as f64 / (1u64 << 30) as f64,
+        limit_gib = *limit as f64 / (1u64 << 30) as f64
+    )]
+    BeyondFormat {
+        /// How many vertices it would take.
+        vertices: u64,
+        /// How many triangles it would take.
+        triangles: u64,
+        /// The bytes of its buffers.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
     },
     /// The mesh would need features finer than f32 can store (e.g. far too many segments for a tiny sweep).
     #[error("{source_name}: {why}: the output's f32 coordinates cannot resolve it ({advice})")]
@@ -552,6 +574,16 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
     // address-space limit) is refused outright; otherwise the buffers' total is reserved once and freed
     // untouched, which asks for the same address space in one piece (a map and an unmap, no page touched).
     let bytes = nv * (12 + 12 + if opts.uvs { 8 } else { 0 }) + nt * 12;
+    if let Some(limit) = opts.max_buffer_bytes
+        && bytes > limit
+    {
+        return Err(RevolveError::BeyondFormat {
+            vertices: nv,
+            triangles: nt,
+            bytes,
+            limit,
+        });
+    }
     if crate::limits::check_memory(bytes).is_err() {
         return Err(RevolveError::OutOfMemory {
             vertices: nv,

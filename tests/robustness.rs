@@ -110,6 +110,24 @@ const HALF_CIRCLE: &str = "0 -1\n0.7071 -0.7071\n1 0\n0.7071 0.7071\n0 1\n";
 /// Defect: sizes far outside what f32 (or f64 arithmetic on them) can hold, a size ratio finer than f32 can
 /// draw, a repeated key, or a point count that overflows a size computation made the binary panic (exit 101) or
 /// write garbage. Each must be a clean exit 1 that names the offending value, with no file written.
+/// Defect: the GLB container's 4 GiB limit was checked after the mesh was generated, so a `.glb` too large for it
+/// took 14 s and 5.5 GB before being refused. It must be refused from the counts alone, before generating: the
+/// refusal names the buffers' size and the format's limit (the later check in the writer has another message),
+/// and nothing is written.
+#[test]
+fn glb_too_large_is_refused_before_generating() {
+    let d = Dir::new("glb-limit");
+    d.run(&[
+        "mesh", "@sphere", "--points", "300000", "-s", "1000", "-o", "big.glb",
+    ])
+    .fails(&[
+        "GiB of buffers",
+        "more than the output format holds",
+        "4.00 GiB",
+    ]);
+    assert!(d.listing().is_empty(), "{:?}", d.listing());
+}
+
 #[test]
 fn panics_none_for_extreme_shapes_and_flags() {
     let d = Dir::new("extreme");
