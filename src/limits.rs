@@ -22,13 +22,12 @@ pub const MAX_SCENE_BYTES: u64 = 16 << 20;
 /// The largest OBJ file read: 8 GiB.
 pub const MAX_OBJ_BYTES: u64 = 8 << 30;
 
-/// Reads the text file at `path`, refusing a device and a file larger than `limit` bytes (after reading at most
-/// `limit + 1`).
-/// The error's kind is `InvalidData` for a file too large or not UTF-8.
-pub fn read_text(path: &Path, limit: u64) -> io::Result<String> {
+/// Reads the file at `path`, refusing a device and a file larger than `limit` bytes (after reading at most
+/// `limit + 1`). The error's kind is `InvalidData` for a device or a file too large.
+pub fn read_bytes(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
     let file = File::open(path)?;
-    // A device (`/dev/zero`, `/dev/urandom`) is no text file: refused before reading, not after the cap. Pipes
-    // (`/dev/stdin`, a FIFO) are read, up to the cap.
+    // A device (`/dev/zero`, `/dev/urandom`) is no file to read: refused before reading, not after the cap.
+    // Pipes (`/dev/stdin`, a FIFO) are read, up to the cap.
     #[cfg(unix)]
     {
         use std::os::unix::fs::FileTypeExt;
@@ -51,7 +50,12 @@ pub fn read_text(path: &Path, limit: u64) -> io::Result<String> {
             ),
         ));
     }
-    String::from_utf8(bytes).map_err(|e| {
+    Ok(bytes)
+}
+
+/// [`read_bytes`] as UTF-8 text; the error's kind is `InvalidData` for text that is not UTF-8.
+pub fn read_text(path: &Path, limit: u64) -> io::Result<String> {
+    String::from_utf8(read_bytes(path, limit)?).map_err(|e| {
         io::Error::new(
             io::ErrorKind::InvalidData,
             format!(

@@ -31,7 +31,7 @@ struct Cli {
 enum Command {
     /// Revolve a profile into a mesh and write it as .glb, .gltf (+ .bin) or .obj.
     Mesh(MeshCmd),
-    /// Render a profile (or an OBJ mesh) to an 8-bit sRGB PNG with the software rasterizer.
+    /// Render a profile (or an OBJ or glTF mesh) to an 8-bit sRGB PNG with the software rasterizer.
     Render(RenderCmd),
     /// Render faceted, Gouraud and Phong side by side, one row per segment count, into one PNG.
     Compare(CompareCmd),
@@ -202,7 +202,7 @@ struct PngArgs {
 
 #[derive(Args, Debug)]
 struct RenderCmd {
-    /// Segments around the axis (>= 3); ignored for an OBJ input.
+    /// Segments around the axis (>= 3); not for a mesh input.
     #[arg(long, short = 's', default_value_t = RevolveOptions::DEFAULT_SEGMENTS)]
     segments: u32,
 
@@ -321,7 +321,7 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
         let flags = cmd.profile.revolution_flags(cmd.segments);
         if !flags.is_empty() {
             bail!(
-                "{}: {} shape how a profile is revolved; an OBJ mesh is drawn as it is (--crease does apply: it \
+                "{}: {} shape how a profile is revolved; a mesh file is drawn as it is (--crease does apply: it \
                  splits the normals the file lacks)",
                 cmd.profile.profile,
                 flags.join(", ")
@@ -332,13 +332,7 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
         // Refuses --tolerance and --max-normal-error for an OBJ (`ProfileArgs::load` checks them, but an OBJ
         // never goes through it: they were silently ignored).
         cmd.profile.check_tolerances()?;
-        (
-            revolve::import::read_obj_with_crease(
-                Path::new(&cmd.profile.profile),
-                cmd.profile.crease,
-            )?,
-            String::new(),
-        )
+        (cmd.profile.read_mesh()?, String::new())
     } else {
         let (mesh, report) = cmd.profile.revolve(cmd.segments)?;
         (mesh, report.chosen_counts())
@@ -391,7 +385,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     refuse_overwriting_input(cmd.scene.scene.as_deref(), &cmd.output)?;
     if cmd.profile.is_obj() {
         bail!(
-            "{}: compare revolves a profile at several segment counts; it takes no OBJ mesh",
+            "{}: compare revolves a profile at several segment counts; it takes no mesh file",
             cmd.profile.profile
         );
     }
@@ -599,11 +593,27 @@ impl ProfileArgs {
         (!self.profile.starts_with('@')).then(|| Path::new(&self.profile))
     }
 
-    /// Whether the input is an OBJ mesh rather than a profile (only `render` and `compare` take one).
+    /// Whether the input is a mesh file (`.obj`, `.glb`, `.gltf`) rather than a profile (only `render` takes
+    /// one).
     fn is_obj(&self) -> bool {
-        Path::new(&self.profile)
+        Path::new(&self.profile).extension().is_some_and(|e| {
+            ["obj", "glb", "gltf"]
+                .iter()
+                .any(|m| e.eq_ignore_ascii_case(m))
+        })
+    }
+
+    /// Reads the mesh file: OBJ through tobj, glTF through the gltf crate, normals it lacks split at `--crease`.
+    fn read_mesh(&self) -> Result<Mesh> {
+        let path = Path::new(&self.profile);
+        let gltf = path
             .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+            .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+        Ok(if gltf {
+            revolve::import::read_gltf(path, self.crease)?
+        } else {
+            revolve::import::read_obj_with_crease(path, self.crease)?
+        })
     }
 
     /// The profile, and for a @shape whose points a tolerance chose, how many.
@@ -659,7 +669,7 @@ impl ProfileArgs {
         }
         if self.is_obj() && (self.tolerance.is_some() || self.max_normal_error.is_some()) {
             bail!(
-                "{}: --tolerance and --max-normal-error choose how finely a profile is revolved; an OBJ mesh is drawn as it is",
+                "{}: --tolerance and --max-normal-error choose how finely a profile is revolved; a mesh file is drawn as it is",
                 self.profile
             );
         }
@@ -700,7 +710,7 @@ impl ProfileArgs {
     }
 
     /// The revolution flags given with other than their defaults (`--segments` from the command), which mean
-    /// nothing for an OBJ mesh: it is drawn as it is.
+    /// nothing for a mesh file: it is drawn as it is.
     fn revolution_flags(&self, segments: u32) -> Vec<&'static str> {
         let d = RevolveOptions::default();
         [

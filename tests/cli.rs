@@ -1181,3 +1181,32 @@ fn png_compression_changes_the_file_size_not_the_pixels() {
     .fails_with(2, &["best", "fast, balanced or high"]);
     assert!(!dir.path("x.png").exists());
 }
+
+/// `render` takes a glTF mesh (as Blender or three.js writes one, or `revolve mesh` itself): the vase written as
+/// `.glb` and as `.gltf` renders to exactly the PNG its profile renders to; a mesh file is refused by `compare`,
+/// and the revolution flags are refused with it.
+#[test]
+fn render_takes_a_gltf_mesh() {
+    let dir = Dir::new("render-gltf");
+    let vase = gallery("vase.txt");
+    dir.run(&["mesh", &vase, "-o", "v.glb"]).ok();
+    dir.run(&["mesh", &vase, "-o", "v w.gltf"]).ok();
+    dir.run(&[
+        "render", &vase, "-o", "p.png", "--width", "200", "--height", "200",
+    ])
+    .ok();
+    for input in ["v.glb", "v w.gltf"] {
+        dir.run(&[
+            "render", input, "-o", "m.png", "--width", "200", "--height", "200",
+        ])
+        .ok();
+        assert!(
+            dir.read("m.png") == dir.read("p.png"),
+            "{input} renders otherwise"
+        );
+    }
+    dir.run(&["compare", "v.glb", "-o", "c.png"])
+        .fails(&["v.glb", "no mesh file"]);
+    dir.run(&["render", "v.glb", "--sweep", "90", "-o", "x.png"])
+        .fails(&["--sweep", "drawn as it is"]);
+}

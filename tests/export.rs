@@ -1087,3 +1087,58 @@ fn write_validator_samples() {
         eprintln!("wrote {} sample files to {}", written.len(), d.display());
     }
 }
+
+/// `render` reads glTF: every revolved mesh written as `.glb` and as `.gltf` (its `.bin` beside it, under a name
+/// with a space) reads back through `import::read_gltf` to the same positions, normals, texture coordinates,
+/// indices and closedness, bit for bit.
+#[test]
+fn gltf_files_read_back_by_import_equal_the_mesh() {
+    let dir = TempDir::new("gltf-import");
+    for (name, mesh) in revolved() {
+        for file in ["m.glb", "my mesh.gltf"] {
+            let path = dir.path(file);
+            export::save(&mesh, &path).unwrap();
+            let back = import::read_gltf(&path, 30.0).unwrap();
+            assert_eq!(back.positions, mesh.positions, "{name} {file}");
+            assert_eq!(back.normals, mesh.normals, "{name} {file}");
+            assert_eq!(back.uvs, mesh.uvs, "{name} {file}");
+            assert_eq!(back.indices, mesh.indices, "{name} {file}");
+            assert_eq!(back.closed, mesh.closed, "{name} {file}");
+        }
+    }
+}
+
+/// glTF input that is not self-contained or does not hold what it says is refused, naming the file.
+#[test]
+fn gltf_input_errors_name_the_file() {
+    let dir = TempDir::new("gltf-import-errors");
+    let path = dir.path("q.gltf");
+    export::save(&quad_with_uvs(), &path).unwrap();
+    let text = fs::read_to_string(&path).unwrap();
+    let with_uri = |uri: &str| text.replace("\"q.bin\"", &format!("\"{uri}\""));
+    for (uri, want) in [
+        ("data:application/octet-stream;base64,AAAA", "data: URI"),
+        ("../q.bin", "not a file beside"),
+        ("/etc/passwd", "not a file beside"),
+        ("missing.bin", "missing.bin"),
+    ] {
+        let p = dir.path("bad.gltf");
+        fs::write(&p, with_uri(uri)).unwrap();
+        let e = import::read_gltf(&p, 30.0).unwrap_err().to_string();
+        assert!(e.contains(want), "{uri}: {e}");
+    }
+    // A buffer shorter than it declares.
+    let bin = fs::read(dir.path("q.bin")).unwrap();
+    fs::write(dir.path("short.bin"), &bin[..bin.len() / 2]).unwrap();
+    fs::write(dir.path("short.gltf"), with_uri("short.bin")).unwrap();
+    let e = import::read_gltf(&dir.path("short.gltf"), 30.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("short.gltf") && e.contains("less than"), "{e}");
+    // Not glTF at all.
+    fs::write(dir.path("junk.glb"), b"glTF\x02\0\0\0junk").unwrap();
+    let e = import::read_gltf(&dir.path("junk.glb"), 30.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("junk.glb"), "{e}");
+}

@@ -1,4 +1,5 @@
-//! Reading meshes back in: Wavefront OBJ files through `tobj`.
+//! Reading meshes back in: Wavefront OBJ files through `tobj` (here), glTF 2.0 `.glb`/`.gltf` files through the
+//! `gltf` crate ([`gltf`](mod@gltf)).
 //!
 //! The file is taken as given: triangle winding is not changed, polygons are fanned into triangles (tobj's
 //! `triangulate`), points and lines are dropped, and every object/group/material part is concatenated into
@@ -22,6 +23,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use crate::Mesh;
+
+pub mod gltf;
+pub use gltf::read_gltf;
 
 /// Default crease angle for the normals an OBJ file lacks, degrees: the profile's default, so an imported cube
 /// has flat sides and an imported sphere is smooth.
@@ -303,7 +307,7 @@ fn assemble<'a>(
 /// `crease` radians of its own, so a cube's corner has three normals (flat sides) and a finely tessellated
 /// sphere one (smooth). Corners of one vertex that end with the same normal share one vertex; a vertex with a
 /// normal in the file is kept as it is. The same rule as a profile's crease angle, applied to faces.
-fn crease_normals(mesh: &mut Mesh, given: &[Option<[f32; 3]>], crease: f64) {
+pub(crate) fn crease_normals(mesh: &mut Mesh, given: &[Option<[f32; 3]>], crease: f64) {
     let pos = |i: u32| mesh.positions[i as usize].map(f64::from);
     let tris = mesh.indices.len() / 3;
     // Face cross products (area-weighted normals) in f64; a degenerate face has none.
