@@ -108,12 +108,30 @@ pub fn sharper_than(turn: f64, crease: f64) -> bool {
     turn > crease * (1.0 + CREASE_RELATIVE_TOLERANCE)
 }
 
+/// A turn this sharp is a corner whatever its neighbours do (a square's, a lip's pair of right angles).
+pub const CORNER_DEG: f64 = 60.0;
+
+/// How much sharper than the smoother of its neighbours' turns a turn must be to count as a corner below
+/// [`CORNER_DEG`].
+pub const CORNER_RATIO: f64 = 2.0;
+
+/// Whether a turn sharper than the crease angle is a **corner** (split) rather than the coarse sampling of a
+/// smooth curve (kept smooth): a turn sharper than [`CORNER_DEG`], or at least [`CORNER_RATIO`] times the
+/// smoother of its neighbours' turns (`smoother`: `None` when neither neighbour is an interior point). Sampling a
+/// smooth curve coarsely makes neighbouring turns alike; a corner stands next to a straighter run: a cylinder's
+/// rim (90° beside 0°), a chamfer's two 53° turns (each beside a straight run). A smooth vase profile sampled
+/// with 32 points turns by 30–40° at several neighbouring points, which stay smooth, so their normals follow the
+/// curve instead of the chords.
+pub fn is_corner(turn: f64, smoother: Option<f64>) -> bool {
+    turn > CORNER_DEG.to_radians() || smoother.is_none_or(|s| turn >= CORNER_RATIO * s)
+}
+
 /// Computes the tangent at every point of a prepared profile: no two consecutive points coincide.
 ///
 /// `derivatives` (per point `[incoming, outgoing]`) is used only by [`Estimator::Analytic`], which then
 /// requires it. A point turns into a [`PointTangent::Crease`] when the profile turns there by more than
-/// `crease` radians (chords, or the exact one-sided derivatives for `analytic`); the ends of an open profile
-/// are never creases. Every returned tangent is finite and non-zero.
+/// `crease` radians (chords, or the exact one-sided derivatives for `analytic`) and the turn is a corner
+/// ([`is_corner`]); the ends of an open profile are never creases. Every returned tangent is finite and non-zero.
 pub fn tangents(
     points: &[DVec2],
     closed: bool,
@@ -140,14 +158,36 @@ pub fn tangents(
     let has_out = |i: usize| closed || i + 1 < n;
     let chord_in = |i: usize| (i + chords - 1) % chords; // chord arriving at point i
     let chord_out = |i: usize| i % chords; // chord leaving point i
+    // The turn at every point (0 at an open profile's ends).
+    let turn: Vec<f64> = (0..n)
+        .map(|i| {
+            if !(has_in(i) && has_out(i)) {
+                return 0.0;
+            }
+            match analytic {
+                Some(d) => turn_angle(d[i][0], d[i][1]),
+                None => turn_angle(u[chord_in(i)], u[chord_out(i)]),
+            }
+        })
+        .collect();
+    // The turn of a neighbour that has one (an open profile's ends turn nowhere: they are no evidence).
+    let neighbour = |i: usize, step: isize| -> Option<f64> {
+        let j = i as isize + step;
+        let j = if closed {
+            j.rem_euclid(n as isize) as usize
+        } else if (1..n as isize - 1).contains(&j) {
+            j as usize
+        } else {
+            return None;
+        };
+        Some(turn[j])
+    };
     let is_crease = |i: usize| -> bool {
-        if !(has_in(i) && has_out(i)) {
-            return false;
-        }
-        match analytic {
-            Some(d) => sharper_than(turn_angle(d[i][0], d[i][1]), crease),
-            None => sharper_than(turn_angle(u[chord_in(i)], u[chord_out(i)]), crease),
-        }
+        let smoother = match (neighbour(i, -1), neighbour(i, 1)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        has_in(i) && has_out(i) && sharper_than(turn[i], crease) && is_corner(turn[i], smoother)
     };
     let crease_at: Vec<bool> = (0..n).map(is_crease).collect();
     // Interior of a smooth run: has both neighbours and is no crease.

@@ -481,9 +481,17 @@ fn merge_tolerance_merges_near_duplicates() {
 
 #[test]
 fn points_sample_the_built_in_shapes() {
-    // Without UVs a sphere of n points is two single-vertex poles and n − 2 rings of S vertices (n >= 8:
-    // fewer points turn by more than the 30° crease angle, and each turn splits into two rings).
-    for (n, crease) in [(8usize, "30"), (10, "30"), (33, "30"), (5, "180")] {
+    // Without UVs a sphere of n points is two single-vertex poles and n − 2 rings of S vertices. Below 8 points
+    // it turns by more than the 30° crease angle at every point, alike: the coarse sampling of a smooth curve,
+    // not corners, so nothing splits either (`tangent::is_corner`).
+    for (n, crease) in [
+        (8usize, "30"),
+        (10, "30"),
+        (33, "30"),
+        (5, "30"),
+        (6, "30"),
+        (5, "180"),
+    ] {
         let (run, back) = glb(
             "@sphere",
             &[
@@ -500,8 +508,9 @@ fn points_sample_the_built_in_shapes() {
         assert_eq!(back.mesh.vertex_count(), (n - 2) * 8 + 2, "--points {n}");
         sound(&back.mesh);
     }
-    let (run, _) = glb("@sphere", &["--points", "5"]);
-    assert!(run.stdout.contains("split 3 crease(s)"), "{}", run.stdout);
+    // A corner does split: the cylinder's two rims.
+    let (run, _) = glb("@cylinder", &["--points", "16"]);
+    assert!(run.stdout.contains("split 2 crease(s)"), "{}", run.stdout);
     // Shape parameters: every vertex of @torus:R=1,r=0.25 lies on that torus.
     // 64 samples of the closed circle, every 5.625°, include the inner and outer equators.
     let (run, torus) = glb("@torus:R=1,r=0.25", &["--points", "64"]);
@@ -1103,8 +1112,9 @@ fn a_mesh_larger_than_memory_is_a_clear_error() {
         return;
     }
     let dir = Dir::new("too-large");
+    // (.obj: a .glb this large is refused earlier, for its container's 4 GiB.)
     for cmd in ["mesh", "render"] {
-        let out = if cmd == "mesh" { "x.glb" } else { "x.png" };
+        let out = if cmd == "mesh" { "x.obj" } else { "x.png" };
         dir.run(&[
             cmd,
             &gallery("vase.txt"),

@@ -245,20 +245,29 @@ fn profile_entirely_on_the_axis_is_an_error_or_empty_not_a_panic() {
 /// rounding of the computed turn (about 1e-15) must not split some points and not others.
 #[test]
 fn turn_equal_to_the_crease_angle_decides_alike_at_every_point() {
-    // A 12-point torus turns by 30° at every point: no point splits at the default 30°, every one just below.
+    // A 12-point torus turns by 30° at every point: it split 7 of its 12 points at the default 30°. Now none
+    // splits, at 30° (the turn equals the crease angle) or below it (every turn is alike: a smooth curve's
+    // sampling, not a corner). (`analytic` measures the exact curve's turn, zero on a torus.)
     let torus = revolve::profile::Shape::parse("torus").unwrap().profile(12);
-    // (The chords turn; `analytic` measures the exact curve's turn, zero on a torus, so it never splits.)
     for estimator in [Estimator::Forward, Estimator::Central, Estimator::Weighted] {
         let opts = RevolveOptions::default()
             .with_segments(12)
             .with_estimator(estimator);
-        let (_, at) = revolve(&torus, &opts).unwrap();
-        assert_eq!(at.creases, 0, "{estimator:?} at 30°");
-        let (_, below) = revolve(&torus, &opts.with_crease(29.999)).unwrap();
-        assert_eq!(below.creases, 12, "{estimator:?} at 29.999°");
+        assert_eq!(
+            revolve(&torus, &opts).unwrap().1.creases,
+            0,
+            "{estimator:?} at 30°"
+        );
+        let below = opts.with_crease(29.999);
+        assert_eq!(
+            revolve(&torus, &below).unwrap().1.creases,
+            0,
+            "{estimator:?} at 29.999°"
+        );
     }
-    // Regular polygons with N sides turn by exactly 360°/N: at a crease angle of 360°/N none splits.
-    for n in [6usize, 8, 9, 12, 24, 36] {
+    // Regular polygons with N sides turn by exactly 360°/N, past the 60° that makes any turn a corner: at a
+    // crease angle of 360°/N none splits, just below it every corner does.
+    for n in [3usize, 4, 5] {
         let pts: Vec<DVec2> = (0..n)
             .map(|k| {
                 let t = std::f64::consts::TAU * k as f64 / n as f64;
@@ -280,6 +289,31 @@ fn turn_equal_to_the_crease_angle_decides_alike_at_every_point() {
             "{n}-gon just below"
         );
     }
+    // Four corners of exactly 45°, each beside a straight run, in mirror-image pairs: all split or none.
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let prof = Profile::new(
+        vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(2.0, 0.0),
+            DVec2::new(2.0 + h, h),
+            DVec2::new(2.0 + h, h + 0.5),
+            DVec2::new(2.0 + h, h + 1.0),
+            DVec2::new(2.0, 2.0 * h + 1.0),
+            DVec2::new(1.0, 2.0 * h + 1.0),
+            DVec2::new(0.0, 2.0 * h + 1.0),
+        ],
+        false,
+    )
+    .unwrap();
+    let opts = RevolveOptions::default().with_segments(8).with_crease(45.0);
+    let at = revolve(&prof, &opts).unwrap().1.creases;
+    let below = revolve(&prof, &opts.with_crease(44.999)).unwrap().1.creases;
+    assert_eq!(
+        (at, below),
+        (0, 4),
+        "45° corners at a 45° and a 44.999° crease angle"
+    );
 }
 
 /// An end segment that meets the axis at exactly the crease angle from a right angle is a smooth pole at both
@@ -306,5 +340,48 @@ fn pole_at_exactly_the_crease_angle_decides_alike_at_both_ends() {
         assert_eq!((at.poles, at.apexes), (2, 0), "crease {crease}°");
         let (_, below) = revolve(&prof, &opts.with_crease(crease * (1.0 - 1e-6))).unwrap();
         assert_eq!((below.poles, below.apexes), (0, 2), "just below {crease}°");
+    }
+}
+
+/// The crease rule tells a corner from the coarse sampling of a smooth curve: a sphere or ellipse sampled with a
+/// few points turns by more than 30° at every point, alike, and stays smooth (its central-difference normals are
+/// then exact on the circle); a cylinder's or cone's rim, a chamfer's two turns and a square's right angles stand
+/// next to straighter runs, or past 60°, and split.
+#[test]
+fn coarse_smooth_curves_stay_smooth_and_corners_split() {
+    use revolve::profile::Shape;
+    let creases = |p: &Profile| {
+        revolve(p, &RevolveOptions::default().with_segments(16))
+            .unwrap()
+            .1
+            .creases
+    };
+    // Coarse round shapes: 45° turns (sphere, 5 points), 36° (7-point half circle has 30°: use 6 points).
+    for (spec, n) in [("sphere", 5), ("sphere", 6), ("ellipsoid:a=1,b=0.8", 7)] {
+        let p = Shape::parse(spec).unwrap().profile(n);
+        assert_eq!(creases(&p), 0, "{spec} with {n} points");
+    }
+    // Smooth, so the normals follow the circle: central differences are exact on it.
+    let surface = revolve::exact::ExactSurface::new(Shape::Sphere { radius: 1.0 });
+    let coarse = Shape::Sphere { radius: 1.0 }.profile(5);
+    let (mesh, _) = revolve(&coarse, &RevolveOptions::default().with_segments(16)).unwrap();
+    let e = revolve::metrics::normal_error(&mesh, &surface);
+    assert!(e.max_deg < 1e-3, "{e:?}");
+    // Corners split: the cylinder's two rims, the cone's base rim.
+    let cyl = Shape::parse("cylinder").unwrap().profile(16);
+    assert_eq!(creases(&cyl), 2);
+    let cone = Shape::parse("cone").unwrap().profile(16);
+    assert_eq!(creases(&cone), 1);
+    // A chamfer: two 45° turns, each beside a straight run (the top rim's 90° splits too).
+    let chamfer = parse("0 0\n0.5 0\n0.9 0\n1 0.1\n1 0.5\n1 1\n0 1\n").unwrap();
+    assert_eq!(creases(&chamfer), 3);
+    // A square ring: four 90° turns side by side, past 60°.
+    let square = parse("1 0\n2 0\n2 1\n1 1\nclosed\n").unwrap();
+    assert_eq!(creases(&square), 4);
+    // The gallery keeps every corner it had: the goblet's 15 and the candlestick's 11.
+    for (name, want) in [("goblet.txt", 15), ("candlestick.txt", 11), ("pawn.txt", 9)] {
+        let path = format!("{}/profiles/{name}", env!("CARGO_MANIFEST_DIR"));
+        let p = revolve::profile::load(std::path::Path::new(&path)).unwrap();
+        assert_eq!(creases(&p), want, "{name}");
     }
 }
