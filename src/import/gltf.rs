@@ -14,7 +14,7 @@ use glam::{Mat3, Mat4, Vec3};
 use gltf::buffer::Source;
 use gltf::mesh::Mode;
 
-use super::{ImportError, crease_normals};
+use super::{ImportError, check_finite, finish};
 use crate::Mesh;
 use crate::limits::{MAX_OBJ_BYTES, read_bytes};
 
@@ -191,22 +191,6 @@ pub fn read_gltf(path: &Path, crease_deg: f64) -> Result<Mesh, ImportError> {
             path: path.to_path_buf(),
         });
     }
-    if let Some((i, p)) = mesh
-        .positions
-        .iter()
-        .enumerate()
-        .find(|(_, p)| p.iter().any(|c| !c.is_finite()))
-    {
-        return Err(ImportError::NonFinite {
-            path: path.to_path_buf(),
-            what: format!("vertex {i} position {p:?}"),
-        });
-    }
-    if normals.iter().all(Option::is_some) {
-        mesh.normals = normals.into_iter().flatten().collect();
-    } else {
-        crease_normals(&mut mesh, &normals, crease_deg.to_radians());
-    }
-    mesh.closed = mesh.check_closed_manifold().is_ok();
-    Ok(mesh)
+    check_finite(&mesh.positions, "position", path)?;
+    Ok(finish(mesh, normals, crease_deg))
 }

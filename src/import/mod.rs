@@ -293,13 +293,19 @@ fn assemble<'a>(
             });
         }
     }
+    Ok(finish(mesh, normals, crease_deg))
+}
+
+/// The last step of every import: the file's normals where every vertex has one, else the missing ones
+/// computed and split at `crease_deg` ([`crease_normals`]); then whether the mesh is closed.
+pub(crate) fn finish(mut mesh: Mesh, normals: Vec<Option<[f32; 3]>>, crease_deg: f64) -> Mesh {
     if normals.iter().all(Option::is_some) {
         mesh.normals = normals.into_iter().flatten().collect();
     } else {
         crease_normals(&mut mesh, &normals, crease_deg.to_radians());
     }
     mesh.closed = mesh.check_closed_manifold().is_ok();
-    Ok(mesh)
+    mesh
 }
 
 /// Fills in the normals `given` lacks, splitting a vertex where its faces meet at a crease: each corner of a
@@ -307,7 +313,7 @@ fn assemble<'a>(
 /// `crease` radians of its own, so a cube's corner has three normals (flat sides) and a finely tessellated
 /// sphere one (smooth). Corners of one vertex that end with the same normal share one vertex; a vertex with a
 /// normal in the file is kept as it is. The same rule as a profile's crease angle, applied to faces.
-pub(crate) fn crease_normals(mesh: &mut Mesh, given: &[Option<[f32; 3]>], crease: f64) {
+fn crease_normals(mesh: &mut Mesh, given: &[Option<[f32; 3]>], crease: f64) {
     let pos = |i: u32| mesh.positions[i as usize].map(f64::from);
     let tris = mesh.indices.len() / 3;
     // Face cross products (area-weighted normals) in f64; a degenerate face has none.
@@ -426,7 +432,7 @@ fn unit_or_none(m: [f32; 3]) -> Option<[f32; 3]> {
 }
 
 /// Fails on the first non-finite component of `values`.
-fn check_finite<const N: usize>(
+pub(crate) fn check_finite<const N: usize>(
     values: &[[f32; N]],
     what: &str,
     path: &Path,
