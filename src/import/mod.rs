@@ -134,8 +134,9 @@ pub fn read_obj_with_crease(path: &Path, crease_deg: f64) -> Result<Mesh, Import
 }
 
 /// The OBJ text of `bytes` with every comment removed, after checking each line: non-comment text must be UTF-8,
-/// and each index of an `f` line must be a non-zero integer naming an element defined on an earlier line
-/// (`1 ..= count`, or `-count ..= -1` counting back). Errors name the line.
+/// `v`, `vt` and `vn` lines must hold 3, 1 and 3 numbers or more, and each index of an `f` line must be a non-zero
+/// integer naming an element defined on an earlier line (`1 ..= count`, or `-count ..= -1` counting back). Errors
+/// name the line.
 pub fn check_obj(bytes: &[u8], path: &Path) -> Result<String, ImportError> {
     let bad = |line: usize, message: String| ImportError::Line {
         path: path.to_path_buf(),
@@ -160,10 +161,42 @@ pub fn check_obj(bytes: &[u8], path: &Path) -> Result<String, ImportError> {
             )
         })?;
         let mut words = body.split_whitespace();
+        // A vertex, texture coordinate or normal line: at least `need` numbers (tobj names no line).
+        let numbers = |words: std::str::SplitWhitespace<'_>, what: &str, need: usize| {
+            let mut count = 0;
+            for w in words {
+                if w.parse::<f32>().is_err() {
+                    return Err(bad(
+                        line,
+                        format!(
+                            "`{}` in a {what} line is not a number",
+                            crate::echo::text(w)
+                        ),
+                    ));
+                }
+                count += 1;
+            }
+            if count < need {
+                return Err(bad(
+                    line,
+                    format!("a {what} line needs {need} numbers, found {count}"),
+                ));
+            }
+            Ok(())
+        };
         match words.next() {
-            Some("v") => counts[0] += 1,
-            Some("vt") => counts[1] += 1,
-            Some("vn") => counts[2] += 1,
+            Some("v") => {
+                numbers(words, "vertex", 3)?;
+                counts[0] += 1;
+            }
+            Some("vt") => {
+                numbers(words, "texture coordinate", 1)?;
+                counts[1] += 1;
+            }
+            Some("vn") => {
+                numbers(words, "normal", 3)?;
+                counts[2] += 1;
+            }
             Some("f") => {
                 for corner in words {
                     for (k, part) in corner.split('/').enumerate().take(3) {
@@ -558,6 +591,13 @@ mod tests {
         assert!(bad(&format!("{tri}f 1/1 2/1 3/1\n")).contains("texture coordinate index 1"));
         assert!(bad(&format!("{tri}f 1//2 2//2 3//2\n")).contains("normal index 2"));
         assert!(bad(&format!("{tri}f 1 2 x\n")).contains("`x` is not a vertex index"));
+        let e = bad("v 0 0 0\nv 1 x 0\n");
+        assert!(
+            e.starts_with("m.obj:2:") && e.contains("`x` in a vertex line"),
+            "{e}"
+        );
+        assert!(bad("v 0 0\n").contains("needs 3 numbers, found 2"));
+        assert!(bad("vn 0 1\n").contains("normal line needs 3"));
         // Counting back from the last definition is fine, and comments may hold any bytes.
         let mut ok = format!("{tri}vn 0 0 1\nf -3//1 -2//-1 -1//1 # ").into_bytes();
         ok.extend_from_slice(b"caf\xe9\n");
