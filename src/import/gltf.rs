@@ -14,7 +14,7 @@ use glam::{Mat3, Mat4, Vec3};
 use gltf::buffer::Source;
 use gltf::mesh::Mode;
 
-use super::{ImportError, check_finite, finish};
+use super::{ImportError, finish};
 use crate::Mesh;
 use crate::limits::{MAX_OBJ_BYTES, read_bytes};
 
@@ -183,14 +183,5 @@ pub fn read_gltf(path: &Path, crease_deg: f64) -> Result<Mesh, ImportError> {
             }
         }
     }
-    if !uvs_everywhere {
-        mesh.uvs.clear();
-    }
-    if mesh.indices.len() < 3 {
-        return Err(ImportError::Empty {
-            path: path.to_path_buf(),
-        });
-    }
-    check_finite(&mesh.positions, "position", path)?;
-    Ok(finish(mesh, normals, crease_deg))
+    finish(mesh, normals, uvs_everywhere, crease_deg, path)
 }

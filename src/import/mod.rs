@@ -305,16 +305,6 @@ fn assemble<'a>(
             uvs_everywhere = false;
         }
     }
-    if !uvs_everywhere {
-        mesh.uvs.clear();
-    }
-    if mesh.indices.len() < 3 {
-        return Err(ImportError::Empty {
-            path: path.to_path_buf(),
-        });
-    }
-    check_finite(&mesh.positions, "position", path)?;
-    check_finite(&mesh.uvs, "uv", path)?;
     // A file normal that is NaN/inf is reported, not silently replaced.
     for (i, m) in normals.iter().enumerate() {
         if let Some(m) = m
@@ -326,19 +316,36 @@ fn assemble<'a>(
             });
         }
     }
-    Ok(finish(mesh, normals, crease_deg))
+    finish(mesh, normals, uvs_everywhere, crease_deg, path)
 }
 
-/// The last step of every import: the file's normals where every vertex has one, else the missing ones
+/// The last step of every import: texture coordinates only when every vertex had one, at least one triangle,
+/// finite positions and coordinates, the file's normals where every vertex has one, else the missing ones
 /// computed and split at `crease_deg` ([`crease_normals`]); then whether the mesh is closed.
-pub(crate) fn finish(mut mesh: Mesh, normals: Vec<Option<[f32; 3]>>, crease_deg: f64) -> Mesh {
+pub(crate) fn finish(
+    mut mesh: Mesh,
+    normals: Vec<Option<[f32; 3]>>,
+    uvs_everywhere: bool,
+    crease_deg: f64,
+    path: &Path,
+) -> Result<Mesh, ImportError> {
+    if !uvs_everywhere {
+        mesh.uvs.clear();
+    }
+    if mesh.indices.len() < 3 {
+        return Err(ImportError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    check_finite(&mesh.positions, "position", path)?;
+    check_finite(&mesh.uvs, "uv", path)?;
     if normals.iter().all(Option::is_some) {
         mesh.normals = normals.into_iter().flatten().collect();
     } else {
         crease_normals(&mut mesh, &normals, crease_deg.to_radians());
     }
     mesh.closed = mesh.check_closed_manifold().is_ok();
-    mesh
+    Ok(mesh)
 }
 
 /// Fills in the normals `given` lacks, splitting a vertex where its faces meet at a crease: each corner of a
@@ -465,7 +472,7 @@ fn unit_or_none(m: [f32; 3]) -> Option<[f32; 3]> {
 }
 
 /// Fails on the first non-finite component of `values`.
-pub(crate) fn check_finite<const N: usize>(
+fn check_finite<const N: usize>(
     values: &[[f32; N]],
     what: &str,
     path: &Path,
