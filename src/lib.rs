@@ -29,6 +29,7 @@
 pub mod accuracy;
 pub mod camera;
 pub mod compare;
+mod cutface;
 pub mod echo;
 pub mod exact;
 pub mod export;

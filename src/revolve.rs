@@ -22,10 +22,8 @@ use std::fmt;
 
 use glam::DVec2;
 use rayon::prelude::*;
-use spade::{
-    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
-};
 
+use crate::cutface;
 use crate::mesh::Mesh;
 use crate::profile::{Prepared, Profile, ProfileError, signed_area};
 use crate::tangent::{self, Estimator, PointTangent};
@@ -340,6 +338,11 @@ pub struct Report {
     pub trimmed: usize,
     /// Triangles of an open surface dropped because their f32 corners had zero area.
     pub degenerate_dropped: usize,
+    /// Profile points dropped because the cut faces could not resolve them in f32 (an outline denser than
+    /// f32 can triangulate): each lay within [`Report::simplify_distance`] of its kept neighbours' chord.
+    pub simplified: usize,
+    /// The distance the dropped points lay within (absolute, in the profile's units); 0 when none.
+    pub simplify_distance: f64,
     /// Whether the mesh bounds a solid.
     pub closed: bool,
 }
@@ -416,6 +419,12 @@ impl fmt::Display for Report {
         if self.cut_faces {
             notes.push("2 cut faces".into());
         }
+        if self.simplified > 0 {
+            notes.push(format!(
+                "dropped {} profile point(s) within {:.2e} of their neighbours' chord (too dense for f32 cut faces)",
+                self.simplified, self.simplify_distance
+            ));
+        }
         if self.degenerate_dropped > 0 {
             notes.push(format!(
                 "dropped {} triangle(s) of zero area in f32",
@@ -469,7 +478,7 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         prep.reversed = true;
     }
     let crease = opts.crease_deg.to_radians();
-    let tangents = tangent::tangents(
+    let mut tangents = tangent::tangents(
         &prep.points,
         prep.closed,
         prep.derivatives.as_deref(),
@@ -486,12 +495,25 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         trimmed: prep.trimmed,
         ..Report::default()
     };
+    let full = opts.sweep_deg == 360.0;
+    let cut = !full && (prep.solid || capped);
+    let (polygon, cut_tris) = if cut {
+        cut_faces(
+            &mut prep,
+            &mut tangents,
+            capped,
+            opts,
+            profile.source(),
+            &mut report,
+        )?
+    } else {
+        (Vec::new(), Vec::new())
+    };
     let columns = columns(&prep, &tangents, crease, opts.uvs, &mut report);
     report.segments = chosen_segments(&prep, capped, opts)?;
     report.segments_chosen = opts.tolerance.is_some() || opts.max_normal_error_deg.is_some();
 
     let s = report.segments as usize;
-    let full = opts.sweep_deg == 360.0;
     let wrap = full && !opts.uvs;
     let theta0 = opts.start_deg.to_radians();
     let step = opts.sweep_deg.to_radians() / s as f64;
@@ -512,22 +534,6 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         })
         .collect();
     let ring_len = if wrap { s } else { s + 1 };
-
-    let cut = !full && (prep.solid || capped);
-    let polygon = if cut {
-        if capped {
-            capped_polygon(&prep.points)
-        } else {
-            prep.points.clone()
-        }
-    } else {
-        Vec::new()
-    };
-    let cut_tris = if cut {
-        triangulate(&polygon, profile.source())?
-    } else {
-        Vec::new()
-    };
 
     // Count first, so a mesh too large for u32 indices fails before allocating.
     let mut nv: u64 = 0;
@@ -744,7 +750,7 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
     // Cut faces of a partial sweep: the start face looks toward decreasing θ, the end face toward
     // increasing θ; both are the same planar triangulation, wound oppositely.
     if cut {
-        let (lo, hi) = bounds2(&polygon);
+        let (lo, hi) = cutface::bounds2(&polygon);
         let ext = (hi - lo).max(DVec2::splat(f64::MIN_POSITIVE));
         for (face, &(co, si)) in [cs[0], cs[s]].iter().enumerate() {
             let first = mesh.positions.len() as u32;
@@ -999,6 +1005,118 @@ fn chosen_segments(
     Ok(s)
 }
 
+/// Outlines up to this many points are first triangulated as they are; denser ones are simplified first
+/// (a dense outline's triangulation never survives f32, and spade's time grows faster than n log n on the
+/// near-cocircular points of a finely sampled round profile: 0.7 s at 10⁵ points, 24 s at 10⁶).
+const DENSE_CUT_POINTS: usize = 20_000;
+/// The first simplification distance, in f32 steps of the outline's largest coordinate: an ear of the
+/// simplified outline then sags by tens of steps, well above [`cutface`]'s sliver floor of 16.
+const SIMPLIFY_STEPS: f64 = 64.0;
+/// Each further try multiplies the distance by 4; after this many the cut face is refused.
+const SIMPLIFY_TRIES: i32 = 4;
+
+/// The cut faces' outline and triangles. A triangulation whose stored f32 corners would turn a triangle
+/// over is retried on the profile simplified by [`cutface::simplify`] (64, 256, 1024, then 4096 f32 steps);
+/// the simplified points replace `prep`'s and `tangents`' (the tangents were estimated on every point, so the
+/// kept points keep their accurate normals), and the body follows, keeping the join vertex for vertex.
+fn cut_faces(
+    prep: &mut Prepared,
+    tangents: &mut Vec<PointTangent>,
+    capped: bool,
+    opts: &RevolveOptions,
+    source: &str,
+    report: &mut Report,
+) -> Result<(Vec<DVec2>, Vec<[usize; 3]>), RevolveError> {
+    let outline = |pts: &[DVec2]| {
+        if capped {
+            capped_polygon(pts)
+        } else {
+            pts.to_vec()
+        }
+    };
+    let cut_err = |why: String| RevolveError::CutFace {
+        source_name: source.to_string(),
+        why,
+    };
+    let theta0 = opts.start_deg.to_radians();
+    let faces = [theta0, theta0 + opts.sweep_deg.to_radians()].map(|t| (t.cos(), t.sin()));
+    let polygon = outline(&prep.points);
+    if polygon.len() <= DENSE_CUT_POINTS {
+        let tris = cutface::triangulate(&polygon).map_err(cut_err)?;
+        if cut_faces_resolve(&polygon, &tris, faces) {
+            return Ok((polygon, tris));
+        }
+    }
+    let n = prep.points.len();
+    let max_abs = polygon
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.x.abs()).max(p.y.abs()));
+    // Creases and points on the axis stay (they are corners of the outline, and a pole's or apex's column
+    // depends on its neighbours); a closed profile's chain runs from point 0 round to point 0 again.
+    let mut chain = prep.points.clone();
+    let mut fixed: Vec<bool> = (0..n)
+        .map(|i| prep.points[i].x == 0.0 || matches!(tangents[i], PointTangent::Crease { .. }))
+        .collect();
+    if prep.closed {
+        chain.push(prep.points[0]);
+        fixed.push(true);
+    }
+    for k in 0..SIMPLIFY_TRIES {
+        let d = SIMPLIFY_STEPS * 4f64.powi(k) * f64::from(f32::EPSILON) * max_abs;
+        let mut keep = cutface::simplify(&chain, &fixed, d);
+        keep.truncate(n);
+        let kept: Vec<DVec2> = (0..n)
+            .filter(|&i| keep[i])
+            .map(|i| prep.points[i])
+            .collect();
+        let poly = outline(&kept);
+        let tris = cutface::triangulate(&poly).map_err(cut_err)?;
+        if cut_faces_resolve(&poly, &tris, faces) {
+            let mut i = 0;
+            tangents.retain(|_| {
+                i += 1;
+                keep[i - 1]
+            });
+            if let Some(der) = &mut prep.derivatives {
+                let mut i = 0;
+                der.retain(|_| {
+                    i += 1;
+                    keep[i - 1]
+                });
+            }
+            report.simplified = n - kept.len();
+            report.simplify_distance = d;
+            prep.points = kept;
+            return Ok((poly, tris));
+        }
+    }
+    Err(RevolveError::BelowPrecision {
+        source_name: source.to_string(),
+        why: "a cut-face triangle is too thin".to_string(),
+        advice: "the flat face's outline has points too close together for its size: use fewer profile \
+                 points (--points for a @shape), a full sweep, or no --caps",
+    })
+}
+
+/// Whether every cut-face triangle keeps its orientation once its corners are rotated to the two faces'
+/// angles and stored as f32 (the same test [`check_f32`] makes on the finished mesh).
+fn cut_faces_resolve(poly: &[DVec2], tris: &[[usize; 3]], faces: [(f64, f64); 2]) -> bool {
+    faces.iter().enumerate().all(|(face, &(co, si))| {
+        let pos: Vec<[f32; 3]> = poly.iter().map(|q| rot(*q, co, si)).collect();
+        // The start face looks toward decreasing θ, the end face toward increasing θ (wound oppositely).
+        let (n, flip) = if face == 0 {
+            ([si, 0.0, co], false)
+        } else {
+            ([-si, 0.0, -co], true)
+        };
+        tris.par_iter().all(|t| {
+            let idx = if flip { [t[0], t[2], t[1]] } else { *t }.map(|i| i as u32);
+            let f = face_cross(&pos, &idx);
+            f[0] * n[0] + f[1] * n[1] + f[2] * n[2] > 0.0
+        })
+    })
+}
+
 /// The region a capped open profile bounds: the profile plus the cap centres on the axis.
 fn capped_polygon(pts: &[DVec2]) -> Vec<DVec2> {
     let mut poly = Vec::with_capacity(pts.len() + 2);
@@ -1011,176 +1129,6 @@ fn capped_polygon(pts: &[DVec2]) -> Vec<DVec2> {
         poly.push(DVec2::new(0.0, last.y));
     }
     poly
-}
-
-fn bounds2(pts: &[DVec2]) -> (DVec2, DVec2) {
-    pts.iter().fold(
-        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    )
-}
-
-/// Triangulates a simple counter-clockwise polygon with spade's constrained Delaunay triangulation,
-/// keeping only triangles inside it; each triangle is counter-clockwise, as indices into `poly`.
-fn triangulate(poly: &[DVec2], source: &str) -> Result<Vec<[usize; 3]>, RevolveError> {
-    let err = |why: String| RevolveError::CutFace {
-        source_name: source.to_string(),
-        why,
-    };
-    let (lo, hi) = bounds2(poly);
-    let size = (hi - lo).length();
-    // spade rejects coordinates below ~1e-292 in magnitude unless exactly 0: flush values that are
-    // negligible against the polygon's size (far below the merge tolerance, so no points collide).
-    let flush = |c: f64| if c.abs() < size * 1e-15 { 0.0 } else { c };
-    let verts: Vec<Point2<f64>> = poly
-        .iter()
-        .map(|p| Point2::new(flush(p.x), flush(p.y)))
-        .collect();
-    let n = verts.len();
-    // A region that folds straight back on itself (a 180° cusp) has a zero-width spike no face can fill.
-    for i in 0..n {
-        let (a, b) = (poly[i] - poly[(i + n - 1) % n], poly[(i + 1) % n] - poly[i]);
-        if a.perp_dot(b).abs() <= 1e-9 * a.length() * b.length() && a.dot(b) < 0.0 {
-            return Err(err(format!(
-                "the profile folds back on itself at ({}, {})",
-                poly[i].x, poly[i].y
-            )));
-        }
-    }
-    let edges: Vec<[usize; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
-    let mut conflicts = 0usize;
-    let mut cdt =
-        ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(verts, edges, |_| {
-            conflicts += 1
-        })
-        .map_err(|e| err(format!("{e:?}")))?;
-    if cdt.num_vertices() != n {
-        return Err(err("the profile passes through the same point twice".into()));
-    }
-    if conflicts > 0 {
-        return Err(err(format!(
-            "the profile crosses itself ({conflicts} crossing segment(s))"
-        )));
-    }
-    // Inside/outside by topology, not geometry: spade floods from the hull and toggles at constraint
-    // edges. (A centroid test misjudges the slivers that near-collinear boundary points produce.) No
-    // refinement is done: angle limit 0 and no extra vertices.
-    let params = RefinementParameters::<f64>::new()
-        .exclude_outer_faces(true)
-        .keep_constraint_edges()
-        .with_angle_limit(AngleLimit::from_deg(0.0))
-        .with_max_additional_vertices(0);
-    let result = cdt.refine(params);
-    if cdt.num_vertices() != n {
-        return Err(err("internal: the triangulation added vertices".into()));
-    }
-    let excluded: std::collections::HashSet<_> = result.excluded_faces.into_iter().collect();
-    let mut tris = Vec::new();
-    for face in cdt.inner_faces() {
-        if excluded.contains(&face.fix()) {
-            continue;
-        }
-        let idx = face.vertices().map(|v| v.index());
-        let [a, b, c] = idx.map(|i| poly[i]);
-        let area = (b - a).perp_dot(c - a);
-        if area > 0.0 {
-            tris.push(idx);
-        } else if area < 0.0 {
-            tris.push([idx[0], idx[2], idx[1]]);
-        }
-    }
-    // Slivers are measured against what f32 can resolve at these coordinates, not only the region's size.
-    let max_abs = poly
-        .iter()
-        .fold(0.0f64, |m, p| m.max(p.x.abs()).max(p.y.abs()));
-    let height = (SLIVER_HEIGHT * size).max(SLIVER_F32_STEPS * f64::from(f32::EPSILON) * max_abs);
-    // A sliver that cannot be flipped away is kept: the final check on the stored f32 corners refuses the
-    // mesh only if rounding really turned it over.
-    flip_slivers(poly, &mut tris, height);
-    // The faces must tile the region exactly: a shortfall means the profile overlaps itself.
-    let covered: f64 = tris
-        .iter()
-        .map(|t| 0.5 * (poly[t[1]] - poly[t[0]]).perp_dot(poly[t[2]] - poly[t[0]]))
-        .sum();
-    let area = signed_area(poly);
-    if (covered - area).abs() > 1e-9 * area.abs() {
-        return Err(err(format!(
-            "the profile overlaps itself (faces cover {covered} of an area of {area})"
-        )));
-    }
-    Ok(tris)
-}
-
-/// Relative height below which a cut-face triangle counts as a sliver: well above the f32 rounding of the
-/// stored corners (≈ 6e-8 of the coordinates), so no sliver can change orientation or collapse in the file.
-const SLIVER_HEIGHT: f64 = 1e-6;
-/// The same floor in f32 steps of the largest coordinate, for regions far from the origin.
-const SLIVER_F32_STEPS: f64 = 16.0;
-
-/// Flips away slivers of the cut-face triangulation. Collinear points along a straight stretch of the
-/// profile (a cylinder's side, a flat base) make the CDT emit near-zero-area triangles whose orientation
-/// f32 rounding could reverse; each such triangle's longest edge is flipped with its neighbour across it
-/// (a Lawson flip), which keeps every boundary edge and so the welded mesh closed. Bounded: at most a few
-/// passes over the triangles.
-fn flip_slivers(pts: &[DVec2], tris: &mut [[usize; 3]], height: f64) {
-    use std::collections::HashMap;
-    let area2 = |t: [usize; 3]| (pts[t[1]] - pts[t[0]]).perp_dot(pts[t[2]] - pts[t[0]]);
-    let sliver = |t: [usize; 3]| {
-        let longest = (0..3)
-            .map(|k| (pts[t[(k + 1) % 3]] - pts[t[k]]).length())
-            .fold(0.0, f64::max);
-        area2(t) <= height * longest
-    };
-    let mut owner: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * tris.len());
-    for (i, t) in tris.iter().enumerate() {
-        for k in 0..3 {
-            owner.insert((t[k], t[(k + 1) % 3]), i);
-        }
-    }
-    for _pass in 0..8 {
-        let mut changed = false;
-        for i in 0..tris.len() {
-            let t = tris[i];
-            if !sliver(t) {
-                continue;
-            }
-            // Rotate so that (a, b) is the longest edge and c the opposite corner.
-            let k = (0..3)
-                .max_by(|&p, &q| {
-                    let lp = (pts[t[(p + 1) % 3]] - pts[t[p]]).length();
-                    let lq = (pts[t[(q + 1) % 3]] - pts[t[q]]).length();
-                    lp.total_cmp(&lq)
-                })
-                .unwrap();
-            let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
-            let Some(&j) = owner.get(&(b, a)) else {
-                continue;
-            };
-            let u = tris[j];
-            let m = (0..3).find(|&m| u[m] != a && u[m] != b).unwrap();
-            let d = u[m];
-            let (t1, t2) = ([c, a, d], [c, d, b]);
-            if area2(t1) <= 0.0 || area2(t2) <= 0.0 || (sliver(t1) && sliver(t2)) {
-                continue;
-            }
-            for tri in [t, u] {
-                for e in 0..3 {
-                    owner.remove(&(tri[e], tri[(e + 1) % 3]));
-                }
-            }
-            tris[i] = t1;
-            tris[j] = t2;
-            for (idx, tri) in [(i, t1), (j, t2)] {
-                for e in 0..3 {
-                    owner.insert((tri[e], tri[(e + 1) % 3]), idx);
-                }
-            }
-            changed = true;
-        }
-        if !changed {
-            break;
-        }
-    }
 }
 
 /// The last check, on the stored f32 corners: no triangle may have zero area, and every cap or cut-face

@@ -385,3 +385,112 @@ fn coarse_smooth_curves_stay_smooth_and_corners_split() {
         assert_eq!(creases(&p), want, "{name}");
     }
 }
+
+/// The start cut face's outline (its normal is exactly +z at θ = 0; the end face's, at 180°, has an x of
+/// `-sin π`), which is the kept profile.
+fn start_face_outline(m: &Mesh) -> Vec<DVec2> {
+    let mut pts: Vec<DVec2> = m
+        .positions
+        .iter()
+        .zip(&m.normals)
+        .filter(|(p, n)| p[2] == 0.0 && **n == [0.0, 0.0, 1.0] && p[0] >= 0.0)
+        .map(|(p, _)| DVec2::new(f64::from(p[0]), f64::from(p[1])))
+        .collect();
+    pts.dedup();
+    pts
+}
+
+fn to_polyline(p: DVec2, line: &[DVec2]) -> f64 {
+    line.windows(2)
+        .map(|w| {
+            let ab = w[1] - w[0];
+            let t = ((p - w[0]).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+            (w[0] + ab * t - p).length()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn dense_partial_sweeps_are_simplified_to_what_f32_cut_faces_resolve() {
+    // A 10⁶-point half circle: no triangulation of it survives f32 (its ears sag 1e-12), so the profile is
+    // simplified; every dropped point lies within the reported distance of the kept outline, the mesh is a
+    // sound closed solid, and the kept points' normals are the dense profile's (exact to rounding).
+    let shape = revolve::profile::Shape::parse("sphere").unwrap();
+    let n = 1_000_000;
+    let prof = shape.profile(n);
+    for uvs in [true, false] {
+        let opts = RevolveOptions::default()
+            .with_segments(8)
+            .with_sweep(180.0)
+            .with_uvs(uvs);
+        let (m, rep) = revolve(&prof, &opts).unwrap();
+        sound(&m, "dense sphere");
+        assert!(m.closed);
+        assert!(rep.simplified > n - 2000, "{rep}");
+        let d = rep.simplify_distance;
+        assert!(
+            d > 0.0 && d <= 64.0 * 4f64.powi(3) * f64::from(f32::EPSILON),
+            "{d}"
+        );
+        let kept = start_face_outline(&m);
+        assert_eq!(kept.len(), n - rep.simplified, "{rep}");
+        // f32 storage adds at most an f32 step to the distance.
+        let slack = d + 2.0 * f64::from(f32::EPSILON);
+        for p in prof.points().iter().step_by(97) {
+            let e = to_polyline(*p, &kept);
+            assert!(e <= slack, "{p}: {e} from the kept outline, bound {slack}");
+        }
+        // Sphere normals are the positions: the kept rings' normals stay exact.
+        for (p, nrm) in m.positions.iter().zip(&m.normals) {
+            if nrm[2] == 1.0 || nrm[2] == -1.0 || p[1].abs() == 1.0 {
+                continue;
+            }
+            let dot: f64 = (0..3).map(|k| f64::from(p[k]) * f64::from(nrm[k])).sum();
+            assert!(dot > 1.0 - 1e-6, "{p:?} {nrm:?}");
+        }
+    }
+}
+
+#[test]
+fn dense_closed_and_creased_profiles_keep_their_corners_when_simplified() {
+    // A closed profile (a torus' tube) and a creased one (a cylinder: rims at the corners) simplify to
+    // what f32 resolves and keep every crease.
+    for (spec, caps) in [("torus", false), ("cylinder", false), ("cone", false)] {
+        let shape = revolve::profile::Shape::parse(spec).unwrap();
+        let coarse = revolve(
+            &shape.profile(64),
+            &RevolveOptions::default().with_sweep(270.0).with_caps(caps),
+        )
+        .unwrap()
+        .1;
+        let (m, rep) = revolve(
+            &shape.profile(200_000),
+            &RevolveOptions::default().with_sweep(270.0).with_caps(caps),
+        )
+        .unwrap_or_else(|e| panic!("{spec}: {e}"));
+        sound(&m, spec);
+        assert!(m.closed, "{spec}");
+        assert!(rep.simplified > 0, "{spec}: {rep}");
+        assert_eq!(rep.creases, coarse.creases, "{spec}: {rep} vs {coarse}");
+        assert_eq!(
+            rep.poles + rep.apexes,
+            coarse.poles + coarse.apexes,
+            "{spec}"
+        );
+    }
+}
+
+#[test]
+fn outlines_that_f32_resolves_are_not_simplified() {
+    // 4 000 points of a unit half circle: the plain triangulation survives f32, so nothing is dropped.
+    let prof = revolve::profile::Shape::parse("sphere")
+        .unwrap()
+        .profile(4000);
+    let (m, rep) = revolve(
+        &prof,
+        &RevolveOptions::default().with_segments(8).with_sweep(180.0),
+    )
+    .unwrap();
+    assert_eq!(rep.simplified, 0);
+    assert_eq!(start_face_outline(&m).len(), 4000);
+}
