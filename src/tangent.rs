@@ -111,19 +111,22 @@ pub fn sharper_than(turn: f64, crease: f64) -> bool {
 /// A turn this sharp is a corner whatever its neighbours do (a square's, a lip's pair of right angles).
 pub const CORNER_DEG: f64 = 60.0;
 
-/// How much sharper than the smoother of its neighbours' turns a turn must be to count as a corner below
-/// [`CORNER_DEG`].
-pub const CORNER_RATIO: f64 = 2.0;
+/// How much sharper than the mean of its neighbours' turns a turn must be to count as a corner below
+/// [`CORNER_DEG`]. A chamfer's turn beside a straight run and a turn like its own is 2× the mean; a smooth
+/// curve sampled coarsely stays below 1.6× even where the sampling falls unevenly on a bend (turns of 13°,
+/// 31°, 38°: 1.23×).
+pub const CORNER_RATIO: f64 = 1.75;
 
 /// Whether a turn sharper than the crease angle is a **corner** (split) rather than the coarse sampling of a
 /// smooth curve (kept smooth): a turn sharper than [`CORNER_DEG`], or at least [`CORNER_RATIO`] times the
-/// smoother of its neighbours' turns (`smoother`: `None` when neither neighbour is an interior point). Sampling a
+/// mean of its neighbours' turns (`neighbours`: that mean, the one interior neighbour's turn, or `None` when
+/// neither neighbour is an interior point). Sampling a
 /// smooth curve coarsely makes neighbouring turns alike; a corner stands next to a straighter run: a cylinder's
 /// rim (90° beside 0°), a chamfer's two 53° turns (each beside a straight run). A smooth vase profile sampled
 /// with 32 points turns by 30–40° at several neighbouring points, which stay smooth, so their normals follow the
 /// curve instead of the chords.
-pub fn is_corner(turn: f64, smoother: Option<f64>) -> bool {
-    turn > CORNER_DEG.to_radians() || smoother.is_none_or(|s| turn >= CORNER_RATIO * s)
+pub fn is_corner(turn: f64, neighbours: Option<f64>) -> bool {
+    turn > CORNER_DEG.to_radians() || neighbours.is_none_or(|s| turn >= CORNER_RATIO * s)
 }
 
 /// Computes the tangent at every point of a prepared profile: no two consecutive points coincide.
@@ -183,11 +186,11 @@ pub fn tangents(
         Some(turn[j])
     };
     let is_crease = |i: usize| -> bool {
-        let smoother = match (neighbour(i, -1), neighbour(i, 1)) {
-            (Some(a), Some(b)) => Some(a.min(b)),
+        let neighbours = match (neighbour(i, -1), neighbour(i, 1)) {
+            (Some(a), Some(b)) => Some(0.5 * (a + b)),
             (a, b) => a.or(b),
         };
-        has_in(i) && has_out(i) && sharper_than(turn[i], crease) && is_corner(turn[i], smoother)
+        has_in(i) && has_out(i) && sharper_than(turn[i], crease) && is_corner(turn[i], neighbours)
     };
     let crease_at: Vec<bool> = (0..n).map(is_crease).collect();
     // Interior of a smooth run: has both neighbours and is no crease.

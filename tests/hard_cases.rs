@@ -494,3 +494,80 @@ fn outlines_that_f32_resolves_are_not_simplified() {
     assert_eq!(rep.simplified, 0);
     assert_eq!(start_face_outline(&m).len(), 4000);
 }
+
+/// The smooth normals three.js's `LatheGeometry` gives a profile: the sum of the two neighbouring segments'
+/// unnormalised normals (length-weighted) inside, the one segment's normal at each end.
+fn three_js_normals(pts: &[DVec2]) -> Vec<DVec2> {
+    let seg = |i: usize| {
+        let d = pts[i + 1] - pts[i];
+        DVec2::new(d.y, -d.x)
+    };
+    let n = pts.len();
+    (0..n)
+        .map(|j| match j {
+            0 => seg(0),
+            _ if j == n - 1 => seg(n - 2),
+            _ => seg(j - 1) + seg(j),
+        })
+        .map(|v| v.normalize())
+        .collect()
+}
+
+#[test]
+fn a_coarse_vase_that_turns_past_30_degrees_stays_smooth_like_three_js() {
+    // A baluster vase wall r(y) = 0.25 + 0.12 sin(2πy / 0.5), y in [0, 1.2], sampled at 32 points: where it
+    // bends most it turns by up to 39° per point (7 points past the 30° crease angle), yet it is smooth. The
+    // exact outward normal is (1, −r'(y)) normalised. The default crease rule must split none of it, and its
+    // normals must be at least as close to the exact ones as three.js's smooth lathe normals.
+    let k = 2.0 * std::f64::consts::PI / 0.5;
+    let r = |y: f64| 0.25 + 0.12 * (k * y).sin();
+    let dr = |y: f64| 0.12 * k * (k * y).cos();
+    let n = 32;
+    let pts: Vec<DVec2> = (0..n)
+        .map(|i| {
+            let y = 1.2 * i as f64 / (n - 1) as f64;
+            DVec2::new(r(y), y)
+        })
+        .collect();
+    let turns = (1..n - 1)
+        .filter(|&i| {
+            let (a, b) = (pts[i] - pts[i - 1], pts[i + 1] - pts[i]);
+            a.angle_to(b).abs().to_degrees() > 30.0
+        })
+        .count();
+    assert!(
+        turns >= 4,
+        "the profile should turn past 30° at several points: {turns}"
+    );
+    let exact: Vec<DVec2> = pts
+        .iter()
+        .map(|p| DVec2::new(1.0, -dr(p.y)).normalize())
+        .collect();
+    let angle = |a: DVec2, b: DVec2| a.angle_to(b).abs().to_degrees();
+    let three = three_js_normals(&pts);
+    let three_worst = (0..n)
+        .map(|i| angle(three[i], exact[i]))
+        .fold(0.0, f64::max);
+
+    let prof = Profile::new(pts.clone(), false).unwrap();
+    let (m, rep) = revolve(&prof, &RevolveOptions::default().with_segments(8)).unwrap();
+    assert_eq!(rep.creases, 0, "{rep}");
+    // The θ = 0 column: vertices with z = 0 and x > 0, normals (nx, ny).
+    let mut worst = 0.0f64;
+    for (p, nrm) in m.positions.iter().zip(&m.normals) {
+        if p[2] != 0.0 || p[0] <= 0.0 {
+            continue;
+        }
+        let i = pts
+            .iter()
+            .position(|q| (q.y as f32) == p[1])
+            .expect("a profile point");
+        let ours = DVec2::new(f64::from(nrm[0]), f64::from(nrm[1]));
+        worst = worst.max(angle(ours, exact[i]));
+    }
+    eprintln!("ours {worst:.2}° from the exact normals, three.js {three_worst:.2}°");
+    assert!(
+        worst <= three_worst + 1e-3,
+        "ours {worst:.2}° from the exact normals, three.js {three_worst:.2}°"
+    );
+}
