@@ -161,45 +161,88 @@ pub fn check_obj(bytes: &[u8], path: &Path) -> Result<String, ImportError> {
             )
         })?;
         let mut words = body.split_whitespace();
-        // A vertex, texture coordinate or normal line: at least `need` numbers (tobj names no line).
-        let numbers = |words: std::str::SplitWhitespace<'_>, what: &str, need: usize| {
-            let mut count = 0;
+        // A vertex, texture coordinate or normal line's numbers (tobj names no line in its errors).
+        let numbers = |words: std::str::SplitWhitespace<'_>, what: &str| {
+            let mut values = Vec::new();
             for w in words {
-                if w.parse::<f32>().is_err() {
-                    return Err(bad(
-                        line,
-                        format!(
-                            "`{}` in a {what} line is not a number",
-                            crate::echo::text(w)
-                        ),
-                    ));
+                match w.parse::<f32>() {
+                    Ok(v) => values.push(v),
+                    Err(_) => {
+                        return Err(bad(
+                            line,
+                            format!(
+                                "`{}` in a {what} line is not a number",
+                                crate::echo::text(w)
+                            ),
+                        ));
+                    }
                 }
-                count += 1;
             }
-            if count < need {
-                return Err(bad(
-                    line,
-                    format!("a {what} line needs {need} numbers, found {count}"),
-                ));
-            }
-            Ok(())
+            Ok(values)
         };
+        let count_error = |what: &str, rule: &str, found: usize| {
+            bad(
+                line,
+                format!("a {what} line needs {rule} numbers, found {found}"),
+            )
+        };
+        // What tobj reads of the line; the text handed on (a one-number `vt u` gets its `v = 0`).
+        let mut text = std::borrow::Cow::Borrowed(body);
         match words.next() {
             Some("v") => {
-                numbers(words, "vertex", 3)?;
+                let v = numbers(words, "vertex")?;
+                match v.len() {
+                    0..=2 => return Err(count_error("vertex", "3", v.len())),
+                    3 | 6 => {}
+                    4 if v[3] == 0.0 => {
+                        return Err(bad(
+                            line,
+                            "a vertex's weight w (its fourth number) is 0: x/w, y/w and z/w are undefined"
+                                .to_string(),
+                        ));
+                    }
+                    4 => {}
+                    n => {
+                        return Err(count_error(
+                            "vertex",
+                            "3, 4 (x y z w) or 6 (x y z and a colour r g b)",
+                            n,
+                        ));
+                    }
+                }
                 counts[0] += 1;
             }
             Some("vt") => {
-                numbers(words, "texture coordinate", 1)?;
+                match numbers(words, "texture coordinate")?.len() {
+                    0 => return Err(count_error("texture coordinate", "1 to 3", 0)),
+                    1 => text = format!("{body} 0").into(),
+                    2 | 3 => {}
+                    n => return Err(count_error("texture coordinate", "1 to 3", n)),
+                }
                 counts[1] += 1;
             }
             Some("vn") => {
-                numbers(words, "normal", 3)?;
+                let n = numbers(words, "normal")?.len();
+                if n != 3 {
+                    return Err(count_error("normal", "3", n));
+                }
                 counts[2] += 1;
             }
-            Some("f") => {
+            Some(kind @ ("f" | "l")) => {
+                let what_line = if kind == "f" { "face" } else { "line" };
+                let mut corners = 0;
                 for corner in words {
-                    for (k, part) in corner.split('/').enumerate().take(3) {
+                    corners += 1;
+                    if corner.split('/').count() > 3 {
+                        return Err(bad(
+                            line,
+                            format!(
+                                "`{}` has more than three parts (v, v/vt, v//vn or v/vt/vn)",
+                                crate::echo::text(corner)
+                            ),
+                        ));
+                    }
+                    for (k, part) in corner.split('/').enumerate() {
                         if part.is_empty() {
                             continue; // `v//vn`
                         }
@@ -221,18 +264,37 @@ pub fn check_obj(bytes: &[u8], path: &Path) -> Result<String, ImportError> {
                         }
                     }
                 }
+                let need = if kind == "f" { 3 } else { 2 };
+                if corners < need {
+                    return Err(bad(
+                        line,
+                        format!("a {what_line} needs at least {need} corners, found {corners}"),
+                    ));
+                }
+            }
+            Some("usemtl") if body.split_whitespace().nth(1).is_none() => {
+                return Err(bad(line, "`usemtl` names no material".to_string()));
             }
             _ => {}
         }
-        out.push_str(body);
+        out.push_str(&text);
         out.push('\n');
     }
     Ok(out)
 }
 
-/// Reads OBJ text from `reader`; `path` is only used to name the source in errors.
+/// Reads OBJ text from `reader`, checked line by line like a file ([`check_obj`]); `path` is only used to
+/// name the source in errors.
 pub fn read_obj_from(reader: &mut dyn BufRead, path: &Path) -> Result<Mesh, ImportError> {
-    read_obj_text(reader, path, DEFAULT_CREASE_DEG)
+    let mut bytes = Vec::new();
+    reader
+        .read_to_end(&mut bytes)
+        .map_err(|e| ImportError::Parse {
+            path: path.to_path_buf(),
+            message: format!("read error: {e}"),
+        })?;
+    let text = check_obj(&bytes, path)?;
+    read_obj_text(&mut text.as_bytes(), path, DEFAULT_CREASE_DEG)
 }
 
 fn read_obj_text(
@@ -605,6 +667,42 @@ mod tests {
         );
         assert!(bad("v 0 0\n").contains("needs 3 numbers, found 2"));
         assert!(bad("vn 0 1\n").contains("normal line needs 3"));
+        // Everything else tobj would refuse without a line is named with it first.
+        for (text, needle) in [
+            ("v 0 0 0 0\n", "weight w"),
+            ("v 0 0 0 1 1\n", "found 5"),
+            ("v 0 0 0 1 1 1 1\n", "found 7"),
+            (
+                "vt\n",
+                "texture coordinate line needs 1 to 3 numbers, found 0",
+            ),
+            ("vt 0 0 0 0\n", "found 4"),
+            ("vn 0 0 1 0\n", "found 4"),
+            (
+                &format!("{tri}f 1/1/1/1 2 3\n") as &str,
+                "more than three parts",
+            ),
+            (
+                &format!("{tri}f\n") as &str,
+                "a face needs at least 3 corners, found 0",
+            ),
+            (&format!("{tri}f 1 2\n") as &str, "found 2"),
+            (
+                &format!("{tri}l 9 1\n") as &str,
+                "vertex index 9 is out of range",
+            ),
+            ("usemtl\n", "names no material"),
+        ] {
+            let e = bad(text);
+            let line = text.lines().count();
+            assert!(
+                e.starts_with(&format!("m.obj:{line}:")) && e.contains(needle),
+                "{text:?}: {e}"
+            );
+        }
+        // A one-number texture coordinate is valid OBJ (v = 0): handed on with its 0, so tobj reads it.
+        let m = parse(&format!("{tri}vt 0.25\nf 1/1 2/1 3/1\n")).unwrap();
+        assert_eq!(m.uvs[0], [0.25, 1.0]);
         // Counting back from the last definition is fine, and comments may hold any bytes.
         let mut ok = format!("{tri}vn 0 0 1\nf -3//1 -2//-1 -1//1 # ").into_bytes();
         ok.extend_from_slice(b"caf\xe9\n");
@@ -652,8 +750,8 @@ mod tests {
     #[test]
     fn errors_name_the_file() {
         let e = parse("v 0 0 0\nf 1 2 3\n").unwrap_err();
-        assert!(e.to_string().contains("test.obj"), "{e}");
-        assert!(matches!(e, ImportError::Parse { .. }), "{e:?}");
+        assert!(e.to_string().starts_with("test.obj:2:"), "{e}");
+        assert!(matches!(e, ImportError::Line { line: 2, .. }), "{e:?}");
         let e = parse("v 0 0 0\n").unwrap_err();
         assert!(matches!(e, ImportError::Empty { .. }), "{e:?}");
         let e = parse("v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap_err();
@@ -664,9 +762,10 @@ mod tests {
 
     #[test]
     fn far_negative_texcoord_index_is_an_error_not_a_panic() {
-        // tobj computes `vt * 2 + 1` unchecked: a relative index before the first `vt` overflows.
+        // tobj computes `vt * 2 + 1` unchecked: a relative index before the first `vt` overflows. The line
+        // check refuses it first, through the reader API too.
         let e = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/-5/1 2/1/1 3/1/1\n")
             .unwrap_err();
-        assert!(matches!(e, ImportError::Parse { .. }), "{e:?}");
+        assert!(matches!(e, ImportError::Line { line: 6, .. }), "{e:?}");
     }
 }
