@@ -160,6 +160,7 @@ pub fn draw_row(
             height: panel,
             background,
             shading,
+            ..RenderOptions::default()
         };
         let start = Instant::now();
         let (mut img, stats) = render(mesh, camera, lighting, &ropts);
@@ -327,6 +328,7 @@ mod tests {
                 height: 32,
                 background: bg,
                 shading,
+                ..RenderOptions::default()
             };
             let (want, _) = render(&mesh, &camera, &lighting, &ropts);
             for y in 0..32 {

@@ -18,6 +18,23 @@ use revolve::scene::{MAX_IMAGE_SIZE, Scene, enclosing_sphere};
 use revolve::tangent::Estimator;
 use revolve::tolerance;
 
+/// `println!` that never panics: a closed standard output (`revolve render --explain | head -3`) must not
+/// abort the run, whose output file is still written.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `eprintln!` that never panics (a closed standard error).
+macro_rules! say_err {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 /// Surfaces of revolution: profile curves to meshes with accurate normals, glTF/OBJ files, and
 /// faceted / Gouraud / Phong renderings.
 #[derive(Parser, Debug)]
@@ -164,7 +181,7 @@ fn run_accuracy(cmd: &AccuracyCmd) -> Result<()> {
         .with_context(|| format!("{}: cannot write the study", cmd.output.display()))?;
     if !cmd.quiet {
         let maps = files.iter().filter(|f| f.starts_with("heatmap-")).count();
-        println!(
+        say!(
             "accuracy -> {}: {} cases in {:.1} s; wrote results.csv, summary.md, error_vs_time.svg and {maps} heat maps",
             cmd.output.display(),
             study.rows.len(),
@@ -231,6 +248,10 @@ struct RenderCmd {
     #[arg(long, short = 'o')]
     output: PathBuf,
 
+    /// Print the frame plan first: each effect simulated or skipped, with why, and the kernels that run.
+    #[arg(long)]
+    explain: bool,
+
     /// Print nothing on success.
     #[arg(long, short = 'q')]
     quiet: bool,
@@ -258,6 +279,10 @@ struct CompareCmd {
     /// Leave out the labels (mode, segments, triangles, render time).
     #[arg(long)]
     no_labels: bool,
+
+    /// Print each mode's frame plan (for the finest row) first: effects simulated or skipped, and kernels.
+    #[arg(long)]
+    explain: bool,
 
     /// Output PNG file.
     #[arg(long, short = 'o')]
@@ -350,6 +375,9 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
         0,
         "use a smaller --width and --height (or the scene's [image] size)",
     )?;
+    if cmd.explain {
+        say!("{}", raster::plan_frame(&mesh, &camera, &lighting, &opts));
+    }
     let start = Instant::now();
     let (image, stats) = raster::render(&mesh, &camera, &lighting, &opts);
     let ms = start.elapsed().as_secs_f64() * 1e3;
@@ -357,14 +385,14 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
         .save_png_with(&cmd.output, scene.image.linear, cmd.png.png_compression)
         .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
     if stats.shaded_pixels == 0 && mesh.triangle_count() > 0 {
-        eprintln!(
+        say_err!(
             "note: {}: the image shows none of the mesh (the camera sees none of it, or it covers no pixel \
              centre); check the scene's camera",
             cmd.profile.profile
         );
     }
     if !cmd.quiet {
-        println!(
+        say!(
             "{} -> {}: {}x{} {}, {} triangles ({} drawn){chosen}, {} shaded pixels, {ms:.1} ms",
             cmd.profile.profile,
             cmd.output.display(),
@@ -446,6 +474,21 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     // Frame a slightly larger sphere so the labels along each panel's top edge do not cover the object.
     let camera = scene.camera_for_sphere(center, radius * COMPARE_LABEL_ROOM, 1.0);
     let lighting = scene.lighting(&camera);
+    let lanes = raster::RenderOptions::default().lanes;
+    lanes.resolve()?;
+    if cmd.explain {
+        for shading in Shading::ALL {
+            let ropts = raster::RenderOptions {
+                width: cmd.panel,
+                height: cmd.panel,
+                background: scene.image.background,
+                shading,
+                lanes,
+                general: false,
+            };
+            say!("{}", raster::plan_frame(&first, &camera, &lighting, &ropts));
+        }
+    }
     let mut image = revolve::compare::canvas(counts.len(), &opts);
     let mut drawn = Vec::with_capacity(counts.len());
     let mut finest_mesh = Some((report.segments, first));
@@ -474,7 +517,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         .save_png_with(&cmd.output, scene.image.linear, cmd.png.png_compression)
         .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
     if !cmd.quiet {
-        println!(
+        say!(
             "{} -> {}: {}x{}, {} rows (segments {:?}) x faceted, gouraud, phong",
             cmd.profile.profile,
             cmd.output.display(),
@@ -824,7 +867,7 @@ fn run_mesh(cmd: &MeshCmd) -> Result<()> {
         .revolve_for(cmd.segments, glb_budget(&cmd.output))?;
     revolve::export::save(&mesh, &cmd.output)?;
     if !cmd.quiet {
-        println!(
+        say!(
             "{} -> {}: {report}",
             cmd.profile.profile,
             cmd.output.display()
@@ -850,7 +893,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            say_err!("error: {e:#}");
             ExitCode::FAILURE
         }
     }

@@ -915,6 +915,7 @@ impl Scene {
             height: self.image.height,
             background: self.image.background,
             shading: Shading::Phong,
+            ..RenderOptions::default()
         }
     }
 

@@ -638,7 +638,6 @@ impl PreparedLighting {
 
     /// Whether [`PreparedLighting::shade8`] can light this frame: only directional lights and a distant viewer
     /// (the common scene).
-    #[cfg(target_arch = "x86_64")]
     pub(crate) fn lights_in_lanes(&self) -> bool {
         self.all_distant
     }

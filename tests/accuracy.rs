@@ -54,6 +54,7 @@ fn phong_at_1024_segments_agrees_with_the_exact_reference() {
                 height: size,
                 background: RenderOptions::DEFAULT_BACKGROUND,
                 shading: Shading::Phong,
+                ..RenderOptions::default()
             };
             let reference = render_reference(&surface, &camera, &lighting, &ro);
             let (image, _) = render(&mesh, &camera, &lighting, &ro);

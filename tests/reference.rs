@@ -319,6 +319,7 @@ fn hand_computed_pixels() {
         height: 5,
         background: Vec3::from(BACKGROUND),
         shading: Shading::Phong,
+        ..RenderOptions::default()
     };
     for case in &cases {
         let surface = ExactSurface::new(case.shape);
@@ -1074,6 +1075,7 @@ fn image_is_independent_of_thread_count() -> Result<(), rayon::ThreadPoolBuildEr
         height: 47,
         background: Vec3::from(BACKGROUND),
         shading: Shading::Phong,
+        ..RenderOptions::default()
     };
     for shape in test_shapes() {
         let surface = ExactSurface::new(shape);
@@ -1144,6 +1146,7 @@ fn degenerate_cameras_and_sizes() {
         height: 7,
         background: Vec3::new(f32::NAN, 0.5, f32::INFINITY),
         shading: Shading::Phong,
+        ..RenderOptions::default()
     };
     let r = render_reference(&surface, &camera, &lighting, &opts);
     assert_eq!(r.image.pixels.len(), 63);

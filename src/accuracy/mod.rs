@@ -394,6 +394,7 @@ pub fn run(
             height: size,
             background,
             shading,
+            ..RenderOptions::default()
         };
         let scenes: Vec<(StudyScene, Lighting)> = options
             .scenes

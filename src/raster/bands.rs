@@ -11,11 +11,16 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
+#[cfg(test)]
+use super::Shading;
 use super::coverage::{Piece, STAMP};
 use super::depth::{self, DepthRows, SinkPass};
-use super::fragment::{FrameShading, Gouraud, Mode, Phong, SurfaceShader, unit4};
+#[cfg(test)]
+use super::fragment::Gouraud;
+use super::fragment::{FrameShading, Mode, Phong, SurfaceShader, unit4};
+use super::plan::{Lanes, Resolve};
 use super::setup::{Band, Geometry, PieceSink};
-use super::{NO_TRIANGLE, Shading, fill_pixels, sanitize};
+use super::{NO_TRIANGLE, fill_pixels, sanitize};
 #[cfg(target_arch = "x86_64")]
 use crate::{lanes, shade::PreparedLighting};
 
@@ -155,7 +160,7 @@ fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scratch) -> R)
 /// columns) or finds it hidden.
 fn setup_and_depth(s: &mut Scratch, g: &Geometry, b: usize, y0: i32) {
     let (rows, band) = s.depth_rows(y0, g.attr_components(), g.has_records());
-    depth::with_sink(rows, BandSetup { g, b, band });
+    depth::with_sink(rows, BandSetup { g, b, band }, g.avx2());
 }
 
 /// The setup of band `b` into `band`, driving a depth sink ([`depth::with_sink`]).
@@ -420,21 +425,45 @@ fn resolve_normals<S: SurfaceShader>(
     background: [f32; 3],
     out: &mut [[f32; 3]],
     shader: &S,
+    lanes: Lanes,
 ) -> u64 {
     #[cfg(target_arch = "x86_64")]
     if let Some(lighting) = shader.as_prepared().filter(|l| l.lights_in_lanes()) {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F (checked just above), the only requirement of `resolve_normals16`.
+        if lanes.avx512() {
+            // SAFETY: `Lanes::avx512` holds only on a CPU with AVX-512F, the only requirement of
+            // `resolve_normals16`.
             #[allow(unsafe_code)]
             return unsafe { resolve_normals16(s, background, out, lighting) };
         }
-        if depth::has_stamp() {
-            // SAFETY: the CPU has AVX2 (`has_stamp` checks it), the only requirement of `resolve_normals8`.
+        if lanes.avx2() {
+            // SAFETY: `Lanes::avx2` holds only on a CPU with AVX2, the only requirement of `resolve_normals8`.
             #[allow(unsafe_code)]
             return unsafe { resolve_normals8(s, background, out, lighting) };
         }
     }
+    if lanes == Lanes::Scalar {
+        return resolve_normals1(s, background, out, shader);
+    }
     resolve_normals4(s, background, out, shader)
+}
+
+/// [`resolve_normals`] one pixel at a time through [`SurfaceShader::shade`], each normal made unit with
+/// [`unit4`]'s operations: the scalar reference the lane kernels equal.
+fn resolve_normals1<S: SurfaceShader>(
+    s: &Scratch,
+    background: [f32; 3],
+    out: &mut [[f32; 3]],
+    shader: &S,
+) -> u64 {
+    for_each_group::<1>(s, background, out, |at, o| {
+        if s.z[at] >= FAR {
+            o[0] = background;
+            return 0;
+        }
+        let n = unit4([0, 1, 2].map(|c| Vec4::splat(s.n[c][at]))).map(|v| v.x);
+        o[0] = sanitize(shader.shade(Vec3::ZERO, Vec3::from(n))).to_array();
+        1
+    })
 }
 
 /// The rows of a band for [`resolve_normals`], `N` pixels at a time: `background` outside the band's columns,
@@ -718,14 +747,31 @@ fn resolve_normals16(
 /// AVX2 lanes where the CPU has them, four otherwise: one division per channel in every lane, so both widths
 /// give the same bits. A divisor that is not positive (a degenerate triangle's rounding; inside a triangle
 /// every `e_i >= 0` and not all are 0) gives black.
-fn resolve_colors(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
+fn resolve_colors(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]], lanes: Lanes) -> u64 {
     #[cfg(target_arch = "x86_64")]
-    if depth::has_stamp() {
-        // SAFETY: the CPU has AVX2 (`has_stamp` checks it), the only requirement of `resolve_colors8`.
+    if lanes.avx2() {
+        // SAFETY: `Lanes::avx2` holds only on a CPU with AVX2, the only requirement of `resolve_colors8`.
         #[allow(unsafe_code)]
         return unsafe { resolve_colors8(s, background, out) };
     }
+    if lanes == Lanes::Scalar {
+        return resolve_colors1(s, background, out);
+    }
     resolve_colors4(s, background, out)
+}
+
+/// [`resolve_colors`] one pixel at a time, the operations of [`resolve_colors4`] in one lane.
+fn resolve_colors1(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u64 {
+    for_each_group::<1>(s, background, out, |at, o| {
+        if s.z[at] >= FAR {
+            o[0] = background;
+            return 0;
+        }
+        let w = s.n[3][at];
+        let c = [0, 1, 2].map(|k| if w > 0.0 { s.n[k][at] / w } else { 0.0 });
+        o[0] = sanitize(Vec3::from(c)).to_array();
+        1
+    })
 }
 
 /// [`resolve_colors`] four pixels at a time.
@@ -754,9 +800,12 @@ fn resolve_colors8(s: &Scratch, background: [f32; 3], out: &mut [[f32; 3]]) -> u
 /// Setup, depth and resolve for every band, writing every pixel of `pixels` (or, when `prefilled` says they
 /// hold `background` already, every pixel inside the bands' columns); returns the number of shaded pixels and
 /// of drawn triangles.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn render_bands<S: SurfaceShader>(
     g: &Geometry,
     shading: &FrameShading<'_, S>,
+    kernel: Resolve,
+    lanes: Lanes,
     width: u32,
     background: Vec3,
     prefilled: bool,
@@ -774,17 +823,15 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                 let y0 = (b * rows) as i32;
                 setup_and_depth(s, g, b, y0);
                 s.prefilled = prefilled;
-                let shaded = match shading.mode() {
-                    Shading::Faceted => resolve_faceted(s, bg, out, shading),
-                    Shading::Gouraud if g.has_colors() => resolve_colors(s, bg, out),
-                    Shading::Gouraud => resolve(s, y0, bg, out, &Gouraud(shading)),
-                    Shading::Phong if g.has_normals() => {
-                        resolve_normals(s, bg, out, shading.shader())
+                // The plan's kernel at the plan's width: nothing here looks at the data to decide.
+                let shaded = match kernel {
+                    Resolve::FacetedTable => resolve_faceted(s, bg, out, shading),
+                    Resolve::GouraudPlanes => resolve_colors(s, bg, out, lanes),
+                    Resolve::PhongNormals => resolve_normals(s, bg, out, shading.shader(), lanes),
+                    Resolve::PhongSurface if lanes == Lanes::Scalar => {
+                        resolve(s, y0, bg, out, &Phong(shading))
                     }
-                    Shading::Phong if shading.shader().batched() => {
-                        resolve_phong(s, y0, bg, out, &Phong(shading))
-                    }
-                    Shading::Phong => resolve(s, y0, bg, out, &Phong(shading)),
+                    Resolve::PhongSurface => resolve_phong(s, y0, bg, out, &Phong(shading)),
                 };
                 (shaded, s.band.drawn)
             })
@@ -898,6 +945,20 @@ mod tests {
     use crate::revolve::{RevolveOptions, revolve};
     use crate::shade::{Light, LightKind, Lighting, Material, PreparedLighting, Viewer};
 
+    /// The kernel a test's geometry was readied for (what a plan would have chosen), at the CPU's width.
+    fn test_kernel<S: SurfaceShader>(
+        g: &Geometry,
+        shading: &FrameShading<'_, S>,
+    ) -> (Resolve, Lanes) {
+        let kernel = match shading.mode() {
+            Shading::Faceted => Resolve::FacetedTable,
+            Shading::Gouraud => Resolve::GouraudPlanes,
+            Shading::Phong if g.has_normals() => Resolve::PhongNormals,
+            Shading::Phong => Resolve::PhongSurface,
+        };
+        (kernel, Lanes::cpu())
+    }
+
     /// The band scheduler hands every band, with its own rows, to exactly one call, sums what they return, and
     /// on one thread takes them heaviest first (equal costs in band order); a last band may be short.
     #[test]
@@ -966,8 +1027,16 @@ mod tests {
         shader: &S,
     ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, u64) {
         let (w, h) = (97u32, 83u32); // not multiples of 4 or of the band height
-        let verts = vertex::project_mesh(mesh, camera, w, h);
-        let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 8);
+        let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
+        let mut g = setup::setup(
+            verts,
+            &mesh.indices,
+            setup::Cull::None,
+            w,
+            h,
+            8,
+            crate::raster::Lanes::cpu(),
+        );
         let shading = FrameShading::new(mesh, shader, Shading::Phong);
         if shading.normal_planes() {
             g.interpolate_normals(mesh, true);
@@ -1005,7 +1074,7 @@ mod tests {
                     assert_eq!(c, ca);
                     widths.push(eight);
                 }
-                let c = resolve_normals(&s, bg, ob, shader);
+                let c = resolve_normals(&s, bg, ob, shader, Lanes::cpu());
                 for other in &widths {
                     for (i, (px, p)) in other.iter().zip(ob.iter()).enumerate() {
                         let (px, p) = (px.map(f32::to_bits), p.map(f32::to_bits));
@@ -1031,8 +1100,16 @@ mod tests {
         let mesh = two_sided("torus", 19, 29); // overlapping layers in the depth test
         let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
         let (w, h, rows) = (61u32, 53u32, 8usize); // a last band of 5 rows
-        let verts = vertex::project_mesh(&mesh, &camera, w, h);
-        let g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, rows as u32);
+        let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
+        let g = setup::setup(
+            verts,
+            &mesh.indices,
+            setup::Cull::None,
+            w,
+            h,
+            rows as u32,
+            crate::raster::Lanes::cpu(),
+        );
         let wu = w as usize;
         let bands = (h as usize).div_ceil(rows);
         let band_rows = |b: usize| rows.min(h as usize - b * rows);
@@ -1157,12 +1234,28 @@ mod tests {
         {
             let (mut all_records, mut kept_records) = (0usize, 0usize);
             let (w, h, rows) = (173u32, 211u32, 16usize);
-            let verts = vertex::project_mesh(mesh, camera, w, h);
-            let mut g = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
+            let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
+            let mut g = setup::setup(
+                verts,
+                &mesh.indices,
+                cull,
+                w,
+                h,
+                rows as u32,
+                crate::raster::Lanes::cpu(),
+            );
             give_attributes(&mut g, mesh, colors, true);
             // As the render sets it up: normals or colours, and neither records nor record ids.
-            let verts = vertex::project_mesh(mesh, camera, w, h);
-            let mut bare = setup::setup(verts, &mesh.indices, cull, w, h, rows as u32);
+            let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
+            let mut bare = setup::setup(
+                verts,
+                &mesh.indices,
+                cull,
+                w,
+                h,
+                rows as u32,
+                crate::raster::Lanes::cpu(),
+            );
             give_attributes(&mut bare, mesh, colors, false);
             let k = g.attr_components();
             let wu = w as usize;
@@ -1268,8 +1361,16 @@ mod tests {
         .flat_map(|scene| [(scene, false), (scene, true)])
         .map(|((what, mesh, camera, size), colors)| (what, mesh, camera, size, colors))
         {
-            let verts = vertex::project_mesh(mesh, camera, w, h);
-            let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, 16);
+            let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
+            let mut g = setup::setup(
+                verts,
+                &mesh.indices,
+                setup::Cull::None,
+                w,
+                h,
+                16,
+                crate::raster::Lanes::cpu(),
+            );
             give_attributes(&mut g, mesh, colors, true);
             let k = g.attr_components();
             let wu = w as usize;
@@ -1439,8 +1540,16 @@ mod tests {
             }
             // Faces: every band's records, lit four at a time, against `faceted` one by one.
             let (w, h, rows) = (61u32, 53u32, 16u32);
-            let verts = vertex::project_mesh(&mesh, &camera, w, h);
-            let g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, rows);
+            let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
+            let g = setup::setup(
+                verts,
+                &mesh.indices,
+                setup::Cull::None,
+                w,
+                h,
+                rows,
+                crate::raster::Lanes::cpu(),
+            );
             let stage = FrameShading::new(&mesh, &prepared, Shading::Faceted);
             let (mut band, mut out) = (Band::default(), Vec::new());
             for b in 0..h.div_ceil(rows) as usize {
@@ -1489,13 +1598,22 @@ mod tests {
                 setup::Cull::None
             };
             let geometry = || {
-                let verts = vertex::project_mesh(mesh, &camera, w, h);
-                setup::setup(verts, &mesh.indices, cull, w, h, 8)
+                let verts = vertex::project_mesh(mesh, &camera, w, h, crate::raster::Lanes::cpu());
+                setup::setup(
+                    verts,
+                    &mesh.indices,
+                    cull,
+                    w,
+                    h,
+                    8,
+                    crate::raster::Lanes::cpu(),
+                )
             };
             let prepared = PreparedLighting::new(&distant_lighting(&camera));
             let draw = |g: &Geometry, shading: &FrameShading<'_, PreparedLighting>| {
                 let mut px = vec![[f32::NAN; 3]; (w * h) as usize];
-                let counts = render_bands(g, shading, w, Vec3::splat(0.1), false, &mut px);
+                let (k, l) = test_kernel(g, shading);
+                let counts = render_bands(g, shading, k, l, w, Vec3::splat(0.1), false, &mut px);
                 (px, counts)
             };
             let mut all = geometry();
@@ -1541,17 +1659,26 @@ mod tests {
         rows: u32,
     ) -> (Vec<[f32; 3]>, (u64, usize)) {
         let (w, h) = (61u32, 53u32);
-        let verts = vertex::project_mesh(mesh, camera, w, h);
+        let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
         let cull = if mesh.closed {
             setup::Cull::Back
         } else {
             setup::Cull::None
         };
-        let mut g = setup::setup(verts, &mesh.indices, cull, w, h, rows);
+        let mut g = setup::setup(
+            verts,
+            &mesh.indices,
+            cull,
+            w,
+            h,
+            rows,
+            crate::raster::Lanes::cpu(),
+        );
         let prepared = PreparedLighting::new(&distant_lighting(camera));
         let shading = FrameShading::for_geometry(mesh, &prepared, mode, &mut g);
         let mut px = vec![[f32::NAN; 3]; (w * h) as usize];
-        let counts = render_bands(&g, &shading, w, Vec3::splat(0.1), false, &mut px);
+        let (k, l) = test_kernel(&g, &shading);
+        let counts = render_bands(&g, &shading, k, l, w, Vec3::splat(0.1), false, &mut px);
         (px, counts)
     }
 
@@ -1623,8 +1750,16 @@ mod tests {
             let prepared = PreparedLighting::new(&distant_lighting(&camera));
             let shading = FrameShading::new(&mesh, &prepared, Shading::Gouraud);
             let (w, h, rows) = (97u32, 83u32, 8usize); // not multiples of 4, 8 or the band height
-            let verts = vertex::project_mesh(&mesh, &camera, w, h);
-            let mut g = setup::setup(verts, &mesh.indices, setup::Cull::None, w, h, rows as u32);
+            let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
+            let mut g = setup::setup(
+                verts,
+                &mesh.indices,
+                setup::Cull::None,
+                w,
+                h,
+                rows as u32,
+                crate::raster::Lanes::cpu(),
+            );
             let (front, back) = (
                 shading.vertex_colors(1.0, None),
                 shading.vertex_colors(-1.0, None),

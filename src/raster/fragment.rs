@@ -22,6 +22,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
+use super::plan::{FramePlan, Interpolate, Lanes};
 use super::setup::{AttrRow, Facing, Geometry, RowPlanes, ShadeRecord, vertex_normals};
 use super::{Shading, sanitize};
 use crate::mesh::Mesh;
@@ -129,6 +130,8 @@ pub struct FrameShading<'a, S: SurfaceShader> {
     back: Vec<Vec3>,
     /// Phong: interpolate positions.
     position: bool,
+    /// The frame's lane width (the plan's): which kernels light vertices and faces.
+    lanes: Lanes,
 }
 
 impl<'a, S: SurfaceShader> FrameShading<'a, S> {
@@ -150,6 +153,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// read), and gives them to `g` as colour planes (the stage itself then holds no vertex colours); Phong
     /// without a surface point gives `g` normal planes ([`FrameShading::normal_planes`]). Either way `g` makes
     /// no shade records.
+    #[cfg(test)]
     pub(crate) fn for_geometry(
         mesh: &'a Mesh,
         shader: &'a S,
@@ -157,6 +161,28 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         g: &mut Geometry<'a>,
     ) -> FrameShading<'a, S> {
         let s = Self::bare(mesh, shader, mode);
+        s.attach(g)
+    }
+
+    /// [`FrameShading::for_geometry`] as the frame `plan` says, at width `lanes` (the plan's, at most the
+    /// CPU's): what setup blends into planes is the plan's [`Interpolate`], not a choice made here.
+    pub(crate) fn for_plan(
+        mesh: &'a Mesh,
+        shader: &'a S,
+        plan: &FramePlan,
+        lanes: Lanes,
+        g: &mut Geometry<'a>,
+    ) -> FrameShading<'a, S> {
+        let mut s = Self::bare(mesh, shader, plan.mode);
+        s.position = plan.interpolate == Interpolate::NormalsAndPositions;
+        s.lanes = lanes;
+        s.attach(g)
+    }
+
+    /// Gives `g` the planes this stage's mode and needs call for (see [`FrameShading::for_geometry`]).
+    fn attach(self, g: &mut Geometry<'a>) -> FrameShading<'a, S> {
+        let s = self;
+        let (mesh, mode) = (s.mesh, s.mode);
         if s.normal_planes() {
             g.interpolate_normals(mesh, false);
         }
@@ -210,6 +236,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             front: Vec::new(),
             back: Vec::new(),
             position: shader.needs_position(),
+            lanes: Lanes::cpu(),
         }
     }
 
@@ -238,11 +265,25 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         #[cfg(target_arch = "x86_64")]
         if let Some(l) = self.shader.as_prepared()
             && l.lights_in_lanes()
-            && std::arch::is_x86_feature_detected!("avx2")
+            && self.lanes.avx2()
         {
-            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of `vertex_colors8`.
+            // SAFETY: `Lanes::avx2` holds only on a CPU with AVX2, the only requirement of `vertex_colors8`.
             #[allow(unsafe_code)]
             return unsafe { vertex_colors8(l, &self.normals[..n], sign, used) };
+        }
+        if self.lanes == Lanes::Scalar {
+            // One vertex at a time through `shade`, the unit normal made as `normalize_or_zero4` makes it.
+            let one = |i: usize| -> Vec3 {
+                if used.is_some_and(|u| !u[i]) {
+                    return Vec3::ZERO;
+                }
+                let m = self.normals[i];
+                let [x, y, z] =
+                    normalize_or_zero4([0, 1, 2].map(|k| Vec4::splat(m[k]))).map(|c| sign * c.x);
+                self.shader
+                    .shade(Vec3::from(self.mesh.positions[i]), Vec3::new(x, y, z))
+            };
+            return (0..n).map(one).collect();
         }
         // Four vertices at a time through `shade4` (whose lanes equal `shade`); a short last group repeats its
         // last vertex, and a group with no used vertex is not lit at all.
@@ -330,12 +371,21 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// so each is [`FrameShading::color`]'s faceted colour).
     pub(crate) fn flat_colors(&self, records: &[ShadeRecord], out: &mut Vec<[f32; 3]>) {
         out.clear();
+        if self.lanes == Lanes::Scalar {
+            // One triangle at a time: `FrameShading::faceted`, the colour `color` gives.
+            out.extend(
+                records
+                    .iter()
+                    .map(|r| sanitize(self.faceted(r.verts, r.back)).to_array()),
+            );
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         if let Some(l) = self.shader.as_prepared()
             && l.lights_in_lanes()
-            && std::arch::is_x86_feature_detected!("avx2")
+            && self.lanes.avx2()
         {
-            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of `flat_colors8`.
+            // SAFETY: `Lanes::avx2` holds only on a CPU with AVX2, the only requirement of `flat_colors8`.
             #[allow(unsafe_code)]
             unsafe {
                 self.flat_colors8(l, records, out)
@@ -425,9 +475,11 @@ pub(crate) trait Mode: Sync {
     }
 }
 
+#[cfg(test)]
 /// Gouraud: vertex colours blended by the perspective-correct weights.
 pub(crate) struct Gouraud<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
 
+#[cfg(test)]
 impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
     type Run = (RowPlanes, [Vec3A; 3]);
 
@@ -605,7 +657,7 @@ fn normalize_or_zero8([x, y, z]: [std::arch::x86_64::__m256; 3]) -> [std::arch::
 /// it: `(x·x + y·y) + z·z`, its square root, the reciprocal, kept where that is finite and positive. Four
 /// square roots and divisions in one instruction each, where Gouraud's vertex lighting made one per vertex.
 #[inline(always)]
-fn normalize_or_zero4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
+pub(crate) fn normalize_or_zero4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
     let rcp = Vec4::ONE / (x * x + y * y + z * z).sqrt();
     // NaN fails both comparisons.
     let ok = rcp.cmplt(Vec4::splat(f32::INFINITY)) & rcp.cmpgt(Vec4::ZERO);

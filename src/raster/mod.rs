@@ -95,6 +95,7 @@ mod clip;
 mod coverage;
 mod depth;
 mod fragment;
+mod plan;
 mod setup;
 mod setup8;
 mod vertex;
@@ -114,6 +115,10 @@ use crate::shade::{Lighting, PreparedLighting};
 pub use clip::GUARD_BAND;
 pub use coverage::SUBPIXEL_BITS;
 pub use fragment::{FrameShading, SurfaceShader};
+pub use plan::{
+    Effect, FramePlan, Interpolate, LANES_ENV, LaneChoice, LaneError, LaneSource, Lanes, Resolve,
+    UNSEEN_LIGHT_MARGIN,
+};
 pub use setup::PerspectivePlanes;
 
 /// Rows per band: the unit of parallel work and of triangle binning.
@@ -182,6 +187,9 @@ pub enum RenderError {
         /// Requested height.
         height: u32,
     },
+    /// The lane width asked for cannot be used.
+    #[error(transparent)]
+    Lanes(#[from] LaneError),
     /// The background colour has a NaN or infinite channel.
     #[error("background colour {0:?} is not finite")]
     Background(Vec3),
@@ -246,6 +254,12 @@ pub struct RenderOptions {
     pub background: Vec3,
     /// Shading mode.
     pub shading: Shading,
+    /// The lane width of the kernels: the CPU's widest (or `REVOLVE_LANES`) by default; forcing one is for
+    /// tests and measurements, and every width gives the same image.
+    pub lanes: LaneChoice,
+    /// Render through the general path ([`FramePlan::everything`]): every light and term simulated, one point
+    /// at a time, as the reference the planned frame is measured and tested against.
+    pub general: bool,
 }
 
 impl RenderOptions {
@@ -269,6 +283,7 @@ impl RenderOptions {
         if !self.background.is_finite() {
             return Err(RenderError::Background(self.background));
         }
+        self.lanes.resolve()?;
         Ok(())
     }
 }
@@ -280,6 +295,8 @@ impl Default for RenderOptions {
             height: Self::DEFAULT_HEIGHT,
             background: Self::DEFAULT_BACKGROUND,
             shading: Shading::Phong,
+            lanes: LaneChoice::Auto,
+            general: false,
         }
     }
 }
@@ -299,8 +316,10 @@ pub struct RenderStats {
 
 /// Renders `mesh` seen by `camera` under `lighting` into a linear-RGB image.
 ///
-/// Lighting is evaluated through [`PreparedLighting`] (the per-frame constants of `lighting` computed once),
-/// which equals [`Lighting::shade`] up to float rounding.
+/// The frame is planned first ([`FramePlan::new`]: only the effects the scene calls for, the kernels for
+/// them) and lit through [`PreparedLighting`] (the per-frame constants of `lighting` computed once), which
+/// equals [`Lighting::shade`] up to float rounding; [`RenderOptions::general`] renders through the general path
+/// instead.
 ///
 /// Culls back faces when `mesh.closed`, otherwise draws two-sided with the normal flipped toward the viewer.
 /// Never panics and never writes NaN. A camera inside a closed mesh sees only back faces, so it sees the
@@ -311,7 +330,63 @@ pub fn render(
     lighting: &Lighting,
     opts: &RenderOptions,
 ) -> (Image, RenderStats) {
-    render_with(mesh, camera, &PreparedLighting::new(lighting), opts)
+    let mut image = Image {
+        width: 0,
+        height: 0,
+        pixels: Vec::new(),
+    };
+    let stats = render_lit_into(&mut image, mesh, camera, lighting, opts);
+    (image, stats)
+}
+
+/// [`render`] into an existing image, reusing its pixel buffer when it already has the options' size.
+pub fn render_lit_into(
+    image: &mut Image,
+    mesh: &Mesh,
+    camera: &Camera,
+    lighting: &Lighting,
+    opts: &RenderOptions,
+) -> RenderStats {
+    if opts.general {
+        let plan = FramePlan::everything(mesh, camera, opts);
+        return render_planned(image, mesh, camera, &General(lighting), &plan, opts, None);
+    }
+    let (width, height) = clamp_size(opts.width, opts.height);
+    if width == 0 || height == 0 {
+        let plan = FramePlan::for_shader(mesh, camera, &PreparedLighting::new(lighting), opts);
+        return render_planned(image, mesh, camera, &General(lighting), &plan, opts, None);
+    }
+    let lanes = opts.lanes.resolve_or_cpu().0;
+    let g = geometry(mesh, camera, width, height, lanes);
+    let plan = FramePlan::with_geometry(mesh, camera, lighting, opts, &g);
+    let prepared = PreparedLighting::new(&plan.lighting(lighting));
+    render_planned(image, mesh, camera, &prepared, &plan, opts, Some(g))
+}
+
+/// The plan [`render`] follows for this frame (what `revolve render --explain` prints): the effects simulated
+/// or skipped, with why, and the kernels that run. Bins the triangles to learn which are drawn.
+pub fn plan_frame(
+    mesh: &Mesh,
+    camera: &Camera,
+    lighting: &Lighting,
+    opts: &RenderOptions,
+) -> FramePlan {
+    if opts.general {
+        return FramePlan::everything(mesh, camera, opts);
+    }
+    let (width, height) = clamp_size(opts.width, opts.height);
+    let g = geometry(mesh, camera, width, height, opts.lanes.resolve_or_cpu().0);
+    FramePlan::with_geometry(mesh, camera, lighting, opts, &g)
+}
+
+/// The general path's shader: [`Lighting::shade`] one point at a time, with the surface point always
+/// interpolated, whatever the scene needs.
+struct General<'a>(&'a Lighting);
+
+impl SurfaceShader for General<'_> {
+    fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
+        self.0.shade(p, n)
+    }
 }
 
 /// [`render`] with any [`SurfaceShader`] in place of the general [`Lighting`] path (e.g. one specialised to
@@ -341,6 +416,21 @@ pub fn render_into<S: SurfaceShader>(
     shader: &S,
     opts: &RenderOptions,
 ) -> RenderStats {
+    let plan = FramePlan::for_shader(mesh, camera, shader, opts);
+    render_planned(image, mesh, camera, shader, &plan, opts, None)
+}
+
+/// Draws a frame as `plan` says: every stage reads its kernels and width from the plan. `binned` is the
+/// frame's geometry when planning already made it (at the plan's width).
+fn render_planned<'m, S: SurfaceShader>(
+    image: &mut Image,
+    mesh: &'m Mesh,
+    camera: &Camera,
+    shader: &S,
+    plan: &FramePlan,
+    opts: &RenderOptions,
+    binned: Option<setup::Geometry<'m>>,
+) -> RenderStats {
     let (width, height) = clamp_size(opts.width, opts.height);
     let background = sanitize(opts.background);
     let mut stats = RenderStats {
@@ -349,9 +439,7 @@ pub fn render_into<S: SurfaceShader>(
     };
     let n = width as usize * height as usize;
     // A new buffer is filled with the background in parallel, and the bands then write only inside their
-    // columns. `vec![[0.0; 3]; n]` (calloc) got its 12 MB at 1024² back from the heap after the first frame and
-    // zeroed it on one thread (6% of `render`'s samples, the other core idle), and the bands wrote the
-    // background over it again. Fresh pages fault in parallel here too.
+    // columns (a calloc'd buffer was zeroed on one thread and then overwritten).
     let prefilled = image.pixels.len() != n;
     if prefilled {
         image.pixels = Vec::new();
@@ -367,11 +455,15 @@ pub fn render_into<S: SurfaceShader>(
     if n == 0 {
         return stats;
     }
-    let mut geometry = geometry(mesh, camera, width, height);
-    let shading = FrameShading::for_geometry(mesh, shader, opts.shading, &mut geometry);
+    // Never wider than the CPU runs, whatever the plan's fields say (the lane kernels need the instructions).
+    let lanes = plan.lanes.min(Lanes::cpu());
+    let mut geometry = binned.unwrap_or_else(|| geometry(mesh, camera, width, height, lanes));
+    let shading = FrameShading::for_plan(mesh, shader, plan, lanes, &mut geometry);
     (stats.shaded_pixels, stats.triangles_drawn) = bands::render_bands(
         &geometry,
         &shading,
+        plan.resolve,
+        plan.resolve_lanes.min(lanes),
         width,
         background,
         prefilled,
@@ -394,7 +486,15 @@ pub fn coverage(width: u32, height: u32, triangles: &[[[f32; 2]; 3]]) -> Vec<u32
     }
     let verts = vertex::from_screen(triangles, width, height);
     let indices: Vec<u32> = (0..verts.len() as u32).collect();
-    let geometry = setup::setup(verts, &indices, setup::Cull::None, width, height, BAND_ROWS);
+    let geometry = setup::setup(
+        verts,
+        &indices,
+        setup::Cull::None,
+        width,
+        height,
+        BAND_ROWS,
+        Lanes::cpu(),
+    );
     bands::count_bands(&geometry, width, &mut counts);
     counts
 }
@@ -408,7 +508,7 @@ pub fn mesh_coverage(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> V
     if width == 0 || height == 0 {
         return counts;
     }
-    let geometry = geometry(mesh, camera, width, height);
+    let geometry = geometry(mesh, camera, width, height, Lanes::cpu());
     bands::count_bands(&geometry, width, &mut counts);
     counts
 }
@@ -421,21 +521,27 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
     if width == 0 || height == 0 {
         return ids;
     }
-    let geometry = geometry(mesh, camera, width, height);
+    let geometry = geometry(mesh, camera, width, height, Lanes::cpu());
     bands::visibility_bands(&geometry, width, &mut ids);
     ids
 }
 
 /// The vertex and setup stages (binning included), with back faces culled for closed meshes: what
 /// [`render_into`] and the test entry points draw.
-fn geometry<'a>(mesh: &'a Mesh, camera: &Camera, width: u32, height: u32) -> setup::Geometry<'a> {
-    let verts = vertex::project_mesh(mesh, camera, width, height);
+fn geometry<'a>(
+    mesh: &'a Mesh,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+    lanes: Lanes,
+) -> setup::Geometry<'a> {
+    let verts = vertex::project_mesh(mesh, camera, width, height, lanes);
     let cull = if mesh.closed {
         setup::Cull::Back
     } else {
         setup::Cull::None
     };
-    setup::setup(verts, &mesh.indices, cull, width, height, BAND_ROWS)
+    setup::setup(verts, &mesh.indices, cull, width, height, BAND_ROWS, lanes)
 }
 
 fn clamp_size(width: u32, height: u32) -> (u32, u32) {

@@ -23,6 +23,7 @@ use rayon::prelude::*;
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
 use super::coverage::{DepthPlane, Piece, PixelBox, SUBPIXEL_BITS, area, pixel_range, snap};
 #[cfg(target_arch = "x86_64")]
+use super::plan::Lanes;
 use super::setup8;
 use super::setup8::Batch;
 use super::vertex::{self, Projected, Vertices};
@@ -345,6 +346,9 @@ pub(crate) struct Geometry<'a> {
     /// Whether drawn triangles get shade records (and the depth pass writes record ids): always, unless the
     /// frame was told the resolve reads only the blended attributes.
     records: bool,
+    /// The plan's width allows the AVX2 kernels (and the CPU has them): bands set up eight small triangles at
+    /// a time and the depth pass stamps.
+    avx2: bool,
 }
 
 /// The per-vertex attributes a frame blends over each drawn triangle ([`AttrPlanes`]).
@@ -505,13 +509,9 @@ impl<'a> Geometry<'a> {
     }
 
     /// Whether triangles get [`AttrPlanes`] of normals ([`Geometry::interpolate_normals`]).
+    #[cfg(test)]
     pub(crate) fn has_normals(&self) -> bool {
         matches!(self.attrs, Some(Attributes::Normals(_)))
-    }
-
-    /// Whether triangles get [`AttrPlanes`] of colours ([`Geometry::interpolate_colors`]).
-    pub(crate) fn has_colors(&self) -> bool {
-        matches!(self.attrs, Some(Attributes::Colors { .. }))
     }
 
     /// How many triangles are binned under band `b`: the scheduler's estimate of the band's cost.
@@ -524,6 +524,11 @@ impl<'a> Geometry<'a> {
         self.attrs.as_ref().map_or(0, Attributes::components)
     }
 
+    /// Whether bands set up eight small triangles at a time and the depth pass stamps (the plan's width).
+    pub(crate) fn avx2(&self) -> bool {
+        self.avx2
+    }
+
     /// Sets up every triangle binned under band `b` (rows `b·band_rows..`), in input order: its pieces go to
     /// `sink`, its shade record to `out`. A triangle spanning several bands is set up in each of them,
     /// identically.
@@ -534,7 +539,7 @@ impl<'a> Geometry<'a> {
         let r0 = (b as u64 * u64::from(self.band_rows)).min(u64::from(self.height)) as i32;
         let r1 = (i64::from(r0) + i64::from(self.band_rows)).min(i64::from(self.height)) as i32;
         #[cfg(target_arch = "x86_64")]
-        if sink.batched() && std::arch::is_x86_feature_detected!("avx2") {
+        if sink.batched() && self.avx2 {
             let n = self.verts.len();
             let blend = match &self.attrs {
                 None => Some(setup8::Blend::None),
@@ -729,12 +734,20 @@ pub(crate) fn setup<'a>(
     width: u32,
     height: u32,
     band_rows: u32,
+    lanes: Lanes,
 ) -> Geometry<'a> {
-    bin_all(verts, indices, cull, (width, height), band_rows, true)
+    bin_all(
+        verts,
+        indices,
+        cull,
+        (width, height),
+        band_rows,
+        lanes.avx2(),
+    )
 }
 
-/// [`setup`], binning eight triangles at a time where `allow_batch` and the CPU can (tests bin one at a time
-/// with `false` to compare).
+/// [`setup`], binning (and later setting up) eight triangles at a time where `allow_batch` (the plan's lanes
+/// say AVX2, which [`Lanes::avx2`] grants only on a CPU that has it; tests pass `false` to compare).
 pub(crate) fn bin_all<'a>(
     verts: Vertices,
     indices: &'a [u32],
@@ -749,7 +762,7 @@ pub(crate) fn bin_all<'a>(
     // Eight triangles at a time in SIMD lanes where the CPU has AVX2 (`setup8.rs`): the same decisions.
     #[cfg(target_arch = "x86_64")]
     let batched = allow_batch
-        && std::arch::is_x86_feature_detected!("avx2")
+        && Lanes::cpu().avx2()
         && !verts.is_empty()
         && height > 0
         && band_rows.is_power_of_two();
@@ -850,6 +863,7 @@ pub(crate) fn bin_all<'a>(
         chunks,
         attrs: None,
         records: true,
+        avx2: allow_batch && Lanes::cpu().avx2(),
     }
 }
 

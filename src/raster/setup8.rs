@@ -1079,8 +1079,17 @@ mod tests {
         for cull in [Cull::Back, Cull::None] {
             for attrs in ["none", "normals", "colours"] {
                 let make = || {
-                    let verts = vertex::project_mesh(&mesh, &camera, w, h);
-                    let mut g = setup::setup(verts, &mesh.indices, cull, w, h, 32);
+                    let verts =
+                        vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
+                    let mut g = setup::setup(
+                        verts,
+                        &mesh.indices,
+                        cull,
+                        w,
+                        h,
+                        32,
+                        crate::raster::Lanes::cpu(),
+                    );
                     match attrs {
                         "normals" => g.interpolate_normals(&mesh, true),
                         "colours" => {
@@ -1102,7 +1111,7 @@ mod tests {
                 };
                 let g = make();
                 // Binning: the same triangles kept, with the same facing, under the same bands.
-                let verts = vertex::project_mesh(&mesh, &camera, w, h);
+                let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
                 let scalar = setup::bin_all(verts, &mesh.indices, cull, (w, h), 32, false);
                 let kept =
                     |g: &setup::Geometry| g.kept().map(|k| (k.tri, k.facing)).collect::<Vec<_>>();

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK};
 use super::coverage::snap;
+use super::plan::Lanes;
 #[cfg(target_arch = "x86_64")]
 use super::vertex8;
 use crate::camera::Camera;
@@ -128,15 +129,23 @@ pub(crate) fn viewport(width: u32, height: u32) -> Mat4 {
 }
 
 /// Transforms every mesh position by the camera for a `width`×`height` image.
-pub(crate) fn project_mesh(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vertices {
+pub(crate) fn project_mesh(
+    mesh: &Mesh,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+    lanes: Lanes,
+) -> Vertices {
     let aspect = width as f32 / height as f32;
     let m = viewport(width, height) * camera.view_projection(aspect);
     let (w, h) = (width as f32, height as f32);
     let one = |p: &[f32; 3]| Projected::new(m * Vec4::new(p[0], p[1], p[2], 1.0), w, h);
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if lanes.avx2() {
         return project_batched(&mesh.positions, &m, (w, h));
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = lanes;
     let (head, (depth, pos)) = if mesh.positions.len() < PARALLEL_MIN {
         mesh.positions.iter().map(|p| one(p).parts()).unzip()
     } else {
@@ -179,7 +188,7 @@ fn project_batched(positions: &[[f32; 3]], m: &Mat4, size: (f32, f32)) -> Vertic
             p.as_chunks_mut::<8>(),
         );
         for ((s, h), (d, p)) in src8.iter().zip(h8).zip(d8.iter_mut().zip(p8)) {
-            // SAFETY: `project_mesh` checked that the CPU has AVX2.
+            // SAFETY: `project_mesh` runs this only when `Lanes::avx2` (true only on a CPU with AVX2).
             unsafe { vertex8::project8(m, s, size, h, d, p) };
         }
         for (((s, h), d), p) in rest.iter().zip(h1).zip(d1).zip(p1) {

@@ -1,0 +1,650 @@
+//! The frame plan: every decision about what a frame simulates and which kernel runs, made once per frame
+//! and read by every stage. Nothing downstream re-derives a choice from the data, and the CPU is asked what it
+//! can do once per process ([`Lanes::cpu`]).
+//!
+//! Rules:
+//! - **Effects** come from the scene: a term that cannot change a pixel is not simulated. A light of colour 0
+//!   and a directional light that no vertex normal of a closed mesh faces (every `N·L <= −1e-3`, so no
+//!   interpolated normal can face it either) are dropped before the frame; each added exactly `+0` to every
+//!   pixel it reached, so dropping it changes no bit. A zero `k_s` skips the highlight, positions are
+//!   interpolated only for a point light or a local viewer, and an orthographic camera's `w` is 1 everywhere, so
+//!   its perspective-correct interpolation is the affine one exactly.
+//! - **Kernels** come from the mode, the effects and the lane width: the widest the CPU has, or the one an
+//!   override forces ([`LaneChoice`], the `REVOLVE_LANES` environment variable). Every width gives the same
+//!   image bit for bit: the lane kernels make the scalar stages' float operations in the same order.
+//! - [`FramePlan::everything`] plans the general path instead: every light, every term, positions interpolated,
+//!   lit one point at a time through [`Lighting::shade`] — the reference the planned frames are tested against.
+
+use std::fmt;
+use std::str::FromStr;
+use std::sync::OnceLock;
+
+use glam::{Vec3, Vec4};
+use rayon::prelude::*;
+
+use super::Shading;
+use super::fragment::{SurfaceShader, normalize_or_zero4};
+use super::setup::{Geometry, vertex_normals};
+use crate::camera::{Camera, Projection};
+use crate::mesh::Mesh;
+use crate::shade::{LightKind, Lighting, Viewer};
+
+/// How many pixels (or vertices, or triangles) a kernel handles at once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Lanes {
+    /// One at a time: the scalar stages, the reference every wider kernel equals.
+    Scalar,
+    /// Four at a time in glam's `Vec4` (SSE on x86-64): the resolve and lighting; other stages scalar.
+    Four,
+    /// Eight at a time in AVX2 lanes: every stage that has a lane kernel.
+    Eight,
+    /// Sixteen at a time in AVX-512 lanes: the resolve of normal planes; other stages at eight.
+    Sixteen,
+}
+
+impl Lanes {
+    /// Every width, narrowest first.
+    pub const ALL: [Lanes; 4] = [Lanes::Scalar, Lanes::Four, Lanes::Eight, Lanes::Sixteen];
+
+    /// The widest width this CPU runs, detected once per process (the crate's one run-time CPU check).
+    pub fn cpu() -> Lanes {
+        static CPU: OnceLock<Lanes> = OnceLock::new();
+        *CPU.get_or_init(|| {
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    return Lanes::Sixteen;
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    return Lanes::Eight;
+                }
+            }
+            Lanes::Four
+        })
+    }
+
+    /// The widths this CPU runs, narrowest first.
+    pub fn supported() -> Vec<Lanes> {
+        Lanes::ALL
+            .into_iter()
+            .filter(|&l| l <= Lanes::cpu())
+            .collect()
+    }
+
+    /// The name `REVOLVE_LANES` and `--explain` use: `scalar`, `4`, `8` or `16`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Lanes::Scalar => "scalar",
+            Lanes::Four => "4",
+            Lanes::Eight => "8",
+            Lanes::Sixteen => "16",
+        }
+    }
+
+    /// The instruction set behind the width.
+    fn isa(self) -> &'static str {
+        match self {
+            Lanes::Scalar => "scalar",
+            Lanes::Four => "SSE",
+            Lanes::Eight => "AVX2",
+            Lanes::Sixteen => "AVX-512",
+        }
+    }
+
+    /// Whether the AVX2 kernels (vertex, binning, setup, the depth stamp, eight-lane lighting) run: this width
+    /// is eight or more and the CPU has AVX2 (so a kernel called when this is true may assume AVX2).
+    pub(crate) fn avx2(self) -> bool {
+        self >= Lanes::Eight && Lanes::cpu() >= Lanes::Eight
+    }
+
+    /// Whether the AVX-512 kernels run: this width is sixteen and the CPU has AVX-512F.
+    pub(crate) fn avx512(self) -> bool {
+        self == Lanes::Sixteen && Lanes::cpu() == Lanes::Sixteen
+    }
+}
+
+impl fmt::Display for Lanes {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Lanes::Scalar => f.write_str("scalar"),
+            l => write!(f, "{} lanes ({})", l.name(), l.isa()),
+        }
+    }
+}
+
+/// Which lane width a frame uses: the CPU's widest, or a forced one (for tests and measurements).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LaneChoice {
+    /// The `REVOLVE_LANES` environment variable if it is set, else the CPU's widest.
+    #[default]
+    Auto,
+    /// This width; one the CPU lacks is refused by [`LaneChoice::resolve`].
+    Force(Lanes),
+}
+
+/// A lane width that cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LaneError {
+    /// Not one of the names.
+    #[error("unknown lane width {0:?}{1}: expected scalar, 4, 8, 16 or auto")]
+    Unknown(String, &'static str),
+    /// The CPU lacks the instructions.
+    #[error("{asked} lanes{from} need {isa}, which this CPU lacks (it runs up to {best})")]
+    Unsupported {
+        /// The width asked for.
+        asked: &'static str,
+        /// Where it was asked (`" (REVOLVE_LANES)"` or empty).
+        from: &'static str,
+        /// The instruction set it needs.
+        isa: &'static str,
+        /// The widest this CPU runs.
+        best: &'static str,
+    },
+}
+
+/// The environment variable that forces a lane width for [`LaneChoice::Auto`].
+pub const LANES_ENV: &str = "REVOLVE_LANES";
+
+impl FromStr for LaneChoice {
+    type Err = LaneError;
+
+    /// Parses `scalar`, `4`, `8`, `16` or `auto` (case-insensitive, surrounding blanks ignored).
+    fn from_str(s: &str) -> Result<Self, LaneError> {
+        let t = s.trim().to_ascii_lowercase();
+        if t == "auto" {
+            return Ok(LaneChoice::Auto);
+        }
+        Lanes::ALL
+            .into_iter()
+            .find(|l| l.name() == t)
+            .map(LaneChoice::Force)
+            .ok_or_else(|| LaneError::Unknown(crate::echo::text(s), ""))
+    }
+}
+
+/// Where a frame's lane width came from, for `--explain`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LaneSource {
+    /// The CPU's widest.
+    Cpu,
+    /// [`LaneChoice::Force`].
+    Forced,
+    /// The `REVOLVE_LANES` environment variable.
+    Environment,
+}
+
+impl LaneChoice {
+    /// The width this choice gives on this CPU, and where it came from; a forced width (or a
+    /// `REVOLVE_LANES` value) the CPU lacks, or an unknown `REVOLVE_LANES` value, is an error.
+    pub fn resolve(self) -> Result<(Lanes, LaneSource), LaneError> {
+        let check = |l: Lanes, from: &'static str| {
+            if l <= Lanes::cpu() {
+                Ok(l)
+            } else {
+                Err(LaneError::Unsupported {
+                    asked: l.name(),
+                    from,
+                    isa: l.isa(),
+                    best: Lanes::cpu().name(),
+                })
+            }
+        };
+        match self {
+            LaneChoice::Force(l) => Ok((check(l, "")?, LaneSource::Forced)),
+            LaneChoice::Auto => match std::env::var(LANES_ENV) {
+                Ok(v) if !v.trim().is_empty() => match v.parse::<LaneChoice>() {
+                    Ok(LaneChoice::Force(l)) => {
+                        Ok((check(l, " (REVOLVE_LANES)")?, LaneSource::Environment))
+                    }
+                    Ok(LaneChoice::Auto) => Ok((Lanes::cpu(), LaneSource::Cpu)),
+                    Err(_) => Err(LaneError::Unknown(
+                        crate::echo::text(&v),
+                        " in REVOLVE_LANES",
+                    )),
+                },
+                _ => Ok((Lanes::cpu(), LaneSource::Cpu)),
+            },
+        }
+    }
+
+    /// [`LaneChoice::resolve`] for a renderer that cannot fail: an unusable choice falls back to the CPU's
+    /// widest (the error is [`super::RenderOptions::validate`]'s to report).
+    pub(crate) fn resolve_or_cpu(self) -> (Lanes, LaneSource) {
+        self.resolve().unwrap_or((Lanes::cpu(), LaneSource::Cpu))
+    }
+}
+
+/// What the depth pass keeps per pixel and setup makes per triangle: what the resolve reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolate {
+    /// The visible triangle's id (faceted: one colour per triangle).
+    FaceId,
+    /// Colour planes: the lit vertex colours blended per pixel (Gouraud).
+    ColorPlanes,
+    /// Normal planes: the vertex normals blended per pixel (Phong without a surface point).
+    NormalPlanes,
+    /// Barycentrics from the visible triangle's record, then normals and positions (Phong with a surface point).
+    NormalsAndPositions,
+}
+
+/// The resolve kernel: how covered pixels become colours.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resolve {
+    /// Faceted: each triangle lit once, its colour looked up per pixel.
+    FacetedTable,
+    /// Gouraud: colour planes divided per pixel.
+    GouraudPlanes,
+    /// Phong from normal planes: renormalised and lit per pixel.
+    PhongNormals,
+    /// Phong with a surface point: each row's points and normals collected, then lit.
+    PhongSurface,
+}
+
+/// One effect of the lighting model and whether the frame simulates it, with why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Effect {
+    /// The effect (`specular`, `point lights`, …).
+    pub name: &'static str,
+    /// Whether the frame simulates it.
+    pub on: bool,
+    /// Why, in a few words (`k_s = 0`, `2 of 3 lights`).
+    pub why: String,
+}
+
+/// Everything a frame decided before drawing: the effects simulated, what is interpolated, which kernels run
+/// at which width. Built once per frame ([`FramePlan::new`] from a [`Lighting`], [`FramePlan::for_shader`] for
+/// any shader); printed by `revolve render --explain`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FramePlan {
+    /// The shading mode.
+    pub mode: Shading,
+    /// The lane width of the frame.
+    pub lanes: Lanes,
+    /// Where the width came from.
+    pub lanes_source: LaneSource,
+    /// What the depth pass keeps per pixel.
+    pub interpolate: Interpolate,
+    /// The resolve kernel.
+    pub resolve: Resolve,
+    /// The width the resolve runs at (the frame's, or narrower where the shader has no wider kernel).
+    pub resolve_lanes: Lanes,
+    /// Back faces culled (a closed mesh) or drawn two-sided with flipped normals (an open one).
+    pub cull_back_faces: bool,
+    /// The camera's projection is perspective (an orthographic one interpolates affinely, exactly).
+    pub perspective: bool,
+    /// The lighting effects, each on or off with why; empty for a shader other than [`Lighting`]'s.
+    pub effects: Vec<Effect>,
+    /// The lights dropped as unable to change a pixel (indices into [`Lighting::lights`]).
+    pub dropped_lights: Vec<usize>,
+    /// The general path: everything simulated, one point at a time ([`FramePlan::everything`]).
+    pub general: bool,
+}
+
+/// How far past grazing (`N·L <= −this`) every vertex normal must face for a directional light to be dropped:
+/// an interpolated normal is a positive blend of its triangle's vertex normals, renormalised, so its `N·L` is
+/// negative too, by far more than `f32` rounding (about 1e-7) could move it.
+pub const UNSEEN_LIGHT_MARGIN: f32 = 1e-3;
+
+impl FramePlan {
+    /// The plan for `mesh` seen by `camera` under `lighting` with `opts`, once binning made `g` (which says
+    /// which triangles are drawn): the effects the scene calls for and the kernels that simulate exactly
+    /// those. [`FramePlan::lighting`] gives the lighting it planned (the dropped lights removed).
+    pub(crate) fn with_geometry(
+        mesh: &Mesh,
+        camera: &Camera,
+        lighting: &Lighting,
+        opts: &super::RenderOptions,
+        g: &Geometry,
+    ) -> FramePlan {
+        let dropped = dropped_lights(mesh, lighting, opts.shading, g);
+        let indices: Vec<usize> = dropped.iter().map(|d| d.0).collect();
+        let planned = without(lighting, &indices);
+        let prepared = crate::shade::PreparedLighting::new(&planned);
+        let mut plan = FramePlan::for_shader(mesh, camera, &prepared, opts);
+        plan.effects = effects(lighting, &planned, &dropped, opts.shading);
+        plan.dropped_lights = indices;
+        plan
+    }
+
+    /// The plan for any [`SurfaceShader`]: the kernels its needs allow (no effects are known beyond whether it
+    /// needs the surface point).
+    pub fn for_shader<S: SurfaceShader>(
+        mesh: &Mesh,
+        camera: &Camera,
+        shader: &S,
+        opts: &super::RenderOptions,
+    ) -> FramePlan {
+        let (lanes, lanes_source) = opts.lanes.resolve_or_cpu();
+        let in_lanes = shader.as_prepared().is_some_and(|l| l.lights_in_lanes());
+        let needs_position = shader.needs_position();
+        let (interpolate, resolve) = match opts.shading {
+            Shading::Faceted => (Interpolate::FaceId, Resolve::FacetedTable),
+            Shading::Gouraud => (Interpolate::ColorPlanes, Resolve::GouraudPlanes),
+            Shading::Phong if needs_position => {
+                (Interpolate::NormalsAndPositions, Resolve::PhongSurface)
+            }
+            Shading::Phong => (Interpolate::NormalPlanes, Resolve::PhongNormals),
+        };
+        // The widest kernel each resolve has: sixteen lanes only for lighting in lanes from normal planes,
+        // eight for the other lane kernels, four through a shader's `shade4`.
+        let resolve_lanes = match resolve {
+            Resolve::PhongNormals if in_lanes => lanes,
+            Resolve::PhongSurface if shader.as_prepared().is_some() => lanes.min(Lanes::Eight),
+            Resolve::FacetedTable if in_lanes => lanes.min(Lanes::Eight),
+            Resolve::GouraudPlanes => lanes.min(Lanes::Eight),
+            _ => lanes.min(Lanes::Four),
+        };
+        FramePlan {
+            mode: opts.shading,
+            lanes,
+            lanes_source,
+            interpolate,
+            resolve,
+            resolve_lanes,
+            cull_back_faces: mesh.closed,
+            perspective: matches!(camera.projection, Projection::Perspective { .. }),
+            effects: Vec::new(),
+            dropped_lights: Vec::new(),
+            general: false,
+        }
+    }
+
+    /// The general path: every light and term simulated, positions interpolated, lit one point at a time
+    /// through [`Lighting::shade`] — what the planned frames must equal (to 1/255 in the 8-bit output).
+    pub fn everything(mesh: &Mesh, camera: &Camera, opts: &super::RenderOptions) -> FramePlan {
+        let (interpolate, resolve) = match opts.shading {
+            Shading::Faceted => (Interpolate::FaceId, Resolve::FacetedTable),
+            Shading::Gouraud => (Interpolate::ColorPlanes, Resolve::GouraudPlanes),
+            Shading::Phong => (Interpolate::NormalsAndPositions, Resolve::PhongSurface),
+        };
+        FramePlan {
+            mode: opts.shading,
+            lanes: Lanes::Scalar,
+            lanes_source: LaneSource::Forced,
+            interpolate,
+            resolve,
+            resolve_lanes: Lanes::Scalar,
+            cull_back_faces: mesh.closed,
+            perspective: matches!(camera.projection, Projection::Perspective { .. }),
+            effects: Vec::new(),
+            dropped_lights: Vec::new(),
+            general: true,
+        }
+    }
+
+    /// The lighting this plan renders: `lighting` without the dropped lights.
+    pub fn lighting(&self, lighting: &Lighting) -> Lighting {
+        without(lighting, &self.dropped_lights)
+    }
+}
+
+/// The lights of `lighting` that cannot change a pixel in `mode`, with why: colour 0, or, for a closed mesh
+/// (lit on its outer side only), a directional light that no triangle binning kept in `g` can be lit by.
+/// Exact per mode: faceted tests each kept face's unit normal as the face stage makes it, Gouraud each kept
+/// vertex's unit normal as the vertex stage makes it (`N·L <= 0` gates the light off in both), and Phong each
+/// kept vertex normal with [`UNSEEN_LIGHT_MARGIN`] (a pixel's normal is their renormalised blend).
+fn dropped_lights(
+    mesh: &Mesh,
+    lighting: &Lighting,
+    mode: Shading,
+    g: &Geometry,
+) -> Vec<(usize, &'static str)> {
+    let mut out = Vec::new();
+    let normals = vertex_normals(mesh);
+    for (k, light) in lighting.lights.iter().enumerate() {
+        if light.color == Vec3::ZERO {
+            out.push((k, "colour 0"));
+            continue;
+        }
+        let LightKind::Directional { direction: l } = light.kind else {
+            continue;
+        };
+        if !mesh.closed {
+            continue; // two-sided: a flipped normal may face any light
+        }
+        let unit = |m: [f32; 3]| {
+            let v = normalize_or_zero4([0, 1, 2].map(|c| Vec4::splat(m[c])));
+            Vec3::new(v[0].x, v[1].x, v[2].x)
+        };
+        let tri = |t: u32| {
+            let i = 3 * t as usize;
+            [0, 1, 2].map(|c| mesh.indices[i + c] as usize)
+        };
+        // Whether kept triangle `t` can be lit by the light (not `<= 0`: a NaN is lit, as in `shade`).
+        let lit = |t: u32| -> bool {
+            let v = tri(t);
+            match mode {
+                Shading::Faceted => {
+                    let [a, b, c] = v.map(|i| Vec3::from(mesh.positions[i]));
+                    !((b - a).cross(c - a).normalize_or_zero().dot(l) <= 0.0)
+                }
+                Shading::Gouraud => v.iter().any(|&i| !(unit(normals[i]).dot(l) <= 0.0)),
+                Shading::Phong => v
+                    .iter()
+                    .any(|&i| !(unit(normals[i]).dot(l) <= -UNSEEN_LIGHT_MARGIN)),
+            }
+        };
+        if !g.kept_chunks().any(|kept| kept.iter().any(|k| lit(k.tri))) {
+            out.push((k, "no drawn triangle faces it"));
+        }
+    }
+    out
+}
+
+/// `lighting` without the lights whose indices are in `dropped`.
+fn without(lighting: &Lighting, dropped: &[usize]) -> Lighting {
+    let mut l = lighting.clone();
+    let mut k = 0;
+    l.lights.retain(|_| {
+        k += 1;
+        !dropped.contains(&(k - 1))
+    });
+    l
+}
+
+/// The effects table for `--explain`.
+fn effects(
+    scene: &Lighting,
+    planned: &Lighting,
+    dropped: &[(usize, &'static str)],
+    mode: Shading,
+) -> Vec<Effect> {
+    let m = &scene.material;
+    let e = |name, on, why: String| Effect { name, on, why };
+    let points = planned
+        .lights
+        .iter()
+        .filter(|l| matches!(l.kind, LightKind::Point { .. }))
+        .count();
+    let attenuating = planned
+        .lights
+        .iter()
+        .filter(|l| match l.kind {
+            // `min(1, 1/(a0 + a1·d + a2·d²))` is 1 everywhere when a1 = a2 = 0 and a0 <= 1.
+            LightKind::Point {
+                attenuation: [a0, a1, a2],
+                ..
+            } => !(a1 == 0.0 && a2 == 0.0 && a0 <= 1.0),
+            LightKind::Directional { .. } => false,
+        })
+        .count();
+    let local = matches!(scene.viewer, Viewer::Local(_));
+    let n = planned.lights.len();
+    let mut out = vec![
+        e(
+            "emission",
+            m.emission != Vec3::ZERO,
+            if m.emission != Vec3::ZERO {
+                "k_e set".into()
+            } else {
+                "k_e = 0".into()
+            },
+        ),
+        e(
+            "ambient",
+            m.ambient * scene.ambient != Vec3::ZERO,
+            if scene.ambient == Vec3::ZERO {
+                "I_a = 0".into()
+            } else if m.ambient == Vec3::ZERO {
+                "k_a = 0".into()
+            } else {
+                "k_a·I_a added once per pixel".into()
+            },
+        ),
+        e(
+            "lights",
+            n > 0,
+            format!(
+                "{n} of {}{}",
+                scene.lights.len(),
+                dropped
+                    .iter()
+                    .map(|(k, why)| format!("; light {} dropped ({why})", k + 1))
+                    .collect::<String>()
+            ),
+        ),
+        e(
+            "diffuse",
+            n > 0 && m.diffuse != Vec3::ZERO,
+            if m.diffuse == Vec3::ZERO {
+                "k_d = 0".into()
+            } else {
+                format!("{n} light(s)")
+            },
+        ),
+        e(
+            "specular",
+            n > 0 && m.specular != Vec3::ZERO,
+            if m.specular == Vec3::ZERO {
+                "k_s = 0".into()
+            } else {
+                format!(
+                    "{n} light(s), n_s = {}",
+                    crate::echo::number_f32(m.shininess)
+                )
+            },
+        ),
+        e(
+            "point lights",
+            points > 0,
+            format!("{points} point, {} directional", n - points),
+        ),
+        e(
+            "attenuation",
+            attenuating > 0,
+            if points == 0 {
+                "no point lights".into()
+            } else {
+                format!("{attenuating} of {points} point light(s) dim with distance")
+            },
+        ),
+        e(
+            "local viewer",
+            local,
+            if local {
+                "V per pixel".into()
+            } else {
+                "V fixed for the frame".into()
+            },
+        ),
+    ];
+    let positions = mode == Shading::Phong && (local || points > 0);
+    out.push(e(
+        "surface positions",
+        positions,
+        match (mode, local || points > 0) {
+            (Shading::Phong, true) => "a point light or a local viewer".into(),
+            (Shading::Phong, false) => "distant viewer, directional lights only".into(),
+            _ => format!("{mode} lights vertices or faces"),
+        },
+    ));
+    out
+}
+
+impl fmt::Display for FramePlan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "plan: {} shading, {}{}",
+            self.mode,
+            self.lanes,
+            match self.lanes_source {
+                LaneSource::Cpu => " (the CPU's widest)",
+                LaneSource::Forced if self.general => " (the general path)",
+                LaneSource::Forced => " (forced)",
+                LaneSource::Environment => " (REVOLVE_LANES)",
+            }
+        )?;
+        for e in &self.effects {
+            writeln!(
+                f,
+                "  {:<18} {} ({})",
+                format!("{}:", e.name),
+                if e.on { "simulated" } else { "skipped" },
+                e.why
+            )?;
+        }
+        if self.general {
+            writeln!(
+                f,
+                "  {:<18} every light and term, one point at a time",
+                "effects:"
+            )?;
+        }
+        writeln!(
+            f,
+            "  {:<18} {}",
+            "interpolation:",
+            if self.perspective {
+                "perspective-correct (perspective camera)"
+            } else {
+                "affine, exactly (orthographic camera: w = 1 at every vertex)"
+            }
+        )?;
+        writeln!(
+            f,
+            "  {:<18} only triangles that touch a clip plane",
+            "clipping:"
+        )?;
+        writeln!(
+            f,
+            "  {:<18} {}",
+            "faces:",
+            if self.cull_back_faces {
+                "back faces culled (closed mesh)"
+            } else {
+                "two-sided, normals turned toward the viewer (open mesh)"
+            }
+        )?;
+        let avx2 = if self.lanes.avx2() {
+            "8 lanes (AVX2)"
+        } else {
+            "scalar"
+        };
+        writeln!(f, "  {:<18} {avx2}", "vertex, setup:")?;
+        writeln!(
+            f,
+            "  {:<18} {}",
+            "depth:",
+            if self.lanes.avx2() {
+                "rows of 8 or 16 pixels (AVX2 stamp)"
+            } else {
+                "span by span"
+            }
+        )?;
+        let kept = match self.interpolate {
+            Interpolate::FaceId => "triangle id per pixel",
+            Interpolate::ColorPlanes => "colour planes (vertex colours blended per pixel)",
+            Interpolate::NormalPlanes => "normal planes (vertex normals blended per pixel)",
+            Interpolate::NormalsAndPositions => "triangle id, then normals and positions per pixel",
+        };
+        writeln!(f, "  {:<18} {kept}", "depth keeps:")?;
+        let resolve = match self.resolve {
+            Resolve::FacetedTable => "faceted: each triangle lit once, looked up per pixel",
+            Resolve::GouraudPlanes => "Gouraud from colour planes",
+            Resolve::PhongNormals => "Phong from normal planes",
+            Resolve::PhongSurface => "Phong with surface points",
+        };
+        write!(f, "  {:<18} {resolve}, {}", "resolve:", self.resolve_lanes)
+    }
+}
