@@ -410,18 +410,20 @@ fn dropped_lights(
             let i = 3 * t as usize;
             [0, 1, 2].map(|c| mesh.indices[i + c] as usize)
         };
-        // Whether kept triangle `t` can be lit by the light (not `<= 0`: a NaN is lit, as in `shade`).
+        // Whether `N·L` passes `shade`'s gate `N·L <= floor` (a NaN does not: it is lit, as in `shade`).
+        let gated = |nl: f32, floor: f32| nl <= floor;
+        // Whether kept triangle `t` can be lit by the light.
         let lit = |t: u32| -> bool {
             let v = tri(t);
             match mode {
                 Shading::Faceted => {
                     let [a, b, c] = v.map(|i| Vec3::from(mesh.positions[i]));
-                    !((b - a).cross(c - a).normalize_or_zero().dot(l) <= 0.0)
+                    !gated((b - a).cross(c - a).normalize_or_zero().dot(l), 0.0)
                 }
-                Shading::Gouraud => v.iter().any(|&i| !(unit(normals[i]).dot(l) <= 0.0)),
+                Shading::Gouraud => v.iter().any(|&i| !gated(unit(normals[i]).dot(l), 0.0)),
                 Shading::Phong => v
                     .iter()
-                    .any(|&i| !(unit(normals[i]).dot(l) <= -UNSEEN_LIGHT_MARGIN)),
+                    .any(|&i| !gated(unit(normals[i]).dot(l), -UNSEEN_LIGHT_MARGIN)),
             }
         };
         if !g.kept_chunks().any(|kept| kept.iter().any(|k| lit(k.tri))) {
