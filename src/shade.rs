@@ -844,6 +844,298 @@ impl PreparedLighting {
         }
         c
     }
+
+    /// [`PreparedLighting::shade`] at eight surface points `p` with unit normals `n` in AVX2 lanes (`p[0]` the
+    /// eight x, and so on), for every kind of light and viewer: point lights and a local viewer included, where
+    /// [`PreparedLighting::shade8`] cannot go. Lane `i` is `shade(p_i, n_i)` bit for bit: the same float
+    /// operations in the same order per lane (no fused multiply-adds), glam's `length` and `normalize_or_zero`
+    /// replicated, and the per-point gates (`N·L <= 0`, `|H| > ε`) turned into lane masks.
+    ///
+    /// Not yet called by the rasterizer: the Phong resolve of point-lit and local-viewer scenes is to light
+    /// through it (tested against `shade` below).
+    #[cfg(target_arch = "x86_64")]
+    #[cfg_attr(
+        not(test),
+        expect(dead_code, reason = "the rasterizer does not call it yet")
+    )]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) fn shade8_at(&self, p: [__m256; 3], n: [__m256; 3]) -> [__m256; 3] {
+        // `let v = match self.viewer { .. }`.
+        let v = match self.viewer {
+            Viewer::Distant(d) => splat8(d),
+            Viewer::Local(eye) => {
+                let to = sub8(splat8(eye), p);
+                normalize_or_zero8(to, length8(to))
+            }
+        };
+        // `let mut c = self.base`, then `c += ..` per light.
+        let mut c = splat8(self.base);
+        for light in &self.lights {
+            match *light {
+                PreparedLight::DistantHalf {
+                    direction,
+                    half,
+                    half_len,
+                    color,
+                } => self.distant_half_term8(&mut c, n, direction, half, half_len, color),
+                PreparedLight::Directional { direction, color } => {
+                    self.directional_term8(&mut c, n, v, direction, color)
+                }
+                PreparedLight::Point {
+                    position,
+                    attenuation,
+                    color,
+                } => self.point_term8(&mut c, n, p, v, (position, attenuation), color),
+            }
+        }
+        c
+    }
+
+    /// `c += term(n, direction, half, half_len, color)` in lanes: a directional light under a distant viewer,
+    /// whose unit half vector, highlight gate and coloured reflectances are the same in every lane.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn distant_half_term8(
+        &self,
+        c: &mut [__m256; 3],
+        n: [__m256; 3],
+        direction: Vec3,
+        half: Vec3,
+        half_len: f32,
+        color: Vec3,
+    ) {
+        let Some((nl, lit)) = facing8(n, splat8(direction)) else {
+            add_nothing8(c);
+            return;
+        };
+        // `term`'s `spec`, its gate decided once for every lane.
+        let spec = if !self.no_specular && half_len > HALF_VECTOR_EPSILON {
+            self.power8_of_dot(n, splat8(half))
+        } else {
+            _mm256_setzero_ps()
+        };
+        // `(ac * self.diffuse)` and `(ac * self.specular)` with `ac = color`, the same in every lane.
+        let (kd, ks) = (color * self.diffuse, color * self.specular);
+        add_term8(c, (nl, lit), spec, splat8(kd), splat8(ks));
+    }
+
+    /// `c += term(n, direction, h / hl, hl, color)` in lanes, with `h = direction + v` per point: a directional
+    /// light under a local viewer.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn directional_term8(
+        &self,
+        c: &mut [__m256; 3],
+        n: [__m256; 3],
+        v: [__m256; 3],
+        direction: Vec3,
+        color: Vec3,
+    ) {
+        let l = splat8(direction);
+        let Some((nl, lit)) = facing8(n, l) else {
+            add_nothing8(c);
+            return;
+        };
+        let spec = self.local_spec8(n, l, v, lit);
+        // `ac = color` (not `1.0 * color`): the products are the same in every lane.
+        let (kd, ks) = (color * self.diffuse, color * self.specular);
+        add_term8(c, (nl, lit), spec, splat8(kd), splat8(ks));
+    }
+
+    /// `c += term(n, l, h / hl, hl, a * color)` in lanes for a point light at `position`: `to = position - p`,
+    /// `d = to.length()`, `l = to.normalize_or_zero()`, the attenuation `a` of `d`, and `h = l + v`, all per
+    /// point.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn point_term8(
+        &self,
+        c: &mut [__m256; 3],
+        n: [__m256; 3],
+        p: [__m256; 3],
+        v: [__m256; 3],
+        (position, attenuation): (Vec3, [f32; 3]),
+        color: Vec3,
+    ) {
+        // `let to = position - p; let d = to.length();`
+        let to = sub8(splat8(position), p);
+        let d = length8(to);
+        // `let l = to.normalize_or_zero();` (which takes `to.length()` again: the same `d`).
+        let l = normalize_or_zero8(to, d);
+        let Some((nl, lit)) = facing8(n, l) else {
+            add_nothing8(c);
+            return;
+        };
+        let a = attenuation8(d, attenuation);
+        let spec = self.local_spec8(n, l, v, lit);
+        // `a * color` (`f32 * Vec3`: `a` times each channel), then `(ac * self.diffuse)`, `(ac * self.specular)`.
+        let ac = color
+            .to_array()
+            .map(|k| _mm256_mul_ps(a, _mm256_set1_ps(k)));
+        let kd = mul8(ac, splat8(self.diffuse));
+        let ks = mul8(ac, splat8(self.specular));
+        add_term8(c, (nl, lit), spec, kd, ks);
+    }
+
+    /// `term`'s `spec` for a half vector that varies per point: `h = l + v; hl = h.length()`, then
+    /// `self.exponent.power(n.dot(h / hl))` where `!self.no_specular && hl > HALF_VECTOR_EPSILON`, 0 elsewhere.
+    /// Nothing is computed when no `lit` lane has a highlight (the other lanes' values are not added).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn local_spec8(&self, n: [__m256; 3], l: [__m256; 3], v: [__m256; 3], lit: __m256) -> __m256 {
+        let zero = _mm256_setzero_ps();
+        if self.no_specular {
+            return zero;
+        }
+        let h = add8(l, v);
+        let hl = length8(h);
+        // `hl > HALF_VECTOR_EPSILON`, per lane ("greater, ordered": false for NaN, as `>` is).
+        let highlight = _mm256_cmp_ps::<_CMP_GT_OQ>(hl, _mm256_set1_ps(HALF_VECTOR_EPSILON));
+        if _mm256_movemask_ps(_mm256_and_ps(highlight, lit)) == 0 {
+            return zero;
+        }
+        // `h / hl`: a division per axis, as glam's `Vec3 / f32` (not a product with `1 / hl`).
+        let hu = h.map(|h| _mm256_div_ps(h, hl));
+        // `spec = 0.0` where the gate is false.
+        _mm256_and_ps(self.power8_of_dot(n, hu), highlight)
+    }
+
+    /// `self.exponent.power(n.dot(hu))` in lanes, through [`Exponent::power8`]. `power` returns +0 for either
+    /// zero (its `c == 0.0` case), while `power8`'s integer products keep a −0 for an odd exponent: adding +0
+    /// first turns −0 into +0 and leaves every other value as it is (a NaN keeps its bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn power8_of_dot(&self, n: [__m256; 3], hu: [__m256; 3]) -> __m256 {
+        let c = _mm256_add_ps(dot8(n, hu), _mm256_setzero_ps());
+        self.exponent.power8(c)
+    }
+}
+
+/// `v` in all eight lanes of each axis.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn splat8(v: Vec3) -> [__m256; 3] {
+    v.to_array().map(|c| _mm256_set1_ps(c))
+}
+
+/// `a + b` for eight `Vec3`s (glam's `Vec3 + Vec3`: `a.x + b.x` per axis).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn add8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+    [0, 1, 2].map(|k| _mm256_add_ps(a[k], b[k]))
+}
+
+/// `a - b` for eight `Vec3`s (`a.x - b.x` per axis).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn sub8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+    [0, 1, 2].map(|k| _mm256_sub_ps(a[k], b[k]))
+}
+
+/// `a * b` for eight `Vec3`s, axis by axis (`a.x * b.x`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn mul8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+    [0, 1, 2].map(|k| _mm256_mul_ps(a[k], b[k]))
+}
+
+/// glam's `Vec3::dot` in lanes: `(a.x * b.x) + (a.y * b.y) + (a.z * b.z)`, summed left to right.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn dot8(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
+    let xy = _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1]));
+    _mm256_add_ps(xy, _mm256_mul_ps(a[2], b[2]))
+}
+
+/// glam's `Vec3::length` in lanes: `sqrt(v.dot(v))`, the square root correctly rounded as `f32::sqrt` is.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn length8(v: [__m256; 3]) -> __m256 {
+    _mm256_sqrt_ps(dot8(v, v))
+}
+
+/// glam's `Vec3::normalize_or_zero` in lanes, given `len = v.length()`: it takes `rcp = 1.0 / len` (its
+/// `length_recip`) and returns `v * rcp` where `rcp.is_finite() && rcp > 0.0`, else `Vec3::ZERO`. So a zero
+/// length (`rcp` infinite), an infinite one (`rcp` 0, e.g. a far point whose `x·x` overflows) and a NaN one
+/// all give +0 in every axis.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn normalize_or_zero8(v: [__m256; 3], len: __m256) -> [__m256; 3] {
+    let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), len);
+    // `0 < rcp < ∞`, both compares ordered (false for NaN).
+    let ok = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
+        _mm256_cmp_ps::<_CMP_LT_OQ>(rcp, _mm256_set1_ps(f32::INFINITY)),
+    );
+    v.map(|v| _mm256_and_ps(_mm256_mul_ps(v, rcp), ok))
+}
+
+/// A point light's attenuation at distances `d`: `denom = a0 + a1 * d + a2 * d * d`, which Rust reads as
+/// `(a0 + (a1 * d)) + ((a2 * d) * d)`, then `if denom > 1.0 { 1.0 / denom } else { 1.0 }` (a NaN `denom`, as
+/// from `0 · ∞`, gives 1: `>` is false for it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn attenuation8(d: __m256, [a0, a1, a2]: [f32; 3]) -> __m256 {
+    let [a0, a1, a2] = [a0, a1, a2].map(|a| _mm256_set1_ps(a));
+    let denom = _mm256_add_ps(
+        _mm256_add_ps(a0, _mm256_mul_ps(a1, d)),
+        _mm256_mul_ps(_mm256_mul_ps(a2, d), d),
+    );
+    let one = _mm256_set1_ps(1.0);
+    let far = _mm256_cmp_ps::<_CMP_GT_OQ>(denom, one);
+    _mm256_blendv_ps(one, _mm256_div_ps(one, denom), far)
+}
+
+/// `term`'s `nl = n.dot(l)` and the lanes it lights, `None` where it lights none. `term` returns zero where
+/// `nl <= 0.0`: the lit lanes are "not less or equal, unordered", true for a NaN `nl` (a NaN normal goes on,
+/// to a NaN colour), as there.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn facing8(n: [__m256; 3], l: [__m256; 3]) -> Option<(__m256, __m256)> {
+    let nl = dot8(n, l);
+    let lit = _mm256_cmp_ps::<_CMP_NLE_UQ>(nl, _mm256_setzero_ps());
+    (_mm256_movemask_ps(lit) != 0).then_some((nl, lit))
+}
+
+/// `c += Vec3::ZERO`, what `shade` adds for a light that lights no lane: `c + 0.0` is `c`, except that it turns
+/// −0 into +0, so it is added rather than skipped.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn add_nothing8(c: &mut [__m256; 3]) {
+    *c = c.map(|c| _mm256_add_ps(c, _mm256_setzero_ps()));
+}
+
+/// `c += term(..)` in lanes: `(ac * k_d) * nl + (ac * k_s) * spec` (`kd`, `ks` those products) where `lit`,
+/// and +0 elsewhere, where `term` returns `Vec3::ZERO` (the mask's +0, added, gives `c + 0.0` bit for bit).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn add_term8(
+    c: &mut [__m256; 3],
+    (nl, lit): (__m256, __m256),
+    spec: __m256,
+    kd: [__m256; 3],
+    ks: [__m256; 3],
+) {
+    for k in 0..3 {
+        let ds = _mm256_add_ps(_mm256_mul_ps(kd[k], nl), _mm256_mul_ps(ks[k], spec));
+        c[k] = _mm256_add_ps(c[k], _mm256_and_ps(ds, lit));
+    }
 }
 
 #[cfg(test)]
@@ -1231,5 +1523,279 @@ mod tests {
         }
         // Most samples must have been lit by some light, or the comparison proved little.
         assert!(lit > checked / 2, "only {lit} of {checked} samples lit");
+    }
+
+    /// [`PreparedLighting::shade8_at`] of eight points and normals, colour per lane.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn shade8_at_lanes(prepared: &PreparedLighting, p: [Vec3; 8], n: [Vec3; 8]) -> [[f32; 3]; 8] {
+        let soa = |v: [Vec3; 8]| [0, 1, 2].map(|k| lanes::load8(&v.map(|v| v[k])));
+        let c = prepared
+            .shade8_at(soa(p), soa(n))
+            .map(|v| lanes::to_array8(v));
+        std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
+    }
+
+    /// A random scene for [`shade8_at_matches_shade`]: two in three with a local viewer, two lights in three
+    /// point lights, and the values that take `shade`'s other branches: no specular, every kind of exponent,
+    /// zero, huge and overflowing attenuation, a light exactly behind a distant viewer, and now and then
+    /// negative-zero colour channels (a −0 base colour, −0 reflectances and light colours).
+    fn point_lit_scene(rng: &mut Rng, scene: usize) -> Lighting {
+        let shininess = [0.0, 1.0, 60.0, 7.0, 1e6, 129.0, 0.5, 37.25, 2.0, 1e7][scene % 10];
+        let signed_zeros = scene % 7 == 3;
+        let zero_x = |v: Vec3| if signed_zeros { v.with_x(-0.0) } else { v };
+        let mut material = Material {
+            emission: zero_x(rng.color() * 0.1),
+            ambient: rng.color(),
+            diffuse: rng.color(),
+            specular: if scene % 5 == 4 {
+                Vec3::ZERO
+            } else {
+                rng.color()
+            },
+            shininess,
+        };
+        let mut ambient = rng.color() * 0.3;
+        if signed_zeros {
+            // Base red `-0 + 0 · -0 = -0`; green diffuse and blue specular -0.
+            (material.ambient.x, ambient.x) = (0.0, -0.0);
+            material.diffuse.y = -0.0;
+            material.specular.z = -0.0;
+        }
+        let viewer = if scene.is_multiple_of(3) {
+            Viewer::Distant(rng.unit())
+        } else {
+            Viewer::Local(Vec3::new(
+                rng.range(-4.0, 4.0),
+                rng.range(-4.0, 4.0),
+                rng.range(3.0, 6.0),
+            ))
+        };
+        let count = [1, 2, 3, 4, 0, 2, 3, 1][scene % 8];
+        let lights = (0..count)
+            .map(|j| {
+                let kind = if (scene + j) % 3 == 2 {
+                    let direction = match viewer {
+                        Viewer::Distant(v) if scene.is_multiple_of(11) => -v,
+                        _ => rng.unit(),
+                    };
+                    LightKind::Directional { direction }
+                } else {
+                    let attenuation = match (scene / 3 + j) % 6 {
+                        0 => [rng.range(0.0, 1.0), rng.range(0.0, 0.5), rng.next()],
+                        1 => [0.0; 3],
+                        2 => [1e30; 3],
+                        3 => [0.0, 0.0, 1e38], // `a2·d·d` overflows past d ≈ 1.8: `a` is 0 there
+                        4 => [1.0, 0.0, 0.0],  // `denom` exactly 1: not attenuated
+                        _ => [0.25, 2.0, 0.0],
+                    };
+                    LightKind::Point {
+                        position: rng.unit() * rng.range(0.5, 4.0),
+                        attenuation,
+                    }
+                };
+                Light {
+                    kind,
+                    color: zero_x(rng.color() * 2.0),
+                }
+            })
+            .collect();
+        Lighting {
+            material,
+            ambient,
+            lights,
+            viewer,
+        }
+    }
+
+    /// [`PreparedLighting::shade8_at`] is [`PreparedLighting::shade`] bit for bit in every lane, for every
+    /// kind of light and viewer, at ordinary points and at the ones that take `shade`'s edge branches: NaN,
+    /// zero and negative-zero normals, negative-zero coordinates, a point on a point light (`d = 0`, `L = 0`),
+    /// a point at the eye (`V = 0`), a point halfway between the eye and a light or on a directional light's
+    /// line through the eye (`H` near 0), and points far away (at 1e20 `|L|` and `|V|` overflow to ∞, so
+    /// `normalize_or_zero` gives 0) or at infinity (where `v · (1/|v|)` would be `∞ · 0`, NaN).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn shade8_at_matches_shade() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let mut rng = Rng(0x0ddb_a11c_afe5_eed5);
+        let (mut groups, mut point_groups, mut local_groups, mut both_groups) = (0, 0, 0, 0);
+        let (mut lit, mut nan) = (0, 0);
+        for scene in 0..1200 {
+            let lighting = point_lit_scene(&mut rng, scene);
+            let prepared = PreparedLighting::new(&lighting);
+            let eye = match lighting.viewer {
+                Viewer::Local(eye) => Some(eye),
+                Viewer::Distant(_) => None,
+            };
+            let points: Vec<Vec3> = (lighting.lights.iter())
+                .filter_map(|l| match l.kind {
+                    LightKind::Point { position, .. } => Some(position),
+                    LightKind::Directional { .. } => None,
+                })
+                .collect();
+            let directions: Vec<Vec3> = (lighting.lights.iter())
+                .filter_map(|l| match l.kind {
+                    LightKind::Directional { direction } => Some(direction),
+                    LightKind::Point { .. } => None,
+                })
+                .collect();
+            for _ in 0..48 {
+                let mut ps = [Vec3::ZERO; 8];
+                let mut ns = [Vec3::ZERO; 8];
+                for (p, n) in ps.iter_mut().zip(&mut ns) {
+                    *p = Vec3::new(
+                        rng.range(-3.0, 3.0),
+                        rng.range(-3.0, 3.0),
+                        rng.range(-3.0, 3.0),
+                    );
+                    *n = rng.unit();
+                    let pick =
+                        |rng: &mut Rng, v: &[Vec3]| v[(rng.next() * v.len() as f32) as usize];
+                    // Half the lanes ordinary, the others one edge case each.
+                    match (rng.next() * 20.0) as usize {
+                        0 => *n = Vec3::NAN,
+                        1 => *n = Vec3::ZERO,
+                        2 => *n = Vec3::new(-0.0, -0.0, -0.0),
+                        3 => {
+                            // A unit normal along an axis with two -0 components, at a point with -0 x.
+                            *n = [Vec3::X, Vec3::NEG_Y, Vec3::Z][scene % 3]
+                                .to_array()
+                                .map(|c| if c == 0.0 { -0.0 } else { c })
+                                .into();
+                            p.x = -0.0;
+                        }
+                        4 | 5 if !points.is_empty() => *p = pick(&mut rng, &points),
+                        6 | 7 if eye.is_some() => *p = eye.unwrap(),
+                        8 => {
+                            if let (Some(eye), false) = (eye, points.is_empty()) {
+                                *p = (eye + pick(&mut rng, &points)) * 0.5;
+                            }
+                        }
+                        9 => {
+                            if let (Some(eye), false) = (eye, directions.is_empty()) {
+                                *p = eye - pick(&mut rng, &directions) * 2.0;
+                            }
+                        }
+                        10 => *p *= 1e6,
+                        11 => *p *= 1e20,
+                        12 => p.y = f32::INFINITY,
+                        _ => {}
+                    }
+                }
+                // SAFETY: the CPU has AVX2 (checked at the top), the only requirement of `shade8_at_lanes`.
+                #[allow(unsafe_code)]
+                let got = unsafe { shade8_at_lanes(&prepared, ps, ns) };
+                for i in 0..8 {
+                    let want = prepared.shade(ps[i], ns[i]);
+                    assert_eq!(
+                        got[i].map(f32::to_bits),
+                        want.to_array().map(f32::to_bits),
+                        "scene {scene}: {lighting:?}\nlane {i} at p {}, n {}: shade {want}, lanes {:?}",
+                        ps[i],
+                        ns[i],
+                        got[i]
+                    );
+                    lit += usize::from(want != prepared.base);
+                    nan += usize::from(want.is_nan());
+                }
+                groups += 1;
+                point_groups += usize::from(!points.is_empty());
+                local_groups += usize::from(eye.is_some());
+                both_groups += usize::from(!points.is_empty() && eye.is_some());
+            }
+        }
+        assert_eq!(groups, 1200 * 48);
+        // The test proves something about the per-point paths only if they are most of it, and lit.
+        assert!(
+            point_groups > groups * 3 / 4,
+            "{point_groups} of {groups} groups with a point light"
+        );
+        assert!(
+            local_groups > groups / 2,
+            "{local_groups} of {groups} groups with a local viewer"
+        );
+        assert!(
+            both_groups > groups / 3,
+            "{both_groups} of {groups} groups with both"
+        );
+        // About half the lanes: the edge cases and the shadowed half of the ordinary ones are unlit.
+        assert!(
+            lit > groups * 8 / 3,
+            "only {lit} of {} lanes lit",
+            groups * 8
+        );
+        assert!(nan > groups / 10, "only {nan} NaN colours");
+    }
+
+    /// The signed zeros `shade8_at` must keep: with a −0 base colour and −0 diffuse reflectance, a light that
+    /// lights no lane still turns −0 into +0 (`c += Vec3::ZERO`), and a half vector with `N·Ĥ = −0` under an odd
+    /// exponent gives `power`'s +0 (which `power8` alone would give as −0, and the sum would keep).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn shade8_at_keeps_signed_zeros() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        // `Ĥ = (+0, 1, 0)` exactly: `v.x + l.x` is `0.6 + -0.6 = +0`, and `5 · 0.2` rounds to `0.6 · 5`'s `v`.
+        let v = Vec3::new(0.6, 0.8, 0.0);
+        let direction = Vec3::new(-0.6, 0.8, 0.0);
+        assert_eq!(
+            (Vec3::new(3.0, 4.0, 0.0))
+                .normalize_or_zero()
+                .to_array()
+                .map(f32::to_bits),
+            v.to_array().map(f32::to_bits)
+        );
+        let n = Vec3::new(-1.0, -0.0, -0.0);
+        assert_eq!(n.dot(Vec3::Y).to_bits(), (-0.0f32).to_bits());
+        // SAFETY: the CPU has AVX2 (checked at the top), the only requirement of `power8`.
+        #[allow(unsafe_code)]
+        let raw = unsafe { power8_lanes(Exponent::Small(1), -0.0) };
+        assert_eq!(raw.to_bits(), (-0.0f32).to_bits(), "power8 keeps -0");
+        assert_eq!(Exponent::Small(1).power(-0.0).to_bits(), 0);
+        for viewer in [Viewer::Distant(v), Viewer::Local(Vec3::new(3.0, 4.0, 0.0))] {
+            let lighting = Lighting {
+                material: Material {
+                    emission: Vec3::splat(-0.0),
+                    ambient: Vec3::ZERO,
+                    diffuse: Vec3::splat(-0.0),
+                    specular: Vec3::splat(0.5),
+                    shininess: 1.0,
+                },
+                ambient: Vec3::splat(-0.0),
+                lights: vec![Light {
+                    kind: LightKind::Directional { direction },
+                    color: Vec3::ONE,
+                }],
+                viewer,
+            };
+            let prepared = PreparedLighting::new(&lighting);
+            assert_eq!(prepared.base.x.to_bits(), (-0.0f32).to_bits());
+            // Lit with `N·Ĥ = -0`, then facing away from the light.
+            let ns = [n, n, Vec3::X, Vec3::X, n, Vec3::X, n, Vec3::X];
+            // SAFETY: the CPU has AVX2 (checked at the top), the only requirement of `shade8_at_lanes`.
+            #[allow(unsafe_code)]
+            let got = unsafe { shade8_at_lanes(&prepared, [Vec3::ZERO; 8], ns) };
+            for (i, (got, n)) in got.iter().zip(ns).enumerate() {
+                let want = prepared.shade(Vec3::ZERO, n);
+                // Both cases end at +0 (`-0 + +0`), where skipping either step would leave -0.
+                assert_eq!(
+                    want.to_array().map(f32::to_bits),
+                    [0; 3],
+                    "{viewer:?} lane {i}"
+                );
+                assert_eq!(got.map(f32::to_bits), [0; 3], "{viewer:?} lane {i}");
+            }
+        }
+    }
+
+    /// [`Exponent::power8`] of one value in every lane, lane 0's result.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn power8_lanes(e: Exponent, c: f32) -> f32 {
+        lanes::to_array8(e.power8(_mm256_set1_ps(c)))[0]
     }
 }
