@@ -850,13 +850,8 @@ impl PreparedLighting {
     /// operations in the same order per lane (no fused multiply-adds), glam's `length` and `normalize_or_zero`
     /// replicated, and the per-point gates (`N·L <= 0`, `|H| > ε`) turned into lane masks.
     ///
-    /// Not yet called by the rasterizer: the Phong resolve of point-lit and local-viewer scenes is to light
-    /// through it (tested against `shade` below).
+    /// The Phong resolve of point-lit and local-viewer scenes lights through it (tested against `shade` below).
     #[cfg(target_arch = "x86_64")]
-    #[cfg_attr(
-        not(test),
-        expect(dead_code, reason = "the rasterizer does not call it yet")
-    )]
     #[target_feature(enable = "avx2")]
     #[inline]
     pub(crate) fn shade8_at(&self, p: [__m256; 3], n: [__m256; 3]) -> [__m256; 3] {

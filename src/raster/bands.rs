@@ -316,12 +316,12 @@ struct RowBuffer {
 }
 
 impl RowBuffer {
-    /// A buffer for rows of `width` pixels (room for a four-wide write starting at the last pixel).
+    /// A buffer for rows of `width` pixels (room for an eight-wide group starting at the last pixel).
     fn new(width: usize) -> RowBuffer {
-        let lanes = || vec![0.0; width + 4];
+        let lanes = || vec![0.0; width + 8];
         RowBuffer {
             len: 0,
-            x: vec![0; width + 4],
+            x: vec![0; width + 8],
             p: [lanes(), lanes(), lanes()],
             n: [lanes(), lanes(), lanes()],
         }
@@ -338,14 +338,15 @@ impl RowBuffer {
         self.len = i + 1;
     }
 
-    /// Pads points and normals to a multiple of 4 with copies of the last pixel (whose colours are dropped).
-    fn pad(&mut self) {
+    /// Pads points and normals to a multiple of `lanes` (4 or 8) with copies of the last pixel (whose colours
+    /// are dropped).
+    fn pad(&mut self, lanes: usize) {
         let Some(last) = self.len.checked_sub(1) else {
             return;
         };
         for v in self.p.iter_mut().chain(&mut self.n) {
             let c = v[last];
-            v[self.len..self.len.next_multiple_of(4)].fill(c);
+            v[self.len..self.len.next_multiple_of(lanes)].fill(c);
         }
     }
 }
@@ -360,7 +361,12 @@ fn resolve_phong<S: SurfaceShader>(
     background: [f32; 3],
     out: &mut [[f32; 3]],
     mode: &Phong<'_, '_, S>,
+    lanes: Lanes,
 ) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    let eight = mode.shader().as_prepared().filter(|_| lanes.avx2());
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = lanes;
     let mut count = 0;
     let (w, p) = (s.width, s.pitch);
     let Scratch {
@@ -393,7 +399,17 @@ fn resolve_phong<S: SurfaceShader>(
         );
         let len = row.len;
         count += len as u64;
-        row.pad();
+        #[cfg(target_arch = "x86_64")]
+        if let Some(lighting) = eight {
+            row.pad(8);
+            // SAFETY: `Lanes::avx2` holds only on a CPU with AVX2, the only requirement of `light_row8`.
+            #[allow(unsafe_code)]
+            unsafe {
+                light_row8(row, lighting, orow)
+            };
+            continue;
+        }
+        row.pad(4);
         for (g, xs) in row.x[..len].chunks(4).enumerate() {
             let at = |v: &Vec<f32>| Vec4::from_slice(&v[4 * g..4 * g + 4]);
             let c = mode
@@ -409,6 +425,26 @@ fn resolve_phong<S: SurfaceShader>(
         }
     }
     count
+}
+
+/// One collected row of [`resolve_phong`] lit eight pixels at a time in AVX2 lanes through
+/// [`PreparedLighting::shade8_at`] (any lights, any viewer; lane for lane `shade`), the normals made unit with
+/// [`unit4`]'s operations: the colours the four-lane path gives, bit for bit. `row` is padded to a multiple of
+/// eight.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn light_row8(row: &RowBuffer, lighting: &PreparedLighting, orow: &mut [[f32; 3]]) {
+    let len = row.len;
+    for (g, xs) in row.x[..len].chunks(8).enumerate() {
+        let at = |v: &[f32]| -> [f32; 8] { std::array::from_fn(|i| v[8 * g + i]) };
+        let p = row.p.each_ref().map(|v| lanes::load8(&at(v)));
+        let n = unit_lanes8(row.n.each_ref().map(|v| lanes::load8(&at(v))));
+        let c = lighting.shade8_at(p, n).map(|v| lanes::to_array8(v));
+        for (i, &px) in xs.iter().enumerate() {
+            let v = Vec3::new(c[0][i], c[1][i], c[2][i]);
+            orow[px as usize] = sanitize(v).to_array();
+        }
+    }
 }
 
 /// [`resolve`] for Phong when the frame interpolates normal planes (a shader that needs no surface point): the
@@ -619,6 +655,15 @@ unsafe fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
     use std::arch::x86_64::*;
     // SAFETY: the caller's promise, as `load8_at`'s.
     let n: [__m256; 3] = std::array::from_fn(|c| unsafe { load8_at(&s.n[c], at) });
+    unit_lanes8(n)
+}
+
+/// [`unit4`] of eight vectors in AVX2 lanes, lane for lane its operations.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn unit_lanes8(n: [std::arch::x86_64::__m256; 3]) -> [std::arch::x86_64::__m256; 3] {
+    use std::arch::x86_64::*;
     let d = _mm256_add_ps(
         _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
         _mm256_mul_ps(n[2], n[2]),
@@ -831,7 +876,7 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                     Resolve::PhongSurface if lanes == Lanes::Scalar => {
                         resolve(s, y0, bg, out, &Phong(shading))
                     }
-                    Resolve::PhongSurface => resolve_phong(s, y0, bg, out, &Phong(shading)),
+                    Resolve::PhongSurface => resolve_phong(s, y0, bg, out, &Phong(shading), lanes),
                 };
                 (shaded, s.band.drawn)
             })
