@@ -7,8 +7,9 @@
 //!   and a directional light that no vertex normal of a closed mesh faces (every `N·L <= −1e-3`, so no
 //!   interpolated normal can face it either) are dropped before the frame; each added exactly `+0` to every
 //!   pixel it reached, so dropping it changes no bit. A zero `k_s` skips the highlight, positions are
-//!   interpolated only for a point light or a local viewer, and an orthographic camera's `w` is 1 everywhere, so
-//!   its perspective-correct interpolation is the affine one exactly.
+//!   interpolated only for a point light or a local viewer. Perspective correction is a factor `1/w` per
+//!   vertex folded into each triangle's planes once; an orthographic camera's `w` is 1, so the same planes are
+//!   exactly the affine ones and there is no divide to skip.
 //! - **Kernels** come from the mode, the effects and the lane width: the widest the CPU has, or the one an
 //!   override forces ([`LaneChoice`], the `REVOLVE_LANES` environment variable). Every width gives the same
 //!   image bit for bit: the lane kernels make the scalar stages' float operations in the same order.
