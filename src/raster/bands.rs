@@ -1128,7 +1128,7 @@ mod tests {
                 }
                 c
             } else {
-                resolve_phong(&mut s, y0, bg, ob, &Phong(&shading))
+                resolve_phong(&mut s, y0, bg, ob, &Phong(&shading), Lanes::cpu())
             };
             assert_eq!(ca, cb);
             covered += ca;
