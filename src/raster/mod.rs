@@ -316,7 +316,7 @@ pub struct RenderStats {
 
 /// Renders `mesh` seen by `camera` under `lighting` into a linear-RGB image.
 ///
-/// The frame is planned first ([`FramePlan::new`]: only the effects the scene calls for, the kernels for
+/// The frame is planned first ([`plan_frame`]: only the effects the scene calls for, the kernels for
 /// them) and lit through [`PreparedLighting`] (the per-frame constants of `lighting` computed once), which
 /// equals [`Lighting::shade`] up to float rounding; [`RenderOptions::general`] renders through the general path
 /// instead.

@@ -253,7 +253,7 @@ pub struct Effect {
 }
 
 /// Everything a frame decided before drawing: the effects simulated, what is interpolated, which kernels run
-/// at which width. Built once per frame ([`FramePlan::new`] from a [`Lighting`], [`FramePlan::for_shader`] for
+/// at which width. Built once per frame ([`super::plan_frame`] from a [`Lighting`], [`FramePlan::for_shader`] for
 /// any shader); printed by `revolve render --explain`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FramePlan {
