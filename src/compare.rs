@@ -6,10 +6,9 @@
 //! bands along coarse edges; Phong interpolates the normal, so the highlight is round and in the right place even
 //! on the coarse mesh. Read down a column to see how many segments each mode needs to look smooth.
 //!
-//! Each panel is labelled with its mode, segment count, triangle count and render time (wall clock around the
-//! [`render`] call, so it includes setup), in the 8×8 bitmap font of [`crate::text`] over a dark backing strip.
-
-use std::time::Instant;
+//! Each panel is labelled under its picture with its mode, segment count, triangle count and render time (the
+//! least of a few frames after a warm-up, [`crate::sheet::timed`]; left out with [`CompareOptions::times`]
+//! off), in the 8×8 bitmap font of [`crate::text`]: the layout is a [`crate::sheet::Layout`].
 
 use glam::Vec3;
 
@@ -18,7 +17,7 @@ use crate::image::Image;
 use crate::mesh::Mesh;
 use crate::raster::{RenderOptions, RenderStats, Shading, render};
 use crate::shade::Lighting;
-use crate::text::{GLYPH_SIZE, darken_rect, draw_text, text_width};
+use crate::sheet::{self, Layout};
 
 /// Default panel size: each panel is this many pixels square.
 pub const DEFAULT_PANEL_SIZE: u32 = 320;
@@ -33,9 +32,7 @@ pub const DEFAULT_GUTTER_COLOR: Vec3 = Vec3::splat(0.18);
 /// Panels at least this large get labels at scale 2 (16-pixel glyphs); smaller ones at scale 1.
 pub const LABEL_SCALE_2_FROM: u32 = 512;
 /// Label text colour, linear RGB.
-pub const LABEL_COLOR: [f32; 3] = [0.95, 0.95, 0.95];
-/// How much of the picture's brightness the label's backing strip keeps.
-pub const LABEL_BACKING_KEEP: f32 = 0.15;
+pub const LABEL_COLOR: [f32; 3] = sheet::LABEL_COLOR;
 
 /// Layout of the comparison image.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,10 +43,12 @@ pub struct CompareOptions {
     pub gutter: u32,
     /// Gutter colour, linear RGB (default [`DEFAULT_GUTTER_COLOR`]).
     pub gutter_color: Vec3,
-    /// Draw the labels (default true).
+    /// Draw the labels under the pictures (default true).
     pub label: bool,
     /// Label scale (1 = 8-pixel glyphs); `None` picks 1, or 2 from [`LABEL_SCALE_2_FROM`] pixels.
     pub label_scale: Option<u32>,
+    /// Show each panel's render time in its label (default true); off, a panel is rendered once.
+    pub times: bool,
 }
 
 impl Default for CompareOptions {
@@ -60,6 +59,43 @@ impl Default for CompareOptions {
             gutter_color: DEFAULT_GUTTER_COLOR,
             label: true,
             label_scale: None,
+            times: true,
+        }
+    }
+}
+
+impl CompareOptions {
+    /// The sheet layout of `cols` × `rows` panels with `lines` label lines each, panel size, gutter and label
+    /// scale clamped.
+    pub fn layout(&self, cols: usize, rows: usize, lines: u32) -> Layout {
+        let panel = self.panel.clamp(1, MAX_PANEL_SIZE);
+        let scale = self
+            .label_scale
+            .unwrap_or(if panel >= LABEL_SCALE_2_FROM { 2 } else { 1 })
+            .clamp(1, 8);
+        Layout {
+            cols: u32::try_from(cols).unwrap_or(u32::MAX),
+            rows: u32::try_from(rows).unwrap_or(u32::MAX),
+            panel,
+            gutter: self.gutter.min(MAX_GUTTER),
+            lines: if self.label { lines } else { 0 },
+            scale,
+        }
+    }
+
+    /// Renders one panel: timed ([`sheet::timed`]) when [`CompareOptions::times`] is on, else once.
+    pub fn render_panel(
+        &self,
+        mesh: &Mesh,
+        camera: &Camera,
+        lighting: &Lighting,
+        ropts: &RenderOptions,
+    ) -> ((Image, RenderStats), Option<f64>) {
+        if self.times {
+            let (r, ms) = sheet::timed(|| render(mesh, camera, lighting, ropts));
+            (r, Some(ms))
+        } else {
+            (render(mesh, camera, lighting, ropts), None)
         }
     }
 }
@@ -77,13 +113,12 @@ pub struct PanelReport {
     pub triangles: usize,
     /// The renderer's own statistics.
     pub stats: RenderStats,
-    /// Wall-clock time of the render call, milliseconds.
-    pub millis: f64,
+    /// The render time, milliseconds (the least of a few frames after a warm-up); `None` when not timed.
+    pub millis: Option<f64>,
 }
 
 /// Renders every mesh of `rows` (`(segments, mesh)`, one row each, top to bottom) in the three modes of
-/// [`Shading::ALL`] (left to right) and tiles the panels into one linear-RGB image of
-/// `3·panel + 2·gutter` × `n·panel + (n−1)·gutter` pixels (height 0 when `rows` is empty).
+/// [`Shading::ALL`] (left to right) and tiles the panels into one linear-RGB image ([`image_size`]).
 ///
 /// All panels share `camera`, `lighting` and `background`; the camera should be set up for a square image
 /// (e.g. `scene.camera(bounds, 1.0)`), since every panel is square.
@@ -99,18 +134,10 @@ pub fn compare(
 
 /// The width and height of the comparison image [`compare`] makes of `rows` segment rows under `opts` (its
 /// panel size and gutter clamped as [`compare`] clamps them; the height saturates at `u32::MAX`): three panels
-/// across, one row of them per segment count, the gutter between them. A caller can refuse a layout too large
-/// to hold before anything is rendered.
+/// across, one row of them per segment count, each with its label strip under it, the gutter between them. A
+/// caller can refuse a layout too large to hold before anything is rendered.
 pub fn image_size(rows: usize, opts: &CompareOptions) -> (u32, u32) {
-    let panel = opts.panel.clamp(1, MAX_PANEL_SIZE);
-    let gutter = opts.gutter.min(MAX_GUTTER);
-    let cols = Shading::ALL.len() as u32;
-    let n = u32::try_from(rows).unwrap_or(u32::MAX);
-    let width = cols * panel + (cols - 1) * gutter;
-    let height = n
-        .saturating_mul(panel)
-        .saturating_add(n.saturating_sub(1).saturating_mul(gutter));
-    (width, height)
+    opts.layout(Shading::ALL.len(), rows, 2).size()
 }
 
 /// [`compare`], also returning one [`PanelReport`] per panel (row-major, modes in [`Shading::ALL`] order).
@@ -134,8 +161,8 @@ pub fn compare_with_report(
 /// The empty comparison image for `rows` rows: [`image_size`], filled with the gutter colour. With
 /// [`draw_row`] a caller can make one row's mesh at a time, so that only one mesh is held at once.
 pub fn canvas(rows: usize, opts: &CompareOptions) -> Image {
-    let (width, height) = image_size(rows, opts);
-    Image::filled(width, height, opts.gutter_color.to_array())
+    opts.layout(Shading::ALL.len(), rows, 2)
+        .canvas(opts.gutter_color)
 }
 
 /// Renders `mesh` in every mode into row `row` of `out` (a [`canvas`]), labelled with `segments`, and returns
@@ -151,20 +178,17 @@ pub fn draw_row(
     background: Vec3,
     opts: &CompareOptions,
 ) -> Vec<PanelReport> {
-    let panel = opts.panel.clamp(1, MAX_PANEL_SIZE);
-    let gutter = opts.gutter.min(MAX_GUTTER);
+    let layout = opts.layout(Shading::ALL.len(), row + 1, 2);
     let mut reports = Vec::with_capacity(Shading::ALL.len());
     for (c, &shading) in Shading::ALL.iter().enumerate() {
         let ropts = RenderOptions {
-            width: panel,
-            height: panel,
+            width: layout.panel,
+            height: layout.panel,
             background,
             shading,
             ..RenderOptions::default()
         };
-        let start = Instant::now();
-        let (mut img, stats) = render(mesh, camera, lighting, &ropts);
-        let millis = start.elapsed().as_secs_f64() * 1e3;
+        let ((img, stats), millis) = opts.render_panel(mesh, camera, lighting, &ropts);
         let report = PanelReport {
             row,
             segments,
@@ -173,56 +197,43 @@ pub fn draw_row(
             stats,
             millis,
         };
-        if opts.label {
-            let scale = opts
-                .label_scale
-                .unwrap_or(if panel >= LABEL_SCALE_2_FROM { 2 } else { 1 });
-            draw_label(&mut img, &report, scale.clamp(1, 8));
-        }
-        let x = c as u32 * (panel + gutter);
-        let y = (row as u32).saturating_mul(panel + gutter);
-        out.blit(&img, x, y);
+        let (long, short) = label_lines(&report);
+        let lines = vec![
+            vec![long[0].clone(), short[0].clone()],
+            vec![long[1].clone(), short[1].clone()],
+        ];
+        layout.place(out, c as u32, row as u32, &img, &lines);
         reports.push(report);
     }
     reports
 }
 
-/// The two label lines of a panel: a long form, and a short one for panels too narrow for it.
-pub fn label_lines(report: &PanelReport) -> ([String; 2], [String; 2]) {
-    let name = report.shading.name();
-    let mode: String = name
-        .chars()
+/// The mode's name capitalised, as labels show it (`Phong`).
+pub fn mode_title(shading: Shading) -> String {
+    let name = shading.name();
+    name.chars()
         .take(1)
         .flat_map(char::to_uppercase)
         .chain(name.chars().skip(1))
-        .collect();
+        .collect()
+}
+
+/// The two label lines of a panel: a long form, and a short one for panels too narrow for it.
+pub fn label_lines(report: &PanelReport) -> ([String; 2], [String; 2]) {
+    let mode = mode_title(report.shading);
+    let time = |sep: &str| match report.millis {
+        Some(ms) => format!("{sep}{ms:.1} ms"),
+        None => String::new(),
+    };
     let long = [
         format!("{mode}  {} segments", report.segments),
-        format!("{} triangles  {:.1} ms", report.triangles, report.millis),
+        format!("{} triangles{}", report.triangles, time("  ")),
     ];
     let short = [
         format!("{mode} S={}", report.segments),
-        format!("{}t {:.1}ms", report.triangles, report.millis),
+        format!("{}t{}", report.triangles, time(" ").replace(" ms", "ms")),
     ];
     (long, short)
-}
-
-/// Draws the label in the panel's top-left corner over a full-width dark strip, choosing the short form when the
-/// long one would not fit; text that still does not fit is clipped at the panel's edge.
-fn draw_label(img: &mut Image, report: &PanelReport, scale: u32) {
-    let (long, short) = label_lines(report);
-    let pad = 3 * scale;
-    let line_h = (GLYPH_SIZE + 2) * scale;
-    let fits = long
-        .iter()
-        .all(|l| text_width(l, scale) + 2 * pad <= img.width);
-    let lines = if fits { long } else { short };
-    let strip_h = 2 * pad + lines.len() as u32 * line_h - 2 * scale;
-    darken_rect(img, 0, 0, img.width, strip_h, LABEL_BACKING_KEEP);
-    for (i, line) in lines.iter().enumerate() {
-        let y = pad + i as u32 * line_h;
-        draw_text(img, pad as i32, y as i32, scale, line, LABEL_COLOR);
-    }
 }
 
 #[cfg(test)]
@@ -283,7 +294,12 @@ mod tests {
         };
         let (img, reports) =
             compare_with_report(&[(8, &a), (64, &b)], &camera, &lighting, Vec3::ZERO, &opts);
-        assert_eq!((img.width, img.height), (3 * 40 + 2 * 3, 2 * 40 + 3));
+        let strip = opts.layout(3, 2, 2).strip();
+        assert_eq!(strip, 24);
+        assert_eq!(
+            (img.width, img.height),
+            (3 * 40 + 2 * 3, 2 * (40 + strip) + 3)
+        );
         assert_eq!(image_size(2, &opts), (img.width, img.height));
         // Gutter columns and the gutter row are the gutter colour, over their whole length.
         for y in 0..img.height {
@@ -292,7 +308,11 @@ mod tests {
             }
         }
         for x in 0..img.width {
-            assert_eq!(img.get(x, 41), [0.9, 0.0, 0.9], "gutter row at x {x}");
+            assert_eq!(
+                img.get(x, 40 + strip + 1),
+                [0.9, 0.0, 0.9],
+                "gutter row at x {x}"
+            );
         }
         let got: Vec<(usize, u32, Shading)> = reports
             .iter()
@@ -303,78 +323,52 @@ mod tests {
             .flat_map(|&(r, s)| Shading::ALL.map(|m| (r, s, m)))
             .collect();
         assert_eq!(got, want);
-        assert!(
-            reports
-                .iter()
-                .all(|r| r.triangles == 8 && r.millis.is_finite() && r.millis >= 0.0)
-        );
+        assert!(reports.iter().all(|r| r.triangles == 8
+            && r.millis.is_some_and(|ms| ms.is_finite() && ms >= 0.0)));
+        let untimed = CompareOptions {
+            times: false,
+            ..opts
+        };
+        let (_, reports) =
+            compare_with_report(&[(8, &a)], &camera, &lighting, Vec3::ZERO, &untimed);
+        assert!(reports.iter().all(|r| r.millis.is_none()));
     }
 
     #[test]
-    fn panels_are_the_renders_of_each_mode() {
+    fn panels_are_the_renders_of_each_mode_and_labels_never_cover_them() {
         let (camera, lighting) = setup();
         let mesh = octahedron();
         let bg = Vec3::new(0.1, 0.2, 0.3);
-        let opts = CompareOptions {
-            panel: 32,
-            gutter: 2,
-            label: false,
-            ..Default::default()
-        };
-        let img = compare(&[(5, &mesh)], &camera, &lighting, bg, &opts);
-        for (c, &shading) in Shading::ALL.iter().enumerate() {
-            let ropts = RenderOptions {
-                width: 32,
-                height: 32,
-                background: bg,
-                shading,
-                ..RenderOptions::default()
+        for label in [false, true] {
+            let opts = CompareOptions {
+                panel: 32,
+                gutter: 2,
+                label,
+                ..Default::default()
             };
-            let (want, _) = render(&mesh, &camera, &lighting, &ropts);
-            for y in 0..32 {
-                for x in 0..32 {
-                    assert_eq!(
-                        img.get(c as u32 * 34 + x, y),
-                        want.get(x, y),
-                        "{shading:?} at ({x}, {y})"
-                    );
+            let img = compare(&[(5, &mesh)], &camera, &lighting, bg, &opts);
+            for (c, &shading) in Shading::ALL.iter().enumerate() {
+                let ropts = RenderOptions {
+                    width: 32,
+                    height: 32,
+                    background: bg,
+                    shading,
+                    ..RenderOptions::default()
+                };
+                let (want, _) = render(&mesh, &camera, &lighting, &ropts);
+                for y in 0..32 {
+                    for x in 0..32 {
+                        assert_eq!(
+                            img.get(c as u32 * 34 + x, y),
+                            want.get(x, y),
+                            "{shading:?} at ({x}, {y}), labels {label}"
+                        );
+                    }
                 }
             }
+            let text = img.pixels.iter().filter(|p| **p == LABEL_COLOR).count();
+            assert_eq!(text > 0, label);
         }
-    }
-
-    #[test]
-    fn labels_touch_only_the_strip_and_draw_text() {
-        let (camera, lighting) = setup();
-        let mesh = octahedron();
-        let bg = Vec3::splat(0.5);
-        let plain = CompareOptions {
-            panel: 200,
-            label: false,
-            ..Default::default()
-        };
-        let labelled = CompareOptions {
-            label: true,
-            ..plain.clone()
-        };
-        let a = compare(&[(12, &mesh)], &camera, &lighting, bg, &plain);
-        let b = compare(&[(12, &mesh)], &camera, &lighting, bg, &labelled);
-        let strip_h = 2 * 3 + 2 * (GLYPH_SIZE + 2) - 2;
-        let mut text_pixels = 0;
-        for y in 0..a.height {
-            for x in 0..a.width {
-                let (pa, pb) = (a.get(x, y), b.get(x, y));
-                if y >= strip_h {
-                    assert_eq!(pa, pb, "label leaked to ({x}, {y})");
-                } else if pb == LABEL_COLOR {
-                    text_pixels += 1;
-                } else if x % (200 + DEFAULT_GUTTER) < 200 {
-                    let want = pa.map(|c| c * LABEL_BACKING_KEEP);
-                    assert_eq!(pb, want, "strip at ({x}, {y})");
-                }
-            }
-        }
-        assert!(text_pixels > 3 * 100, "only {text_pixels} text pixels");
     }
 
     #[test]
@@ -385,7 +379,7 @@ mod tests {
             shading: Shading::Gouraud,
             triangles: 480,
             stats: RenderStats::default(),
-            millis: 2.345,
+            millis: Some(2.345),
         };
         let (long, short) = label_lines(&report);
         assert_eq!(
@@ -396,13 +390,11 @@ mod tests {
             ]
         );
         assert_eq!(short, ["Gouraud S=16".to_owned(), "480t 2.3ms".to_owned()]);
-        // A panel too narrow for the long form gets the short one (its first line is 12 glyphs = 96 px).
-        let mut narrow = Image::filled(110, 40, [0.0; 3]);
-        draw_label(&mut narrow, &report, 1);
-        let mut want = Image::filled(110, 40, [0.0; 3]);
-        draw_text(&mut want, 3, 3, 1, &short[0], LABEL_COLOR);
-        draw_text(&mut want, 3, 13, 1, &short[1], LABEL_COLOR);
-        assert_eq!(narrow, want);
+        let untimed = PanelReport {
+            millis: None,
+            ..report
+        };
+        assert_eq!(label_lines(&untimed).0[1], "480 triangles");
     }
 
     #[test]
@@ -431,8 +423,8 @@ mod tests {
             ..Default::default()
         };
         let img = compare(&[(3, &mesh)], &camera, &lighting, Vec3::ZERO, &opts);
-        assert_eq!((img.width, img.height), (3 + 2 * MAX_GUTTER, 1));
         assert_eq!(image_size(1, &opts), (img.width, img.height));
+        assert_eq!(img.width, 3 + 2 * MAX_GUTTER);
         // A million rows: the height saturates instead of wrapping.
         let largest = CompareOptions {
             panel: MAX_PANEL_SIZE,

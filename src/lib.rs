@@ -47,6 +47,7 @@ pub mod reference;
 pub mod revolve;
 pub mod scene;
 pub mod shade;
+pub mod sheet;
 pub mod tangent;
 pub mod text;
 pub mod tolerance;
