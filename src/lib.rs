@@ -49,7 +49,9 @@ pub mod scene;
 pub mod shade;
 pub mod sheet;
 pub mod tangent;
+pub mod terms;
 pub mod text;
 pub mod tolerance;
+pub mod vary;
 
 pub use mesh::Mesh;

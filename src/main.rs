@@ -284,6 +284,30 @@ struct CompareCmd {
     #[arg(long)]
     explain: bool,
 
+    /// A term sheet instead: one panel per term of Blinn-Phong (emission, ambient, diffuse, specular) and the
+    /// total, each labelled with its formula, at the finest --segments count.
+    #[arg(long, conflicts_with = "vary")]
+    terms: bool,
+
+    /// With --terms: split diffuse and specular into one panel per light.
+    #[arg(long, requires = "terms")]
+    per_light: bool,
+
+    /// A parameter sweep instead: one column per value of KEY (shininess, specular, diffuse, ambient,
+    /// emission, ambient-light, segments, estimator, crease, viewer, light.N.direction, light.N.position),
+    /// e.g. shininess=5,20,80,320 or estimator=forward,central,weighted,analytic.
+    #[arg(long, value_name = "KEY=V1,V2,...")]
+    vary: Option<revolve::vary::Sweep>,
+
+    /// The rows of a --terms or --vary sheet: faceted, gouraud, phong or all (default: phong for --terms, all
+    /// for --vary).
+    #[arg(long, value_name = "MODE|all")]
+    shading: Option<String>,
+
+    /// Leave the render times out of the labels (and render each panel once).
+    #[arg(long)]
+    no_times: bool,
+
     /// Output PNG file.
     #[arg(long, short = 'o')]
     output: PathBuf,
@@ -434,8 +458,17 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     let opts = CompareOptions {
         panel: cmd.panel,
         label: !cmd.no_labels,
+        times: !cmd.no_times,
         ..CompareOptions::default()
     };
+    if cmd.shading.is_some() && !cmd.terms && cmd.vary.is_none() {
+        bail!(
+            "--shading picks the rows of a --terms or --vary sheet; the comparison always shows all three modes"
+        );
+    }
+    if cmd.terms || cmd.vary.is_some() {
+        return run_sheet(cmd, &opts);
+    }
     // No more pixels than the largest render (`--width` and `--height` at their limit): a layout past that would
     // not fit in memory on most machines, and its allocation failing aborts the process.
     let (width, height) = image_size(rows_asked, &opts);
@@ -525,6 +558,91 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
             image.height,
             drawn.len(),
             drawn
+        );
+    }
+    Ok(())
+}
+
+/// `compare --terms` and `compare --vary`: a sheet of terms or of one parameter's values, one row per mode.
+fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions) -> Result<()> {
+    let modes: Vec<Shading> = match cmd.shading.as_deref().map(str::trim) {
+        Some("all") => Shading::ALL.to_vec(),
+        Some(m) => vec![
+            m.parse::<Shading>()
+                .map_err(|e| anyhow::anyhow!("--shading: {e} (or all)"))?,
+        ],
+        None if cmd.terms => vec![Shading::Phong],
+        None => Shading::ALL.to_vec(),
+    };
+    let scene = cmd.scene.load()?;
+    let (prof, _) = cmd.profile.load()?;
+    let segments = cmd
+        .segments
+        .iter()
+        .copied()
+        .max()
+        .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
+    let revolve_opts = cmd.profile.options(segments);
+    let (mesh, _) = revolve_named(&prof, &revolve_opts, &cmd.profile.profile)?;
+    let (center, radius) = enclosing_sphere(&mesh).unwrap_or((glam::Vec3::ZERO, 1.0));
+    let camera = scene.camera_for_sphere(center, radius, 1.0);
+    let lighting = scene.lighting(&camera);
+    let background = scene.image.background;
+    let cols = match &cmd.vary {
+        Some(s) => s.values.len(),
+        None => revolve::terms::terms(&lighting, cmd.per_light).len(),
+    };
+    let (width, height) = opts.layout(cols, modes.len(), 3).size();
+    if u64::from(width) * u64::from(height) > u64::from(MAX_IMAGE_SIZE).pow(2) {
+        bail!(
+            "a {width}x{height} sheet has more pixels than the largest render ({MAX_IMAGE_SIZE}x{MAX_IMAGE_SIZE}); \
+             use fewer values or a smaller --panel"
+        );
+    }
+    check_image_memory(
+        width,
+        height,
+        u64::from(cmd.panel).pow(2) * LINEAR_PIXEL_BYTES,
+        "use fewer values or a smaller --panel",
+    )?;
+    let image = match &cmd.vary {
+        Some(sweep) => revolve::vary::sweep_sheet(
+            &prof,
+            &revolve_opts,
+            sweep,
+            &modes,
+            &camera,
+            &lighting,
+            background,
+            opts,
+        )
+        .map_err(|e| anyhow::anyhow!("--vary {sweep}: {e}"))?,
+        None => revolve::terms::term_sheet(
+            &mesh,
+            &camera,
+            &lighting,
+            &modes,
+            cmd.per_light,
+            background,
+            opts,
+        ),
+    };
+    image
+        .save_png_with(&cmd.output, scene.image.linear, cmd.png.png_compression)
+        .with_context(|| format!("{}: cannot write", cmd.output.display()))?;
+    if !cmd.quiet {
+        let what = match &cmd.vary {
+            Some(s) => format!("{} values of {}", s.values.len(), s.name),
+            None => format!("{cols} terms"),
+        };
+        let names: Vec<&str> = modes.iter().map(|m| m.name()).collect();
+        say!(
+            "{} -> {}: {}x{}, {what} x {}",
+            cmd.profile.profile,
+            cmd.output.display(),
+            image.width,
+            image.height,
+            names.join(", ")
         );
     }
     Ok(())
