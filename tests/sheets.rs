@@ -1,0 +1,173 @@
+//! The lecture's sheets from the command line: `compare --terms` and `compare --vary`, their layouts, their
+//! rows and their usage errors (exit 2, naming the key and listing the valid ones).
+
+mod util;
+
+use util::{Dir, gallery};
+
+fn png_size(bytes: Vec<u8>) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let reader = decoder.read_info().unwrap();
+    let info = reader.info();
+    (info.width, info.height)
+}
+
+/// Width and height of a sheet of `cols` × `rows` 64-pixel panels with three label lines (strip 34 px).
+fn sheet(cols: u32, rows: u32) -> (u32, u32) {
+    (
+        cols * 64 + (cols - 1) * 4,
+        rows * (64 + 34) + (rows - 1) * 4,
+    )
+}
+
+#[test]
+fn term_sheet_has_a_panel_per_term_and_a_row_per_mode() {
+    let dir = Dir::new("terms");
+    let vase = gallery("vase.txt");
+    dir.run(&["compare", &vase, "--terms", "--panel", "64", "-o", "t.png"])
+        .ok();
+    assert_eq!(png_size(dir.read("t.png")), sheet(5, 1));
+    dir.run(&[
+        "compare",
+        &vase,
+        "--terms",
+        "--shading",
+        "all",
+        "--panel",
+        "64",
+        "-o",
+        "a.png",
+    ])
+    .ok();
+    assert_eq!(png_size(dir.read("a.png")), sheet(5, 3));
+    // Three lights in the default rig: diffuse and specular per light, plus emission, ambient, total.
+    dir.run(&[
+        "compare",
+        &vase,
+        "--terms",
+        "--per-light",
+        "--panel",
+        "64",
+        "-o",
+        "p.png",
+    ])
+    .ok();
+    assert_eq!(png_size(dir.read("p.png")), sheet(2 + 2 * 3 + 1, 1));
+}
+
+#[test]
+fn sweep_sheet_has_a_column_per_value() {
+    let dir = Dir::new("vary");
+    let run = dir.run(&[
+        "compare",
+        "@sphere",
+        "--vary",
+        "shininess=5,20,80,320",
+        "--panel",
+        "64",
+        "-o",
+        "s.png",
+    ]);
+    run.ok();
+    assert!(
+        run.line()
+            .contains("4 values of shininess x faceted, gouraud, phong"),
+        "{}",
+        run.line()
+    );
+    assert_eq!(png_size(dir.read("s.png")), sheet(4, 3));
+    dir.run(&[
+        "compare",
+        "@sphere",
+        "--points",
+        "9",
+        "--vary",
+        "estimator=forward,central,weighted,analytic",
+        "--shading",
+        "phong",
+        "--no-times",
+        "--panel",
+        "64",
+        "-o",
+        "e.png",
+    ])
+    .ok();
+    assert_eq!(png_size(dir.read("e.png")), sheet(4, 1));
+    dir.run(&[
+        "compare",
+        "@torus",
+        "--vary",
+        "light.1.position=2:2:2,0:3:0",
+        "--panel",
+        "64",
+        "-o",
+        "l.png",
+    ])
+    .ok();
+    dir.run(&[
+        "compare",
+        "@torus",
+        "--vary",
+        "segments=6,12,24",
+        "--panel",
+        "64",
+        "-o",
+        "g.png",
+    ])
+    .ok();
+    assert_eq!(png_size(dir.read("g.png")), sheet(3, 3));
+}
+
+#[test]
+fn sweep_and_term_usage_errors_name_the_key() {
+    let dir = Dir::new("vary-errors");
+    dir.run(&[
+        "compare",
+        "@sphere",
+        "--vary",
+        "glossiness=1,2",
+        "-o",
+        "x.png",
+    ])
+    .fails_with(
+        2,
+        &["unknown key `glossiness`", "shininess", "light.N.position"],
+    );
+    dir.run(&["compare", "@sphere", "--vary", "shininess=a", "-o", "x.png"])
+        .fails_with(2, &["shininess: `a` is not a shininess"]);
+    dir.run(&[
+        "compare",
+        "@sphere",
+        "--vary",
+        "light.9.direction=0:1:0",
+        "-o",
+        "x.png",
+    ])
+    .fails(&["light.9: the scene has 3 light(s)"]);
+    dir.run(&[
+        "compare",
+        "@sphere",
+        "--terms",
+        "--vary",
+        "shininess=1",
+        "-o",
+        "x.png",
+    ])
+    .fails_with(2, &["cannot be used with"]);
+    dir.run(&["compare", "@sphere", "--per-light", "-o", "x.png"])
+        .fails_with(2, &["--terms"]);
+    dir.run(&["compare", "@sphere", "--shading", "phong", "-o", "x.png"])
+        .fails(&["--shading picks the rows of a --terms or --vary sheet"]);
+    dir.run(&[
+        "compare",
+        "@sphere",
+        "--terms",
+        "--shading",
+        "glossy",
+        "-o",
+        "x.png",
+    ])
+    .fails(&["--shading", "or all"]);
+    dir.assert_no_temporaries("failed sheets");
+    assert!(!dir.path("x.png").exists());
+}
