@@ -40,6 +40,7 @@ mod lanes;
 pub mod limits;
 pub mod mesh;
 pub mod metrics;
+pub mod normals_plot;
 pub mod output;
 pub mod profile;
 pub mod raster;

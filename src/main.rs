@@ -308,6 +308,11 @@ struct CompareCmd {
     #[arg(long)]
     no_times: bool,
 
+    /// Also write an SVG of the profile with each point's normal as a short line (two at a crease; the exact
+    /// normals beside them for a built-in shape): the normals the revolution rotates about the axis.
+    #[arg(long, value_name = "FILE.svg")]
+    normals: Option<PathBuf>,
+
     /// Output PNG file.
     #[arg(long, short = 'o')]
     output: PathBuf,
@@ -489,6 +494,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     )?;
     let scene = cmd.scene.load()?;
     let (prof, _) = cmd.profile.load()?;
+    write_normals(cmd, &prof)?;
     // With a tolerance there is one row, at the segment count it chooses.
     let counts = if cmd.profile.tolerance.is_some() || cmd.profile.max_normal_error.is_some() {
         &[RevolveOptions::DEFAULT_SEGMENTS][..]
@@ -563,6 +569,38 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     Ok(())
 }
 
+/// `compare --normals FILE.svg`: the profile and its normals, written atomically.
+fn write_normals(cmd: &CompareCmd, prof: &Profile) -> Result<()> {
+    let Some(path) = &cmd.normals else {
+        return Ok(());
+    };
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+    {
+        bail!("{}: --normals writes an .svg file", path.display());
+    }
+    refuse_overwriting_input(cmd.profile.input_path(), path)?;
+    refuse_overwriting_input(cmd.scene.scene.as_deref(), path)?;
+    let segments = cmd
+        .segments
+        .iter()
+        .copied()
+        .max()
+        .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
+    let opts = cmd.profile.options(segments);
+    let title = format!(
+        "{}: profile normals ({} estimator)",
+        cmd.profile.profile,
+        opts.estimator.name()
+    );
+    let svg = revolve::normals_plot::profile_normals_svg(prof, &opts, &title)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", cmd.profile.profile))?;
+    revolve::output::write_atomic(path, |w| w.write_all(svg.as_bytes()))
+        .with_context(|| format!("{}: cannot write", path.display()))?;
+    Ok(())
+}
+
 /// `compare --terms` and `compare --vary`: a sheet of terms or of one parameter's values, one row per mode.
 fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions) -> Result<()> {
     let modes: Vec<Shading> = match cmd.shading.as_deref().map(str::trim) {
@@ -576,6 +614,7 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions) -> Result<()> {
     };
     let scene = cmd.scene.load()?;
     let (prof, _) = cmd.profile.load()?;
+    write_normals(cmd, &prof)?;
     let segments = cmd
         .segments
         .iter()
