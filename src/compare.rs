@@ -83,6 +83,17 @@ impl CompareOptions {
         }
     }
 
+    /// The render options of a panel of `layout` in `shading` over `background`.
+    pub fn panel_options(layout: &Layout, background: Vec3, shading: Shading) -> RenderOptions {
+        RenderOptions {
+            width: layout.panel,
+            height: layout.panel,
+            background,
+            shading,
+            ..RenderOptions::default()
+        }
+    }
+
     /// Renders one panel: timed ([`sheet::timed`]) when [`CompareOptions::times`] is on, else once.
     pub fn render_panel(
         &self,
@@ -181,13 +192,7 @@ pub fn draw_row(
     let layout = opts.layout(Shading::ALL.len(), row + 1, 2);
     let mut reports = Vec::with_capacity(Shading::ALL.len());
     for (c, &shading) in Shading::ALL.iter().enumerate() {
-        let ropts = RenderOptions {
-            width: layout.panel,
-            height: layout.panel,
-            background,
-            shading,
-            ..RenderOptions::default()
-        };
+        let ropts = CompareOptions::panel_options(&layout, background, shading);
         let ((img, stats), millis) = opts.render_panel(mesh, camera, lighting, &ropts);
         let report = PanelReport {
             row,

@@ -436,6 +436,17 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     Ok(())
 }
 
+impl CompareCmd {
+    /// The finest of the --segments counts: what a sheet or the normals plot revolves at.
+    fn finest(&self) -> u32 {
+        self.segments
+            .iter()
+            .copied()
+            .max()
+            .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS)
+    }
+}
+
 fn run_compare(cmd: &CompareCmd) -> Result<()> {
     check_png(&cmd.output)?;
     refuse_overwriting_input(cmd.profile.input_path(), &cmd.output)?;
@@ -582,12 +593,7 @@ fn write_normals(cmd: &CompareCmd, prof: &Profile) -> Result<()> {
     }
     refuse_overwriting_input(cmd.profile.input_path(), path)?;
     refuse_overwriting_input(cmd.scene.scene.as_deref(), path)?;
-    let segments = cmd
-        .segments
-        .iter()
-        .copied()
-        .max()
-        .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
+    let segments = cmd.finest();
     let opts = cmd.profile.options(segments);
     let title = format!(
         "{}: profile normals ({} estimator)",
@@ -615,12 +621,7 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions) -> Result<()> {
     let scene = cmd.scene.load()?;
     let (prof, _) = cmd.profile.load()?;
     write_normals(cmd, &prof)?;
-    let segments = cmd
-        .segments
-        .iter()
-        .copied()
-        .max()
-        .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
+    let segments = cmd.finest();
     let revolve_opts = cmd.profile.options(segments);
     let (mesh, _) = revolve_named(&prof, &revolve_opts, &cmd.profile.profile)?;
     let (center, radius) = enclosing_sphere(&mesh).unwrap_or((glam::Vec3::ZERO, 1.0));

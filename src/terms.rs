@@ -17,7 +17,7 @@ use crate::camera::Camera;
 use crate::compare::{CompareOptions, mode_title};
 use crate::image::Image;
 use crate::mesh::Mesh;
-use crate::raster::{RenderOptions, Shading};
+use crate::raster::Shading;
 use crate::shade::{Lighting, Material};
 
 /// One term of the model: its name, its formula in plain text (the label font is ASCII), and the lighting
@@ -139,13 +139,7 @@ pub fn term_sheet(
     let mut out = layout.canvas(opts.gutter_color);
     for (r, &shading) in modes.iter().enumerate() {
         for (c, t) in terms.iter().enumerate() {
-            let ropts = RenderOptions {
-                width: layout.panel,
-                height: layout.panel,
-                background,
-                shading,
-                ..RenderOptions::default()
-            };
+            let ropts = CompareOptions::panel_options(&layout, background, shading);
             let ((img, _), ms) = opts.render_panel(mesh, camera, &t.lighting, &ropts);
             let mode = mode_title(shading);
             let time = ms.map(|ms| format!("{ms:.1} ms")).unwrap_or_default();

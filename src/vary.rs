@@ -24,7 +24,7 @@ use crate::camera::Camera;
 use crate::compare::{CompareOptions, mode_title};
 use crate::image::Image;
 use crate::profile::Profile;
-use crate::raster::{RenderOptions, Shading};
+use crate::raster::Shading;
 use crate::revolve::{RevolveOptions, revolve};
 use crate::shade::{LightKind, Lighting, Viewer};
 use crate::tangent::Estimator;
@@ -304,13 +304,7 @@ pub fn sweep_sheet(
             }
         };
         for (row, &shading) in modes.iter().enumerate() {
-            let ropts = RenderOptions {
-                width: layout.panel,
-                height: layout.panel,
-                background,
-                shading,
-                ..RenderOptions::default()
-            };
+            let ropts = CompareOptions::panel_options(&layout, background, shading);
             let ((img, _), ms) = opts.render_panel(mesh, camera, &l, &ropts);
             let time = ms.map(|ms| format!("{ms:.1} ms")).unwrap_or_default();
             let lines = vec![
