@@ -3,45 +3,46 @@
 //! path (`RenderOptions::general`: every light and term, positions interpolated, lit one point at a time by
 //! `Lighting::shade`), in the same run.
 //!
-//! `cargo bench --bench plan`. Scenes: `diffuse` (one directional light, no specular), `rig` (the default
-//! three-light specular rig), `point_local` (the rig plus an attenuated point light, seen by a local viewer),
-//! `ortho` (the rig through an orthographic camera). Throughput is shaded pixels per second.
+//! `cargo bench --bench plan`. Scenes: `diffuse` (the default rig's key light alone, no specular), `rig` (the
+//! default three-light specular rig), `point_local` (`examples/scenes/point_local.toml`: an attenuated point
+//! light and a faint directional one, seen by a local viewer), `ortho` (`examples/scenes/ortho.toml`: two
+//! directional lights through an orthographic camera). Throughput is shaded pixels per second.
 
 use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
-use revolve::camera::{Camera, Projection};
+use revolve::camera::Camera;
 use revolve::raster::{self, RenderOptions, Shading};
 use revolve::revolve::{RevolveOptions, revolve};
 use revolve::scene::Scene;
-use revolve::shade::{Light, LightKind, Lighting, Viewer};
+use revolve::shade::Lighting;
 
-fn scenes(camera: &Camera, rig: &Lighting) -> Vec<(&'static str, Camera, Lighting)> {
+/// The four scenes, each with its camera and lighting framed on `mesh` at 1024².
+fn scenes(mesh: &revolve::Mesh) -> Vec<(&'static str, Camera, Lighting)> {
+    let load = |name: &str| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples/scenes")
+            .join(name);
+        let mut scene = Scene::load(&path).unwrap();
+        (scene.image.width, scene.image.height) = (1024, 1024);
+        let (camera, lighting, _) = scene.resolve_mesh(mesh);
+        (camera, lighting)
+    };
+    let mut scene = Scene::default();
+    (scene.image.width, scene.image.height) = (1024, 1024);
+    let (camera, rig, _) = scene.resolve_mesh(mesh);
     let mut diffuse = rig.clone();
     diffuse.lights.truncate(1);
     diffuse.material.specular = Vec3::ZERO;
-    let mut local = rig.clone();
-    local.viewer = Viewer::Local(camera.eye);
-    local.lights.push(Light {
-        kind: LightKind::Point {
-            position: camera.eye + Vec3::new(0.3, 0.4, 0.0),
-            attenuation: [1.0, 0.05, 0.01],
-        },
-        color: Vec3::splat(0.6),
-    });
-    let ortho = Camera {
-        projection: Projection::Orthographic {
-            height: 2.0 * (camera.eye - camera.target).length() * 0.45,
-        },
-        ..*camera
-    };
+    let (pc, pl) = load("point_local.toml");
+    let (oc, ol) = load("ortho.toml");
     vec![
-        ("diffuse", *camera, diffuse),
-        ("rig", *camera, rig.clone()),
-        ("point_local", *camera, local),
-        ("ortho", ortho, rig.clone()),
+        ("diffuse", camera, diffuse),
+        ("rig", camera, rig),
+        ("point_local", pc, pl),
+        ("ortho", oc, ol),
     ]
 }
 
@@ -53,11 +54,12 @@ fn bench_plan(c: &mut Criterion) {
     )
     .unwrap()
     .0;
-    let mut scene = Scene::default();
-    scene.image.width = 1024;
-    scene.image.height = 1024;
-    let (camera, rig, base) = scene.resolve_mesh(&mesh);
-    for (name, camera, lighting) in scenes(&camera, &rig) {
+    let base = RenderOptions {
+        width: 1024,
+        height: 1024,
+        ..RenderOptions::default()
+    };
+    for (name, camera, lighting) in scenes(&mesh) {
         let mut group = c.benchmark_group(format!("plan_1024/vase256/{name}"));
         group.sample_size(20);
         for general in [false, true] {
