@@ -15,6 +15,9 @@
 //! - [`export`]: glTF 2.0 (`.gltf`/`.glb`) and OBJ writers that take `&Mesh` and any `Write`.
 //! - [`camera`], [`shade`], [`raster`], [`scene`], [`image`], [`compare`]: the software renderer
 //!   ([`text`]: the bitmap font for the comparison image's labels).
+//! - [`scanline`], [`supersample`], [`wireframe`]: lecture aids on top of the renderer's public API: the
+//!   intensity along a row and its derivative as an SVG (Mach bands), anti-aliasing by supersampling, and the
+//!   visible triangle edges drawn over a render.
 //! - [`exact`], [`reference`](mod@reference): the built-in shapes' exact surfaces (ray intersection, normals, distances in
 //!   `f64`) and an exact ray-cast reference image, independent of the rasterizer, to measure meshes and the
 //!   rasterizer against.
@@ -45,10 +48,13 @@ pub mod profile;
 pub mod raster;
 pub mod reference;
 pub mod revolve;
+pub mod scanline;
 pub mod scene;
 pub mod shade;
+pub mod supersample;
 pub mod tangent;
 pub mod text;
 pub mod tolerance;
+pub mod wireframe;
 
 pub use mesh::Mesh;
