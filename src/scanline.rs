@@ -11,7 +11,7 @@
 
 use plotters::prelude::*;
 
-use crate::image::Image;
+use crate::image::{Image, srgb_encode};
 
 /// Rec. 709 luma weights for red, green and blue (ITU-R BT.709): the intensity of a pixel is
 /// `0.2126 R + 0.7152 G + 0.0722 B`. Applied to the 8-bit levels (sRGB-encoded unless linear output), they
@@ -38,6 +38,27 @@ pub fn scanline(img: &Image, row: u32, linear: bool) -> Vec<f64> {
     line.to_rgb8(linear)
         .chunks_exact(3)
         .map(|c| luma([f64::from(c[0]), f64::from(c[1]), f64::from(c[2])]))
+        .collect()
+}
+
+/// [`scanline`] before the rounding to 8-bit levels: the luma of `255 · srgb_encode(c)` (or `255 · c` when
+/// `linear`), each channel clamped to [0, 1] and NaN taken as 0, as [`Image::to_rgb8`] does. Its derivative shows
+/// the slopes without the ±1 flicker the rounding adds to every pixel (which, at a few hundred pixels across, is
+/// as large as Gouraud's slope changes at the triangle edges). Empty for a row outside the image.
+pub fn scanline_unrounded(img: &Image, row: u32, linear: bool) -> Vec<f64> {
+    if row >= img.height {
+        return Vec::new();
+    }
+    let w = img.width as usize;
+    let start = row as usize * w;
+    img.pixels[start..start + w]
+        .iter()
+        .map(|p| {
+            luma(p.map(|c| {
+                let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+                255.0 * f64::from(if linear { c } else { srgb_encode(c) })
+            }))
+        })
         .collect()
 }
 
@@ -104,20 +125,45 @@ fn finite_runs(v: &[f64]) -> Vec<Vec<(f64, f64)>> {
     runs
 }
 
+/// The half-range of the derivative chart: 1.5 × the 98th percentile of the finite `|d|` (at least 1), so the
+/// few huge steps where the row crosses the silhouette (object against background) do not flatten the slopes
+/// inside the object, which are what the chart is for; larger values are drawn clipped at the range.
+fn slope_limit(derivatives: &[Vec<f64>]) -> f64 {
+    let mut mags: Vec<f64> = derivatives
+        .iter()
+        .flatten()
+        .filter(|d| d.is_finite())
+        .map(|d| d.abs())
+        .collect();
+    if mags.is_empty() {
+        return 1.0;
+    }
+    mags.sort_by(f64::total_cmp);
+    let p98 = mags[(mags.len() - 1) * 98 / 100];
+    (1.5 * p98).max(1.0)
+}
+
 /// The SVG text of a scanline plot of `row`: two stacked charts sharing the x axis (pixel column), the
 /// intensity of each named curve (from [`scanline`], 0 ..= 255) above and its [`derivative`] below, one colour
-/// per curve with a legend in each. Non-finite values leave gaps; empty curves draw only their legend entry.
+/// per curve with a legend in each. The derivative's axis spans the slopes inside the object (see
+/// `slope_limit`): the silhouette's steps are clipped, and the caption says so. Non-finite values leave gaps;
+/// empty curves draw only their legend entry.
 /// The caller writes the text (atomically, e.g. with [`crate::output::write_atomic`]).
 pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<String, String> {
     let derivatives: Vec<Vec<f64>> = curves.iter().map(|(_, v)| derivative(v)).collect();
     let columns = curves.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
     let x_max = (columns.max(2) - 1) as f64;
-    let slope = derivatives
-        .iter()
-        .flatten()
-        .filter(|d| d.is_finite())
-        .fold(1.0f64, |m, d| m.max(d.abs()))
-        * 1.1;
+    let slope = slope_limit(&derivatives);
+    let clipped = derivatives.iter().flatten().any(|d| d.abs() > slope);
+    let derivatives: Vec<Vec<f64>> = derivatives
+        .into_iter()
+        .map(|d| d.into_iter().map(|x| x.clamp(-slope, slope)).collect())
+        .collect();
+    let slope_caption = if clipped {
+        format!("its derivative (forward difference; steps beyond ±{slope:.1} clipped)")
+    } else {
+        "its derivative (forward difference)".to_string()
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
@@ -137,9 +183,9 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
             (
                 &panels[1],
                 derivatives.iter().map(Vec::as_slice).collect(),
-                (-slope, slope),
+                (-slope * 1.05, slope * 1.05),
                 "luma step per pixel",
-                "its derivative (forward difference)",
+                slope_caption.as_str(),
             ),
         ];
         for (area, values, (y0, y1), y_desc, caption) in charts {
@@ -235,6 +281,15 @@ mod tests {
         let linear = scanline(&img, 1, true);
         assert!((linear[0] - 128.0).abs() < 1e-9 && (linear[1] - 46.0).abs() < 1e-9);
         assert!(scanline(&img, 2, false).is_empty());
+        // Unrounded: within half a level of the rounded values, and not all whole numbers.
+        let exact = scanline_unrounded(&img, 1, false);
+        for (e, r) in exact.iter().zip(&bottom) {
+            assert!((e - r).abs() <= 0.5 + 1e-9, "{e} against {r}");
+        }
+        assert!(exact.iter().any(|e| e.fract() != 0.0));
+        assert!((scanline_unrounded(&img, 1, true)[0] - 127.5).abs() < 1e-9);
+        assert_eq!(scanline_unrounded(&img, 1, false)[3], 0.0, "NaN is 0");
+        assert!(scanline_unrounded(&img, 2, false).is_empty());
     }
 
     #[test]
