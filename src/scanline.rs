@@ -304,6 +304,10 @@ mod tests {
         assert_eq!(highlight_row(&img), 5);
         assert_eq!(highlight_row(&Image::filled(0, 0, [0.0; 3])), 0);
         assert_eq!(highlight_row(&Image::filled(3, 3, [f32::NAN; 3])), 0);
-        assert_eq!(highlight_row(&Image::filled(3, 3, [0.5; 3])), 0, "tie: topmost");
+        assert_eq!(
+            highlight_row(&Image::filled(3, 3, [0.5; 3])),
+            0,
+            "tie: topmost"
+        );
     }
 }

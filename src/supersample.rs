@@ -113,8 +113,15 @@ mod tests {
         };
         let small = downsample(&big, 2);
         assert_eq!((small.width, small.height), (2, 1));
-        assert_eq!(small.pixels[0], [0.25; 3], "a quarter of full white, not its sRGB mean");
-        assert_eq!(small.pixels[1], [0.3, 0.6, 0.9], "one colour comes back exactly");
+        assert_eq!(
+            small.pixels[0], [0.25; 3],
+            "a quarter of full white, not its sRGB mean"
+        );
+        assert_eq!(
+            small.pixels[1],
+            [0.3, 0.6, 0.9],
+            "one colour comes back exactly"
+        );
     }
 
     #[test]

@@ -87,7 +87,10 @@ fn gouraud_slope_changes_sit_on_triangle_edges() {
         g8[1]
     );
     assert!(g[1] >= 5.0 * g[0], "Gouraud: {g:?}");
-    assert!(p[1] < 2.0 * p[0], "Phong's slope changes are not the mesh's: {p:?}");
+    assert!(
+        p[1] < 2.0 * p[0],
+        "Phong's slope changes are not the mesh's: {p:?}"
+    );
     assert!(g8[0] <= 2.0, "8-bit Gouraud inside triangles: {}", g8[0]);
     assert!(g8[1] > 2.0, "8-bit Gouraud on edges: {}", g8[1]);
 }
@@ -104,7 +107,10 @@ fn highlight_row_slope_jumps_gouraud_against_phong() {
     let row = highlight_row(&phong);
     let line = row_of(&ids, row);
     let inside = line.iter().filter(|&&id| id != NO_TRIANGLE).count();
-    assert!(inside > SIZE as usize / 2, "row {row} crosses the sphere: {inside} pixels");
+    assert!(
+        inside > SIZE as usize / 2,
+        "row {row} crosses the sphere: {inside} pixels"
+    );
     let mut ratios = Vec::new();
     for (label, f) in [
         ("8-bit", scanline as fn(&Image, u32, bool) -> Vec<f64>),
@@ -118,7 +124,10 @@ fn highlight_row_slope_jumps_gouraud_against_phong() {
             "row {row}, {label}: largest slope jump Gouraud {jg:.2} (on an edge at x = {at}; {gi:.2} inside \
              triangles), Phong {jp:.2}: ratio {ratio:.2}"
         );
-        assert!(ge > gi, "{label}: Gouraud's largest jump is on an edge ({ge} against {gi})");
+        assert!(
+            ge > gi,
+            "{label}: Gouraud's largest jump is on an edge ({ge} against {gi})"
+        );
         ratios.push(ratio);
         if label == "unrounded" {
             assert!(ge >= 5.0 * gi, "unrounded Gouraud: edge {ge}, inside {gi}");
@@ -145,7 +154,10 @@ fn plot_svg_draws_one_line_per_curve_and_panel_with_a_legend() {
         let lines: Vec<&str> = svg
             .split("<polyline")
             .skip(1)
-            .filter(|l| l.to_ascii_uppercase().contains(&format!("STROKE=\"{color}\"")))
+            .filter(|l| {
+                l.to_ascii_uppercase()
+                    .contains(&format!("STROKE=\"{color}\""))
+            })
             .collect();
         assert_eq!(lines.len(), 4, "{name}: {} polylines", lines.len());
         let mut points: Vec<usize> = lines
@@ -177,7 +189,10 @@ fn plot_svg_survives_empty_and_non_finite_input() {
     let curves = [
         ("empty", Vec::new()),
         ("all nan", vec![f64::NAN; 10]),
-        ("gappy", vec![1.0, 2.0, f64::NAN, 4.0, 5.0, f64::INFINITY, 7.0, 8.0]),
+        (
+            "gappy",
+            vec![1.0, 2.0, f64::NAN, 4.0, 5.0, f64::INFINITY, 7.0, 8.0],
+        ),
         ("single", vec![3.0]),
     ];
     let svg = plot_svg(&curves, 7, "odd input").unwrap();

@@ -67,7 +67,10 @@ fn silhouette_pixels_take_coverage_weighted_values() {
         let n = f64::from(samples);
         let (img, stats) = render_supersampled(&mesh, &camera, &lighting, &opts, samples).unwrap();
         assert_eq!((img.width, img.height), (W, H));
-        assert!(stats.shaded_pixels as f64 > area_one * n * 0.9, "stats count samples");
+        assert!(
+            stats.shaded_pixels as f64 > area_one * n * 0.9,
+            "stats count samples"
+        );
         let mut between = 0;
         let mut area = 0.0;
         for &p in &img.pixels {
@@ -91,8 +94,14 @@ fn silhouette_pixels_take_coverage_weighted_values() {
              {area_one} at one sample"
         );
         // The outline of the sphere (about 65 pixels across) is about 200 pixels long: most of it is partly covered.
-        assert!(between > 100, "{samples} samples: only {between} mixed pixels");
-        assert!((area - area_one).abs() < 0.02 * area_one, "area {area} against {area_one}");
+        assert!(
+            between > 100,
+            "{samples} samples: only {between} mixed pixels"
+        );
+        assert!(
+            (area - area_one).abs() < 0.02 * area_one,
+            "area {area} against {area_one}"
+        );
     }
 }
 
@@ -129,7 +138,10 @@ fn flat_regions_keep_their_colour() {
                 }
             }
         }
-        assert!(same > (W * H / 2) as usize && object > 500, "{same} pixels compared, {object} on the object");
+        assert!(
+            same > (W * H / 2) as usize && object > 500,
+            "{same} pixels compared, {object} on the object"
+        );
     }
 }
 

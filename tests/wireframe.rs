@@ -94,6 +94,9 @@ fn project(camera: &Camera, p: [f32; 3]) -> [f32; 2] {
     ]
 }
 
+/// A projected edge: its two ends in pixel coordinates.
+type Segment = [[f32; 2]; 2];
+
 fn distance_to_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
     let (d, q) = ([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]);
     let t = ((q[0] * d[0] + q[1] * d[1]) / (d[0] * d[0] + d[1] * d[1]).max(1e-12)).clamp(0.0, 1.0);
@@ -102,10 +105,12 @@ fn distance_to_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
 
 /// The projected edges of the triangles that show at some pixel (for a convex mesh, wholly visible ones), and
 /// those of the others.
-fn edges(mesh: &Mesh, camera: &Camera, ids: &[u32]) -> (Vec<[[f32; 2]; 2]>, Vec<[[f32; 2]; 2]>) {
+fn edges(mesh: &Mesh, camera: &Camera, ids: &[u32]) -> (Vec<Segment>, Vec<Segment>) {
     let (mut seen, mut hidden) = (Vec::new(), Vec::new());
     for t in 0..mesh.triangle_count() {
-        let v = mesh.triangle(t).map(|i| project(camera, mesh.positions[i as usize]));
+        let v = mesh
+            .triangle(t)
+            .map(|i| project(camera, mesh.positions[i as usize]));
         let list = if ids.contains(&(t as u32)) {
             &mut seen
         } else {
@@ -150,7 +155,11 @@ fn octahedron_edges_are_painted_where_they_project() {
     let mesh = octahedron();
     let (before, after, camera, ids) = overlaid(&mesh);
     let paint = painted(&before, &after);
-    assert_eq!(paint, edge_pixels(&ids, W), "the overlay paints edge_pixels");
+    assert_eq!(
+        paint,
+        edge_pixels(&ids, W),
+        "the overlay paints edge_pixels"
+    );
     let (seen, hidden) = edges(&mesh, &camera, &ids);
     let count = paint.iter().filter(|&&p| p).count();
     let length: f32 = seen
@@ -164,16 +173,25 @@ fn octahedron_edges_are_painted_where_they_project() {
         hidden.len() / 3
     );
     assert!(seen.len() / 3 >= 4 && !hidden.is_empty());
-    assert!(count as f32 > 0.5 * length, "{count} painted for edges {length} pixels long");
+    assert!(
+        count as f32 > 0.5 * length,
+        "{count} painted for edges {length} pixels long"
+    );
     for (i, &p) in paint.iter().enumerate() {
         if ids[i] == NO_TRIANGLE {
-            assert_eq!(before.pixels[i], after.pixels[i], "background pixel {i} changed");
+            assert_eq!(
+                before.pixels[i], after.pixels[i],
+                "background pixel {i} changed"
+            );
             continue;
         }
         if !p {
             continue;
         }
-        assert!(neighbours(i).any(|j| ids[j] != ids[i]), "pixel {i} is inside one triangle");
+        assert!(
+            neighbours(i).any(|j| ids[j] != ids[i]),
+            "pixel {i} is inside one triangle"
+        );
         let c = [(i % W as usize) as f32 + 0.5, (i / W as usize) as f32 + 0.5];
         let d = seen
             .iter()
@@ -191,7 +209,10 @@ fn octahedron_edges_are_painted_where_they_project() {
         for k in 1..10 {
             let t = k as f32 / 10.0;
             let q = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-            assert!(near_paint(q, 1.5), "visible edge {a:?}-{b:?} is not drawn at {q:?}");
+            assert!(
+                near_paint(q, 1.5),
+                "visible edge {a:?}-{b:?} is not drawn at {q:?}"
+            );
         }
     }
     let mut tested = 0;
@@ -205,12 +226,18 @@ fn octahedron_edges_are_painted_where_they_project() {
                 .fold(f32::INFINITY, f32::min);
             if clear > 3.0 {
                 tested += 1;
-                assert!(!near_paint(q, 1.5), "hidden edge {a:?}-{b:?} is drawn at {q:?}");
+                assert!(
+                    !near_paint(q, 1.5),
+                    "hidden edge {a:?}-{b:?} is drawn at {q:?}"
+                );
             }
         }
     }
     println!("{tested} points of hidden edges checked unpainted");
-    assert!(tested > 5, "only {tested} points of hidden edges lie away from the visible ones");
+    assert!(
+        tested > 5,
+        "only {tested} points of hidden edges lie away from the visible ones"
+    );
 }
 
 /// A single triangle has no inner edge: exactly its outline is painted, the triangle's pixels that have a
@@ -227,8 +254,11 @@ fn one_triangle_is_painted_only_on_its_outline() {
     let count = paint.iter().filter(|&&p| p).count();
     assert!(inside > 1000, "the triangle covers {inside} pixels");
     assert!(
-        ids.iter().enumerate().all(|(i, &id)| id == NO_TRIANGLE
-            || (i % W as usize) % (W as usize - 1) != 0 && (i / W as usize) % (H as usize - 1) != 0),
+        ids.iter().enumerate().all(|(i, &id)| {
+            let (x, y) = (i % W as usize, i / W as usize);
+            id == NO_TRIANGLE
+                || (1..W as usize - 1).contains(&x) && (1..H as usize - 1).contains(&y)
+        }),
         "the triangle stays inside the image, so every side has a background neighbour"
     );
     assert_eq!(paint, outline);
@@ -237,7 +267,9 @@ fn one_triangle_is_painted_only_on_its_outline() {
         .iter()
         .map(|[a, b]| (b[0] - a[0]).hypot(b[1] - a[1]))
         .sum();
-    println!("{count} outline pixels for a perimeter of {perimeter:.1} pixels; {inside} pixels inside");
+    println!(
+        "{count} outline pixels for a perimeter of {perimeter:.1} pixels; {inside} pixels inside"
+    );
     assert!(
         (0.7 * perimeter..1.5 * perimeter).contains(&(count as f32)),
         "{count} painted for a perimeter of {perimeter}"
