@@ -146,18 +146,30 @@ fn slope_limit(derivatives: &[Vec<f64>]) -> f64 {
 /// The SVG text of a scanline plot of `row`: two stacked charts sharing the x axis (pixel column), the
 /// intensity of each named curve (from [`scanline`], 0 ..= 255) above and its [`derivative`] below, one colour
 /// per curve with a legend in each. The derivative's axis spans the slopes inside the object (see
-/// `slope_limit`): the silhouette's steps are clipped, and the caption says so. Non-finite values leave gaps;
-/// empty curves draw only their legend entry.
-/// The caller writes the text (atomically, e.g. with [`crate::output::write_atomic`]).
+/// `slope_limit`): the silhouette's steps are clipped, and the caption says so. Non-finite values (and the
+/// differences that touch them) leave gaps; empty curves draw only their legend entry. The caller writes the text (atomically, e.g. with [`crate::output::write_atomic`]).
 pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<String, String> {
     let derivatives: Vec<Vec<f64>> = curves.iter().map(|(_, v)| derivative(v)).collect();
     let columns = curves.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
     let x_max = (columns.max(2) - 1) as f64;
     let slope = slope_limit(&derivatives);
-    let clipped = derivatives.iter().flatten().any(|d| d.abs() > slope);
+    let clipped = derivatives
+        .iter()
+        .flatten()
+        .any(|d| d.is_finite() && d.abs() > slope);
     let derivatives: Vec<Vec<f64>> = derivatives
         .into_iter()
-        .map(|d| d.into_iter().map(|x| x.clamp(-slope, slope)).collect())
+        .map(|d| {
+            d.into_iter()
+                .map(|x| {
+                    if x.is_finite() {
+                        x.clamp(-slope, slope)
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect()
+        })
         .collect();
     let slope_caption = if clipped {
         format!("its derivative (forward difference; steps beyond ±{slope:.1} clipped)")

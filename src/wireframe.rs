@@ -3,8 +3,9 @@
 //! The edges are found in image space, not by drawing lines: [`raster::visibility`] gives the triangle the
 //! render shows at each pixel, and an edge runs wherever two neighbouring pixels show different triangles (or a
 //! triangle and the background: the silhouette). So the overlay marks exactly the edges the render draws, with
-//! hidden edges left out and no depth fighting between lines and surface, at the cost of missing an edge that
-//! covers no pixel centre (a triangle thinner than a pixel shows as a line of its own).
+//! hidden edges left out and no depth fighting between lines and surface. The cost is the render's own
+//! sampling: a triangle that covers no pixel centre leaves no trace, and one a pixel or two thin is painted
+//! whole.
 
 use crate::camera::Camera;
 use crate::image::Image;

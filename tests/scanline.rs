@@ -195,7 +195,8 @@ fn plot_svg_survives_empty_and_non_finite_input() {
         ),
         ("single", vec![3.0]),
     ];
-    let svg = plot_svg(&curves, 7, "odd input").unwrap();
+    let svg = plot_svg(&curves, 7, "odd <input> & more").unwrap();
+    assert!(!svg.contains("<input>"), "the title is escaped");
     assert!(svg.contains("<svg"));
     for name in ["empty", "all nan", "gappy", "single"] {
         assert!(svg.contains(name), "{name} in the legend");
