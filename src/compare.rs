@@ -49,7 +49,14 @@ pub struct CompareOptions {
     pub label_scale: Option<u32>,
     /// Show each panel's render time in its label (default true); off, a panel is rendered once.
     pub times: bool,
+    /// Samples per pixel, 1, 4, 9 or 16 ([`crate::supersample`]; default 1).
+    pub samples: u32,
+    /// Overlay each panel's visible triangle edges ([`crate::wireframe`]; default off).
+    pub wireframe: bool,
 }
+
+/// The wireframe overlay's colour, linear RGB: black reads on every default material.
+pub const WIREFRAME_COLOR: [f32; 3] = [0.0, 0.0, 0.0];
 
 impl Default for CompareOptions {
     fn default() -> Self {
@@ -60,6 +67,8 @@ impl Default for CompareOptions {
             label: true,
             label_scale: None,
             times: true,
+            samples: 1,
+            wireframe: false,
         }
     }
 }
@@ -102,12 +111,21 @@ impl CompareOptions {
         lighting: &Lighting,
         ropts: &RenderOptions,
     ) -> ((Image, RenderStats), Option<f64>) {
-        if self.times {
-            let (r, ms) = sheet::timed(|| render(mesh, camera, lighting, ropts));
+        // Supersampled at `samples` (a count it refuses renders once, plainly: callers validate it first).
+        let draw = || {
+            crate::supersample::render_supersampled(mesh, camera, lighting, ropts, self.samples)
+                .unwrap_or_else(|_| render(mesh, camera, lighting, ropts))
+        };
+        let ((mut img, stats), ms) = if self.times {
+            let (r, ms) = sheet::timed(draw);
             (r, Some(ms))
         } else {
-            (render(mesh, camera, lighting, ropts), None)
+            (draw(), None)
+        };
+        if self.wireframe {
+            crate::wireframe::overlay_wireframe(&mut img, mesh, camera, WIREFRAME_COLOR);
         }
+        ((img, stats), ms)
     }
 }
 

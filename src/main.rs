@@ -252,6 +252,14 @@ struct RenderCmd {
     #[arg(long)]
     explain: bool,
 
+    /// Samples per pixel (1, 4, 9 or 16) on a regular grid, averaged in linear light: anti-aliasing.
+    #[arg(long)]
+    samples: Option<u32>,
+
+    /// Overlay the visible triangle edges, one pixel wide, in black.
+    #[arg(long)]
+    wireframe: bool,
+
     /// Print nothing on success.
     #[arg(long, short = 'q')]
     quiet: bool,
@@ -307,6 +315,21 @@ struct CompareCmd {
     /// Leave the render times out of the labels (and render each panel once).
     #[arg(long)]
     no_times: bool,
+
+    /// Samples per pixel in every panel (1, 4, 9 or 16), averaged in linear light.
+    #[arg(long)]
+    samples: Option<u32>,
+
+    /// Overlay each panel's visible triangle edges, one pixel wide, in black.
+    #[arg(long)]
+    wireframe: bool,
+
+    /// Also write NAME-scanline.svg beside the PNG: the intensity along row ROW of a panel (or `auto`: the
+    /// row through the Phong panel's brightest pixel) in each mode, and its derivative, for the coarsest
+    /// --segments count. Gouraud's derivative jumps at triangle edges (Mach bands), faceted steps, Phong's
+    /// stays continuous.
+    #[arg(long, value_name = "ROW|auto")]
+    scanline: Option<String>,
 
     /// Also write an SVG of the profile with each point's normal as a short line (two at a crease; the exact
     /// normals beside them for a built-in shape): the normals the revolution rotates about the axis.
@@ -398,17 +421,29 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     // The image's buffers checked against the memory limits before they are allocated: a 16384² render under a
     // 2 GB address-space limit aborted ("memory allocation of 3221225472 bytes failed", exit 134) instead of
     // being refused.
+    let samples = check_samples(cmd.samples.unwrap_or(1))?;
+    // Supersampling renders `samples` times the pixels (the enlarged frame is the one held in memory).
     check_image_memory(
         opts.width,
         opts.height,
-        0,
-        "use a smaller --width and --height (or the scene's [image] size)",
+        u64::from(opts.width) * u64::from(opts.height) * u64::from(samples) * LINEAR_PIXEL_BYTES,
+        "use a smaller --width and --height (or the scene's [image] size), or fewer --samples",
     )?;
     if cmd.explain {
         say!("{}", raster::plan_frame(&mesh, &camera, &lighting, &opts));
     }
     let start = Instant::now();
-    let (image, stats) = raster::render(&mesh, &camera, &lighting, &opts);
+    let (mut image, stats) =
+        revolve::supersample::render_supersampled(&mesh, &camera, &lighting, &opts, samples)
+            .map_err(|e| anyhow::anyhow!("--samples {samples}: {e}"))?;
+    if cmd.wireframe {
+        revolve::wireframe::overlay_wireframe(
+            &mut image,
+            &mesh,
+            &camera,
+            revolve::compare::WIREFRAME_COLOR,
+        );
+    }
     let ms = start.elapsed().as_secs_f64() * 1e3;
     image
         .save_png_with(&cmd.output, scene.image.linear, cmd.png.png_compression)
@@ -475,6 +510,8 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         panel: cmd.panel,
         label: !cmd.no_labels,
         times: !cmd.no_times,
+        samples: check_samples(cmd.samples.unwrap_or(1))?,
+        wireframe: cmd.wireframe,
         ..CompareOptions::default()
     };
     if cmd.shading.is_some() && !cmd.terms && cmd.vary.is_none() {
@@ -500,7 +537,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     check_image_memory(
         width,
         height,
-        u64::from(cmd.panel).pow(2) * LINEAR_PIXEL_BYTES,
+        u64::from(cmd.panel).pow(2) * u64::from(opts.samples) * LINEAR_PIXEL_BYTES,
         "use fewer segment counts or a smaller --panel",
     )?;
     let scene = cmd.scene.load()?;
@@ -524,6 +561,15 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     // Frame a slightly larger sphere so the labels along each panel's top edge do not cover the object.
     let camera = scene.camera_for_sphere(center, radius * COMPARE_LABEL_ROOM, 1.0);
     let lighting = scene.lighting(&camera);
+    write_scanline(
+        cmd,
+        &prof,
+        &opts,
+        &camera,
+        &lighting,
+        scene.image.background,
+        scene.image.linear,
+    )?;
     let lanes = raster::RenderOptions::default().lanes;
     lanes.resolve()?;
     if cmd.explain {
@@ -580,6 +626,94 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     Ok(())
 }
 
+/// A samples-per-pixel count, refused unless 1, 4, 9 or 16.
+fn check_samples(samples: u32) -> Result<u32> {
+    if revolve::supersample::SAMPLES.contains(&samples) {
+        Ok(samples)
+    } else {
+        bail!("--samples {samples} is not supported: expected 1, 4, 9 or 16")
+    }
+}
+
+/// `compare --scanline ROW|auto`: the intensity along one panel row in each mode, and its derivative, as
+/// `NAME-scanline.svg` beside the PNG, for the coarsest --segments count.
+#[allow(clippy::too_many_arguments)]
+fn write_scanline(
+    cmd: &CompareCmd,
+    prof: &Profile,
+    opts: &CompareOptions,
+    camera: &revolve::camera::Camera,
+    lighting: &revolve::shade::Lighting,
+    background: glam::Vec3,
+    linear: bool,
+) -> Result<()> {
+    let Some(spec) = &cmd.scanline else {
+        return Ok(());
+    };
+    let coarsest = cmd
+        .segments
+        .iter()
+        .copied()
+        .min()
+        .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
+    let (mesh, _) = revolve_named(prof, &cmd.profile.options(coarsest), &cmd.profile.profile)?;
+    let layout = opts.layout(1, 1, 0);
+    let images: Vec<(Shading, revolve::image::Image)> = Shading::ALL
+        .iter()
+        .map(|&m| {
+            let ropts = CompareOptions::panel_options(&layout, background, m);
+            let untimed = CompareOptions {
+                times: false,
+                ..opts.clone()
+            };
+            (m, untimed.render_panel(&mesh, camera, lighting, &ropts).0.0)
+        })
+        .collect();
+    let row = match spec.trim() {
+        "auto" => revolve::scanline::highlight_row(&images[2].1),
+        r => match r.parse::<u32>() {
+            Ok(n) if n < layout.panel => n,
+            _ => bail!(
+                "--scanline {}: expected a row from 0 to {} (the panel's height less one) or auto",
+                revolve::echo::text(r),
+                layout.panel - 1
+            ),
+        },
+    };
+    let curves: Vec<(&str, Vec<f64>)> = images
+        .iter()
+        .map(|(m, img)| {
+            (
+                m.name(),
+                revolve::scanline::scanline_unrounded(img, row, linear),
+            )
+        })
+        .collect();
+    let title = format!(
+        "{}, {coarsest} segments, 8-bit levels before rounding",
+        cmd.profile.profile
+    );
+    let svg = revolve::scanline::plot_svg(&curves, row, &title)
+        .map_err(|e| anyhow::anyhow!("--scanline: {e}"))?;
+    let stem = cmd
+        .output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let path = cmd.output.with_file_name(format!("{stem}-scanline.svg"));
+    refuse_overwriting_input(cmd.profile.input_path(), &path)?;
+    revolve::output::write_atomic(&path, |w| w.write_all(svg.as_bytes()))
+        .with_context(|| format!("{}: cannot write", path.display()))?;
+    if !cmd.quiet {
+        say!(
+            "{} -> {}: row {row} in each mode",
+            cmd.profile.profile,
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 /// `compare --normals FILE.svg`: the profile and its normals, written atomically.
 fn write_normals(cmd: &CompareCmd, prof: &Profile) -> Result<()> {
     let Some(path) = &cmd.normals else {
@@ -628,6 +762,15 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions) -> Result<()> {
     let camera = scene.camera_for_sphere(center, radius, 1.0);
     let lighting = scene.lighting(&camera);
     let background = scene.image.background;
+    write_scanline(
+        cmd,
+        &prof,
+        opts,
+        &camera,
+        &lighting,
+        background,
+        scene.image.linear,
+    )?;
     let cols = match &cmd.vary {
         Some(s) => s.values.len(),
         None => revolve::terms::terms(&lighting, cmd.per_light).len(),
@@ -642,7 +785,7 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions) -> Result<()> {
     check_image_memory(
         width,
         height,
-        u64::from(cmd.panel).pow(2) * LINEAR_PIXEL_BYTES,
+        u64::from(cmd.panel).pow(2) * u64::from(opts.samples) * LINEAR_PIXEL_BYTES,
         "use fewer values or a smaller --panel",
     )?;
     let image = match &cmd.vary {

@@ -171,3 +171,83 @@ fn sweep_and_term_usage_errors_name_the_key() {
     dir.assert_no_temporaries("failed sheets");
     assert!(!dir.path("x.png").exists());
 }
+
+#[test]
+fn scanline_samples_and_wireframe_from_the_cli() {
+    let dir = Dir::new("scanline");
+    let run = dir.run(&[
+        "compare",
+        "@sphere",
+        "--segments",
+        "16,32",
+        "--scanline",
+        "auto",
+        "--panel",
+        "96",
+        "-o",
+        "c.png",
+    ]);
+    run.ok();
+    let svg = String::from_utf8(dir.read("c-scanline.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") || svg.contains("<svg"),
+        "not an SVG"
+    );
+    for mode in ["faceted", "gouraud", "phong"] {
+        assert!(svg.contains(mode), "no {mode} curve");
+    }
+    assert!(svg.contains("16 segments"), "the coarsest row is plotted");
+    dir.run(&[
+        "compare",
+        "@sphere",
+        "--scanline",
+        "96",
+        "--panel",
+        "96",
+        "-o",
+        "d.png",
+    ])
+    .fails(&["--scanline 96: expected a row from 0 to 95"]);
+    assert!(!dir.path("d.png").exists() && !dir.path("d-scanline.svg").exists());
+
+    // Four samples blend the silhouette: more distinct colours than one sample, same size.
+    let distinct = |name: &str| {
+        let decoder = png::Decoder::new(std::io::Cursor::new(dir.read(name)));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        reader.next_frame(&mut buf).unwrap();
+        let mut set: Vec<&[u8]> = buf.chunks(3).collect();
+        set.sort();
+        set.dedup();
+        set.len()
+    };
+    for (name, extra) in [
+        ("one.png", vec![]),
+        ("four.png", vec!["--samples", "4"]),
+        ("wire.png", vec!["--wireframe"]),
+    ] {
+        let mut args = vec![
+            "render",
+            "@sphere",
+            "--shading",
+            "faceted",
+            "--width",
+            "80",
+            "--height",
+            "80",
+            "-o",
+            name,
+        ];
+        args.extend(extra);
+        dir.run(&args).ok();
+    }
+    assert!(
+        distinct("four.png") > distinct("one.png") + 20,
+        "{} vs {}",
+        distinct("four.png"),
+        distinct("one.png")
+    );
+    assert_ne!(dir.read("wire.png"), dir.read("one.png"));
+    dir.run(&["render", "@sphere", "--samples", "3", "-o", "x.png"])
+        .fails(&["--samples 3 is not supported: expected 1, 4, 9 or 16"]);
+}
