@@ -20,5 +20,12 @@ $r compare @sphere --points 9 --segments 12 --vary estimator=forward,central,wei
 # 6. The normals of a surface of revolution: the profile, each point's normal (two at a crease).
 $r compare profiles/goblet.txt --segments 8 --normals $out/normals-goblet.svg "${panel[@]}" -o /tmp/revolve-lecture-unused.png -q
 $r compare @sphere --points 7 --segments 8 --normals $out/normals-sphere.svg "${panel[@]}" -o /tmp/revolve-lecture-unused.png -q
+# 7. Mach bands: the intensity along the highlight's row and its derivative (Gouraud's jumps at every edge).
+$r compare @sphere --segments 16 --scanline auto "${panel[@]}" -o $out/mach.png -q
+# 8. The mesh behind each mode.
+$r compare profiles/vase.txt --segments 8,24 --wireframe "${panel[@]}" -o $out/wireframe.png -q
+# 9. Anti-aliasing: the pawn at one and at four samples per pixel (the collar's thin edge-on cone).
+$r render profiles/pawn.txt --width 400 --height 400 --png-compression high -o $out/pawn-1-sample.png -q
+$r render profiles/pawn.txt --width 400 --height 400 --samples 4 --png-compression high -o $out/pawn-4-samples.png -q
 rm -f /tmp/revolve-lecture-unused.png
 echo "figures written to $out/"
