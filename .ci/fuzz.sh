@@ -33,6 +33,9 @@ fi
 cargo "+$toolchain" fuzz --version
 cargo "+$toolchain" --version
 
+# The fuzz crate is its own workspace, so the main `cargo fmt --all -- --check` does not see it.
+(cd fuzz && cargo "+$toolchain" fmt --all -- --check)
+
 # Release build (cargo-fuzz's default), no sanitizer. `cargo fuzz` has no --locked: check the lock by hand.
 cargo "+$toolchain" fuzz build --sanitizer none
 if ! git diff --quiet -- fuzz/Cargo.lock; then
