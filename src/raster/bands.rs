@@ -11,16 +11,21 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
-#[cfg(test)]
-use super::Shading;
 use super::coverage::{Piece, STAMP};
 use super::depth::{self, DepthRows, SinkPass};
 #[cfg(test)]
 use super::fragment::Gouraud;
-use super::fragment::{FrameShading, Mode, Phong, SurfaceShader, unit4};
-use super::plan::{Lanes, Resolve};
+use super::fragment::{FrameShading, Mode, Phong};
+use super::pixel::{NO_TRIANGLE, fill_pixels, sanitize};
+use super::plan::Resolve;
 use super::setup::{Band, Geometry, PieceSink};
-use super::{NO_TRIANGLE, fill_pixels, sanitize};
+use super::shader::SurfaceShader;
+#[cfg(test)]
+use super::shading::Shading;
+#[cfg(target_arch = "x86_64")]
+use super::unit::unit_lanes8;
+use super::unit::unit4;
+use super::width::Lanes;
 #[cfg(target_arch = "x86_64")]
 use crate::{lanes, shade::PreparedLighting};
 
@@ -656,24 +661,6 @@ unsafe fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
     // SAFETY: the caller's promise, as `load8_at`'s.
     let n: [__m256; 3] = std::array::from_fn(|c| unsafe { load8_at(&s.n[c], at) });
     unit_lanes8(n)
-}
-
-/// [`unit4`] of eight vectors in AVX2 lanes, lane for lane its operations.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn unit_lanes8(n: [std::arch::x86_64::__m256; 3]) -> [std::arch::x86_64::__m256; 3] {
-    use std::arch::x86_64::*;
-    let d = _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(n[0], n[0]), _mm256_mul_ps(n[1], n[1])),
-        _mm256_mul_ps(n[2], n[2]),
-    );
-    let ok = _mm256_and_ps(
-        _mm256_cmp_ps::<_CMP_GT_OQ>(d, _mm256_set1_ps(f32::MIN_POSITIVE)),
-        _mm256_cmp_ps::<_CMP_LT_OQ>(d, _mm256_set1_ps(f32::INFINITY)),
-    );
-    let scale = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
-    n.map(|c| _mm256_and_ps(_mm256_mul_ps(c, scale), ok))
 }
 
 /// Lanes `buf[at..at + 8]`, unchecked but for a debug assertion (a bounds check per load was a twentieth of

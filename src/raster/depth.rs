@@ -66,7 +66,7 @@ pub(crate) struct DepthRows<'a> {
 /// True when this CPU can run the stamp (x86-64 with AVX2): what the tests compare against the span pass.
 #[cfg(test)]
 pub(crate) fn has_stamp() -> bool {
-    super::plan::Lanes::cpu().avx2()
+    super::width::Lanes::cpu().avx2()
 }
 
 /// The depth pass as a [`PieceSink`]: setup hands over the band's pieces one at a time, in input order, and
@@ -89,7 +89,7 @@ pub(crate) trait SinkPass {
 /// the plan says `stamp` and the CPU has AVX2; the spans' sink otherwise.
 pub(crate) fn with_sink<P: SinkPass>(rows: DepthRows<'_>, pass: P, stamp: bool) -> P::Out {
     #[cfg(target_arch = "x86_64")]
-    if stamp && super::plan::Lanes::cpu().avx2() {
+    if stamp && super::width::Lanes::cpu().avx2() {
         // SAFETY: the CPU has AVX2 (checked just above), the only requirement of `run_avx2`.
         return unsafe { run_avx2(rows, pass) };
     }
@@ -199,7 +199,7 @@ pub(crate) fn depth_pass(pieces: &[(Piece, Option<AttrPlanes>)], t: DepthRows<'_
             self.0.iter().for_each(|(p, n)| sink.draw(p, n.as_ref()));
         }
     }
-    with_sink(t, Draw(pieces), super::plan::Lanes::cpu().avx2());
+    with_sink(t, Draw(pieces), super::width::Lanes::cpu().avx2());
 }
 
 /// [`with_sink`] with the spans' sink whatever the CPU (hiding tested without AVX2).

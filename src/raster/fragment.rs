@@ -22,97 +22,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
-use super::plan::{FramePlan, Interpolate, Lanes};
+use super::pixel::sanitize;
+use super::plan::{FramePlan, Interpolate};
 use super::setup::{AttrRow, Facing, Geometry, RowPlanes, ShadeRecord, vertex_normals};
-use super::{Shading, sanitize};
+use super::shader::SurfaceShader;
+use super::shading::Shading;
+#[cfg(target_arch = "x86_64")]
+use super::unit::normalize_or_zero8;
+use super::unit::{normalize_or_zero4, unit};
+use super::width::Lanes;
 use crate::mesh::Mesh;
-use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
-
-/// Lighting as the rasterizer sees it: a colour for a world point and a unit normal facing the viewer.
-///
-/// [`Lighting`] implements it with the general Blinn-Phong path ([`Lighting::shade`]), [`PreparedLighting`]
-/// with the same model set up per frame (what [`super::render`] uses); a shader specialised
-/// to one scene implements it too and goes to [`super::render_with`].
-pub trait SurfaceShader: Sync {
-    /// Linear RGB at world point `p` with unit normal `n` (already turned toward the viewer).
-    fn shade(&self, p: Vec3, n: Vec3) -> Vec3;
-
-    /// [`SurfaceShader::shade`] at four points at once, in structure-of-arrays form: `p[0]` holds the four
-    /// points' x, `p[1]` their y, `p[2]` their z (likewise `n` and the returned colour's r, g, b). Lane `i`
-    /// must equal `shade` of point `i`. Phong without a surface point, Gouraud's vertices and faceted's faces are
-    /// lit four at a time through this (and Phong with a point when [`SurfaceShader::batched`]), so a shader can
-    /// work in SIMD lanes.
-    #[inline]
-    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
-        let (p, n) = (p.map(|v| v.to_array()), n.map(|v| v.to_array()));
-        let c: [Vec3; 4] = std::array::from_fn(|i| {
-            self.shade(
-                Vec3::new(p[0][i], p[1][i], p[2][i]),
-                Vec3::new(n[0][i], n[1][i], n[2][i]),
-            )
-        });
-        [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])))
-    }
-
-    /// Whether Phong *with a surface point* should light a row four pixels at a time through
-    /// [`SurfaceShader::shade4`] (worth it when `shade4` really runs in SIMD lanes) rather than pixel by pixel
-    /// through `shade`. The colours are the same either way; the default is pixel by pixel.
-    fn batched(&self) -> bool {
-        false
-    }
-
-    /// This shader as a [`PreparedLighting`], if it is one. The Phong resolve then lights sixteen pixels at once
-    /// in AVX-512 lanes or eight in AVX2 lanes where the CPU has them (lane for lane equal to `shade`); any
-    /// other shader is lit four at a time through [`SurfaceShader::shade4`].
-    fn as_prepared(&self) -> Option<&PreparedLighting> {
-        None
-    }
-
-    /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
-    /// not interpolate positions and passes `Vec3::ZERO`.
-    fn needs_position(&self) -> bool {
-        true
-    }
-}
-
-impl SurfaceShader for Lighting {
-    #[inline]
-    fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
-        Lighting::shade(self, p, n)
-    }
-
-    fn needs_position(&self) -> bool {
-        matches!(self.viewer, Viewer::Local(_))
-            || self
-                .lights
-                .iter()
-                .any(|l| matches!(l.kind, LightKind::Point { .. }))
-    }
-}
-
-impl SurfaceShader for PreparedLighting {
-    #[inline(always)]
-    fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
-        PreparedLighting::shade(self, p, n)
-    }
-
-    #[inline(always)]
-    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
-        PreparedLighting::shade4(self, p, n)
-    }
-
-    fn batched(&self) -> bool {
-        true
-    }
-
-    fn as_prepared(&self) -> Option<&PreparedLighting> {
-        Some(self)
-    }
-
-    fn needs_position(&self) -> bool {
-        PreparedLighting::needs_position(self)
-    }
-}
+#[cfg(target_arch = "x86_64")]
+use crate::shade::PreparedLighting;
 
 /// Vertex counts below this are lit on the calling thread.
 const PARALLEL_MIN: usize = 2048;
@@ -575,16 +496,6 @@ fn lanes4<S: SurfaceShader>(shader: &S, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4]
     std::array::from_fn(|i| Vec3::new(r[i], g[i], b[i]))
 }
 
-/// [`unit()`] of four vectors in structure-of-arrays form (`[x, y, z]` lanes), lane for lane bit-identical to
-/// it: the same `(x·x + y·y) + z·z`, square root, reciprocal and products.
-#[inline(always)]
-pub(crate) fn unit4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
-    let d = x * x + y * y + z * z;
-    let ok = d.cmpgt(Vec4::splat(f32::MIN_POSITIVE)) & d.cmplt(Vec4::splat(f32::INFINITY));
-    let s = Vec4::ONE / d.sqrt();
-    [x, y, z].map(|c| Vec4::select(ok, c * s, Vec4::ZERO))
-}
-
 /// [`FrameShading::vertex_colors`] eight vertices at a time in AVX2 lanes through [`PreparedLighting::shade8`],
 /// for lighting that [`PreparedLighting::lights_in_lanes`] (no point needed): each lane is the four-lane
 /// path's colour bit for bit, as the normals are made unit with [`normalize_or_zero4`]'s operations and `shade8`
@@ -631,88 +542,4 @@ fn vertex_colors8(
     let mut colors = groups.into_flattened();
     colors.truncate(normals.len());
     colors
-}
-
-/// [`normalize_or_zero4`] of eight vectors in AVX2 lanes, the same operations (so glam's `normalize_or_zero`
-/// lane for lane, bit for bit).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn normalize_or_zero8([x, y, z]: [std::arch::x86_64::__m256; 3]) -> [std::arch::x86_64::__m256; 3] {
-    use std::arch::x86_64::*;
-    let d = _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
-        _mm256_mul_ps(z, z),
-    );
-    let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
-    // NaN fails both comparisons; a failed lane is +0, as `Vec4::select(ok, c·rcp, 0)`.
-    let ok = _mm256_and_ps(
-        _mm256_cmp_ps::<_CMP_LT_OQ>(rcp, _mm256_set1_ps(f32::INFINITY)),
-        _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
-    );
-    [x, y, z].map(|c| _mm256_and_ps(_mm256_mul_ps(c, rcp), ok))
-}
-
-/// glam's `Vec3::normalize_or_zero` of four vectors in structure-of-arrays form, lane for lane bit-identical to
-/// it: `(x·x + y·y) + z·z`, its square root, the reciprocal, kept where that is finite and positive. Four
-/// square roots and divisions in one instruction each, where Gouraud's vertex lighting made one per vertex.
-#[inline(always)]
-pub(crate) fn normalize_or_zero4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
-    let rcp = Vec4::ONE / (x * x + y * y + z * z).sqrt();
-    // NaN fails both comparisons.
-    let ok = rcp.cmplt(Vec4::splat(f32::INFINITY)) & rcp.cmpgt(Vec4::ZERO);
-    [x, y, z].map(|c| Vec4::select(ok, c * rcp, Vec4::ZERO))
-}
-
-/// `v` normalised, or zero when its length is zero (opposite normals cancelling) or not finite: what
-/// `normalize_or_zero` does, without moving the float to an integer register for the finiteness test.
-#[inline(always)]
-fn unit(v: Vec3A) -> Vec3 {
-    let d = v.length_squared();
-    // NaN fails both comparisons.
-    if d > f32::MIN_POSITIVE && d < f32::INFINITY {
-        Vec3::from(v * (1.0 / d.sqrt()))
-    } else {
-        Vec3::ZERO
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `normalize_or_zero4` is glam's `normalize_or_zero` lane for lane, bit for bit: ordinary vectors over sixty
-    /// decades of length, and the edge cases (zero, subnormal squares, a reciprocal near overflow, squares that
-    /// overflow, infinite and NaN components, negative zeros).
-    #[test]
-    fn normalize_or_zero4_equals_glam_lane_by_lane() {
-        let mut vs = vec![
-            Vec3::ZERO,
-            Vec3::new(1e-25, 0.0, 0.0),
-            Vec3::new(1e-20, 2e-21, 0.0),
-            Vec3::new(1e-23, 1e-23, 1e-23),
-            Vec3::new(f32::MIN_POSITIVE, 0.0, 0.0),
-            Vec3::new(3e19, 1.0, 0.0),
-            Vec3::new(2e38, 2e38, 0.0),
-            Vec3::new(f32::INFINITY, 0.0, 1.0),
-            Vec3::new(f32::NAN, 1.0, 0.0),
-            Vec3::new(-0.0, -0.0, -1.0),
-        ];
-        for k in 0..400 {
-            let t = k as f32;
-            let v = Vec3::new((0.37 * t).sin(), (1.91 * t).cos(), 0.5 * (0.73 * t).sin());
-            vs.push(v * 10f32.powi(k % 60 - 30));
-        }
-        for chunk in vs.chunks(4) {
-            let at = |i: usize| chunk[i.min(chunk.len() - 1)];
-            let soa = [0, 1, 2].map(|k| Vec4::from_array([0, 1, 2, 3].map(|i| at(i)[k])));
-            let got = normalize_or_zero4(soa).map(|v| v.to_array());
-            for (k, lanes) in got.iter().enumerate() {
-                for (i, v) in lanes.iter().enumerate() {
-                    let want = at(i).normalize_or_zero()[k];
-                    assert_eq!(v.to_bits(), want.to_bits(), "{:?}", at(i));
-                }
-            }
-        }
-    }
 }

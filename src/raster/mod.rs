@@ -95,14 +95,16 @@ mod clip;
 mod coverage;
 mod depth;
 mod fragment;
+mod pixel;
 mod plan;
 mod setup;
 mod setup8;
+mod shader;
+mod shading;
+mod unit;
 mod vertex;
 mod vertex8;
-
-use std::fmt;
-use std::str::FromStr;
+mod width;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -111,15 +113,17 @@ use crate::camera::Camera;
 use crate::image::Image;
 use crate::mesh::Mesh;
 use crate::shade::{Lighting, PreparedLighting};
+use pixel::sanitize;
 
 pub use clip::GUARD_BAND;
 pub use coverage::SUBPIXEL_BITS;
-pub use fragment::{FrameShading, SurfaceShader};
-pub use plan::{
-    Effect, FramePlan, Interpolate, LANES_ENV, LaneChoice, LaneError, LaneSource, Lanes, Resolve,
-    UNSEEN_LIGHT_MARGIN,
-};
+pub use fragment::FrameShading;
+pub use pixel::NO_TRIANGLE;
+pub use plan::{Effect, FramePlan, Interpolate, Resolve, UNSEEN_LIGHT_MARGIN};
 pub use setup::PerspectivePlanes;
+pub use shader::SurfaceShader;
+pub use shading::Shading;
+pub use width::{LANES_ENV, LaneChoice, LaneError, LaneSource, Lanes};
 
 /// Rows per band: the unit of parallel work and of triangle binning.
 pub const BAND_ROWS: u32 = 32;
@@ -127,54 +131,6 @@ pub const BAND_ROWS: u32 = 32;
 /// Largest width or height [`render`] draws; larger values are clamped (see [`RenderOptions::validate`]).
 /// Keeps every fixed-point edge function far inside `i64`.
 pub const MAX_DIMENSION: u32 = 1 << 16;
-
-/// Pixel value of [`visibility`] where no triangle is visible.
-pub const NO_TRIANGLE: u32 = u32::MAX;
-
-/// Which quantity is interpolated across a triangle (SPEC §6).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Shading {
-    /// One colour per triangle: the geometric face normal lit once at the centroid.
-    Faceted,
-    /// Lighting at the three vertices, colours interpolated perspective-correct.
-    Gouraud,
-    /// Normals (and positions when needed) interpolated perspective-correct, renormalised, lit per pixel.
-    Phong,
-}
-
-impl Shading {
-    /// Every mode, in the order faceted, Gouraud, Phong.
-    pub const ALL: [Shading; 3] = [Shading::Faceted, Shading::Gouraud, Shading::Phong];
-
-    /// The lower-case name used on the command line and in file names.
-    pub fn name(self) -> &'static str {
-        match self {
-            Shading::Faceted => "faceted",
-            Shading::Gouraud => "gouraud",
-            Shading::Phong => "phong",
-        }
-    }
-}
-
-impl fmt::Display for Shading {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Shading {
-    type Err = String;
-
-    /// Parses `faceted`, `gouraud` or `phong` (case-insensitive).
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Shading::ALL
-            .into_iter()
-            .find(|m| m.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| {
-                format!("unknown shading mode {s:?}: expected faceted, gouraud or phong")
-            })
-    }
-}
 
 /// Why [`RenderOptions`] cannot be rendered as given.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -358,7 +314,7 @@ pub fn render_lit_into(
     }
     let lanes = opts.lanes.resolve_or_cpu().0;
     let g = geometry(mesh, camera, width, height, lanes);
-    let plan = FramePlan::with_geometry(mesh, camera, lighting, opts, &g);
+    let plan = FramePlan::with_geometry(mesh, camera, lighting, opts.shading, opts.lanes, &g);
     let prepared = PreparedLighting::new(&plan.lighting(lighting));
     render_planned(image, mesh, camera, &prepared, &plan, opts, Some(g))
 }
@@ -376,7 +332,26 @@ pub fn plan_frame(
     }
     let (width, height) = clamp_size(opts.width, opts.height);
     let g = geometry(mesh, camera, width, height, opts.lanes.resolve_or_cpu().0);
-    FramePlan::with_geometry(mesh, camera, lighting, opts, &g)
+    FramePlan::with_geometry(mesh, camera, lighting, opts.shading, opts.lanes, &g)
+}
+
+impl FramePlan {
+    /// The plan for any [`SurfaceShader`]: the kernels its needs allow (no effects are known beyond whether it
+    /// needs the surface point).
+    pub fn for_shader<S: SurfaceShader>(
+        mesh: &Mesh,
+        camera: &Camera,
+        shader: &S,
+        opts: &RenderOptions,
+    ) -> FramePlan {
+        FramePlan::planned(mesh, camera, shader, opts.shading, opts.lanes)
+    }
+
+    /// The general path: every light and term simulated, positions interpolated, lit one point at a time
+    /// through [`Lighting::shade`] — what the planned frames must equal (to 1/255 in the 8-bit output).
+    pub fn everything(mesh: &Mesh, camera: &Camera, opts: &RenderOptions) -> FramePlan {
+        FramePlan::general(mesh, camera, opts.shading)
+    }
 }
 
 /// The general path's shader: [`Lighting::shade`] one point at a time, with the surface point always
@@ -546,26 +521,4 @@ fn geometry<'a>(
 
 fn clamp_size(width: u32, height: u32) -> (u32, u32) {
     (width.min(MAX_DIMENSION), height.min(MAX_DIMENSION))
-}
-
-/// NaN → 0, ±inf → ±`f32::MAX`, per channel: what the write stage does to every colour ([`crate::image`]'s rule,
-/// shared with the reference renderer).
-pub(crate) use crate::image::sanitize;
-
-/// Sets every pixel of `out` to `c`, eight pixels (96 bytes, written as 16- or 32-byte stores) at a time:
-/// `slice::fill` and a copy of `[c; 4]` both store a 12-byte pixel as two scalar writes, and the background fill
-/// of a large image is a visible part of a frame.
-#[inline]
-pub(crate) fn fill_pixels(out: &mut [[f32; 3]], c: [f32; 3]) {
-    let mut pattern = [0.0f32; 24];
-    for (k, v) in pattern.iter_mut().enumerate() {
-        *v = c[k % 3];
-    }
-    // Opaque to the optimiser, which would otherwise see three repeated values and store them one by one again.
-    let pattern = std::hint::black_box(pattern);
-    let (groups, rest) = out.as_chunks_mut::<8>();
-    for g in groups {
-        g.as_flattened_mut().copy_from_slice(&pattern);
-    }
-    rest.fill(c);
 }

@@ -22,11 +22,11 @@ use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
 use super::coverage::{DepthPlane, Piece, PixelBox, SUBPIXEL_BITS, area, pixel_range, snap};
-#[cfg(target_arch = "x86_64")]
-use super::plan::Lanes;
 use super::setup8;
 use super::setup8::Batch;
 use super::vertex::{self, Projected, Vertices};
+#[cfg(target_arch = "x86_64")]
+use super::width::Lanes;
 use crate::mesh::Mesh;
 
 /// Which faces setup drops.

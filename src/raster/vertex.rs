@@ -10,9 +10,9 @@ use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK};
 use super::coverage::snap;
-use super::plan::Lanes;
 #[cfg(target_arch = "x86_64")]
 use super::vertex8;
+use super::width::Lanes;
 use crate::camera::Camera;
 use crate::mesh::Mesh;
 
