@@ -95,15 +95,16 @@ mod clip;
 mod coverage;
 mod depth;
 mod fragment;
+mod lanes;
 mod pixel;
 mod plan;
+mod projected;
 mod setup;
 mod setup8;
 mod shader;
 mod shading;
 mod unit;
 mod vertex;
-mod vertex8;
 mod width;
 
 use glam::Vec3;

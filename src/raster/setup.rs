@@ -22,9 +22,9 @@ use rayon::prelude::*;
 
 use super::clip::{self, CLIP_MASK, INVALID, MAX_POLY};
 use super::coverage::{DepthPlane, Piece, PixelBox, SUBPIXEL_BITS, area, pixel_range, snap};
+use super::projected::{Projected, Vertices, viewport};
 use super::setup8;
 use super::setup8::Batch;
-use super::vertex::{self, Projected, Vertices};
 #[cfg(target_arch = "x86_64")]
 use super::width::Lanes;
 use crate::mesh::Mesh;
@@ -63,7 +63,7 @@ impl PerspectivePlanes {
     /// p`) for a `width`×`height` image, with origin pixel (0, 0); `None` when the triangle is edge-on to the
     /// eye (zero homogeneous determinant) or not finite.
     pub fn new(clip: [Vec4; 3], width: u32, height: u32) -> Option<PerspectivePlanes> {
-        let m = vertex::viewport(width, height);
+        let m = viewport(width, height);
         Homogeneous::new(clip.map(|v| m * v))?.planes(0, 0)
     }
 

@@ -40,8 +40,8 @@ use std::arch::x86_64::*;
 
 use super::clip::{CLIP_MASK, INVALID};
 use super::coverage::{DepthPlane, STAMP, SUBPIXEL_BITS};
+use super::projected::{Head, Vertices};
 use super::setup::{AttrPlanes, Binned};
-use super::vertex::{Head, Vertices};
 use glam::{Vec3, Vec4};
 
 /// Lanes of one batch.

@@ -17,10 +17,10 @@ use std::mem::MaybeUninit;
 use glam::{Mat4, Vec4};
 
 #[cfg(target_arch = "x86_64")]
-use super::clip::{GUARD_BAND, INVALID, VIEW, W_MIN};
+use crate::raster::clip::{CLIP_MASK, GUARD_BAND, INVALID, VIEW, W_MIN};
 #[cfg(target_arch = "x86_64")]
-use super::coverage::{MAX_COORD, SUBPIXEL_BITS};
-use super::vertex::Head;
+use crate::raster::coverage::{MAX_COORD, SUBPIXEL_BITS};
+use crate::raster::projected::Head;
 
 /// Projects the eight positions `p` by `m` for a `width`×`height` image into `head`, `depth` and `pos` (eight
 /// each), as `Projected::new(m * p.extend(1.0), width, height)` does one at a time.
@@ -96,10 +96,7 @@ pub(crate) unsafe fn project8(
         code = _mm256_blendv_epi8(_mm256_set1_epi32(i32::from(INVALID)), code, valid);
         // Inside every clip plane (and valid): the divides and the snap; zeros elsewhere.
         let inside = _mm256_cmpeq_epi32(
-            _mm256_and_si256(
-                code,
-                _mm256_set1_epi32(i32::from(super::clip::CLIP_MASK | INVALID)),
-            ),
+            _mm256_and_si256(code, _mm256_set1_epi32(i32::from(CLIP_MASK | INVALID))),
             _mm256_setzero_si256(),
         );
         let snap = |v: __m256| {
@@ -225,7 +222,7 @@ mod tests {
 
     use super::*;
     use crate::camera::{Camera, Projection};
-    use crate::raster::vertex::{Projected, viewport};
+    use crate::raster::projected::{Projected, viewport};
 
     /// Random positions in front of, around and behind the eye, on and near every clip plane's scale, huge,
     /// tiny, infinite and NaN, through perspective and orthographic cameras: every head, depth and position
