@@ -11,6 +11,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
+use super::bin::Geometry;
 use super::coverage::{Piece, STAMP};
 use super::depth::{self, DepthRows, SinkPass};
 #[cfg(test)]
@@ -18,7 +19,7 @@ use super::fragment::Gouraud;
 use super::fragment::{FrameShading, Mode, Phong};
 use super::pixel::{NO_TRIANGLE, fill_pixels, sanitize};
 use super::plan::Resolve;
-use super::setup::{Band, Geometry, PieceSink};
+use super::setup::{Band, PieceSink};
 use super::shader::SurfaceShader;
 #[cfg(test)]
 use super::shading::Shading;
@@ -973,7 +974,7 @@ mod tests {
     use crate::camera::{Camera, Projection};
     use crate::mesh::Mesh;
     use crate::profile::Shape;
-    use crate::raster::{setup, vertex};
+    use crate::raster::{bin, vertex};
     use crate::revolve::{RevolveOptions, revolve};
     use crate::shade::{Light, LightKind, Lighting, Material, PreparedLighting, Viewer};
 
@@ -1060,10 +1061,10 @@ mod tests {
     ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, u64) {
         let (w, h) = (97u32, 83u32); // not multiples of 4 or of the band height
         let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
-        let mut g = setup::setup(
+        let mut g = bin::bin_frame(
             verts,
             &mesh.indices,
-            setup::Cull::None,
+            bin::Cull::None,
             w,
             h,
             8,
@@ -1133,10 +1134,10 @@ mod tests {
         let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
         let (w, h, rows) = (61u32, 53u32, 8usize); // a last band of 5 rows
         let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
-        let g = setup::setup(
+        let g = bin::bin_frame(
             verts,
             &mesh.indices,
-            setup::Cull::None,
+            bin::Cull::None,
             w,
             h,
             rows as u32,
@@ -1242,21 +1243,21 @@ mod tests {
             ..camera
         };
         let scenes = [
-            ("vase", &vase, setup::Cull::Back, &camera),
-            ("two-sided vase", &open, setup::Cull::None, &camera),
-            ("grids 1e-2 apart", &grids[0], setup::Cull::None, &ahead),
-            ("grids 1e-5 apart", &grids[1], setup::Cull::None, &ahead),
-            ("grids 3e-7 apart", &grids[2], setup::Cull::None, &ahead),
+            ("vase", &vase, bin::Cull::Back, &camera),
+            ("two-sided vase", &open, bin::Cull::None, &camera),
+            ("grids 1e-2 apart", &grids[0], bin::Cull::None, &ahead),
+            ("grids 1e-5 apart", &grids[1], bin::Cull::None, &ahead),
+            ("grids 3e-7 apart", &grids[2], bin::Cull::None, &ahead),
             (
                 "tilted grids 1e-3 apart",
                 &grids[3],
-                setup::Cull::None,
+                bin::Cull::None,
                 &ahead,
             ),
             (
                 "tilted grids 1e-6 apart",
                 &grids[4],
-                setup::Cull::None,
+                bin::Cull::None,
                 &ahead,
             ),
         ];
@@ -1267,7 +1268,7 @@ mod tests {
             let (mut all_records, mut kept_records) = (0usize, 0usize);
             let (w, h, rows) = (173u32, 211u32, 16usize);
             let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
-            let mut g = setup::setup(
+            let mut g = bin::bin_frame(
                 verts,
                 &mesh.indices,
                 cull,
@@ -1279,7 +1280,7 @@ mod tests {
             give_attributes(&mut g, mesh, colors, true);
             // As the render sets it up: normals or colours, and neither records nor record ids.
             let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
-            let mut bare = setup::setup(
+            let mut bare = bin::bin_frame(
                 verts,
                 &mesh.indices,
                 cull,
@@ -1394,10 +1395,10 @@ mod tests {
         .map(|((what, mesh, camera, size), colors)| (what, mesh, camera, size, colors))
         {
             let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
-            let mut g = setup::setup(
+            let mut g = bin::bin_frame(
                 verts,
                 &mesh.indices,
-                setup::Cull::None,
+                bin::Cull::None,
                 w,
                 h,
                 16,
@@ -1465,12 +1466,7 @@ mod tests {
 
     /// Gives `g` (made from `mesh`) attribute planes: the mesh's normals, or (`colors`) made-up vertex colours
     /// that differ per vertex and per side, as Gouraud's lit ones do.
-    fn give_attributes<'a>(
-        g: &mut setup::Geometry<'a>,
-        mesh: &'a Mesh,
-        colors: bool,
-        records: bool,
-    ) {
+    fn give_attributes<'a>(g: &mut bin::Geometry<'a>, mesh: &'a Mesh, colors: bool, records: bool) {
         if colors {
             let front: Vec<Vec3> = mesh
                 .positions
@@ -1573,10 +1569,10 @@ mod tests {
             // Faces: every band's records, lit four at a time, against `faceted` one by one.
             let (w, h, rows) = (61u32, 53u32, 16u32);
             let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
-            let g = setup::setup(
+            let g = bin::bin_frame(
                 verts,
                 &mesh.indices,
-                setup::Cull::None,
+                bin::Cull::None,
                 w,
                 h,
                 rows,
@@ -1625,13 +1621,13 @@ mod tests {
         ] {
             let (w, h) = (61u32, 53u32);
             let cull = if mesh.closed {
-                setup::Cull::Back
+                bin::Cull::Back
             } else {
-                setup::Cull::None
+                bin::Cull::None
             };
             let geometry = || {
                 let verts = vertex::project_mesh(mesh, &camera, w, h, crate::raster::Lanes::cpu());
-                setup::setup(
+                bin::bin_frame(
                     verts,
                     &mesh.indices,
                     cull,
@@ -1693,11 +1689,11 @@ mod tests {
         let (w, h) = (61u32, 53u32);
         let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
         let cull = if mesh.closed {
-            setup::Cull::Back
+            bin::Cull::Back
         } else {
-            setup::Cull::None
+            bin::Cull::None
         };
-        let mut g = setup::setup(
+        let mut g = bin::bin_frame(
             verts,
             &mesh.indices,
             cull,
@@ -1783,10 +1779,10 @@ mod tests {
             let shading = FrameShading::new(&mesh, &prepared, Shading::Gouraud);
             let (w, h, rows) = (97u32, 83u32, 8usize); // not multiples of 4, 8 or the band height
             let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
-            let mut g = setup::setup(
+            let mut g = bin::bin_frame(
                 verts,
                 &mesh.indices,
-                setup::Cull::None,
+                bin::Cull::None,
                 w,
                 h,
                 rows as u32,

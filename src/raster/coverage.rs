@@ -91,6 +91,23 @@ pub(crate) struct DepthPlane {
     pub dzdy: f32,
 }
 
+/// Relative margin of [`depth_floor`]: the depth pass evaluates `(z0 + dzdy·dy) + dzdx·dx` in `f32` from
+/// coefficients rounded to `f32`, at most five roundings of relative size 2⁻²⁴ of values bounded by
+/// `S = |z0| + |dzdx|·width + |dzdy|·height + 1` (the box's), so its error stays below `5·2⁻²⁴·S < 2⁻²¹·S`;
+/// twice that also covers the floor's own rounding to `f32`.
+pub(crate) const DEPTH_FLOOR_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
+
+/// A lower bound of the depth the depth pass computes at any pixel a triangle with box `b` and depth plane `d`
+/// (relative to the box's corner) covers: the exact depth plane through the snapped vertices is at least the
+/// least vertex depth inside the triangle, less [`DEPTH_FLOOR_MARGIN`] for the `f32` evaluation of `d`.
+#[inline(always)]
+pub(crate) fn depth_floor(b: &PixelBox, d: &DepthPlane, depth: [f64; 3]) -> f32 {
+    let (w, h) = (f64::from(b.x1 - b.x0), f64::from(b.y1 - b.y0));
+    let size =
+        f64::from(d.z0).abs() + f64::from(d.dzdx).abs() * w + f64::from(d.dzdy).abs() * h + 1.0;
+    (depth[0].min(depth[1]).min(depth[2]) - size * DEPTH_FLOOR_MARGIN) as f32
+}
+
 /// One triangle ready for coverage: edge functions, pixel bounding box, depth plane and its shade record.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Piece {

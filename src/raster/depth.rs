@@ -34,9 +34,10 @@
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
+use super::batch::Batch;
 use super::coverage::{DepthPlane, Piece, PixelBox, StampEdge};
-use super::setup::{AttrPlanes, PieceSink};
-use super::setup8::Batch;
+use super::interp::AttrPlanes;
+use super::setup::PieceSink;
 
 /// The z-buffer, record ids and column range one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {

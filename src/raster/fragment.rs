@@ -22,9 +22,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
+use super::bin::{Facing, Geometry};
+use super::interp::{AttrRow, RowPlanes, vertex_normals};
 use super::pixel::sanitize;
 use super::plan::{FramePlan, Interpolate};
-use super::setup::{AttrRow, Facing, Geometry, RowPlanes, ShadeRecord, vertex_normals};
+use super::setup::ShadeRecord;
 use super::shader::SurfaceShader;
 use super::shading::Shading;
 #[cfg(target_arch = "x86_64")]

@@ -91,16 +91,18 @@
 //! its own, for a renderer that finds visible surface points another way (a ray caster).
 
 mod bands;
+mod batch;
+mod bin;
 mod clip;
 mod coverage;
 mod depth;
 mod fragment;
+mod interp;
 mod lanes;
 mod pixel;
 mod plan;
 mod projected;
 mod setup;
-mod setup8;
 mod shader;
 mod shading;
 mod unit;
@@ -119,9 +121,9 @@ use pixel::sanitize;
 pub use clip::GUARD_BAND;
 pub use coverage::SUBPIXEL_BITS;
 pub use fragment::FrameShading;
+pub use interp::PerspectivePlanes;
 pub use pixel::NO_TRIANGLE;
 pub use plan::{Effect, FramePlan, Interpolate, Resolve, UNSEEN_LIGHT_MARGIN};
-pub use setup::PerspectivePlanes;
 pub use shader::SurfaceShader;
 pub use shading::Shading;
 pub use width::{LANES_ENV, LaneChoice, LaneError, LaneSource, Lanes};
@@ -405,7 +407,7 @@ fn render_planned<'m, S: SurfaceShader>(
     shader: &S,
     plan: &FramePlan,
     opts: &RenderOptions,
-    binned: Option<setup::Geometry<'m>>,
+    binned: Option<bin::Geometry<'m>>,
 ) -> RenderStats {
     let (width, height) = clamp_size(opts.width, opts.height);
     let background = sanitize(opts.background);
@@ -462,10 +464,10 @@ pub fn coverage(width: u32, height: u32, triangles: &[[[f32; 2]; 3]]) -> Vec<u32
     }
     let verts = vertex::from_screen(triangles, width, height);
     let indices: Vec<u32> = (0..verts.len() as u32).collect();
-    let geometry = setup::setup(
+    let geometry = bin::bin_frame(
         verts,
         &indices,
-        setup::Cull::None,
+        bin::Cull::None,
         width,
         height,
         BAND_ROWS,
@@ -510,14 +512,14 @@ fn geometry<'a>(
     width: u32,
     height: u32,
     lanes: Lanes,
-) -> setup::Geometry<'a> {
+) -> bin::Geometry<'a> {
     let verts = vertex::project_mesh(mesh, camera, width, height, lanes);
     let cull = if mesh.closed {
-        setup::Cull::Back
+        bin::Cull::Back
     } else {
-        setup::Cull::None
+        bin::Cull::None
     };
-    setup::setup(verts, &mesh.indices, cull, width, height, BAND_ROWS, lanes)
+    bin::bin_frame(verts, &mesh.indices, cull, width, height, BAND_ROWS, lanes)
 }
 
 fn clamp_size(width: u32, height: u32) -> (u32, u32) {

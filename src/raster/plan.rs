@@ -21,7 +21,8 @@ use std::fmt;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::setup::{Geometry, vertex_normals};
+use super::bin::Geometry;
+use super::interp::vertex_normals;
 use super::shader::SurfaceShader;
 use super::shading::Shading;
 use super::unit::normalize_or_zero4;

@@ -3,4 +3,7 @@
 //! scalar stage's. Only the stage that dispatches to a kernel (after the run-time check) calls it; a kernel
 //! imports only the types it shares with its stage.
 
+pub(super) mod bin8;
+mod classify8;
+pub(super) mod setup8;
 pub(super) mod vertex8;

@@ -1,4 +1,4 @@
-//! Setup of eight triangles at once (x86-64 with AVX2): the common case of [`super::setup`]'s per-triangle
+//! Setup of eight triangles at once (x86-64 with AVX2): the common case of `setup.rs`'s per-triangle
 //! setup — a small unclipped triangle — computed in SIMD lanes, with the same integer and float operations in
 //! the same order, so every value is bit for bit the scalar setup's.
 //!
@@ -10,7 +10,7 @@
 //! in the band, where the stamp starts), the perspective planes, and the blended normals or colours. Clipping
 //! to the band here, eight lanes at once, spares each piece and each hidden test its own clipping. A lane is *small* when
 //! its triangle is valid, inside every clip plane, not culled, its box holds a pixel centre and is at most
-//! [`STAMP`] pixels wide, its vertices' extent is below [`MAX_EXTENT_X`] by [`MAX_EXTENT_Y`] fixed-point
+//! [`STAMP`] pixels wide, its vertices' extent is below [`MAX_EXTENT_X`](super::classify8::MAX_EXTENT_X) by [`MAX_EXTENT_Y`](super::classify8::MAX_EXTENT_Y) fixed-point
 //! units, and its depth plane and perspective planes are finite. Every other lane
 //! (an invalid or clipped triangle, a wide one, a plane that overflows) is set up by the scalar path, in its
 //! place in the order, so the result does not depend on which path a triangle took.
@@ -24,140 +24,24 @@
 //! 2³² gives the exact value of any result that fits. The stamp's edges over its rows and lanes past the box
 //! may wrap, but those lanes are masked and those values never read.
 //!
-//! The vertices are not gathered field by field (AVX2's gathers are slow on AMD's Zen cores: the first version
-//! of this file gathered, ran 29% fewer instructions a frame and was no faster): each vertex's 16-byte head
-//! is loaded as one vector and eight of them transposed into lanes.
-//!
 //! This file is `unsafe` code: the AVX2 intrinsics, and loads from the vertex, normal and colour slices at
 //! indices checked against their lengths first.
 
 #![allow(unsafe_code)]
-// Elsewhere only `Batch` is used (by the default `PieceSink::draw_small`).
+// Elsewhere only `Blend` is compiled, unused.
 #![cfg_attr(not(target_arch = "x86_64"), allow(dead_code, unused_imports))]
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
-use super::clip::{CLIP_MASK, INVALID};
-use super::coverage::{DepthPlane, STAMP, SUBPIXEL_BITS};
-use super::projected::{Head, Vertices};
-use super::setup::{AttrPlanes, Binned};
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 
-/// Lanes of one batch.
-pub(crate) const LANES: usize = 8;
-
-/// Largest x extent (exclusive, fixed point: 64 pixels) of a small triangle's vertices; see the module docs.
-pub(crate) const MAX_EXTENT_X: i32 = 1 << 14;
-
-/// Largest y extent (exclusive, fixed point: 256 pixels) of a small triangle's vertices.
-pub(crate) const MAX_EXTENT_Y: i32 = 1 << 16;
-
-/// What the lanes computed for eight triangles, one array entry per lane (structure of arrays). Entries of a
-/// lane that is not small are unspecified.
-#[derive(Clone, Copy)]
-#[repr(C, align(32))]
-pub(crate) struct Batch {
-    /// Snapped vertex coordinates (fixed point): `x` then `y` per vertex.
-    pub s: [[[i32; LANES]; 2]; 3],
-    /// Signed doubled area of the snapped triangle.
-    pub area: [i32; LANES],
-    /// Pixel box: first column, last column + 1, first row, last row + 1.
-    pub bx: [[i32; LANES]; 4],
-    /// The box's rows inside the band (first, last + 1; never empty for a small lane): the rows the hidden
-    /// test reads and the stamp draws, clipped once per batch here rather than once per piece.
-    pub rows: [[i32; LANES]; 2],
-    /// The edge opposite each vertex (in the mesh's order), positive inside, bias included: value at the centre
-    /// of pixel `(x0, y0)`, change per pixel in x, change per row.
-    pub edge: [[[i32; LANES]; 3]; 3],
-    /// Each edge's value at the box's first column on row `rows[0]` (the stamp's first row), exact in `i32`
-    /// as every value over the box is.
-    pub edge_start: [[i32; LANES]; 3],
-    /// Depth plane relative to `(x0, y0)`: value, change in x, change in y.
-    pub depth: [[f32; LANES]; 3],
-    /// The depth floor of the hidden test.
-    pub floor: [f32; LANES],
-    /// The union of the pixel boxes of the lanes small after [`setup8_head`] (as `bx`), and the least of their
-    /// floors: when that box is hidden under that floor, so is every one of them.
-    pub union: [i32; 4],
-    /// See [`Batch::union`].
-    pub union_floor: f32,
-    /// Perspective planes `e_i = E_i / w_i` per vertex: value at `(x0, y0)`, change in x, change in y.
-    pub planes: [[[f32; LANES]; 3]; 3],
-    /// Blended attributes per component (a normal and a zero, or a colour and a one): value at `(x0, y0)`,
-    /// change in x, change in y.
-    pub normal: [[[f32; LANES]; 4]; 3],
-    /// Bit `l`: lane `l` faces away from the viewer.
-    pub back: u32,
-}
-
-impl Batch {
-    /// A batch with every entry zero.
-    pub(crate) fn zeroed() -> Batch {
-        Batch {
-            s: [[[0; LANES]; 2]; 3],
-            area: [0; LANES],
-            bx: [[0; LANES]; 4],
-            rows: [[0; LANES]; 2],
-            edge: [[[0; LANES]; 3]; 3],
-            edge_start: [[0; LANES]; 3],
-            depth: [[0.0; LANES]; 3],
-            floor: [0.0; LANES],
-            union: [0; 4],
-            union_floor: 0.0,
-            planes: [[[0.0; LANES]; 3]; 3],
-            normal: [[[0.0; LANES]; 4]; 3],
-            back: 0,
-        }
-    }
-
-    /// The pixel box of lane `l`: `[x0, x1, y0, y1]`. (Element by element: `self.bx.map(|v| v[l])` copies
-    /// every lane of each array to the stack first.)
-    #[inline(always)]
-    pub(crate) fn pixel_box(&self, l: usize) -> [i32; 4] {
-        [self.bx[0][l], self.bx[1][l], self.bx[2][l], self.bx[3][l]]
-    }
-
-    /// Plane `k` (value, change in x, change in y) of lane `l`'s blended attributes, four components.
-    #[inline(always)]
-    pub(crate) fn normal_plane(&self, k: usize, l: usize) -> Vec4 {
-        let n = &self.normal[k];
-        Vec4::new(n[0][l], n[1][l], n[2][l], n[3][l])
-    }
-
-    /// Lane `l`'s blended attribute planes, with its box's corner as their origin.
-    #[inline(always)]
-    pub(crate) fn attr_planes(&self, l: usize) -> AttrPlanes {
-        AttrPlanes {
-            n: self.normal_plane(0, l),
-            dx: self.normal_plane(1, l),
-            dy: self.normal_plane(2, l),
-            ox: self.bx[0][l],
-            oy: self.bx[2][l],
-        }
-    }
-
-    /// Lane `l`'s perspective planes, per vertex `[value, change in x, change in y]`.
-    #[inline(always)]
-    pub(crate) fn perspective(&self, l: usize) -> [[f32; 3]; 3] {
-        let p = &self.planes;
-        [
-            [p[0][0][l], p[0][1][l], p[0][2][l]],
-            [p[1][0][l], p[1][1][l], p[1][2][l]],
-            [p[2][0][l], p[2][1][l], p[2][2][l]],
-        ]
-    }
-
-    /// The depth plane of lane `l`.
-    #[inline(always)]
-    pub(crate) fn depth_plane(&self, l: usize) -> DepthPlane {
-        DepthPlane {
-            z0: self.depth[0][l],
-            dzdx: self.depth[1][l],
-            dzdy: self.depth[2][l],
-        }
-    }
-}
+#[cfg(target_arch = "x86_64")]
+use super::classify8::{Class8, checked_indices, classify8, fetch};
+use crate::raster::batch::{Batch, LANES};
+use crate::raster::bin::Binned;
+use crate::raster::coverage::{DEPTH_FLOOR_MARGIN, STAMP, SUBPIXEL_BITS};
+use crate::raster::projected::Vertices;
 
 /// What [`setup8_head`] keeps for [`setup8_tail`]: the lanes' vertex indices and snapped values. Written through
 /// a reference the band keeps: returned by value, it was copied by a `memcpy` call per batch (1% of a frame's
@@ -226,7 +110,7 @@ pub(crate) unsafe fn setup8_head(
             Err(_) => fetch(verts.len(), n, |l| Some(&tris[l][1..])),
         };
         let c = classify8(verts, &vi, valid, cull_back, width, height);
-        let Lanes {
+        let Class8 {
             xs,
             ys,
             inv_w,
@@ -312,7 +196,7 @@ pub(crate) unsafe fn setup8_head(
             let least = _mm256_min_pd(_mm256_min_pd(depth[0][h], depth[1][h]), depth[2][h]);
             floor[h] = _mm256_sub_pd(
                 least,
-                _mm256_mul_pd(size, _mm256_set1_pd(super::setup::DEPTH_FLOOR_MARGIN)),
+                _mm256_mul_pd(size, _mm256_set1_pd(DEPTH_FLOOR_MARGIN)),
             );
         }
         let to_ps = |v: [__m256d; 2]| _mm256_set_m128(_mm256_cvtpd_ps(v[1]), _mm256_cvtpd_ps(v[0]));
@@ -555,132 +439,6 @@ pub(crate) enum Blend<'a> {
 // A colour slice is read as three floats per entry.
 const _: () = assert!(size_of::<Vec3>() == 12 && align_of::<Vec3>() == 4);
 
-/// Binning's decisions for eight consecutive triangles ([`bin8`]).
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Bins {
-    /// Bit `l`: the lanes decided lane `l` exactly (else the scalar `bin` must).
-    pub simple: u32,
-    /// Bit `l`, where simple: the triangle may draw something and is binned.
-    pub keep: u32,
-    /// Bit `l`: the triangle faces away from the viewer.
-    pub back: u32,
-    /// First band of the triangle's box.
-    pub b0: [u32; LANES],
-    /// Last band of the triangle's box (inclusive).
-    pub b1: [u32; LANES],
-}
-
-/// The binning test (`setup.rs`'s `bin`) of triangles `t0..t0 + n` (`n <= LANES`, every one below
-/// `indices.len() / 3`) in lanes, for bands of `1 << band_shift` rows.
-///
-/// # Safety
-/// The CPU must have AVX2, and `verts` must not be empty.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-pub(crate) unsafe fn bin8(
-    verts: &Vertices,
-    indices: &[u32],
-    t0: u32,
-    n: usize,
-    cull_back: bool,
-    width: u32,
-    height: u32,
-    band_shift: u32,
-) -> Bins {
-    let n = n.min(LANES);
-    let t = t0 as usize;
-    let run = indices
-        .get(3 * t..3 * t + 3 * LANES)
-        .and_then(|r| <&[u32; 3 * LANES]>::try_from(r).ok());
-    let (vi, valid) = match run {
-        // SAFETY: AVX2 is present (the caller's promise).
-        Some(run) if n == LANES => unsafe { fetch_run8(verts.len(), run) },
-        _ => fetch(verts.len(), n, |l| {
-            indices.get(3 * (t + l)..3 * (t + l) + 3)
-        }),
-    };
-    // SAFETY: AVX2 is present (the caller's promise); `fetch` keeps every vertex index in range; the stores go
-    // to eight-lane arrays.
-    unsafe {
-        let c = classify8(verts, &vi, valid, cull_back, width, height);
-        let shift = _mm_cvtsi32_si128(band_shift as i32);
-        let mut out = Bins {
-            simple: _mm256_movemask_ps(_mm256_castsi256_ps(c.simple)) as u32,
-            keep: _mm256_movemask_ps(_mm256_castsi256_ps(c.keep)) as u32,
-            back: _mm256_movemask_ps(_mm256_castsi256_ps(c.back)) as u32,
-            ..Bins::default()
-        };
-        let b0 = _mm256_srl_epi32(c.y0, shift);
-        let b1 = _mm256_srl_epi32(_mm256_sub_epi32(c.y1, _mm256_set1_epi32(1)), shift);
-        _mm256_storeu_si256(out.b0.as_mut_ptr().cast(), b0);
-        _mm256_storeu_si256(out.b1.as_mut_ptr().cast(), b1);
-        out
-    }
-}
-
-/// The vertex indices `tri(l)` of lanes `l < n` (`n <= LANES`; `None` or not three values: invalid) per vertex,
-/// per lane, with any at or past `vertices` (and those of a lane past `n`) replaced by 0, and the mask of lanes
-/// whose indices are all in range (`classify`'s test).
-#[inline(always)]
-fn fetch<'i>(
-    vertices: usize,
-    n: usize,
-    tri: impl Fn(usize) -> Option<&'i [u32]>,
-) -> ([[u32; LANES]; 3], u32) {
-    let mut vi = [[0u32; LANES]; 3];
-    let mut valid = 0u32;
-    for l in 0..n {
-        let Some(&[a, b, c]) = tri(l) else {
-            continue;
-        };
-        let mut ok = true;
-        for (v, i) in vi.iter_mut().zip([a, b, c]) {
-            let in_range = (i as usize) < vertices;
-            ok &= in_range;
-            v[l] = if in_range { i } else { 0 };
-        }
-        valid |= u32::from(ok) << l;
-    }
-    (vi, valid)
-}
-
-/// [`fetch`] of eight consecutive triangles, whose 24 indices `run` are loaded as three vectors and
-/// deinterleaved in lanes.
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn fetch_run8(vertices: usize, run: &[u32; 24]) -> ([[u32; LANES]; 3], u32) {
-    // SAFETY: the loads read `run`'s 24 values, the stores write the 3 × 8 of `vi`.
-    unsafe {
-        let p = run.as_ptr().cast::<__m256i>();
-        let (v0, v1, v2) = (
-            _mm256_loadu_si256(p),
-            _mm256_loadu_si256(p.add(1)),
-            _mm256_loadu_si256(p.add(2)),
-        );
-        // Vertex k of triangle l sits at 3l + k: lane (3l + k) mod 8 of vector (3l + k) / 8. Two blends gather
-        // each vertex's eight values (in a rotated order) and one permute puts them in triangle order.
-        let pick = |m1: i32, m2: i32, order: [i32; 8]| {
-            let b = match (m1, m2) {
-                (0x92, 0x24) => _mm256_blend_epi32::<0x24>(_mm256_blend_epi32::<0x92>(v0, v1), v2),
-                (0x24, 0x49) => _mm256_blend_epi32::<0x49>(_mm256_blend_epi32::<0x24>(v0, v1), v2),
-                _ => _mm256_blend_epi32::<0x92>(_mm256_blend_epi32::<0x49>(v0, v1), v2),
-            };
-            _mm256_permutevar8x32_epi32(b, _mm256_loadu_si256(order.as_ptr().cast()))
-        };
-        let idx = [
-            pick(0x92, 0x24, [0, 3, 6, 1, 4, 7, 2, 5]),
-            pick(0x24, 0x49, [1, 4, 7, 2, 5, 0, 3, 6]),
-            pick(0x49, 0x92, [2, 5, 0, 3, 6, 1, 4, 7]),
-        ];
-        checked_indices(vertices, idx)
-    }
-}
-
 /// [`fetch`] of eight band-list entries `[triangle, i0, i1, i2]`: four loads, and a transpose in lanes.
 ///
 /// # Safety
@@ -706,203 +464,6 @@ unsafe fn fetch_binned8(vertices: usize, tris: &[Binned; LANES]) -> ([[u32; LANE
         ]
         .map(|v| _mm256_permutevar8x32_epi32(v, order));
         checked_indices(vertices, idx)
-    }
-}
-
-/// The three vertices' indices `idx` of eight triangles as [`fetch`] returns them: any at or past `vertices`
-/// replaced by 0, and the mask of lanes whose three are all in range.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn checked_indices(vertices: usize, idx: [__m256i; 3]) -> ([[u32; LANES]; 3], u32) {
-    // `i < vertices` unsigned: `min(i, vertices − 1) == i` (`vertices` is at least 1 here).
-    let last = _mm256_set1_epi32(vertices.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
-    let mut vi = [[0u32; LANES]; 3];
-    let mut all = _mm256_set1_epi32(-1);
-    for (k, &i) in idx.iter().enumerate() {
-        let ok = _mm256_cmpeq_epi32(_mm256_min_epu32(i, last), i);
-        all = _mm256_and_si256(all, ok);
-        // SAFETY: the store writes the eight values of `vi[k]`.
-        unsafe { _mm256_storeu_si256(vi[k].as_mut_ptr().cast(), _mm256_and_si256(i, ok)) };
-    }
-    (vi, _mm256_movemask_ps(_mm256_castsi256_ps(all)) as u32)
-}
-
-/// What [`classify8`] finds for eight triangles, in lanes (masks are all ones or zero per lane).
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
-struct Lanes {
-    /// Snapped coordinates.
-    xs: [__m256i; 3],
-    ys: [__m256i; 3],
-    /// The vertices' `1 / w`.
-    inv_w: [__m256; 3],
-    /// Edge vectors from vertex 0.
-    d1x: __m256i,
-    d1y: __m256i,
-    d2x: __m256i,
-    d2y: __m256i,
-    /// Signed doubled area (exact where `simple`).
-    area: __m256i,
-    /// Area above zero: facing away.
-    back: __m256i,
-    /// Where the lanes decide exactly: the indices in range, every vertex valid and inside every clip plane,
-    /// and the extents below [`MAX_EXTENT_X`] and [`MAX_EXTENT_Y`]. Elsewhere the scalar path must decide.
-    simple: __m256i,
-    /// Where `simple`: the triangle draws something (not wholly outside an image edge, nonzero area, not
-    /// culled, a pixel centre in its box) — what `classify` and `PixelBox::of` accept.
-    keep: __m256i,
-    /// Pixel box.
-    x0: __m256i,
-    x1: __m256i,
-    y0: __m256i,
-    y1: __m256i,
-}
-
-/// The exact tests of `classify` and the pixel box of eight triangles with vertices `vi` (per vertex, per
-/// lane; in range) of which the lanes `valid` have all their indices in range, in lanes.
-///
-/// # Safety
-/// The CPU must have AVX2, and every `vi` must be below `verts.len()`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn classify8(
-    verts: &Vertices,
-    vi: &[[u32; LANES]; 3],
-    valid: u32,
-    cull_back: bool,
-    width: u32,
-    height: u32,
-) -> Lanes {
-    // SAFETY: `vi` is in range (the caller's promise).
-    unsafe {
-        let [v0, v1, v2] = vi.map(|v| load_head8(verts, &v));
-        let xs = [v0[0], v1[0], v2[0]];
-        let ys = [v0[1], v1[1], v2[1]];
-        let inv_w = [v0[2], v1[2], v2[2]].map(|v| _mm256_castsi256_ps(v));
-        let codes = [v0[3], v1[3], v2[3]];
-        let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-        let in_range = _mm256_cmpeq_epi32(
-            _mm256_and_si256(_mm256_set1_epi32(valid as i32), bits),
-            bits,
-        );
-
-        // Valid and inside every clip plane (else the scalar path clips or drops it); not wholly outside one
-        // image edge (else nothing is drawn).
-        let any = _mm256_or_si256(_mm256_or_si256(codes[0], codes[1]), codes[2]);
-        let all = _mm256_and_si256(_mm256_and_si256(codes[0], codes[1]), codes[2]);
-        let zero = _mm256_setzero_si256();
-        let bad = _mm256_set1_epi32(i32::from(INVALID | CLIP_MASK));
-        let mut simple = _mm256_and_si256(
-            in_range,
-            _mm256_cmpeq_epi32(_mm256_and_si256(any, bad), zero),
-        );
-        let mut keep = _mm256_cmpeq_epi32(all, zero);
-
-        // Extents, then the area (exact in `i32` below the extent limits).
-        let min3 = |v: &[__m256i; 3]| _mm256_min_epi32(_mm256_min_epi32(v[0], v[1]), v[2]);
-        let max3 = |v: &[__m256i; 3]| _mm256_max_epi32(_mm256_max_epi32(v[0], v[1]), v[2]);
-        let (lox, hix, loy, hiy) = (min3(&xs), max3(&xs), min3(&ys), max3(&ys));
-        simple = _mm256_and_si256(
-            simple,
-            _mm256_cmpgt_epi32(_mm256_set1_epi32(MAX_EXTENT_X), _mm256_sub_epi32(hix, lox)),
-        );
-        simple = _mm256_and_si256(
-            simple,
-            _mm256_cmpgt_epi32(_mm256_set1_epi32(MAX_EXTENT_Y), _mm256_sub_epi32(hiy, loy)),
-        );
-        let (d1x, d1y) = (
-            _mm256_sub_epi32(xs[1], xs[0]),
-            _mm256_sub_epi32(ys[1], ys[0]),
-        );
-        let (d2x, d2y) = (
-            _mm256_sub_epi32(xs[2], xs[0]),
-            _mm256_sub_epi32(ys[2], ys[0]),
-        );
-        let area = _mm256_sub_epi32(_mm256_mullo_epi32(d1x, d2y), _mm256_mullo_epi32(d1y, d2x));
-        let back = _mm256_cmpgt_epi32(area, zero);
-        keep = _mm256_andnot_si256(_mm256_cmpeq_epi32(area, zero), keep);
-        if cull_back {
-            keep = _mm256_andnot_si256(back, keep);
-        }
-
-        // The pixel box (`pixel_range`): centres `ONE·x + HALF` inside `[lo, hi]`, clamped to the image.
-        let one = 1i32 << SUBPIXEL_BITS;
-        let half = one / 2;
-        let range = |lo: __m256i, hi: __m256i, limit: u32| {
-            let first = _mm256_srai_epi32::<{ SUBPIXEL_BITS as i32 }>(_mm256_add_epi32(
-                lo,
-                _mm256_set1_epi32(one - 1 - half),
-            ));
-            let last = _mm256_srai_epi32::<{ SUBPIXEL_BITS as i32 }>(_mm256_sub_epi32(
-                hi,
-                _mm256_set1_epi32(half),
-            ));
-            (
-                _mm256_max_epi32(first, zero),
-                _mm256_min_epi32(
-                    _mm256_add_epi32(last, _mm256_set1_epi32(1)),
-                    _mm256_set1_epi32(limit as i32),
-                ),
-            )
-        };
-        let (x0, x1) = range(lox, hix, width);
-        let (y0, y1) = range(loy, hiy, height);
-        keep = _mm256_and_si256(keep, _mm256_cmpgt_epi32(x1, x0));
-        keep = _mm256_and_si256(keep, _mm256_cmpgt_epi32(y1, y0));
-        Lanes {
-            xs,
-            ys,
-            inv_w,
-            d1x,
-            d1y,
-            d2x,
-            d2y,
-            area,
-            back,
-            simple,
-            keep,
-            x0,
-            x1,
-            y0,
-            y1,
-        }
-    }
-}
-
-/// The heads of vertices `vi` (snapped x and y, `1 / w` and the outcode with its zero padding, see
-/// [`Head`]) as four vectors of eight lanes: one load per vertex, then a transpose.
-///
-/// # Safety
-/// The CPU must have AVX2, and every `vi` must be below `verts.len()`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn load_head8(verts: &Vertices, vi: &[u32; LANES]) -> [__m256i; 4] {
-    const _: () = assert!(
-        std::mem::offset_of!(Head, fixed) == 0
-            && std::mem::offset_of!(Head, inv_w) == 8
-            && std::mem::offset_of!(Head, code) == 12
-            && std::mem::offset_of!(Head, pad) == 14
-            && size_of::<Head>() == 16
-    );
-    let base = verts.head.as_ptr();
-    // SAFETY: each `vi` is in range, and a head's 16 bytes are all initialised fields.
-    unsafe {
-        let row = |l: usize| _mm_loadu_si128(base.add(vi[l] as usize).cast());
-        let pair =
-            |l: usize| _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(row(l)), row(l + 4));
-        let (a0, a1, a2, a3) = (pair(0), pair(1), pair(2), pair(3));
-        // Per 128-bit half: a 4×4 transpose of 32-bit values.
-        let (t0, t1) = (_mm256_unpacklo_epi32(a0, a1), _mm256_unpacklo_epi32(a2, a3));
-        let (t2, t3) = (_mm256_unpackhi_epi32(a0, a1), _mm256_unpackhi_epi32(a2, a3));
-        [
-            _mm256_unpacklo_epi64(t0, t1),
-            _mm256_unpackhi_epi64(t0, t1),
-            _mm256_unpacklo_epi64(t2, t3),
-            _mm256_unpackhi_epi64(t2, t3),
-        ]
     }
 }
 
@@ -961,8 +522,10 @@ mod tests {
     use super::*;
     use crate::camera::{Camera, Projection};
     use crate::mesh::Mesh;
+    use crate::raster::bin::{self, Cull};
     use crate::raster::coverage::Piece;
-    use crate::raster::setup::{self, AttrPlanes, Band, Cull, PieceSink};
+    use crate::raster::interp::AttrPlanes;
+    use crate::raster::setup::{Band, PieceSink};
     use crate::raster::vertex;
 
     /// A sink that takes batches: it checks each small lane's edges against the scalar piece's and keeps the
@@ -1081,7 +644,7 @@ mod tests {
                 let make = || {
                     let verts =
                         vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
-                    let mut g = setup::setup(
+                    let mut g = bin::bin_frame(
                         verts,
                         &mesh.indices,
                         cull,
@@ -1112,9 +675,9 @@ mod tests {
                 let g = make();
                 // Binning: the same triangles kept, with the same facing, under the same bands.
                 let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
-                let scalar = setup::bin_all(verts, &mesh.indices, cull, (w, h), 32, false);
+                let scalar = bin::bin_all(verts, &mesh.indices, cull, (w, h), 32, false);
                 let kept =
-                    |g: &setup::Geometry| g.kept().map(|k| (k.tri, k.facing)).collect::<Vec<_>>();
+                    |g: &bin::Geometry| g.kept().map(|k| (k.tri, k.facing)).collect::<Vec<_>>();
                 assert_eq!(kept(&g), kept(&scalar), "cull {cull:?}");
                 assert_eq!(g.band_lists(), scalar.band_lists(), "cull {cull:?}");
                 binned += g.kept().count();
