@@ -545,3 +545,165 @@ fn vertex_colors8(
     colors.truncate(normals.len());
     colors
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{Camera, Projection};
+    use crate::raster::coverage::Piece;
+    use crate::raster::draw::render_bands;
+    use crate::raster::setup::Band;
+    use crate::raster::test_util::{
+        closed_torus, distant_lighting, grazing_camera, local_lighting, test_kernel, two_sided,
+    };
+    use crate::raster::{bin, vertex};
+    use crate::shade::PreparedLighting;
+
+    /// Lighting vertices (Gouraud) and faces (faceted) four or eight at a time gives each exactly the colour
+    /// `shade` gives it one by one: with the prepared lighting (eight lanes where distant) and the general one,
+    /// distant and local, every vertex or every third one (a vertex count that is not a multiple of four), both
+    /// sides, and every record of every band of a two-sided torus (back faces included).
+    #[test]
+    fn batched_vertex_and_face_colours_equal_shade() {
+        let mesh = two_sided("torus", 13, 10);
+        let n = mesh.positions.len();
+        assert!(
+            !n.is_multiple_of(4),
+            "{n} vertices: pick a size with a short last group (of four, so of eight too)"
+        );
+        let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        let used: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
+        let bits = |c: Vec3| c.to_array().map(f32::to_bits);
+        let mut back_faces = 0;
+        for lighting in [distant_lighting(&camera), local_lighting(&camera)] {
+            let prepared = PreparedLighting::new(&lighting);
+            let stages = (
+                FrameShading::new(&mesh, &prepared, Shading::Gouraud),
+                FrameShading::new(&mesh, &lighting, Shading::Gouraud),
+            );
+            for general in [false, true] {
+                for sign in [1.0, -1.0] {
+                    for mask in [None, Some(&used[..])] {
+                        let got = if general {
+                            stages.1.vertex_colors(sign, mask)
+                        } else {
+                            stages.0.vertex_colors(sign, mask)
+                        };
+                        assert_eq!(got.len(), n);
+                        for (i, c) in got.iter().enumerate() {
+                            let want = if mask.is_some_and(|u| !u[i]) {
+                                Vec3::ZERO
+                            } else {
+                                let p = Vec3::from(mesh.positions[i]);
+                                let m = sign * Vec3::from(mesh.normals[i]).normalize_or_zero();
+                                if general {
+                                    lighting.shade(p, m)
+                                } else {
+                                    prepared.shade(p, m)
+                                }
+                            };
+                            assert_eq!(bits(*c), bits(want), "vertex {i}, sign {sign}");
+                        }
+                    }
+                }
+            }
+            // Faces: every band's records, lit four at a time, against `faceted` one by one.
+            let (w, h, rows) = (61u32, 53u32, 16u32);
+            let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
+            let g = bin::bin_frame(
+                verts,
+                &mesh.indices,
+                bin::Cull::None,
+                w,
+                h,
+                rows,
+                crate::raster::Lanes::cpu(),
+            );
+            let stage = FrameShading::new(&mesh, &prepared, Shading::Faceted);
+            let (mut band, mut out) = (Band::default(), Vec::new());
+            for b in 0..h.div_ceil(rows) as usize {
+                let mut pieces: Vec<Piece> = Vec::new();
+                g.setup_band(b, &mut band, &mut pieces);
+                stage.flat_colors(&band.records, &mut out);
+                assert_eq!(out.len(), band.records.len());
+                for (r, c) in band.records.iter().zip(&out) {
+                    let want = sanitize(stage.faceted(r.verts, r.back));
+                    assert_eq!(c.map(f32::to_bits), bits(want), "triangle {}", r.tri);
+                    back_faces += usize::from(r.back);
+                }
+            }
+        }
+        assert!(back_faces > 20, "only {back_faces} back faces lit");
+    }
+
+    /// Gouraud lights only the vertices of kept triangles (marked in parallel, per side); the image is the one
+    /// drawn from every vertex lit, on one thread and on three, for a closed mesh and an open two-sided one.
+    #[test]
+    fn gouraud_marked_vertices_give_the_all_lit_image() {
+        let (closed, outside) = closed_torus();
+        let open = two_sided("sphere", 17, 23);
+        for (mesh, camera) in [
+            (&closed, outside),
+            (&open, outside),
+            (&open, grazing_camera()),
+        ] {
+            let (w, h) = (61u32, 53u32);
+            let cull = if mesh.closed {
+                bin::Cull::Back
+            } else {
+                bin::Cull::None
+            };
+            let geometry = || {
+                let verts = vertex::project_mesh(mesh, &camera, w, h, crate::raster::Lanes::cpu());
+                bin::bin_frame(
+                    verts,
+                    &mesh.indices,
+                    cull,
+                    w,
+                    h,
+                    8,
+                    crate::raster::Lanes::cpu(),
+                )
+            };
+            let prepared = PreparedLighting::new(&distant_lighting(&camera));
+            let draw = |g: &Geometry, shading: &FrameShading<'_, PreparedLighting>| {
+                let mut px = vec![[f32::NAN; 3]; (w * h) as usize];
+                let (k, l) = test_kernel(g, shading);
+                let counts = render_bands(g, shading, k, l, w, Vec3::splat(0.1), false, &mut px);
+                (px, counts)
+            };
+            let mut all = geometry();
+            let lit = FrameShading::new(mesh, &prepared, Shading::Gouraud);
+            let back = if mesh.closed {
+                Vec::new()
+            } else {
+                lit.vertex_colors(-1.0, None)
+            };
+            all.interpolate_colors(lit.vertex_colors(1.0, None), back, false);
+            let want = draw(&all, &lit);
+            assert!(want.1.0 > 500, "only {} pixels drawn", want.1.0);
+            for threads in [1, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let got = pool.install(|| {
+                    let mut g = geometry();
+                    let shading =
+                        FrameShading::for_geometry(mesh, &prepared, Shading::Gouraud, &mut g);
+                    draw(&g, &shading)
+                });
+                assert_eq!(got.1, want.1, "{threads} threads");
+                let same = got
+                    .0
+                    .iter()
+                    .zip(&want.0)
+                    .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+                assert!(
+                    same,
+                    "{threads} threads: marked lighting differs from all lit"
+                );
+            }
+        }
+    }
+}

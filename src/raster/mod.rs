@@ -90,21 +90,27 @@
 //! image, reusing its buffer from frame to frame. [`FrameShading`] is the per-frame shade stage on
 //! its own, for a renderer that finds visible surface points another way (a ray caster).
 
-mod bands;
+mod band;
 mod batch;
 mod bin;
 mod clip;
 mod coverage;
 mod depth;
+mod draw;
 mod fragment;
 mod interp;
 mod lanes;
 mod pixel;
 mod plan;
 mod projected;
+mod resolve;
+mod schedule;
 mod setup;
 mod shader;
 mod shading;
+mod stamp;
+#[cfg(test)]
+mod test_util;
 mod unit;
 mod vertex;
 mod width;
@@ -437,7 +443,7 @@ fn render_planned<'m, S: SurfaceShader>(
     let lanes = plan.lanes.min(Lanes::cpu());
     let mut geometry = binned.unwrap_or_else(|| geometry(mesh, camera, width, height, lanes));
     let shading = FrameShading::for_plan(mesh, shader, plan, lanes, &mut geometry);
-    (stats.shaded_pixels, stats.triangles_drawn) = bands::render_bands(
+    (stats.shaded_pixels, stats.triangles_drawn) = draw::render_bands(
         &geometry,
         &shading,
         plan.resolve,
@@ -473,7 +479,7 @@ pub fn coverage(width: u32, height: u32, triangles: &[[[f32; 2]; 3]]) -> Vec<u32
         BAND_ROWS,
         Lanes::cpu(),
     );
-    bands::count_bands(&geometry, width, &mut counts);
+    draw::count_bands(&geometry, width, &mut counts);
     counts
 }
 
@@ -487,7 +493,7 @@ pub fn mesh_coverage(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> V
         return counts;
     }
     let geometry = geometry(mesh, camera, width, height, Lanes::cpu());
-    bands::count_bands(&geometry, width, &mut counts);
+    draw::count_bands(&geometry, width, &mut counts);
     counts
 }
 
@@ -500,7 +506,7 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
         return ids;
     }
     let geometry = geometry(mesh, camera, width, height, Lanes::cpu());
-    bands::visibility_bands(&geometry, width, &mut ids);
+    draw::visibility_bands(&geometry, width, &mut ids);
     ids
 }
 
