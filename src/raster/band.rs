@@ -16,8 +16,7 @@ use super::setup::Band;
 /// Padding columns after each row of the band buffers. Without them a 1024-pixel row is exactly 4 KiB, so the
 /// same pixel of consecutive rows shares its address's low 12 bits, and x86 cores stall a load behind an
 /// unrelated store to such an address ("4K aliasing"): a stamp stores a row and loads the next. With 32
-/// columns (128 bytes) consecutive rows sit at different offsets (measured: 5% of a vase frame). The z, id and
-/// normal buffers still start at the same offset in a page; moving them apart measured no gain.
+/// columns (128 bytes) consecutive rows sit at different offsets.
 pub(crate) const PITCH_PAD: usize = 32;
 
 /// The far value the z-buffer is cleared to (glam's directx depth: far plane at 1).
@@ -35,8 +34,8 @@ pub(crate) struct Scratch {
     /// z-buffer was written.
     pub(crate) n: [Vec<f32>; 4],
     /// The columns `lo..hi` every covered pixel of the band lies in (`lo >= hi`: none): the union of the
-    /// boxes of the pieces drawn. One range for the whole band, not one per row: noting a row's took a
-    /// seventh of the stamp's instructions, and the resolve tests every pixel's depth inside the range anyway.
+    /// boxes of the pieces drawn. One range for the whole band, not one per row: a row's would be noted by every
+    /// row of every stamp, and the resolve tests every pixel's depth inside the range anyway.
     pub(crate) columns: (u32, u32),
     /// Rows in the band.
     pub(crate) rows: usize,

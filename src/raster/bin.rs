@@ -67,8 +67,7 @@ pub(crate) struct Kept {
 #[inline(always)]
 fn keep(kept: &mut Vec<Kept>, count: &mut [u32], k: Kept) {
     // Most triangles lie in one band. `b0..b1 + 1`, not `b0..=b1`: an inclusive range's iterator tests an
-    // extra flag every step (measured: a sixth of the count's time). `b1` is below the band count, so `b1 + 1`
-    // cannot overflow.
+    // extra flag every step. `b1` is below the band count, so `b1 + 1` cannot overflow.
     if k.b0 == k.b1 {
         count[k.b0 as usize + 1] += 1;
     } else {
@@ -91,7 +90,7 @@ pub(crate) struct BinChunk {
 
 /// A binned triangle as a band reads it: its index and its three vertex indices. The vertex indices are
 /// copied here so that a band reads its triangles' indices in order, not scattered through the mesh's index
-/// buffer (those scattered loads missed the cache: a sixth of the batched setup's time).
+/// buffer (scattered loads, which miss the cache).
 pub(crate) type Binned = [u32; 4];
 
 impl BinChunk {
@@ -290,8 +289,7 @@ pub(crate) fn bin_all<'a>(
             start[b + 1] += start[b];
         }
         let mut fill = start.clone();
-        // Uninitialised, not zeroed: every slot is written below (zeroing was a `memset` of a megabyte a frame,
-        // 2% of a vase frame's instructions).
+        // Uninitialised, not zeroed: every slot is written below, so zeroing would be a `memset` for nothing.
         let n_items = start[bands] as usize;
         let mut items: Vec<Binned> = Vec::with_capacity(n_items);
         let slots = &mut items.spare_capacity_mut()[..n_items];
@@ -451,8 +449,7 @@ pub(crate) fn classify(
     cull: Cull,
 ) -> Option<([Projected; 3], Class)> {
     // One test of the largest index rather than three short-circuit ones, and `|` rather than `||` below: this
-    // runs for every triangle in binning and again in setup (measured with cachegrind: 1% of a vase frame's
-    // instructions).
+    // runs for every triangle in binning and again in setup.
     if idx[0].max(idx[1]).max(idx[2]) as usize >= verts.len() {
         return None;
     }
@@ -513,8 +510,8 @@ fn bin(
         return None;
     }
     let facing = if back { Facing::Back } else { Facing::Front };
-    // `0 <= y0 < y1 <= height < 2³²`: `u32` division, a shift for the usual power-of-two band height (the
-    // divisions were a sixth of binning's time; the test is the same for every triangle, so it predicts).
+    // `0 <= y0 < y1 <= height < 2³²`: `u32` division, a shift for the usual power-of-two band height (a
+    // division per triangle is slow; the test is the same for every triangle, so it predicts).
     let band = |y: u32| {
         if band_rows.is_power_of_two() {
             y >> band_rows.trailing_zeros()

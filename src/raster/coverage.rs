@@ -49,8 +49,8 @@ impl Edge {
     #[inline]
     fn new(p: [i64; 2], q: [i64; 2]) -> Edge {
         let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-        // `|` and `&`, not `||` and `&&`: the short-circuit compiled to a branch on the edge's direction, data that
-        // cachegrind's branch simulation saw mispredicted about 27 000 times in a vase frame.
+        // `|` and `&`, not `||` and `&&`: the short-circuit compiles to a branch on the edge's direction, which is
+        // data and mispredicts.
         let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
         // E(P) = dx·(Py − py) − dy·(Px − px) with P = (ONE·x + HALF, ONE·y + HALF).
         let c = dx * (HALF - p[1]) - dy * (HALF - p[0]) - i64::from(!top_left);

@@ -1,7 +1,7 @@
 //! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
 //! the winner's record id kept (or its blended attributes, a normal or colours, when the frame interpolates
 //! [`AttrPlanes`]), and the band's columns noted: those of the boxes of the pieces drawn, which hold every
-//! covered pixel (one range for the band: a range per row cost a seventh of the stamp's instructions).
+//! covered pixel (one range for the band, not one per row: see [`Scratch::columns`](super::band::Scratch::columns)).
 //!
 //! Setup hands the band's pieces over one at a time, in input order ([`DepthSink`]), so the winner of a tie
 //! is the earlier piece. Before an unclipped triangle's piece is set up in full, setup asks whether it is
@@ -13,7 +13,7 @@
 //! - **spans** (any CPU, any piece): [`Piece::for_each_span`] gives each row's run of covered pixels, whose
 //!   depths are tested one by one;
 //! - **the stamp** (x86-64 with AVX2, detected at run time; pieces whose box is at most
-//!   [`STAMP`](super::coverage::STAMP) pixels wide, all but a few in a thousand on a finely revolved mesh):
+//!   [`STAMP`](super::coverage::STAMP) pixels wide, nearly every piece of a finely revolved mesh):
 //!   each row of the box is tested eight or sixteen pixels at once, branch-free. The three edge functions are
 //!   `i32` lanes (exact: [`Piece::stamp_edges`] refuses a piece whose values could leave `i32`), the depths
 //!   `f32` lanes made by the spans' float operations in the same order (`z = (z0 + dzdy·(y − y0)) +
@@ -143,8 +143,7 @@ impl PieceSink for DepthSink<'_, true> {
 
     /// The stamp straight from the lanes' values: a small triangle's box fits a stamp and its edges are exact
     /// `i32` over the box (see `setup8.rs`), so there is nothing to check. The stamp reads the batch itself
-    /// ([`LaneSource`]): copying the lane's planes into a piece and attribute planes first cost about fifty
-    /// instructions a triangle.
+    /// ([`LaneSource`]) rather than a copy of the lane's planes in a piece and attribute planes.
     #[inline(always)]
     fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {
         // The rows in the band, clipped by the batched setup (never empty).

@@ -423,7 +423,7 @@ fn render_planned<'m, S: SurfaceShader>(
     };
     let n = width as usize * height as usize;
     // A new buffer is filled with the background in parallel, and the bands then write only inside their
-    // columns (a calloc'd buffer was zeroed on one thread and then overwritten).
+    // columns.
     let prefilled = image.pixels.len() != n;
     if prefilled {
         image.pixels = Vec::new();

@@ -20,9 +20,8 @@ pub(crate) fn viewport(width: u32, height: u32) -> Mat4 {
 
 /// What setup reads of every vertex first: its snapped position, `1 / w` and outcode, in 16 bytes.
 ///
-/// `repr(C)` and apart from the rest of the vertex: binning reads only this (1 MB for the vase's 65 k vertices,
-/// not the 3 MB of whole vertices), and the batched setup (`setup8.rs`) loads it as one vector per vertex and
-/// transposes eight of them into lanes.
+/// `repr(C)` and apart from the rest of the vertex: binning reads only this, not whole vertices, and the
+/// batched setup (`lanes/setup8.rs`) loads it as one vector per vertex and transposes eight of them into lanes.
 #[derive(Debug, Clone, Copy, Default)]
 #[repr(C)]
 pub(crate) struct Head {

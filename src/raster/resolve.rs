@@ -327,7 +327,7 @@ fn for_each_group<const N: usize>(
         let end = (lo + (hi - lo).div_ceil(N) * N).min(w);
         fill_outside(orow, lo, end, background, s.prefilled);
         // Chunks, not `orow[x..end.min(x + N)]` per group: that slicing and its checks (a division by the
-        // pixel's 12 bytes among them) were a sixth of the resolve's instructions.
+        // pixel's 12 bytes among them) would run for every group.
         for (g, o) in orow[lo..end].chunks_mut(N).enumerate() {
             count += group(r * p + lo + g * N, o);
         }
@@ -459,8 +459,8 @@ unsafe fn unit8(s: &Scratch, at: usize) -> [std::arch::x86_64::__m256; 3] {
     unit_lanes8(n)
 }
 
-/// Lanes `buf[at..at + 8]`, unchecked but for a debug assertion (a bounds check per load was a twentieth of
-/// the resolve's instructions).
+/// Lanes `buf[at..at + 8]`, unchecked but for a debug assertion (a bounds check per load would run for every
+/// group).
 ///
 /// # Safety
 /// `at + 8 <= buf.len()`: true of every group [`resolve8`] hands out, in the z-buffer and in the attribute

@@ -9,9 +9,8 @@ use rayon::prelude::*;
 /// Runs `f(b, band)` on every band `b` of `out` (consecutive runs of `band_len` items) in parallel and sums the
 /// results, the bands taken heaviest first by `cost` (a longest-processing-time-first schedule).
 ///
-/// Why not `par_chunks_mut`: rayon split the 32 bands of a 1024-row frame into two halves run in order, one
-/// per thread, and a thread that finished its half early found nothing left to steal; the vase's halves
-/// differ by a tenth, so one core idled for 0.23 ms of a 2.5 ms band phase (median over 300 frames). Here
+/// Why not `par_chunks_mut`: rayon splits the bands into halves run in order, one per thread, and a thread
+/// that finishes its half early finds nothing left to steal while the other runs its heavier half. Here
 /// every worker takes the next band from one shared queue, so the last bands to run are the lightest (the
 /// empty ones above and below the object) and the threads finish within one of them. The sum does not depend
 /// on the order, and each band's output depends only on the band, so the image is the same for any schedule.

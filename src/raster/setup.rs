@@ -211,8 +211,8 @@ impl Geometry<'_> {
                     continue;
                 };
                 // Hidden triangles come in runs (a wall behind a wall), so the tests stop at the first small
-                // triangle that is not hidden: the rest of the batch is drawn untested. Drawing a hidden piece
-                // changes no pixel; testing every lane of a visible batch cost more than it saved.
+                // triangle that is not hidden: the rest of the batch is drawn untested (drawing a hidden piece
+                // changes no pixel).
                 let mut hidden = 0u32;
                 let mut lanes = small;
                 // First the union of their boxes under the least of their floors: one test for a batch of the

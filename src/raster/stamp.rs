@@ -271,7 +271,7 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
     let mut row_dy = _mm256_set1_ps((y_start - py0) as f32);
     let mut ky = _mm256_set1_ps((y_start - oy) as f32);
     // The box's columns, whether or not a row covers any of them: the resolve tests each pixel's depth inside
-    // the band's columns anyway, and the exact covered columns cost a fifth of a row (masks, bit counts).
+    // the band's columns anyway, and the exact covered columns would take masks and bit counts every row.
     let c = &mut *t.columns;
     *c = (c.0.min(x0), c.1.max(x1));
     for k in 0..rows {
@@ -322,7 +322,7 @@ fn stamp_halves<const H: usize, const K: usize, S: StampSource>(
 ///
 /// Without the empty `asm!` between them, LLVM folds a blend of a value loaded from `p` and its store back to
 /// `p` into a masked store (`vmaskmovps`). On AMD Zen 2 and 3 that instruction is microcoded and far slower
-/// than a load, a blend and a store; measured on a Zen 3 here, it took most of the stamp's time. The asm emits
+/// than a load, a blend and a store. The asm emits
 /// no instruction: it only hides the blend from the optimiser.
 ///
 /// # Safety

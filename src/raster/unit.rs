@@ -46,8 +46,8 @@ pub(crate) fn unit_lanes8(n: [std::arch::x86_64::__m256; 3]) -> [std::arch::x86_
 }
 
 /// glam's `Vec3::normalize_or_zero` of four vectors in structure-of-arrays form, lane for lane bit-identical to
-/// it: `(x·x + y·y) + z·z`, its square root, the reciprocal, kept where that is finite and positive. Four
-/// square roots and divisions in one instruction each, where Gouraud's vertex lighting made one per vertex.
+/// it: `(x·x + y·y) + z·z`, its square root, the reciprocal, kept where that is finite and positive: four
+/// square roots and divisions in one instruction each.
 #[inline(always)]
 pub(crate) fn normalize_or_zero4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
     let rcp = Vec4::ONE / (x * x + y * y + z * z).sqrt();

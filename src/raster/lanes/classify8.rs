@@ -5,9 +5,8 @@
 //! [`MAX_EXTENT_X`] by [`MAX_EXTENT_Y`] fixed-point units (`setup8.rs`, *Why `i32` is exact*); elsewhere the
 //! scalar path decides.
 //!
-//! The vertices are not gathered field by field (AVX2's gathers are slow on AMD's Zen cores: the first version
-//! of this file gathered, ran 29% fewer instructions a frame and was no faster): each vertex's 16-byte head
-//! is loaded as one vector and eight of them transposed into lanes.
+//! The vertices are not gathered field by field (AVX2's gathers are slow on AMD's Zen cores): each vertex's
+//! 16-byte head is loaded as one vector and eight of them transposed into lanes.
 //!
 //! This file is `unsafe` code: the AVX2 intrinsics, and loads from the vertex, normal and colour slices at
 //! indices checked against their lengths first.

@@ -44,8 +44,7 @@ use crate::raster::coverage::{DEPTH_FLOOR_MARGIN, STAMP, SUBPIXEL_BITS};
 use crate::raster::projected::Vertices;
 
 /// What [`setup8_head`] keeps for [`setup8_tail`]: the lanes' vertex indices and snapped values. Written through
-/// a reference the band keeps: returned by value, it was copied by a `memcpy` call per batch (1% of a frame's
-/// instructions).
+/// a reference the band keeps: returned by value, it is copied by a `memcpy` call per batch.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub(crate) struct Head8 {
@@ -81,7 +80,7 @@ impl Head8 {
 /// Returns the mask of the lanes small so far, or `None` when there are no triangles.
 ///
 /// The split lets a band test a batch's triangles for hiding before the rest of their setup, and skip that rest
-/// when every one is hidden: on the vase, 44% of the batches (the inside wall behind the outside wall).
+/// when every one is hidden (a wall behind a wall, as the vase's inside wall behind its outside wall).
 ///
 /// # Safety
 /// The CPU must have AVX2.
