@@ -196,7 +196,7 @@ impl RowBuffer {
 
 /// The z-buffer, record ids and column range one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {
-    /// Depths, a row every `pitch` values, followed by [`STAMP`](super::coverage::STAMP) values of padding.
+    /// Depths, a row every `pitch` values, followed by [`STAMP`] values of padding.
     pub z: &'a mut [f32],
     /// Record ids, laid out as `z`; written only when `ids` (a frame whose resolve reads only the normals has
     /// no records to name).
@@ -204,7 +204,7 @@ pub(crate) struct DepthRows<'a> {
     /// Whether the pass writes record ids.
     pub ids: bool,
     /// The winning piece's blended attributes per pixel, one buffer per component laid out as `z`, written
-    /// for pieces drawn with [`AttrPlanes`]: the first `components` (3 for normals, 4 for colours), the
+    /// for pieces drawn with [`AttrPlanes`](super::interp::AttrPlanes): the first `components` (3 for normals, 4 for colours), the
     /// others empty.
     pub n: [&'a mut [f32]; 4],
     /// How many of `n` the pass writes.
@@ -213,7 +213,7 @@ pub(crate) struct DepthRows<'a> {
     pub columns: &'a mut (u32, u32),
     /// Rows in the band.
     pub rows: usize,
-    /// Distance between rows: the image width and some padding columns (see `bands.rs`).
+    /// Distance between rows: the image width and some padding columns ([`PITCH_PAD`]).
     pub pitch: usize,
     /// The band's first row.
     pub y0: i32,

@@ -36,7 +36,7 @@ pub(crate) struct Batch {
     pub depth: [[f32; LANES]; 3],
     /// The depth floor of the hidden test.
     pub floor: [f32; LANES],
-    /// The union of the pixel boxes of the lanes small after [`setup8_head`] (as `bx`), and the least of their
+    /// The union of the pixel boxes of the lanes small after [`setup8_head`](super::lanes::setup8::setup8_head) (as `bx`), and the least of their
     /// floors: when that box is hidden under that floor, so is every one of them.
     pub union: [i32; 4],
     /// See [`Batch::union`].

@@ -115,7 +115,7 @@ pub(crate) struct Geometry<'a> {
     /// Rows per band the triangles are binned by.
     pub band_rows: u32,
     pub(crate) chunks: Vec<BinChunk>,
-    /// The vertex attributes every drawn triangle blends into [`AttrPlanes`] (Phong without a surface point:
+    /// The vertex attributes every drawn triangle blends into [`AttrPlanes`](super::interp::AttrPlanes) (Phong without a surface point:
     /// normals; Gouraud: colours), set by [`Geometry::interpolate_normals`] or
     /// [`Geometry::interpolate_colors`].
     pub(crate) attrs: Option<Attributes<'a>>,
@@ -128,7 +128,7 @@ pub(crate) struct Geometry<'a> {
 }
 
 impl<'a> Geometry<'a> {
-    /// Gives every drawn triangle [`AttrPlanes`] blending `mesh`'s vertex normals (the mesh the geometry was
+    /// Gives every drawn triangle [`AttrPlanes`](super::interp::AttrPlanes) blending `mesh`'s vertex normals (the mesh the geometry was
     /// made from), so the depth pass can write each pixel's normal. Without `records` no shade record is made
     /// and no record id written: the resolve from normals reads neither (only the pixel-by-pixel reference
     /// resolve, in tests, does).
@@ -137,7 +137,7 @@ impl<'a> Geometry<'a> {
         self.records = records;
     }
 
-    /// Gives every drawn triangle [`AttrPlanes`] blending the lit vertex colours `front` (and `back`, for
+    /// Gives every drawn triangle [`AttrPlanes`](super::interp::AttrPlanes) blending the lit vertex colours `front` (and `back`, for
     /// faces seen from behind; one per vertex of the mesh the geometry was made from) with a one, so the
     /// depth pass can write each pixel's blend and the resolve divide it. `records` as in
     /// [`Geometry::interpolate_normals`].
@@ -238,7 +238,7 @@ pub(crate) fn bin_all<'a>(
     let band_rows = band_rows.max(1);
     let bands = height.div_ceil(band_rows) as usize;
     let triangles = (indices.len() / 3).min(u32::MAX as usize);
-    // Eight triangles at a time in SIMD lanes where the CPU has AVX2 (`setup8.rs`): the same decisions.
+    // Eight triangles at a time in SIMD lanes where the CPU has AVX2 (`lanes/bin8.rs`): the same decisions.
     #[cfg(target_arch = "x86_64")]
     let batched = allow_batch
         && Lanes::cpu().avx2()

@@ -10,6 +10,10 @@
 //!
 //! All arithmetic is exact in `i64`: coordinates are below 2²⁷ (see [`super::GUARD_BAND`]), so the products in
 //! `c` are below 2⁵⁶ and `a·x`, `b·y` below 2⁵².
+//!
+//! A piece also carries its depth plane ([`DepthPlane`]), with the floor the hidden test compares against
+//! ([`depth_floor`]), and [`Piece::stamp_edges`] gives the exact `i32` edges of a piece narrow enough for the
+//! depth stamp.
 
 /// Fractional bits of the fixed-point sub-pixel grid vertices are snapped to (SPEC §7: 8 bits, 1/256 pixel).
 pub const SUBPIXEL_BITS: u32 = 8;

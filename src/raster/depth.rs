@@ -1,12 +1,13 @@
-//! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*),
-//! the winner's record id kept (or its blended attributes, a normal or colours, when the frame interpolates
-//! [`AttrPlanes`]), and the band's columns noted: those of the boxes of the pieces drawn, which hold every
-//! covered pixel (one range for the band, not one per row: see [`Scratch::columns`](super::band::Scratch::columns)).
+//! The depth pass of one band: every piece's covered pixels tested against an `f32` z-buffer (test *less*), the
+//! winner's record id kept (or its blended attributes, a normal or colours, when the frame interpolates
+//! [`AttrPlanes`]), and the band's columns noted: those of the boxes of the pieces drawn, which hold every covered
+//! pixel (one range for the band, not one per row: see [`Scratch::columns`](super::band::Scratch::columns)).
 //!
 //! Setup hands the band's pieces over one at a time, in input order ([`DepthSink`]), so the winner of a tie
-//! is the earlier piece. Before an unclipped triangle's piece is set up in full, setup asks whether it is
-//! hidden: whether every pixel of its box in the band already holds a depth at or below a lower bound of the
-//! piece's depth (its *floor*, see `setup.rs`). Such a piece cannot pass a single test, so it is dropped.
+//! is the earlier piece. Before an unclipped triangle's piece is set up in full, setup asks whether it is hidden:
+//! whether every pixel of its box in the band already holds a depth at or below a lower bound of the piece's depth
+//! (its *floor*, [`depth_floor`](super::coverage::depth_floor)). Such a piece cannot pass a single test, so it is
+//! dropped.
 //!
 //! A piece is drawn one of two ways, with the same result bit for bit:
 //!
@@ -18,16 +19,15 @@
 //!   `i32` lanes (exact: [`Piece::stamp_edges`] refuses a piece whose values could leave `i32`), the depths
 //!   `f32` lanes made by the spans' float operations in the same order (`z = (z0 + dzdy·(y − y0)) +
 //!   dzdx·(x − x0)`), so every depth, winner and column range equals the spans'; attributes likewise (the operations
-//!   of [`AttrRow::at`](super::setup::AttrRow::at)). Lanes that are not covered or fail the test are written
+//!   of [`AttrRow::at`](super::interp::AttrRow::at)). Lanes that are not covered or fail the test are written
 //!   back unchanged: a stamp's row may run past the image's right edge into the row's padding columns (or, on
 //!   the last row, into the buffers' padding of [`STAMP`](super::coverage::STAMP) values), which no other
 //!   thread touches. The hidden test reads its box the same way.
 //!
-//! The `unsafe` code here (the rest of the crate's: the lane kernels of `setup8.rs` and `vertex8.rs`, the calls
-//! into them, and those into the wide resolves): the call into the AVX2 pass after the run-time check, the AVX2
-//! functions called from the sink only that pass makes, and the unaligned loads and stores of eight lanes, each
-//! inside the z-buffer's rows bounds-checked once per piece (the other buffers have its length, asserted once
-//! per band in `run_avx2`).
+//! The stamp itself is `stamp.rs`. The `unsafe` code here (the crate's list is in `mod.rs`): the call into the
+//! AVX2 pass after the run-time check, and the calls from the sink only that pass makes into the stamp's AVX2
+//! functions, whose unaligned loads and stores stay inside the z-buffer's rows bounds-checked once per piece
+//! (the other buffers have its length, asserted once per band in `run_avx2`).
 
 #![allow(unsafe_code)]
 
@@ -142,7 +142,7 @@ impl PieceSink for DepthSink<'_, true> {
     }
 
     /// The stamp straight from the lanes' values: a small triangle's box fits a stamp and its edges are exact
-    /// `i32` over the box (see `setup8.rs`), so there is nothing to check. The stamp reads the batch itself
+    /// `i32` over the box (see `lanes/setup8.rs`), so there is nothing to check. The stamp reads the batch itself
     /// ([`LaneSource`]) rather than a copy of the lane's planes in a piece and attribute planes.
     #[inline(always)]
     fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {

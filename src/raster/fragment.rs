@@ -14,7 +14,9 @@
 //!
 //! Nothing here knows about coverage or depth: the rasterizer calls it once per covered pixel after the depth
 //! pass, through a [`Mode`] (a set-up per run of pixels showing one triangle, then a small per-pixel function),
-//! and a ray caster can call [`FrameShading::color`] with its own hit points.
+//! and a ray caster can call [`FrameShading::color`] with its own hit points. The shader it lights with is a
+//! [`SurfaceShader`] (`shader.rs`); normals are made unit with `unit.rs`'s operations at every lane width, so
+//! every width lights every vertex, face and pixel with the same bits.
 
 use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -168,7 +170,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         self.mode
     }
 
-    /// Whether the frame needs each triangle's [`AttrPlanes`](super::setup::AttrPlanes) (Phong without a
+    /// Whether the frame needs each triangle's [`AttrPlanes`](super::interp::AttrPlanes) (Phong without a
     /// surface point): then setup blends the vertex normals once per triangle
     /// ([`Geometry::interpolate_normals`]), the depth pass writes the winner's normal per pixel, and no pixel
     /// needs its weights.
@@ -424,7 +426,7 @@ impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
 
 /// Phong: with a surface point (the shader needs it), the normals (turned toward the viewer once per run) and
 /// points blended by the perspective-correct weights per pixel; without one, the record's
-/// [`AttrPlanes`](super::setup::AttrPlanes) evaluated per pixel, as the depth pass writes them.
+/// [`AttrPlanes`](super::interp::AttrPlanes) evaluated per pixel, as the depth pass writes them.
 pub(crate) struct Phong<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
 
 /// What one Phong run shares: the weights' planes and the vertex normals and points (with a surface point), or
@@ -468,7 +470,7 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
 
 impl<S: SurfaceShader> Phong<'_, '_, S> {
     /// The point (zero when the shader does not need it) and the blended normal, *not yet normalised*
-    /// ([`unit()`] or [`unit4`] does that), at column `x` of the run.
+    /// ([`unit()`] or [`unit4`](super::unit::unit4) does that), at column `x` of the run.
     #[inline(always)]
     pub(crate) fn surface(&self, run: &PhongRun, x: i32) -> (Vec3, Vec3) {
         match run {

@@ -8,79 +8,105 @@
 //! vertex ──▶ bin ──▶ per band: setup (+ clip) ─▶ coverage ─▶ depth ──▶ resolve (shade) ──▶ write
 //! ```
 //!
-//! 1. **vertex** (`vertex.rs`): every position goes to homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one
-//!    matrix (glam's `view_projection` followed by the viewport), gets an outcode against the clip planes and,
-//!    when it is inside all of them, its snapped fixed-point position (shared by the ~6 triangles around it),
-//!    stored as a structure of arrays so that binning reads only the 16-byte heads (snapped position, `1/w`,
-//!    outcode). With AVX2, eight vertices at a time (`vertex8.rs`), bit for bit the scalar stage.
-//! 2. **bin** (`setup.rs`): per triangle, in parallel chunks, the cheap tests on the vertex stage's exact values —
+//! 1. **vertex** (`vertex.rs`; the vertex types and the viewport in `projected.rs`): every position goes to
+//!    homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one matrix (glam's `view_projection` followed by the
+//!    viewport), gets an outcode against the clip planes and, when it is inside all of them, its snapped
+//!    fixed-point position (shared by the ~6 triangles around it), stored as a structure of arrays so that binning
+//!    reads only the 16-byte heads (snapped position, `1/w`, outcode). With AVX2, eight vertices at a time
+//!    (`lanes/vertex8.rs`), bit for bit the scalar stage.
+//! 2. **bin** (`bin.rs`): per triangle, in parallel chunks, the cheap tests on the vertex stage's exact values —
 //!    a non-finite vertex or an out-of-range index, wholly outside one clip plane, zero snapped area, a culled
 //!    back face, a pixel box with no pixel centre — and the triangle's index, with its three vertex indices, is
 //!    listed, in input order, under each horizontal band of [`BAND_ROWS`] rows its pixel box touches. A
 //!    triangle touching a clip plane (rare) is listed under every band. With AVX2 the tests run on eight
-//!    triangles at once (`setup8.rs`), the same decisions.
-//! 3. **setup** (`setup.rs`, `clip.rs`): *sort-first*: each band sets up its own triangles, in input order,
-//!    and hands each piece straight to the depth pass, so pieces never travel through memory and a triangle
-//!    spanning several bands is set up identically in each. With AVX2 a band's *small* triangles (unclipped, box
-//!    at most sixteen pixels wide, extents where the edge functions are exact in `i32`: nearly every triangle
-//!    of a finely revolved mesh) are set up eight at a time in SIMD lanes (`setup8.rs`) with the same integer
-//!    and float operations, so every value is the scalar setup's bit for bit. Before an unclipped triangle's
-//!    perspective planes and shade record are made, the depth pass is asked whether its piece is *hidden*:
-//!    every pixel of its box in the band already holds a depth at or below a proven lower bound of the piece's
-//!    own depth (the least vertex depth less the `f32` evaluation's error bound). A hidden piece could not win a
-//!    single depth test, so dropping it changes no pixel; on the vase it drops most of the inside wall, drawn
-//!    after the outside wall in front of it. A batch of eight is tested before any of it is drawn (depths only
-//!    decrease, so a piece hidden then is hidden at its turn): first the union of its boxes under the least of
-//!    its floors, then lane by lane up to the first that is not hidden. A triangle touching a plane is clipped in
-//!    homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range), far `z <= w`, a tiny
-//!    `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with Sutherland–Hodgman, so
-//!    nothing behind the eye is ever drawn and every coordinate that reaches fixed point is bounded. The far
-//!    plane is clipped geometrically (not only depth-tested) so that depths stay in `[0, 1]`. Vertices are
-//!    snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, a clipped polygon is fanned into pieces, and each
-//!    piece gets three integer edge functions with the top-left rule folded into a bias. An unclipped
-//!    triangle's facing is the sign of its exact snapped area (the triangle coverage draws); a clipped one's is
-//!    the sign of its homogeneous 3×3 determinant (valid even across the eye plane), and a piece of it whose
-//!    snapped area is zero or disagrees (a sliver folded over by snapping) is dropped. Back faces of closed
-//!    meshes are culled.
+//!    triangles at once (`lanes/bin8.rs`, with the tests `lanes/classify8.rs` shares with setup), the same
+//!    decisions.
+//! 3. **setup** (`setup.rs`; clipping in `clip.rs`, the plane equations in `interp.rs`): *sort-first*: each band
+//!    sets up its own triangles, in input order, and hands each piece straight to the depth pass, so pieces never
+//!    travel through memory and a triangle spanning several bands is set up identically in each. With AVX2 a band's
+//!    *small* triangles (unclipped, box at most sixteen pixels wide, extents where the edge functions are exact in
+//!    `i32`: nearly every triangle of a finely revolved mesh) are set up eight at a time in SIMD lanes
+//!    (`lanes/setup8.rs`, into a `batch.rs` batch) with the same integer and float operations, so every value is
+//!    the scalar setup's bit for bit. Before an unclipped triangle's perspective planes and shade record are made,
+//!    the depth pass is asked whether its piece is *hidden*: every pixel of its box in the band already holds a
+//!    depth at or below a proven lower bound of the piece's own depth (the least vertex depth less the `f32`
+//!    evaluation's error bound). A hidden piece could not win a single depth test, so dropping it changes no pixel;
+//!    on the vase it drops most of the inside wall, drawn after the outside wall in front of it. A batch of eight
+//!    is tested before any of it is drawn (depths only decrease, so a piece hidden then is hidden at its turn):
+//!    first the union of its boxes under the least of its floors, then lane by lane up to the first that is not
+//!    hidden. A triangle touching a plane is clipped in homogeneous space *before* the divide — near `z >= 0`
+//!    (glam's directx depth range), far `z <= w`, a tiny `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide
+//!    around the image — with Sutherland–Hodgman, so nothing behind the eye is ever drawn and every coordinate that
+//!    reaches fixed point is bounded. The far plane is clipped geometrically (not only depth-tested) so that depths
+//!    stay in `[0, 1]`. Vertices are snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, a clipped polygon is
+//!    fanned into pieces, and each piece gets three integer edge functions with the top-left rule folded into a
+//!    bias. An unclipped triangle's facing is the sign of its exact snapped area (the triangle coverage draws); a
+//!    clipped one's is the sign of its homogeneous 3×3 determinant (valid even across the eye plane), and a piece
+//!    of it whose snapped area is zero or disagrees (a sliver folded over by snapping) is dropped. Back faces of
+//!    closed meshes are culled.
 //! 4. **coverage** (`coverage.rs`): per band, per piece, per row, the span of pixel centres inside all three
 //!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; boxes at most a few
 //!    pixels wide test their pixels directly instead). Two triangles that share an edge cover each pixel
 //!    centre on it exactly once.
-//! 5. **depth** (`depth.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
-//!    winner's record id is kept (faceted, and Phong whose shader needs the surface point), or the winner's
-//!    blended vertex attributes (`AttrPlanes` evaluated at the pixel: the normal for Phong without a surface
-//!    point, the colours and their perspective divisor for Gouraud), and the band's columns (those of the
-//!    boxes of the pieces drawn, which hold every covered pixel) are noted. This is a deferred design:
-//!    nothing is shaded yet, so hidden surfaces cost no lighting. On x86-64 CPUs with AVX2 (detected at run
-//!    time) a piece at most sixteen pixels wide is tested a row of eight or sixteen pixels at a time (the
-//!    *stamp*: exact `i32` edge functions and the same float depths, so the result is bit for bit the
-//!    span-by-span pass's), and so is the hidden test. The crate's `unsafe` code is the stamp's (`depth.rs`), the
-//!    lane kernels of `setup8.rs` and `vertex8.rs`, the calls into them and into the wide resolves after the
-//!    run-time checks (`setup.rs`, `vertex.rs`, `bands.rs`, `fragment.rs`), and the eight-lane resolve's loads
-//!    (`bands.rs`).
-//! 6. **resolve** (`fragment.rs`, `bands.rs`): every covered pixel is shaded exactly once; outside the band's
-//!    columns the background is filled without reading the z-buffer. From blended attributes, a row is resolved
-//!    a group of four, eight or sixteen pixels at a time: Phong renormalises and lights the normals, Gouraud
-//!    divides the colours. Otherwise run by run (a run is a stretch of one row showing one triangle, whose
-//!    vertex data is fetched once): faceted looks each pixel's triangle colour up in a table; Phong with a
-//!    surface point collects a row's points and normals and lights the row four at a time.
-//!    Perspective-correct barycentrics come from plane equations `e_i(x, y) = λ_i / w` (up to a common
-//!    factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i / w_i`, its exact edge
-//!    function opposite vertex `i` over that vertex's `w` (the snapped triangle's own barycentrics, so
-//!    interpolation agrees with coverage); for a clipped one, the homogeneous plane equations of the unclipped
-//!    triangle (Olano & Greer). The mode decides what they weight (nothing, vertex colours, or normals and
-//!    positions) and a [`SurfaceShader`] turns the result into a colour.
-//! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
-//!    image. Bands run in parallel on rayon's threads, which take them from one shared queue, heaviest first
-//!    (by the number of triangles binned under each), so the threads finish together; every value depends
-//!    only on the pixel and the triangle, and triangles are drawn in input order within a band, so the output
-//!    is bit-identical for any thread count, any schedule and any band height. Each thread keeps its band
-//!    scratch (z-buffer, ids, pieces, records) from frame to frame, so a frame allocates little beyond the bin
-//!    lists.
+//! 5. **depth** (`depth.rs`; the band's buffers in `band.rs`): an `f32` z-buffer per band, cleared to the far value
+//!    1.0, test *less*; the winner's record id is kept (faceted, and Phong whose shader needs the surface point),
+//!    or the winner's blended vertex attributes (`AttrPlanes` evaluated at the pixel: the normal for Phong without
+//!    a surface point, the colours and their perspective divisor for Gouraud), and the band's columns (those of the
+//!    boxes of the pieces drawn, which hold every covered pixel) are noted. This is a deferred design: nothing is
+//!    shaded yet, so hidden surfaces cost no lighting. On x86-64 CPUs with AVX2 (detected at run time) a piece at
+//!    most sixteen pixels wide is tested a row of eight or sixteen pixels at a time (the *stamp*: exact `i32` edge
+//!    functions and the same float depths, so the result is bit for bit the span-by-span pass's), and so is the
+//!    hidden test (`stamp.rs`).
+//! 6. **resolve** (`resolve.rs`; the per-frame shade stage and its modes in `fragment.rs`, unit normals in
+//!    `unit.rs`): every covered pixel is shaded exactly once; outside the band's columns the background is filled
+//!    without reading the z-buffer. From blended attributes, a row is resolved a group of four, eight or sixteen
+//!    pixels at a time: Phong renormalises and lights the normals, Gouraud divides the colours. Otherwise run by
+//!    run (a run is a stretch of one row showing one triangle, whose vertex data is fetched once): faceted looks
+//!    each pixel's triangle colour up in a table; Phong with a surface point collects a row's points and normals
+//!    and lights the row four at a time. Perspective-correct barycentrics come from plane equations `e_i(x, y) =
+//!    λ_i / w` (up to a common factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i /
+//!    w_i`, its exact edge function opposite vertex `i` over that vertex's `w` (the snapped triangle's own
+//!    barycentrics, so interpolation agrees with coverage); for a clipped one, the homogeneous plane equations of
+//!    the unclipped triangle (Olano & Greer). The mode decides what they weight (nothing, vertex colours, or
+//!    normals and positions) and a [`SurfaceShader`] turns the result into a colour.
+//! 7. **write** (`pixel.rs`; the band driver `draw.rs` and its scheduler `schedule.rs`): non-finite channels become
+//!    0 (NaN) or ±`f32::MAX` (infinities); the band is written into the image. Bands run in parallel on rayon's
+//!    threads, which take them from one shared queue, heaviest first (by the number of triangles binned under
+//!    each), so the threads finish together; every value depends only on the pixel and the triangle, and triangles
+//!    are drawn in input order within a band, so the output is bit-identical for any thread count, any schedule and
+//!    any band height. Each thread keeps its band scratch (z-buffer, ids, pieces, records) from frame to frame, so
+//!    a frame allocates little beyond the bin lists.
 //!
 //! Clipping interpolates no attributes: a clipped vertex is a point of the original triangle, and the
 //! homogeneous plane equations of the *original* triangle give its perspective-correct barycentrics everywhere
 //! in the clipped polygon, which is exactly what interpolating the varyings at the clip vertices would give.
+//!
+//! # Files and their rules
+//!
+//! Besides the stages: `plan.rs` decides everything a frame simulates and runs ([`FramePlan`]) from the mode
+//! (`shading.rs`, [`Shading`]), the lighting (`shader.rs`, [`SurfaceShader`]) and the lane width (`width.rs`,
+//! [`Lanes`], [`LaneChoice`]); `draw.rs` drives the stages band by band; `lanes/` holds the AVX2 lane kernels
+//! of the vertex stage, binning and setup. This file keeps the entry points, the options and the re-exports.
+//! The rules (the first two checked by `.ci/raster-imports.sh`):
+//!
+//! - each file is one stage or one concept and imports the files it needs by name: no file names an item of
+//!   this file (a `super::x` path names a module), and no two files import each other (the imports have no
+//!   cycle);
+//! - a lane kernel is called only by the stage that dispatches to it after the run-time check, and imports
+//!   only the types it shares with that stage (`projected.rs`, `batch.rs`, `bin.rs`'s band lists,
+//!   `coverage.rs`, `clip.rs`), never the stage;
+//! - every lane width gives the same image bit for bit, and a unit test lives in the file whose code it tests
+//!   (shared scenes and helpers in `test_util.rs`).
+//!
+//! # Unsafe code
+//!
+//! The crate's `unsafe` code is in: the lane kernels (`lanes/vertex8.rs`, `lanes/classify8.rs`,
+//! `lanes/bin8.rs`, `lanes/setup8.rs`: AVX2 intrinsics, and loads at indices checked first); the stamp's and
+//! the hidden test's unaligned loads and stores (`stamp.rs`); the calls into them after the run-time checks
+//! (`vertex.rs`, `bin.rs`, `setup.rs`, `depth.rs`), with the `set_len` of the vertex arrays (`vertex.rs`) and
+//! of the band lists (`bin.rs`) once every slot is written; the calls into the wide resolves and lighting
+//! (`resolve.rs`, `fragment.rs`); and the eight-lane resolve's loads, unchecked per group once the band's
+//! buffer lengths are asserted (`resolve.rs`). Each `unsafe` block says why it is sound (`// SAFETY:`).
 //!
 //! # Plugging in
 //!

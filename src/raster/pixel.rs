@@ -1,7 +1,7 @@
 //! What the write stage does to a pixel: every colour made finite ([`sanitize`]), the background fill
 //! ([`fill_pixels`]), and the value [`visibility`](super::visibility) writes where no triangle shows.
 
-/// Pixel value of [`visibility`] where no triangle is visible.
+/// Pixel value of [`visibility`](super::visibility) where no triangle is visible.
 pub const NO_TRIANGLE: u32 = u32::MAX;
 
 /// NaN → 0, ±inf → ±`f32::MAX`, per channel: what the write stage does to every colour ([`crate::image`]'s rule,

@@ -15,6 +15,9 @@
 //!   image bit for bit: the lane kernels make the scalar stages' float operations in the same order.
 //! - [`FramePlan::everything`] plans the general path instead: every light, every term, positions interpolated,
 //!   lit one point at a time through [`Lighting::shade`] — the reference the planned frames are tested against.
+//!
+//! The plan reads the shading mode and the lane choice, not the render options: [`FramePlan::for_shader`] and
+//! [`FramePlan::everything`], which take them, are defined beside them in `mod.rs`.
 
 use std::fmt;
 

@@ -303,11 +303,12 @@ fn resolve_normals1<S: SurfaceShader>(
     })
 }
 
-/// The rows of a band for [`resolve_normals`], `N` pixels at a time: `background` outside the band's columns,
-/// and inside them, for each group of `N` pixels from the first column, `group(at, out)` with `at` the group's
-/// first index in the scratch buffers (whose `N` values lie inside them: rows are padded by [`PITCH_PAD`] and
-/// the buffers by [`STAMP`], both at least 16) and `out` the group's pixels (lanes past the image's right
-/// edge are not there), which writes them and returns how many it shaded.
+/// The rows of a band for [`resolve_normals`], `N` pixels at a time: `background` outside the band's columns, and
+/// inside them, for each group of `N` pixels from the first column, `group(at, out)` with `at` the group's first
+/// index in the scratch buffers (whose `N` values lie inside them: rows are padded by
+/// [`PITCH_PAD`](super::band::PITCH_PAD) and the buffers by [`STAMP`](super::coverage::STAMP), both at least 16)
+/// and `out` the group's pixels (lanes past the image's right edge are not there), which writes them and returns
+/// how many it shaded.
 #[inline(always)]
 fn for_each_group<const N: usize>(
     s: &Scratch,

@@ -173,9 +173,9 @@ impl Geometry<'_> {
     }
 
     /// [`Geometry::setup_band`] eight triangles at a time: the small ones set up in SIMD lanes
-    /// ([`setup8::setup8_head`], [`setup8::setup8_tail`]), the others one by one by [`triangle`], each in its
-    /// place in the input order. Only for a sink that is [`PieceSink::batched`] on a CPU with AVX2, with
-    /// `blend` the frame's attributes.
+    /// ([`setup8::setup8_head`], [`setup8::setup8_tail`] of `lanes/setup8.rs`), the others one by one by
+    /// [`triangle`], each in its place in the input order. Only for a sink that is [`PieceSink::batched`] on a CPU
+    /// with AVX2, with `blend` the frame's attributes.
     ///
     /// The small triangles of a batch are tested for hiding before any of the batch is drawn, and the rest of
     /// their setup is skipped when every one is hidden. Testing early is sound: the depths a test reads only

@@ -16,7 +16,7 @@ use super::batch::Batch;
 use super::coverage::{DepthPlane, Piece, PixelBox, StampEdge};
 use super::interp::AttrPlanes;
 
-/// [`hidden`] with AVX2: each row of the box eight lanes at a time, lanes past the box counting as hidden.
+/// [`hidden`](super::depth::hidden) with AVX2: each row of the box eight lanes at a time, lanes past the box counting as hidden.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
@@ -200,7 +200,7 @@ pub(crate) fn stamp_piece<S: StampSource>(
 /// [`stamp_piece`] with `H` halves: lane `i` of half `h` is pixel `x0 + 8h + i`; the first `K` components of
 /// the attribute planes (none, the three of a normal or the four of a colour blend) are written where the
 /// piece wins, each lane made with the operations of [`AttrPlanes::row`] and
-/// [`AttrRow::at`](super::setup::AttrRow::at).
+/// [`AttrRow::at`](super::interp::AttrRow::at).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]

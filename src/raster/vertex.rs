@@ -4,6 +4,9 @@
 //! (x right, y down, pixel centres at `+0.5`), `z` is glam's directx clip depth (`0 <= z <= w` inside) and `w`
 //! the clip `w`. Working in pixel units from here on means the clipper's guard band and the snap to fixed point
 //! need no further scaling.
+//!
+//! The stage's output types and the viewport are `projected.rs`'s; with AVX2 (the plan's width) the vertices go
+//! eight at a time through `lanes/vertex8.rs`, bit for bit the scalar stage.
 
 use glam::{Mat4, Vec4};
 use rayon::prelude::*;

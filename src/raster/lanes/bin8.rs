@@ -33,7 +33,7 @@ pub(crate) struct Bins {
     pub b1: [u32; LANES],
 }
 
-/// The binning test (`setup.rs`'s `bin`) of triangles `t0..t0 + n` (`n <= LANES`, every one below
+/// The binning test (`bin.rs`'s `bin`) of triangles `t0..t0 + n` (`n <= LANES`, every one below
 /// `indices.len() / 3`) in lanes, for bands of `1 << band_shift` rows.
 ///
 /// # Safety

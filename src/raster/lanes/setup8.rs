@@ -2,18 +2,18 @@
 //! setup — a small unclipped triangle — computed in SIMD lanes, with the same integer and float operations in
 //! the same order, so every value is bit for bit the scalar setup's.
 //!
-//! A band's triangles are taken eight at a time, in input order, in two steps with the band's hidden test
-//! between them. [`setup8_head`] computes what the test needs: the pixel box and its rows inside the band, the
-//! depth plane and its floor, and the union of the small lanes' boxes in the band under the least of their
-//! floors (one test that hides a whole batch of a wall behind a wall). [`setup8_tail`] computes the rest,
-//! skipped when every small lane is hidden: the exact edge functions (and their values on each lane's first row
-//! in the band, where the stamp starts), the perspective planes, and the blended normals or colours. Clipping
-//! to the band here, eight lanes at once, spares each piece and each hidden test its own clipping. A lane is *small* when
-//! its triangle is valid, inside every clip plane, not culled, its box holds a pixel centre and is at most
-//! [`STAMP`] pixels wide, its vertices' extent is below [`MAX_EXTENT_X`](super::classify8::MAX_EXTENT_X) by [`MAX_EXTENT_Y`](super::classify8::MAX_EXTENT_Y) fixed-point
-//! units, and its depth plane and perspective planes are finite. Every other lane
-//! (an invalid or clipped triangle, a wide one, a plane that overflows) is set up by the scalar path, in its
-//! place in the order, so the result does not depend on which path a triangle took.
+//! A band's triangles are taken eight at a time, in input order, in two steps with the band's hidden test between
+//! them. [`setup8_head`] computes what the test needs: the pixel box and its rows inside the band, the depth plane
+//! and its floor, and the union of the small lanes' boxes in the band under the least of their floors (one test
+//! that hides a whole batch of a wall behind a wall). [`setup8_tail`] computes the rest, skipped when every small
+//! lane is hidden: the exact edge functions (and their values on each lane's first row in the band, where the stamp
+//! starts), the perspective planes, and the blended normals or colours. Clipping to the band here, eight lanes at
+//! once, spares each piece and each hidden test its own clipping. A lane is *small* when its triangle is valid,
+//! inside every clip plane, not culled, its box holds a pixel centre and is at most [`STAMP`] pixels wide, its
+//! vertices' extent is below [`MAX_EXTENT_X`](super::classify8::MAX_EXTENT_X) by
+//! [`MAX_EXTENT_Y`](super::classify8::MAX_EXTENT_Y) fixed-point units, and its depth plane and perspective planes
+//! are finite. Every other lane (an invalid or clipped triangle, a wide one, a plane that overflows) is set up by
+//! the scalar path, in its place in the order, so the result does not depend on which path a triangle took.
 //!
 //! # Why `i32` is exact
 //!
@@ -418,7 +418,7 @@ pub(crate) unsafe fn setup8_tail(blend: Blend<'_>, head: &Head8, out: &mut Batch
     }
 }
 
-/// The vertex attributes a batch blends over each triangle ([`super::setup::AttrPlanes`]), as
+/// The vertex attributes a batch blends over each triangle ([`AttrPlanes`](crate::raster::interp::AttrPlanes)), as
 /// `setup::Attributes` holds them.
 #[derive(Clone, Copy)]
 pub(crate) enum Blend<'a> {

@@ -1,6 +1,6 @@
-//! The vertex stage eight vertices at a time (x86-64 with AVX2): the transform, the outcode, the divides and
-//! the snap of [`super::vertex`] in SIMD lanes, with the same float operations in the same order, so every
-//! output is bit for bit the scalar stage's.
+//! The vertex stage eight vertices at a time (x86-64 with AVX2): the transform, the outcode, the divides and the
+//! snap of `vertex.rs` (`projected.rs`'s `Projected::new`) in SIMD lanes, with the same float operations in the
+//! same order, so every output is bit for bit the scalar stage's.
 //!
 //! Positions are loaded three floats at a time and transposed into lanes; the results are transposed back
 //! and stored as whole [`Head`]s and positions.
