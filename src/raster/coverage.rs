@@ -10,6 +10,10 @@
 //!
 //! All arithmetic is exact in `i64`: coordinates are below 2²⁷ (see [`super::GUARD_BAND`]), so the products in
 //! `c` are below 2⁵⁶ and `a·x`, `b·y` below 2⁵².
+//!
+//! A piece also carries its depth plane ([`DepthPlane`]), with the floor the hidden test compares against
+//! ([`depth_floor`]), and [`Piece::stamp_edges`] gives the exact `i32` edges of a piece narrow enough for the
+//! depth stamp.
 
 /// Fractional bits of the fixed-point sub-pixel grid vertices are snapped to (SPEC §7: 8 bits, 1/256 pixel).
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -49,8 +53,8 @@ impl Edge {
     #[inline]
     fn new(p: [i64; 2], q: [i64; 2]) -> Edge {
         let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-        // `|` and `&`, not `||` and `&&`: the short-circuit compiled to a branch on the edge's direction, data that
-        // cachegrind's branch simulation saw mispredicted about 27 000 times in a vase frame.
+        // `|` and `&`, not `||` and `&&`: the short-circuit compiles to a branch on the edge's direction, which is
+        // data and mispredicts.
         let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
         // E(P) = dx·(Py − py) − dy·(Px − px) with P = (ONE·x + HALF, ONE·y + HALF).
         let c = dx * (HALF - p[1]) - dy * (HALF - p[0]) - i64::from(!top_left);
@@ -89,6 +93,23 @@ pub(crate) struct DepthPlane {
     pub dzdx: f32,
     /// Change per pixel in y.
     pub dzdy: f32,
+}
+
+/// Relative margin of [`depth_floor`]: the depth pass evaluates `(z0 + dzdy·dy) + dzdx·dx` in `f32` from
+/// coefficients rounded to `f32`, at most five roundings of relative size 2⁻²⁴ of values bounded by
+/// `S = |z0| + |dzdx|·width + |dzdy|·height + 1` (the box's), so its error stays below `5·2⁻²⁴·S < 2⁻²¹·S`;
+/// twice that also covers the floor's own rounding to `f32`.
+pub(crate) const DEPTH_FLOOR_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
+
+/// A lower bound of the depth the depth pass computes at any pixel a triangle with box `b` and depth plane `d`
+/// (relative to the box's corner) covers: the exact depth plane through the snapped vertices is at least the
+/// least vertex depth inside the triangle, less [`DEPTH_FLOOR_MARGIN`] for the `f32` evaluation of `d`.
+#[inline(always)]
+pub(crate) fn depth_floor(b: &PixelBox, d: &DepthPlane, depth: [f64; 3]) -> f32 {
+    let (w, h) = (f64::from(b.x1 - b.x0), f64::from(b.y1 - b.y0));
+    let size =
+        f64::from(d.z0).abs() + f64::from(d.dzdx).abs() * w + f64::from(d.dzdy).abs() * h + 1.0;
+    (depth[0].min(depth[1]).min(depth[2]) - size * DEPTH_FLOOR_MARGIN) as f32
 }
 
 /// One triangle ready for coverage: edge functions, pixel bounding box, depth plane and its shade record.

@@ -14,7 +14,9 @@
 //!
 //! Nothing here knows about coverage or depth: the rasterizer calls it once per covered pixel after the depth
 //! pass, through a [`Mode`] (a set-up per run of pixels showing one triangle, then a small per-pixel function),
-//! and a ray caster can call [`FrameShading::color`] with its own hit points.
+//! and a ray caster can call [`FrameShading::color`] with its own hit points. The shader it lights with is a
+//! [`SurfaceShader`] (`shader.rs`); normals are made unit with `unit.rs`'s operations at every lane width, so
+//! every width lights every vertex, face and pixel with the same bits.
 
 use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -22,97 +24,20 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 
-use super::plan::{FramePlan, Interpolate, Lanes};
-use super::setup::{AttrRow, Facing, Geometry, RowPlanes, ShadeRecord, vertex_normals};
-use super::{Shading, sanitize};
+use super::bin::{Facing, Geometry};
+use super::interp::{AttrRow, RowPlanes, vertex_normals};
+use super::pixel::sanitize;
+use super::plan::{FramePlan, Interpolate};
+use super::setup::ShadeRecord;
+use super::shader::SurfaceShader;
+use super::shading::Shading;
+#[cfg(target_arch = "x86_64")]
+use super::unit::normalize_or_zero8;
+use super::unit::{normalize_or_zero4, unit};
+use super::width::Lanes;
 use crate::mesh::Mesh;
-use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
-
-/// Lighting as the rasterizer sees it: a colour for a world point and a unit normal facing the viewer.
-///
-/// [`Lighting`] implements it with the general Blinn-Phong path ([`Lighting::shade`]), [`PreparedLighting`]
-/// with the same model set up per frame (what [`super::render`] uses); a shader specialised
-/// to one scene implements it too and goes to [`super::render_with`].
-pub trait SurfaceShader: Sync {
-    /// Linear RGB at world point `p` with unit normal `n` (already turned toward the viewer).
-    fn shade(&self, p: Vec3, n: Vec3) -> Vec3;
-
-    /// [`SurfaceShader::shade`] at four points at once, in structure-of-arrays form: `p[0]` holds the four
-    /// points' x, `p[1]` their y, `p[2]` their z (likewise `n` and the returned colour's r, g, b). Lane `i`
-    /// must equal `shade` of point `i`. Phong without a surface point, Gouraud's vertices and faceted's faces are
-    /// lit four at a time through this (and Phong with a point when [`SurfaceShader::batched`]), so a shader can
-    /// work in SIMD lanes.
-    #[inline]
-    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
-        let (p, n) = (p.map(|v| v.to_array()), n.map(|v| v.to_array()));
-        let c: [Vec3; 4] = std::array::from_fn(|i| {
-            self.shade(
-                Vec3::new(p[0][i], p[1][i], p[2][i]),
-                Vec3::new(n[0][i], n[1][i], n[2][i]),
-            )
-        });
-        [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])))
-    }
-
-    /// Whether Phong *with a surface point* should light a row four pixels at a time through
-    /// [`SurfaceShader::shade4`] (worth it when `shade4` really runs in SIMD lanes) rather than pixel by pixel
-    /// through `shade`. The colours are the same either way; the default is pixel by pixel.
-    fn batched(&self) -> bool {
-        false
-    }
-
-    /// This shader as a [`PreparedLighting`], if it is one. The Phong resolve then lights sixteen pixels at once
-    /// in AVX-512 lanes or eight in AVX2 lanes where the CPU has them (lane for lane equal to `shade`); any
-    /// other shader is lit four at a time through [`SurfaceShader::shade4`].
-    fn as_prepared(&self) -> Option<&PreparedLighting> {
-        None
-    }
-
-    /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
-    /// not interpolate positions and passes `Vec3::ZERO`.
-    fn needs_position(&self) -> bool {
-        true
-    }
-}
-
-impl SurfaceShader for Lighting {
-    #[inline]
-    fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
-        Lighting::shade(self, p, n)
-    }
-
-    fn needs_position(&self) -> bool {
-        matches!(self.viewer, Viewer::Local(_))
-            || self
-                .lights
-                .iter()
-                .any(|l| matches!(l.kind, LightKind::Point { .. }))
-    }
-}
-
-impl SurfaceShader for PreparedLighting {
-    #[inline(always)]
-    fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
-        PreparedLighting::shade(self, p, n)
-    }
-
-    #[inline(always)]
-    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
-        PreparedLighting::shade4(self, p, n)
-    }
-
-    fn batched(&self) -> bool {
-        true
-    }
-
-    fn as_prepared(&self) -> Option<&PreparedLighting> {
-        Some(self)
-    }
-
-    fn needs_position(&self) -> bool {
-        PreparedLighting::needs_position(self)
-    }
-}
+#[cfg(target_arch = "x86_64")]
+use crate::shade::PreparedLighting;
 
 /// Vertex counts below this are lit on the calling thread.
 const PARALLEL_MIN: usize = 2048;
@@ -245,7 +170,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         self.mode
     }
 
-    /// Whether the frame needs each triangle's [`AttrPlanes`](super::setup::AttrPlanes) (Phong without a
+    /// Whether the frame needs each triangle's [`AttrPlanes`](super::interp::AttrPlanes) (Phong without a
     /// surface point): then setup blends the vertex normals once per triangle
     /// ([`Geometry::interpolate_normals`]), the depth pass writes the winner's normal per pixel, and no pixel
     /// needs its weights.
@@ -501,7 +426,7 @@ impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
 
 /// Phong: with a surface point (the shader needs it), the normals (turned toward the viewer once per run) and
 /// points blended by the perspective-correct weights per pixel; without one, the record's
-/// [`AttrPlanes`](super::setup::AttrPlanes) evaluated per pixel, as the depth pass writes them.
+/// [`AttrPlanes`](super::interp::AttrPlanes) evaluated per pixel, as the depth pass writes them.
 pub(crate) struct Phong<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
 
 /// What one Phong run shares: the weights' planes and the vertex normals and points (with a surface point), or
@@ -545,7 +470,7 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
 
 impl<S: SurfaceShader> Phong<'_, '_, S> {
     /// The point (zero when the shader does not need it) and the blended normal, *not yet normalised*
-    /// ([`unit()`] or [`unit4`] does that), at column `x` of the run.
+    /// ([`unit()`] or [`unit4`](super::unit::unit4) does that), at column `x` of the run.
     #[inline(always)]
     pub(crate) fn surface(&self, run: &PhongRun, x: i32) -> (Vec3, Vec3) {
         match run {
@@ -573,16 +498,6 @@ fn lanes4<S: SurfaceShader>(shader: &S, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4]
     let soa = |v: [Vec3; 4]| [0, 1, 2].map(|k| Vec4::from_array(v.map(|v| v[k])));
     let [r, g, b] = shader.shade4(soa(p), soa(n)).map(|v| v.to_array());
     std::array::from_fn(|i| Vec3::new(r[i], g[i], b[i]))
-}
-
-/// [`unit()`] of four vectors in structure-of-arrays form (`[x, y, z]` lanes), lane for lane bit-identical to
-/// it: the same `(x·x + y·y) + z·z`, square root, reciprocal and products.
-#[inline(always)]
-pub(crate) fn unit4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
-    let d = x * x + y * y + z * z;
-    let ok = d.cmpgt(Vec4::splat(f32::MIN_POSITIVE)) & d.cmplt(Vec4::splat(f32::INFINITY));
-    let s = Vec4::ONE / d.sqrt();
-    [x, y, z].map(|c| Vec4::select(ok, c * s, Vec4::ZERO))
 }
 
 /// [`FrameShading::vertex_colors`] eight vertices at a time in AVX2 lanes through [`PreparedLighting::shade8`],
@@ -633,85 +548,163 @@ fn vertex_colors8(
     colors
 }
 
-/// [`normalize_or_zero4`] of eight vectors in AVX2 lanes, the same operations (so glam's `normalize_or_zero`
-/// lane for lane, bit for bit).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn normalize_or_zero8([x, y, z]: [std::arch::x86_64::__m256; 3]) -> [std::arch::x86_64::__m256; 3] {
-    use std::arch::x86_64::*;
-    let d = _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)),
-        _mm256_mul_ps(z, z),
-    );
-    let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(d));
-    // NaN fails both comparisons; a failed lane is +0, as `Vec4::select(ok, c·rcp, 0)`.
-    let ok = _mm256_and_ps(
-        _mm256_cmp_ps::<_CMP_LT_OQ>(rcp, _mm256_set1_ps(f32::INFINITY)),
-        _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
-    );
-    [x, y, z].map(|c| _mm256_and_ps(_mm256_mul_ps(c, rcp), ok))
-}
-
-/// glam's `Vec3::normalize_or_zero` of four vectors in structure-of-arrays form, lane for lane bit-identical to
-/// it: `(x·x + y·y) + z·z`, its square root, the reciprocal, kept where that is finite and positive. Four
-/// square roots and divisions in one instruction each, where Gouraud's vertex lighting made one per vertex.
-#[inline(always)]
-pub(crate) fn normalize_or_zero4([x, y, z]: [Vec4; 3]) -> [Vec4; 3] {
-    let rcp = Vec4::ONE / (x * x + y * y + z * z).sqrt();
-    // NaN fails both comparisons.
-    let ok = rcp.cmplt(Vec4::splat(f32::INFINITY)) & rcp.cmpgt(Vec4::ZERO);
-    [x, y, z].map(|c| Vec4::select(ok, c * rcp, Vec4::ZERO))
-}
-
-/// `v` normalised, or zero when its length is zero (opposite normals cancelling) or not finite: what
-/// `normalize_or_zero` does, without moving the float to an integer register for the finiteness test.
-#[inline(always)]
-fn unit(v: Vec3A) -> Vec3 {
-    let d = v.length_squared();
-    // NaN fails both comparisons.
-    if d > f32::MIN_POSITIVE && d < f32::INFINITY {
-        Vec3::from(v * (1.0 / d.sqrt()))
-    } else {
-        Vec3::ZERO
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::camera::{Camera, Projection};
+    use crate::raster::coverage::Piece;
+    use crate::raster::draw::render_bands;
+    use crate::raster::setup::Band;
+    use crate::raster::test_util::{
+        closed_torus, distant_lighting, grazing_camera, local_lighting, test_kernel, two_sided,
+    };
+    use crate::raster::{bin, vertex};
+    use crate::shade::PreparedLighting;
 
-    /// `normalize_or_zero4` is glam's `normalize_or_zero` lane for lane, bit for bit: ordinary vectors over sixty
-    /// decades of length, and the edge cases (zero, subnormal squares, a reciprocal near overflow, squares that
-    /// overflow, infinite and NaN components, negative zeros).
+    /// Lighting vertices (Gouraud) and faces (faceted) four or eight at a time gives each exactly the colour
+    /// `shade` gives it one by one: with the prepared lighting (eight lanes where distant) and the general one,
+    /// distant and local, every vertex or every third one (a vertex count that is not a multiple of four), both
+    /// sides, and every record of every band of a two-sided torus (back faces included).
     #[test]
-    fn normalize_or_zero4_equals_glam_lane_by_lane() {
-        let mut vs = vec![
-            Vec3::ZERO,
-            Vec3::new(1e-25, 0.0, 0.0),
-            Vec3::new(1e-20, 2e-21, 0.0),
-            Vec3::new(1e-23, 1e-23, 1e-23),
-            Vec3::new(f32::MIN_POSITIVE, 0.0, 0.0),
-            Vec3::new(3e19, 1.0, 0.0),
-            Vec3::new(2e38, 2e38, 0.0),
-            Vec3::new(f32::INFINITY, 0.0, 1.0),
-            Vec3::new(f32::NAN, 1.0, 0.0),
-            Vec3::new(-0.0, -0.0, -1.0),
-        ];
-        for k in 0..400 {
-            let t = k as f32;
-            let v = Vec3::new((0.37 * t).sin(), (1.91 * t).cos(), 0.5 * (0.73 * t).sin());
-            vs.push(v * 10f32.powi(k % 60 - 30));
-        }
-        for chunk in vs.chunks(4) {
-            let at = |i: usize| chunk[i.min(chunk.len() - 1)];
-            let soa = [0, 1, 2].map(|k| Vec4::from_array([0, 1, 2, 3].map(|i| at(i)[k])));
-            let got = normalize_or_zero4(soa).map(|v| v.to_array());
-            for (k, lanes) in got.iter().enumerate() {
-                for (i, v) in lanes.iter().enumerate() {
-                    let want = at(i).normalize_or_zero()[k];
-                    assert_eq!(v.to_bits(), want.to_bits(), "{:?}", at(i));
+    fn batched_vertex_and_face_colours_equal_shade() {
+        let mesh = two_sided("torus", 13, 10);
+        let n = mesh.positions.len();
+        assert!(
+            !n.is_multiple_of(4),
+            "{n} vertices: pick a size with a short last group (of four, so of eight too)"
+        );
+        let camera = Camera::framing(Vec3::ZERO, 1.3, Projection::Perspective { fov_y_deg: 40.0 });
+        let used: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
+        let bits = |c: Vec3| c.to_array().map(f32::to_bits);
+        let mut back_faces = 0;
+        for lighting in [distant_lighting(&camera), local_lighting(&camera)] {
+            let prepared = PreparedLighting::new(&lighting);
+            let stages = (
+                FrameShading::new(&mesh, &prepared, Shading::Gouraud),
+                FrameShading::new(&mesh, &lighting, Shading::Gouraud),
+            );
+            for general in [false, true] {
+                for sign in [1.0, -1.0] {
+                    for mask in [None, Some(&used[..])] {
+                        let got = if general {
+                            stages.1.vertex_colors(sign, mask)
+                        } else {
+                            stages.0.vertex_colors(sign, mask)
+                        };
+                        assert_eq!(got.len(), n);
+                        for (i, c) in got.iter().enumerate() {
+                            let want = if mask.is_some_and(|u| !u[i]) {
+                                Vec3::ZERO
+                            } else {
+                                let p = Vec3::from(mesh.positions[i]);
+                                let m = sign * Vec3::from(mesh.normals[i]).normalize_or_zero();
+                                if general {
+                                    lighting.shade(p, m)
+                                } else {
+                                    prepared.shade(p, m)
+                                }
+                            };
+                            assert_eq!(bits(*c), bits(want), "vertex {i}, sign {sign}");
+                        }
+                    }
                 }
+            }
+            // Faces: every band's records, lit four at a time, against `faceted` one by one.
+            let (w, h, rows) = (61u32, 53u32, 16u32);
+            let verts = vertex::project_mesh(&mesh, &camera, w, h, crate::raster::Lanes::cpu());
+            let g = bin::bin_frame(
+                verts,
+                &mesh.indices,
+                bin::Cull::None,
+                w,
+                h,
+                rows,
+                crate::raster::Lanes::cpu(),
+            );
+            let stage = FrameShading::new(&mesh, &prepared, Shading::Faceted);
+            let (mut band, mut out) = (Band::default(), Vec::new());
+            for b in 0..h.div_ceil(rows) as usize {
+                let mut pieces: Vec<Piece> = Vec::new();
+                g.setup_band(b, &mut band, &mut pieces);
+                stage.flat_colors(&band.records, &mut out);
+                assert_eq!(out.len(), band.records.len());
+                for (r, c) in band.records.iter().zip(&out) {
+                    let want = sanitize(stage.faceted(r.verts, r.back));
+                    assert_eq!(c.map(f32::to_bits), bits(want), "triangle {}", r.tri);
+                    back_faces += usize::from(r.back);
+                }
+            }
+        }
+        assert!(back_faces > 20, "only {back_faces} back faces lit");
+    }
+
+    /// Gouraud lights only the vertices of kept triangles (marked in parallel, per side); the image is the one
+    /// drawn from every vertex lit, on one thread and on three, for a closed mesh and an open two-sided one.
+    #[test]
+    fn gouraud_marked_vertices_give_the_all_lit_image() {
+        let (closed, outside) = closed_torus();
+        let open = two_sided("sphere", 17, 23);
+        for (mesh, camera) in [
+            (&closed, outside),
+            (&open, outside),
+            (&open, grazing_camera()),
+        ] {
+            let (w, h) = (61u32, 53u32);
+            let cull = if mesh.closed {
+                bin::Cull::Back
+            } else {
+                bin::Cull::None
+            };
+            let geometry = || {
+                let verts = vertex::project_mesh(mesh, &camera, w, h, crate::raster::Lanes::cpu());
+                bin::bin_frame(
+                    verts,
+                    &mesh.indices,
+                    cull,
+                    w,
+                    h,
+                    8,
+                    crate::raster::Lanes::cpu(),
+                )
+            };
+            let prepared = PreparedLighting::new(&distant_lighting(&camera));
+            let draw = |g: &Geometry, shading: &FrameShading<'_, PreparedLighting>| {
+                let mut px = vec![[f32::NAN; 3]; (w * h) as usize];
+                let (k, l) = test_kernel(g, shading);
+                let counts = render_bands(g, shading, k, l, w, Vec3::splat(0.1), false, &mut px);
+                (px, counts)
+            };
+            let mut all = geometry();
+            let lit = FrameShading::new(mesh, &prepared, Shading::Gouraud);
+            let back = if mesh.closed {
+                Vec::new()
+            } else {
+                lit.vertex_colors(-1.0, None)
+            };
+            all.interpolate_colors(lit.vertex_colors(1.0, None), back, false);
+            let want = draw(&all, &lit);
+            assert!(want.1.0 > 500, "only {} pixels drawn", want.1.0);
+            for threads in [1, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let got = pool.install(|| {
+                    let mut g = geometry();
+                    let shading =
+                        FrameShading::for_geometry(mesh, &prepared, Shading::Gouraud, &mut g);
+                    draw(&g, &shading)
+                });
+                assert_eq!(got.1, want.1, "{threads} threads");
+                let same = got
+                    .0
+                    .iter()
+                    .zip(&want.0)
+                    .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+                assert!(
+                    same,
+                    "{threads} threads: marked lighting differs from all lit"
+                );
             }
         }
     }

@@ -8,79 +8,105 @@
 //! vertex ──▶ bin ──▶ per band: setup (+ clip) ─▶ coverage ─▶ depth ──▶ resolve (shade) ──▶ write
 //! ```
 //!
-//! 1. **vertex** (`vertex.rs`): every position goes to homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one
-//!    matrix (glam's `view_projection` followed by the viewport), gets an outcode against the clip planes and,
-//!    when it is inside all of them, its snapped fixed-point position (shared by the ~6 triangles around it),
-//!    stored as a structure of arrays so that binning reads only the 16-byte heads (snapped position, `1/w`,
-//!    outcode). With AVX2, eight vertices at a time (`vertex8.rs`), bit for bit the scalar stage.
-//! 2. **bin** (`setup.rs`): per triangle, in parallel chunks, the cheap tests on the vertex stage's exact values —
+//! 1. **vertex** (`vertex.rs`; the vertex types and the viewport in `projected.rs`): every position goes to
+//!    homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one matrix (glam's `view_projection` followed by the
+//!    viewport), gets an outcode against the clip planes and, when it is inside all of them, its snapped
+//!    fixed-point position (shared by the ~6 triangles around it), stored as a structure of arrays so that binning
+//!    reads only the 16-byte heads (snapped position, `1/w`, outcode). With AVX2, eight vertices at a time
+//!    (`lanes/vertex8.rs`), bit for bit the scalar stage.
+//! 2. **bin** (`bin.rs`): per triangle, in parallel chunks, the cheap tests on the vertex stage's exact values —
 //!    a non-finite vertex or an out-of-range index, wholly outside one clip plane, zero snapped area, a culled
 //!    back face, a pixel box with no pixel centre — and the triangle's index, with its three vertex indices, is
 //!    listed, in input order, under each horizontal band of [`BAND_ROWS`] rows its pixel box touches. A
 //!    triangle touching a clip plane (rare) is listed under every band. With AVX2 the tests run on eight
-//!    triangles at once (`setup8.rs`), the same decisions.
-//! 3. **setup** (`setup.rs`, `clip.rs`): *sort-first*: each band sets up its own triangles, in input order,
-//!    and hands each piece straight to the depth pass, so pieces never travel through memory and a triangle
-//!    spanning several bands is set up identically in each. With AVX2 a band's *small* triangles (unclipped, box
-//!    at most sixteen pixels wide, extents where the edge functions are exact in `i32`: nearly every triangle
-//!    of a finely revolved mesh) are set up eight at a time in SIMD lanes (`setup8.rs`) with the same integer
-//!    and float operations, so every value is the scalar setup's bit for bit. Before an unclipped triangle's
-//!    perspective planes and shade record are made, the depth pass is asked whether its piece is *hidden*:
-//!    every pixel of its box in the band already holds a depth at or below a proven lower bound of the piece's
-//!    own depth (the least vertex depth less the `f32` evaluation's error bound). A hidden piece could not win a
-//!    single depth test, so dropping it changes no pixel; on the vase it drops most of the inside wall, drawn
-//!    after the outside wall in front of it. A batch of eight is tested before any of it is drawn (depths only
-//!    decrease, so a piece hidden then is hidden at its turn): first the union of its boxes under the least of
-//!    its floors, then lane by lane up to the first that is not hidden. A triangle touching a plane is clipped in
-//!    homogeneous space *before* the divide — near `z >= 0` (glam's directx depth range), far `z <= w`, a tiny
-//!    `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide around the image — with Sutherland–Hodgman, so
-//!    nothing behind the eye is ever drawn and every coordinate that reaches fixed point is bounded. The far
-//!    plane is clipped geometrically (not only depth-tested) so that depths stay in `[0, 1]`. Vertices are
-//!    snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, a clipped polygon is fanned into pieces, and each
-//!    piece gets three integer edge functions with the top-left rule folded into a bias. An unclipped
-//!    triangle's facing is the sign of its exact snapped area (the triangle coverage draws); a clipped one's is
-//!    the sign of its homogeneous 3×3 determinant (valid even across the eye plane), and a piece of it whose
-//!    snapped area is zero or disagrees (a sliver folded over by snapping) is dropped. Back faces of closed
-//!    meshes are culled.
+//!    triangles at once (`lanes/bin8.rs`, with the tests `lanes/classify8.rs` shares with setup), the same
+//!    decisions.
+//! 3. **setup** (`setup.rs`; clipping in `clip.rs`, the plane equations in `interp.rs`): *sort-first*: each band
+//!    sets up its own triangles, in input order, and hands each piece straight to the depth pass, so pieces never
+//!    travel through memory and a triangle spanning several bands is set up identically in each. With AVX2 a band's
+//!    *small* triangles (unclipped, box at most sixteen pixels wide, extents where the edge functions are exact in
+//!    `i32`: nearly every triangle of a finely revolved mesh) are set up eight at a time in SIMD lanes
+//!    (`lanes/setup8.rs`, into a `batch.rs` batch) with the same integer and float operations, so every value is
+//!    the scalar setup's bit for bit. Before an unclipped triangle's perspective planes and shade record are made,
+//!    the depth pass is asked whether its piece is *hidden*: every pixel of its box in the band already holds a
+//!    depth at or below a proven lower bound of the piece's own depth (the least vertex depth less the `f32`
+//!    evaluation's error bound). A hidden piece could not win a single depth test, so dropping it changes no pixel;
+//!    on the vase it drops most of the inside wall, drawn after the outside wall in front of it. A batch of eight
+//!    is tested before any of it is drawn (depths only decrease, so a piece hidden then is hidden at its turn):
+//!    first the union of its boxes under the least of its floors, then lane by lane up to the first that is not
+//!    hidden. A triangle touching a plane is clipped in homogeneous space *before* the divide — near `z >= 0`
+//!    (glam's directx depth range), far `z <= w`, a tiny `w >= W_MIN`, and a guard band [`GUARD_BAND`] pixels wide
+//!    around the image — with Sutherland–Hodgman, so nothing behind the eye is ever drawn and every coordinate that
+//!    reaches fixed point is bounded. The far plane is clipped geometrically (not only depth-tested) so that depths
+//!    stay in `[0, 1]`. Vertices are snapped to a grid of [`SUBPIXEL_BITS`] fractional bits, a clipped polygon is
+//!    fanned into pieces, and each piece gets three integer edge functions with the top-left rule folded into a
+//!    bias. An unclipped triangle's facing is the sign of its exact snapped area (the triangle coverage draws); a
+//!    clipped one's is the sign of its homogeneous 3×3 determinant (valid even across the eye plane), and a piece
+//!    of it whose snapped area is zero or disagrees (a sliver folded over by snapping) is dropped. Back faces of
+//!    closed meshes are culled.
 //! 4. **coverage** (`coverage.rs`): per band, per piece, per row, the span of pixel centres inside all three
 //!    edges, stepped exactly from row to row (an integer DDA on `i64` edge functions; boxes at most a few
 //!    pixels wide test their pixels directly instead). Two triangles that share an edge cover each pixel
 //!    centre on it exactly once.
-//! 5. **depth** (`depth.rs`): an `f32` z-buffer per band, cleared to the far value 1.0, test *less*; the
-//!    winner's record id is kept (faceted, and Phong whose shader needs the surface point), or the winner's
-//!    blended vertex attributes (`AttrPlanes` evaluated at the pixel: the normal for Phong without a surface
-//!    point, the colours and their perspective divisor for Gouraud), and the band's columns (those of the
-//!    boxes of the pieces drawn, which hold every covered pixel) are noted. This is a deferred design:
-//!    nothing is shaded yet, so hidden surfaces cost no lighting. On x86-64 CPUs with AVX2 (detected at run
-//!    time) a piece at most sixteen pixels wide is tested a row of eight or sixteen pixels at a time (the
-//!    *stamp*: exact `i32` edge functions and the same float depths, so the result is bit for bit the
-//!    span-by-span pass's), and so is the hidden test. The crate's `unsafe` code is the stamp's (`depth.rs`), the
-//!    lane kernels of `setup8.rs` and `vertex8.rs`, the calls into them and into the wide resolves after the
-//!    run-time checks (`setup.rs`, `vertex.rs`, `bands.rs`, `fragment.rs`), and the eight-lane resolve's loads
-//!    (`bands.rs`).
-//! 6. **resolve** (`fragment.rs`, `bands.rs`): every covered pixel is shaded exactly once; outside the band's
-//!    columns the background is filled without reading the z-buffer. From blended attributes, a row is resolved
-//!    a group of four, eight or sixteen pixels at a time: Phong renormalises and lights the normals, Gouraud
-//!    divides the colours. Otherwise run by run (a run is a stretch of one row showing one triangle, whose
-//!    vertex data is fetched once): faceted looks each pixel's triangle colour up in a table; Phong with a
-//!    surface point collects a row's points and normals and lights the row four at a time.
-//!    Perspective-correct barycentrics come from plane equations `e_i(x, y) = λ_i / w` (up to a common
-//!    factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i / w_i`, its exact edge
-//!    function opposite vertex `i` over that vertex's `w` (the snapped triangle's own barycentrics, so
-//!    interpolation agrees with coverage); for a clipped one, the homogeneous plane equations of the unclipped
-//!    triangle (Olano & Greer). The mode decides what they weight (nothing, vertex colours, or normals and
-//!    positions) and a [`SurfaceShader`] turns the result into a colour.
-//! 7. **write**: non-finite channels become 0 (NaN) or ±`f32::MAX` (infinities); the band is written into the
-//!    image. Bands run in parallel on rayon's threads, which take them from one shared queue, heaviest first
-//!    (by the number of triangles binned under each), so the threads finish together; every value depends
-//!    only on the pixel and the triangle, and triangles are drawn in input order within a band, so the output
-//!    is bit-identical for any thread count, any schedule and any band height. Each thread keeps its band
-//!    scratch (z-buffer, ids, pieces, records) from frame to frame, so a frame allocates little beyond the bin
-//!    lists.
+//! 5. **depth** (`depth.rs`; the band's buffers in `band.rs`): an `f32` z-buffer per band, cleared to the far value
+//!    1.0, test *less*; the winner's record id is kept (faceted, and Phong whose shader needs the surface point),
+//!    or the winner's blended vertex attributes (`AttrPlanes` evaluated at the pixel: the normal for Phong without
+//!    a surface point, the colours and their perspective divisor for Gouraud), and the band's columns (those of the
+//!    boxes of the pieces drawn, which hold every covered pixel) are noted. This is a deferred design: nothing is
+//!    shaded yet, so hidden surfaces cost no lighting. On x86-64 CPUs with AVX2 (detected at run time) a piece at
+//!    most sixteen pixels wide is tested a row of eight or sixteen pixels at a time (the *stamp*: exact `i32` edge
+//!    functions and the same float depths, so the result is bit for bit the span-by-span pass's), and so is the
+//!    hidden test (`stamp.rs`).
+//! 6. **resolve** (`resolve.rs`; the per-frame shade stage and its modes in `fragment.rs`, unit normals in
+//!    `unit.rs`): every covered pixel is shaded exactly once; outside the band's columns the background is filled
+//!    without reading the z-buffer. From blended attributes, a row is resolved a group of four, eight or sixteen
+//!    pixels at a time: Phong renormalises and lights the normals, Gouraud divides the colours. Otherwise run by
+//!    run (a run is a stretch of one row showing one triangle, whose vertex data is fetched once): faceted looks
+//!    each pixel's triangle colour up in a table; Phong with a surface point collects a row's points and normals
+//!    and lights the row four at a time. Perspective-correct barycentrics come from plane equations `e_i(x, y) =
+//!    λ_i / w` (up to a common factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i /
+//!    w_i`, its exact edge function opposite vertex `i` over that vertex's `w` (the snapped triangle's own
+//!    barycentrics, so interpolation agrees with coverage); for a clipped one, the homogeneous plane equations of
+//!    the unclipped triangle (Olano & Greer). The mode decides what they weight (nothing, vertex colours, or
+//!    normals and positions) and a [`SurfaceShader`] turns the result into a colour.
+//! 7. **write** (`pixel.rs`; the band driver `draw.rs` and its scheduler `schedule.rs`): non-finite channels become
+//!    0 (NaN) or ±`f32::MAX` (infinities); the band is written into the image. Bands run in parallel on rayon's
+//!    threads, which take them from one shared queue, heaviest first (by the number of triangles binned under
+//!    each), so the threads finish together; every value depends only on the pixel and the triangle, and triangles
+//!    are drawn in input order within a band, so the output is bit-identical for any thread count, any schedule and
+//!    any band height. Each thread keeps its band scratch (z-buffer, ids, pieces, records) from frame to frame, so
+//!    a frame allocates little beyond the bin lists.
 //!
 //! Clipping interpolates no attributes: a clipped vertex is a point of the original triangle, and the
 //! homogeneous plane equations of the *original* triangle give its perspective-correct barycentrics everywhere
 //! in the clipped polygon, which is exactly what interpolating the varyings at the clip vertices would give.
+//!
+//! # Files and their rules
+//!
+//! Besides the stages: `plan.rs` decides everything a frame simulates and runs ([`FramePlan`]) from the mode
+//! (`shading.rs`, [`Shading`]), the lighting (`shader.rs`, [`SurfaceShader`]) and the lane width (`width.rs`,
+//! [`Lanes`], [`LaneChoice`]); `draw.rs` drives the stages band by band; `lanes/` holds the AVX2 lane kernels
+//! of the vertex stage, binning and setup. This file keeps the entry points, the options and the re-exports.
+//! The rules (the first two checked by `.ci/raster-imports.sh`):
+//!
+//! - each file is one stage or one concept and imports the files it needs by name: no file names an item of
+//!   this file (a `super::x` path names a module), and no two files import each other (the imports have no
+//!   cycle);
+//! - a lane kernel is called only by the stage that dispatches to it after the run-time check, and imports
+//!   only the types it shares with that stage (`projected.rs`, `batch.rs`, `bin.rs`'s band lists,
+//!   `coverage.rs`, `clip.rs`), never the stage;
+//! - every lane width gives the same image bit for bit, and a unit test lives in the file whose code it tests
+//!   (shared scenes and helpers in `test_util.rs`).
+//!
+//! # Unsafe code
+//!
+//! The crate's `unsafe` code is in: the lane kernels (`lanes/vertex8.rs`, `lanes/classify8.rs`,
+//! `lanes/bin8.rs`, `lanes/setup8.rs`: AVX2 intrinsics, and loads at indices checked first); the stamp's and
+//! the hidden test's unaligned loads and stores (`stamp.rs`); the calls into them after the run-time checks
+//! (`vertex.rs`, `bin.rs`, `setup.rs`, `depth.rs`), with the `set_len` of the vertex arrays (`vertex.rs`) and
+//! of the band lists (`bin.rs`) once every slot is written; the calls into the wide resolves and lighting
+//! (`resolve.rs`, `fragment.rs`); and the eight-lane resolve's loads, unchecked per group once the band's
+//! buffer lengths are asserted (`resolve.rs`). Each `unsafe` block says why it is sound (`// SAFETY:`).
 //!
 //! # Plugging in
 //!
@@ -90,19 +116,30 @@
 //! image, reusing its buffer from frame to frame. [`FrameShading`] is the per-frame shade stage on
 //! its own, for a renderer that finds visible surface points another way (a ray caster).
 
-mod bands;
+mod band;
+mod batch;
+mod bin;
 mod clip;
 mod coverage;
 mod depth;
+mod draw;
 mod fragment;
+mod interp;
+mod lanes;
+mod pixel;
 mod plan;
+mod projected;
+mod resolve;
+mod schedule;
 mod setup;
-mod setup8;
+mod shader;
+mod shading;
+mod stamp;
+#[cfg(test)]
+mod test_util;
+mod unit;
 mod vertex;
-mod vertex8;
-
-use std::fmt;
-use std::str::FromStr;
+mod width;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -111,15 +148,17 @@ use crate::camera::Camera;
 use crate::image::Image;
 use crate::mesh::Mesh;
 use crate::shade::{Lighting, PreparedLighting};
+use pixel::sanitize;
 
 pub use clip::GUARD_BAND;
 pub use coverage::SUBPIXEL_BITS;
-pub use fragment::{FrameShading, SurfaceShader};
-pub use plan::{
-    Effect, FramePlan, Interpolate, LANES_ENV, LaneChoice, LaneError, LaneSource, Lanes, Resolve,
-    UNSEEN_LIGHT_MARGIN,
-};
-pub use setup::PerspectivePlanes;
+pub use fragment::FrameShading;
+pub use interp::PerspectivePlanes;
+pub use pixel::NO_TRIANGLE;
+pub use plan::{Effect, FramePlan, Interpolate, Resolve, UNSEEN_LIGHT_MARGIN};
+pub use shader::SurfaceShader;
+pub use shading::Shading;
+pub use width::{LANES_ENV, LaneChoice, LaneError, LaneSource, Lanes};
 
 /// Rows per band: the unit of parallel work and of triangle binning.
 pub const BAND_ROWS: u32 = 32;
@@ -127,54 +166,6 @@ pub const BAND_ROWS: u32 = 32;
 /// Largest width or height [`render`] draws; larger values are clamped (see [`RenderOptions::validate`]).
 /// Keeps every fixed-point edge function far inside `i64`.
 pub const MAX_DIMENSION: u32 = 1 << 16;
-
-/// Pixel value of [`visibility`] where no triangle is visible.
-pub const NO_TRIANGLE: u32 = u32::MAX;
-
-/// Which quantity is interpolated across a triangle (SPEC §6).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Shading {
-    /// One colour per triangle: the geometric face normal lit once at the centroid.
-    Faceted,
-    /// Lighting at the three vertices, colours interpolated perspective-correct.
-    Gouraud,
-    /// Normals (and positions when needed) interpolated perspective-correct, renormalised, lit per pixel.
-    Phong,
-}
-
-impl Shading {
-    /// Every mode, in the order faceted, Gouraud, Phong.
-    pub const ALL: [Shading; 3] = [Shading::Faceted, Shading::Gouraud, Shading::Phong];
-
-    /// The lower-case name used on the command line and in file names.
-    pub fn name(self) -> &'static str {
-        match self {
-            Shading::Faceted => "faceted",
-            Shading::Gouraud => "gouraud",
-            Shading::Phong => "phong",
-        }
-    }
-}
-
-impl fmt::Display for Shading {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Shading {
-    type Err = String;
-
-    /// Parses `faceted`, `gouraud` or `phong` (case-insensitive).
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Shading::ALL
-            .into_iter()
-            .find(|m| m.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| {
-                format!("unknown shading mode {s:?}: expected faceted, gouraud or phong")
-            })
-    }
-}
 
 /// Why [`RenderOptions`] cannot be rendered as given.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -358,7 +349,7 @@ pub fn render_lit_into(
     }
     let lanes = opts.lanes.resolve_or_cpu().0;
     let g = geometry(mesh, camera, width, height, lanes);
-    let plan = FramePlan::with_geometry(mesh, camera, lighting, opts, &g);
+    let plan = FramePlan::with_geometry(mesh, camera, lighting, opts.shading, opts.lanes, &g);
     let prepared = PreparedLighting::new(&plan.lighting(lighting));
     render_planned(image, mesh, camera, &prepared, &plan, opts, Some(g))
 }
@@ -376,7 +367,26 @@ pub fn plan_frame(
     }
     let (width, height) = clamp_size(opts.width, opts.height);
     let g = geometry(mesh, camera, width, height, opts.lanes.resolve_or_cpu().0);
-    FramePlan::with_geometry(mesh, camera, lighting, opts, &g)
+    FramePlan::with_geometry(mesh, camera, lighting, opts.shading, opts.lanes, &g)
+}
+
+impl FramePlan {
+    /// The plan for any [`SurfaceShader`]: the kernels its needs allow (no effects are known beyond whether it
+    /// needs the surface point).
+    pub fn for_shader<S: SurfaceShader>(
+        mesh: &Mesh,
+        camera: &Camera,
+        shader: &S,
+        opts: &RenderOptions,
+    ) -> FramePlan {
+        FramePlan::planned(mesh, camera, shader, opts.shading, opts.lanes)
+    }
+
+    /// The general path: every light and term simulated, positions interpolated, lit one point at a time
+    /// through [`Lighting::shade`] — what the planned frames must equal (to 1/255 in the 8-bit output).
+    pub fn everything(mesh: &Mesh, camera: &Camera, opts: &RenderOptions) -> FramePlan {
+        FramePlan::general(mesh, camera, opts.shading)
+    }
 }
 
 /// The general path's shader: [`Lighting::shade`] one point at a time, with the surface point always
@@ -429,7 +439,7 @@ fn render_planned<'m, S: SurfaceShader>(
     shader: &S,
     plan: &FramePlan,
     opts: &RenderOptions,
-    binned: Option<setup::Geometry<'m>>,
+    binned: Option<bin::Geometry<'m>>,
 ) -> RenderStats {
     let (width, height) = clamp_size(opts.width, opts.height);
     let background = sanitize(opts.background);
@@ -439,7 +449,7 @@ fn render_planned<'m, S: SurfaceShader>(
     };
     let n = width as usize * height as usize;
     // A new buffer is filled with the background in parallel, and the bands then write only inside their
-    // columns (a calloc'd buffer was zeroed on one thread and then overwritten).
+    // columns.
     let prefilled = image.pixels.len() != n;
     if prefilled {
         image.pixels = Vec::new();
@@ -459,7 +469,7 @@ fn render_planned<'m, S: SurfaceShader>(
     let lanes = plan.lanes.min(Lanes::cpu());
     let mut geometry = binned.unwrap_or_else(|| geometry(mesh, camera, width, height, lanes));
     let shading = FrameShading::for_plan(mesh, shader, plan, lanes, &mut geometry);
-    (stats.shaded_pixels, stats.triangles_drawn) = bands::render_bands(
+    (stats.shaded_pixels, stats.triangles_drawn) = draw::render_bands(
         &geometry,
         &shading,
         plan.resolve,
@@ -486,16 +496,16 @@ pub fn coverage(width: u32, height: u32, triangles: &[[[f32; 2]; 3]]) -> Vec<u32
     }
     let verts = vertex::from_screen(triangles, width, height);
     let indices: Vec<u32> = (0..verts.len() as u32).collect();
-    let geometry = setup::setup(
+    let geometry = bin::bin_frame(
         verts,
         &indices,
-        setup::Cull::None,
+        bin::Cull::None,
         width,
         height,
         BAND_ROWS,
         Lanes::cpu(),
     );
-    bands::count_bands(&geometry, width, &mut counts);
+    draw::count_bands(&geometry, width, &mut counts);
     counts
 }
 
@@ -509,7 +519,7 @@ pub fn mesh_coverage(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> V
         return counts;
     }
     let geometry = geometry(mesh, camera, width, height, Lanes::cpu());
-    bands::count_bands(&geometry, width, &mut counts);
+    draw::count_bands(&geometry, width, &mut counts);
     counts
 }
 
@@ -522,7 +532,7 @@ pub fn visibility(mesh: &Mesh, camera: &Camera, width: u32, height: u32) -> Vec<
         return ids;
     }
     let geometry = geometry(mesh, camera, width, height, Lanes::cpu());
-    bands::visibility_bands(&geometry, width, &mut ids);
+    draw::visibility_bands(&geometry, width, &mut ids);
     ids
 }
 
@@ -534,38 +544,16 @@ fn geometry<'a>(
     width: u32,
     height: u32,
     lanes: Lanes,
-) -> setup::Geometry<'a> {
+) -> bin::Geometry<'a> {
     let verts = vertex::project_mesh(mesh, camera, width, height, lanes);
     let cull = if mesh.closed {
-        setup::Cull::Back
+        bin::Cull::Back
     } else {
-        setup::Cull::None
+        bin::Cull::None
     };
-    setup::setup(verts, &mesh.indices, cull, width, height, BAND_ROWS, lanes)
+    bin::bin_frame(verts, &mesh.indices, cull, width, height, BAND_ROWS, lanes)
 }
 
 fn clamp_size(width: u32, height: u32) -> (u32, u32) {
     (width.min(MAX_DIMENSION), height.min(MAX_DIMENSION))
-}
-
-/// NaN → 0, ±inf → ±`f32::MAX`, per channel: what the write stage does to every colour ([`crate::image`]'s rule,
-/// shared with the reference renderer).
-pub(crate) use crate::image::sanitize;
-
-/// Sets every pixel of `out` to `c`, eight pixels (96 bytes, written as 16- or 32-byte stores) at a time:
-/// `slice::fill` and a copy of `[c; 4]` both store a 12-byte pixel as two scalar writes, and the background fill
-/// of a large image is a visible part of a frame.
-#[inline]
-pub(crate) fn fill_pixels(out: &mut [[f32; 3]], c: [f32; 3]) {
-    let mut pattern = [0.0f32; 24];
-    for (k, v) in pattern.iter_mut().enumerate() {
-        *v = c[k % 3];
-    }
-    // Opaque to the optimiser, which would otherwise see three repeated values and store them one by one again.
-    let pattern = std::hint::black_box(pattern);
-    let (groups, rest) = out.as_chunks_mut::<8>();
-    for g in groups {
-        g.as_flattened_mut().copy_from_slice(&pattern);
-    }
-    rest.fill(c);
 }
