@@ -169,5 +169,31 @@ fn bench_render(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_render);
+/// Render + encode: the vase's Phong frame at 1024² (as `render_1024/vase256/phong`), then its 8-bit sRGB bytes
+/// (`Image::to_rgb8`), what `revolve render` hands to the PNG deflater; and the encode alone on that frame.
+fn bench_render_encode(c: &mut Criterion) {
+    let mut scene = Scene::default();
+    scene.image.width = 1024;
+    scene.image.height = 1024;
+    let mesh = vase();
+    let (camera, lighting, base) = scene.resolve_mesh(&mesh);
+    let opts = RenderOptions {
+        shading: Shading::Phong,
+        ..base
+    };
+    let mut group = c.benchmark_group("render_encode_1024/vase256");
+    group.sample_size(30);
+    group.throughput(Throughput::Elements(1024 * 1024));
+    group.bench_function("phong_to_rgb8", |b| {
+        b.iter(|| {
+            let (image, _) = raster::render(black_box(&mesh), &camera, &lighting, black_box(&opts));
+            image.to_rgb8(false)
+        })
+    });
+    let (image, _) = raster::render(&mesh, &camera, &lighting, &opts);
+    group.bench_function("to_rgb8", |b| b.iter(|| black_box(&image).to_rgb8(false)));
+    group.finish();
+}
+
+criterion_group!(benches, bench_render, bench_render_encode);
 criterion_main!(benches);
