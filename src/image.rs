@@ -3,7 +3,11 @@
 use std::io::{self, Write};
 
 use glam::Vec3;
+use rayon::prelude::*;
 use std::path::Path;
+
+/// Channels per job of [`Image::to_rgb8`] (64 KiB of output, 256 KiB of input): a 1024² image is 48 jobs.
+const ENCODE_CHUNK: usize = 1 << 16;
 
 /// A linear RGB image, row-major from the top-left, one `[r, g, b]` per pixel.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,20 +60,31 @@ impl Image {
 
     /// 8-bit RGB bytes: each channel clamped to [0, 1] (NaN becomes 0), then sRGB-encoded ([`srgb8`]) unless
     /// `linear` (then `round(255·c)`).
+    ///
+    /// Bands of rows are encoded in parallel (rayon), each channel by one look-up without branches
+    /// ([`Srgb8Table::encode_fast`]); the bytes are those of [`srgb8`] channel by channel.
     pub fn to_rgb8(&self, linear: bool) -> Vec<u8> {
         let channels = self.pixels.as_flattened();
+        let mut out = vec![0u8; channels.len()];
+        let jobs = out
+            .par_chunks_mut(ENCODE_CHUNK)
+            .zip(channels.par_chunks(ENCODE_CHUNK));
         if linear {
-            channels
-                .iter()
-                .map(|&c| {
+            jobs.for_each(|(out, channels)| {
+                for (o, &c) in out.iter_mut().zip(channels) {
                     let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
-                    (c * 255.0 + 0.5) as u8
-                })
-                .collect()
+                    *o = (c * 255.0 + 0.5) as u8;
+                }
+            });
         } else {
             let table = Srgb8Table::get();
-            channels.iter().map(|&c| table.encode(c)).collect()
+            jobs.for_each(|(out, channels)| {
+                for (o, &c) in out.iter_mut().zip(channels) {
+                    *o = table.encode_fast(c);
+                }
+            });
         }
+        out
     }
 
     /// Encodes the image as an 8-bit RGB PNG into `w` (sRGB unless `linear`), deflated at
@@ -212,9 +227,14 @@ pub fn srgb8(c: f32) -> u8 {
 /// and `k` (`bound[0] = 0`), and `level[i]` the level of the least `f32` whose bits shifted right by
 /// [`Srgb8Table::SHIFT`] are `i`. A channel's level is its bucket's level, stepped up past any boundary inside
 /// the bucket (at most one: a bucket spans 2⁻⁷ in relative size, adjacent boundaries are at least 0.9% apart).
+///
+/// `fast` holds the same for [`Srgb8Table::encode_fast`], one `u32` per bucket from [`Srgb8Table::LOW`] (every
+/// `f32` below it is level 0) up to 1.0: the bucket's level in the low 8 bits, and above them the offset within
+/// the bucket (its low 16 bits) of the boundary it holds, or 2¹⁶ (never reached) when it holds none.
 struct Srgb8Table {
     bound: [f32; 256],
     level: Vec<u8>,
+    fast: Vec<u32>,
 }
 
 impl Srgb8Table {
@@ -250,7 +270,41 @@ impl Srgb8Table {
             }
             level.push(k as u8);
         }
-        Srgb8Table { bound, level }
+        let fast = (Self::LOW >> Self::SHIFT..=Self::ONE >> Self::SHIFT)
+            .map(|i| {
+                let start = i << Self::SHIFT;
+                let k = level[i as usize];
+                let next = bound.get(usize::from(k) + 1).map_or(u32::MAX, |b| b.to_bits());
+                let offset = next.saturating_sub(start).min(1 << Self::SHIFT);
+                // At most one boundary per bucket: the one after `next` lies beyond it.
+                let after = bound.get(usize::from(k) + 2).map_or(u32::MAX, |b| b.to_bits());
+                assert!(after - start >= 1 << Self::SHIFT, "two sRGB boundaries in bucket {i}");
+                (offset << 8) | u32::from(k)
+            })
+            .collect();
+        Srgb8Table { bound, level, fast }
+    }
+
+    /// The bits of the least bucket of `fast`: 2⁻¹⁴, below the first boundary (about 1.5e-4).
+    const LOW: u32 = 113 << 23;
+    /// The bits of 1.0.
+    const ONE: u32 = 127 << 23;
+
+    /// [`Srgb8Table::encode`] without branches, from `fast`: the channel's bits clamped to the table's range
+    /// as integers (the bits of non-negative `f32`s are in the order of their values; negatives, −0 and
+    /// negative NaNs are negative as `i32`, and positive NaNs above +∞ are mapped to 0 first), then one
+    /// look-up and one comparison.
+    #[inline]
+    fn encode_fast(&self, c: f32) -> u8 {
+        let bits = c.to_bits() as i32;
+        let bits = if bits > f32::INFINITY.to_bits() as i32 {
+            0
+        } else {
+            bits
+        };
+        let v = bits.clamp(Self::LOW as i32, Self::ONE as i32) as u32;
+        let e = self.fast[((v - Self::LOW) >> Self::SHIFT) as usize];
+        (e as u8) + u8::from(v & ((1 << Self::SHIFT) - 1) >= e >> 8)
     }
 
     #[inline]
@@ -369,6 +423,121 @@ mod tests {
         };
         assert_eq!(img.to_rgb8(false), vec![0, 188, 255, 0, 118, 255]);
         assert_eq!(img.to_rgb8(true), vec![0, 128, 255, 0, 46, 255]);
+    }
+
+    /// A small xorshift generator, for test values.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 32) as u32
+        }
+    }
+
+    /// Values that exercise every path of the encodings: NaNs of both signs and several payloads, ±∞, ±0,
+    /// ±subnormals, negatives, values above 1, ±`f32::MAX`, 1 and its neighbours, every level's boundary and
+    /// the floats around it, every bucket's first and last float (from below the fast table's range up to
+    /// 1), and random bit patterns and random values in [0, 1] and [−0.5, 1.5].
+    fn edge_and_random_values() -> Vec<f32> {
+        let t = Srgb8Table::get();
+        let mut v: Vec<f32> = [
+            0x7FC0_0000u32,
+            0x7FC0_0001,
+            0x7F80_0001,
+            0x7FFF_FFFF,
+            0xFFC0_0000,
+            0xFF80_0001,
+            0xFFFF_FFFF,
+            0x7F80_0000,
+            0xFF80_0000,
+            0,
+            0x8000_0000,
+            1,
+            2,
+            0x007F_FFFF,
+            0x0080_0000,
+            0x8000_0001,
+            0x807F_FFFF,
+            0x7F7F_FFFF,
+            0xFF7F_FFFF,
+            Srgb8Table::LOW,
+            Srgb8Table::LOW - 1,
+            Srgb8Table::ONE,
+        ]
+        .into_iter()
+        .map(f32::from_bits)
+        .collect();
+        v.extend([1.0f32.next_down(), 1.0f32.next_up(), 1.5, 2.0, 255.0, -1.0, -0.5, -1e-30, 1e-40]);
+        for &b in &t.bound {
+            let mut x = b;
+            for _ in 0..8 {
+                x = x.next_down();
+            }
+            for _ in 0..17 {
+                v.push(x);
+                x = x.next_up();
+            }
+        }
+        for i in (Srgb8Table::LOW >> Srgb8Table::SHIFT) - 4..=Srgb8Table::ONE >> Srgb8Table::SHIFT {
+            let start = i << Srgb8Table::SHIFT;
+            for bits in [start, start + 1, start + (1 << Srgb8Table::SHIFT) - 1] {
+                v.push(f32::from_bits(bits));
+            }
+        }
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        for _ in 0..400_000 {
+            v.push(f32::from_bits(rng.next()));
+            v.push(rng.next() as f32 / u32::MAX as f32);
+            v.push(rng.next() as f32 / u32::MAX as f32 * 2.0 - 0.5);
+        }
+        v
+    }
+
+    /// The branch-free look-up is the table's reference encoding ([`srgb8`]) for every value tried.
+    #[test]
+    fn encode_fast_equals_the_reference_encoding() {
+        let t = Srgb8Table::get();
+        let values = edge_and_random_values();
+        assert!(values.len() > 1_200_000);
+        for c in values {
+            assert_eq!(
+                t.encode_fast(c),
+                t.encode(c),
+                "{c:e} (bits {:#010x})",
+                c.to_bits()
+            );
+        }
+    }
+
+    /// `to_rgb8`, in parallel bands, gives the bytes of the encoding it replaced (one channel at a time through
+    /// [`srgb8`], or `round(255·c)` for linear) on an image whose size is no multiple of the bands'.
+    #[test]
+    fn to_rgb8_equals_the_sequential_encoding() {
+        let values = edge_and_random_values();
+        let (width, height) = (1031u32, 401u32);
+        let pixels: Vec<[f32; 3]> = (0..(width * height) as usize)
+            .map(|i| [0, 1, 2].map(|k| values[(3 * i + k) % values.len()]))
+            .collect();
+        let img = Image {
+            width,
+            height,
+            pixels,
+        };
+        let channels = img.pixels.as_flattened();
+        let srgb: Vec<u8> = channels.iter().map(|&c| srgb8(c)).collect();
+        let linear: Vec<u8> = channels
+            .iter()
+            .map(|&c| {
+                let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+                (c * 255.0 + 0.5) as u8
+            })
+            .collect();
+        assert!(srgb.len() > 2 * ENCODE_CHUNK && srgb.len() % ENCODE_CHUNK != 0);
+        assert!(img.to_rgb8(false) == srgb, "sRGB");
+        assert!(img.to_rgb8(true) == linear, "linear");
     }
 
     /// Every deflate level decodes to the same 8-bit pixels (sRGB and linear), and the slower levels make a

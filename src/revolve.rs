@@ -676,6 +676,7 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
     };
     let body_ni: usize = (0..columns.len()).map(strip_len).sum();
     let mut indices = vec![0u32; body_ni];
+    let body_degenerate;
     {
         let mut jobs = Vec::with_capacity(columns.len());
         let mut rest = &mut indices[..];
@@ -687,7 +688,10 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
                 jobs.push((k, head));
             }
         }
-        jobs.into_par_iter().for_each(|(b, out)| {
+        // Each strip is checked for zero-area f32 triangles as soon as it is written (its corners' positions
+        // are all in place by now), so [`check_f32`] need not read the whole index buffer again. (`map` and
+        // `reduce`, not `any`, which could stop before every strip is written.)
+        body_degenerate = jobs.into_par_iter().map(|(b, out)| {
             let a = b - 1;
             match (columns[a].kind, columns[b].kind) {
                 (Kind::Ring, Kind::Ring) => {
@@ -707,7 +711,8 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
                     }
                 }
             }
-        });
+            out.chunks_exact(3).any(|t| degenerate(&positions, t))
+        }).reduce(|| false, |x, y| x || y);
     }
     let mut mesh = Mesh {
         positions,
@@ -780,7 +785,8 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         report.cut_faces = true;
     }
 
-    report.degenerate_dropped = check_f32(&mut mesh, flat_start, profile.source())?;
+    report.degenerate_dropped =
+        check_f32(&mut mesh, flat_start, body_degenerate, profile.source())?;
     report.vertices = mesh.vertex_count();
     report.triangles = mesh.triangle_count();
     report.closed = mesh.closed;
@@ -1136,12 +1142,17 @@ fn capped_polygon(pts: &[DVec2]) -> Vec<DVec2> {
 /// only when neighbouring ring vertices round to the same f32, e.g. 10⁵ segments over a tiny sweep) are
 /// dropped from an open surface, with the count returned; in a solid they would leave a hole, so they are
 /// an error, as is a flipped flat face.
-fn check_f32(mesh: &mut Mesh, flat_start: usize, source: &str) -> Result<usize, RevolveError> {
+///
+/// The body's triangles (before `flat_start`) were tested as they were generated: `body_degenerate` says
+/// whether any of them is degenerate; only the flat faces' are tested here, unless something must be dropped.
+fn check_f32(
+    mesh: &mut Mesh,
+    flat_start: usize,
+    body_degenerate: bool,
+    source: &str,
+) -> Result<usize, RevolveError> {
     let pos = &mesh.positions;
-    let degenerate = |tri: &[u32]| {
-        let [a, b, c] = [0, 1, 2].map(|k| pos[tri[k] as usize]);
-        a == b || b == c || a == c || zero_area(a, b, c)
-    };
+    let degenerate = |tri: &[u32]| degenerate(pos, tri);
     let below = |why: &str, advice: &'static str| RevolveError::BelowPrecision {
         source_name: source.to_string(),
         why: why.to_string(),
@@ -1158,8 +1169,8 @@ fn check_f32(mesh: &mut Mesh, flat_start: usize, source: &str) -> Result<usize, 
             ));
         }
     }
-    // Almost always there is nothing to drop: look in parallel first, compact only if needed.
-    if !mesh.indices.par_chunks_exact(3).any(degenerate) {
+    // Almost always there is nothing to drop: compact only if needed.
+    if !body_degenerate && !mesh.indices[flat_start..].par_chunks_exact(3).any(degenerate) {
         return Ok(0);
     }
     if mesh.closed {
@@ -1184,6 +1195,13 @@ fn check_f32(mesh: &mut Mesh, flat_start: usize, source: &str) -> Result<usize, 
     }
     mesh.indices.truncate(3 * w);
     Ok(before - w)
+}
+
+/// Whether the triangle `tri` has two equal f32 corners or zero area in f64 arithmetic on them.
+#[inline]
+fn degenerate(pos: &[[f32; 3]], tri: &[u32]) -> bool {
+    let [a, b, c] = [0, 1, 2].map(|k| pos[tri[k] as usize]);
+    a == b || b == c || a == c || zero_area(a, b, c)
 }
 
 /// Cross product of a triangle's edges from its f32 corners, in f64.

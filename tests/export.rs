@@ -1142,3 +1142,172 @@ fn gltf_input_errors_name_the_file() {
         .to_string();
     assert!(e.contains("junk.glb"), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------------------------
+// OBJ of every gallery profile, read back exactly.
+
+/// Every gallery profile (`profiles/*.txt`) with the option sets CI writes (default, `--no-uvs`, `--sweep 90
+/// --caps`), and a sphere large enough for many formatting windows.
+fn gallery_meshes() -> Vec<(String, Mesh)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("profiles");
+    let mut paths: Vec<PathBuf> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
+        .collect();
+    paths.sort();
+    assert!(paths.len() >= 11, "the gallery is there");
+    let sets = [
+        ("default", RevolveOptions::default()),
+        ("nouv", RevolveOptions::default().with_uvs(false)),
+        (
+            "sweep90caps",
+            RevolveOptions::default().with_sweep(90.0).with_caps(true),
+        ),
+    ];
+    let mut out = Vec::new();
+    for path in &paths {
+        let profile = revolve::profile::load(path).unwrap();
+        let stem = path.file_stem().unwrap().to_string_lossy();
+        for (set, opts) in &sets {
+            out.push((format!("{stem}_{set}"), revolve(&profile, opts).unwrap().0));
+        }
+    }
+    let big = Shape::Sphere { radius: 1.0 }.profile(1500);
+    out.push((
+        "sphere1500x64".to_owned(),
+        revolve(&big, &RevolveOptions::default()).unwrap().0,
+    ));
+    out
+}
+
+/// The OBJ text the writer made before it used `zmij` and threads: `Display` for every number.
+fn obj_with_display(mesh: &Mesh) -> String {
+    let mut s = String::new();
+    for [x, y, z] in &mesh.positions {
+        s += &format!("v {x} {y} {z}\n");
+    }
+    for [u, v] in &mesh.uvs {
+        s += &format!("vt {u} {}\n", 1.0 - v);
+    }
+    for [x, y, z] in &mesh.normals {
+        s += &format!("vn {x} {y} {z}\n");
+    }
+    for t in mesh.indices.chunks(3) {
+        let [a, b, c] = [t[0] + 1, t[1] + 1, t[2] + 1];
+        s += &if mesh.has_uvs() {
+            format!("f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}\n")
+        } else {
+            format!("f {a}//{a} {b}//{b} {c}//{c}\n")
+        };
+    }
+    s
+}
+
+/// tobj reads every gallery OBJ back to exactly the mesh: the same vertex count, and, through tobj's renumbering
+/// (it numbers vertices in the order the faces first use them, a one-to-one map checked here), the same f32
+/// positions, normals and uvs (`1 − v`, as written) bit for bit and the same triangles. The text differs from
+/// the `Display` spelling only in numbers that parse to the same f32, spelt with an exponent.
+#[test]
+fn gallery_obj_reads_back_with_tobj_to_the_exact_mesh() {
+    let mut respelled = 0usize;
+    for (name, mesh) in gallery_meshes() {
+        let mut text = Vec::new();
+        export::obj::write_obj(&mesh, &mut text).unwrap();
+        let t = tobj_load(&text);
+        let n = mesh.vertex_count();
+        assert_eq!(t.positions.len(), 3 * n, "{name}: vertex count");
+        assert_eq!(t.normals.len(), 3 * n, "{name}: normal count");
+        assert_eq!(t.texcoords.len(), 2 * mesh.uvs.len(), "{name}: uv count");
+        assert_eq!(t.indices.len(), mesh.indices.len(), "{name}: index count");
+        // tobj's number for each of the mesh's vertices, the same at every corner, and no two alike.
+        let mut map = vec![u32::MAX; n];
+        for (&i, &j) in mesh.indices.iter().zip(&t.indices) {
+            let m = &mut map[i as usize];
+            assert!(*m == u32::MAX || *m == j, "{name}: vertex {i} read as {m} and {j}");
+            *m = j;
+        }
+        let mut seen = vec![false; n];
+        for (i, &j) in map.iter().enumerate() {
+            assert!(j != u32::MAX, "{name}: vertex {i} is used by no triangle");
+            assert!(!std::mem::replace(&mut seen[j as usize], true), "{name}: {j} twice");
+        }
+        let bits = |v: &[f32]| v.iter().map(|c| c.to_bits()).collect::<Vec<_>>();
+        for (i, &j) in map.iter().enumerate() {
+            let j = j as usize;
+            assert_eq!(
+                bits(&t.positions[3 * j..3 * j + 3]),
+                bits(&mesh.positions[i]),
+                "{name}: position {i}"
+            );
+            assert_eq!(
+                bits(&t.normals[3 * j..3 * j + 3]),
+                bits(&mesh.normals[i]),
+                "{name}: normal {i}"
+            );
+            if let Some(&[u, v]) = mesh.uvs.get(i) {
+                assert_eq!(
+                    bits(&t.texcoords[2 * j..2 * j + 2]),
+                    bits(&[u, 1.0 - v]),
+                    "{name}: uv {i}"
+                );
+            }
+        }
+
+        let text = String::from_utf8(text).unwrap();
+        let body: Vec<&str> = text.lines().skip_while(|l| !l.starts_with("v ")).collect();
+        let old = obj_with_display(&mesh);
+        let old: Vec<&str> = old.lines().collect();
+        assert_eq!(body.len(), old.len(), "{name}: line count");
+        for (new, old) in body.iter().zip(&old) {
+            if new == old {
+                continue;
+            }
+            for (a, b) in new.split(' ').zip(old.split(' ')) {
+                if a != b {
+                    let (x, y) = (a.parse::<f32>().unwrap(), b.parse::<f32>().unwrap());
+                    assert_eq!(x.to_bits(), y.to_bits(), "{name}: {new:?} against {old:?}");
+                    assert!(a.contains('e') && !b.contains('e'), "{name}: {a} against {b}");
+                    respelled += 1;
+                }
+            }
+            assert_eq!(new.split(' ').count(), old.split(' ').count(), "{name}");
+        }
+    }
+    eprintln!("numbers spelled with an exponent: {respelled}");
+}
+
+/// The OBJ text is the same whoever writes it: the calling thread with the pool formatting ahead, or a thread of
+/// a pool of one or three (which formats and writes in turn); and a failing writer stops the run either way.
+#[test]
+fn obj_text_is_the_same_from_any_thread() {
+    let mesh = revolve(
+        &Shape::Sphere { radius: 1.0 }.profile(1200),
+        &RevolveOptions::default(),
+    )
+    .unwrap()
+    .0;
+    let text = |m: &Mesh| {
+        let mut t = Vec::new();
+        export::obj::write_obj(m, &mut t).unwrap();
+        t
+    };
+    let here = text(&mesh);
+    assert!(
+        mesh.triangle_count() > 100_000 && here.len() > 8 << 20,
+        "more jobs than a window holds"
+    );
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        assert!(pool.install(|| text(&mesh)) == here, "{threads} threads");
+        for left in [0, 5000, 3 << 20] {
+            let err = pool
+                .install(|| export::obj::write_obj(&mesh, &mut FailAfter { left }))
+                .unwrap_err();
+            assert!(err.to_string().contains("disk full"), "{err}");
+        }
+    }
+}

@@ -19,7 +19,7 @@
 //!
 //! The written files pass the Khronos glTF-Validator with 0 errors and 0 warnings (see `.ci/validate.mjs`).
 
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Read, Write};
 
 use gltf_json as json;
 use json::accessor::{ComponentType, GenericComponentType, Type};
@@ -27,7 +27,7 @@ use json::buffer::Target;
 use json::validation::{Checked, USize64};
 use json::{Index, Root, Value};
 
-use super::{ExportError, check_exportable};
+use super::{ExportError, Exportable, check_exportable};
 use crate::Mesh;
 
 /// GLB magic `glTF`.
@@ -50,9 +50,9 @@ pub fn write_gltf(
     bin: &mut dyn Write,
     bin_uri: &str,
 ) -> Result<(), ExportError> {
-    check_exportable(mesh, true)?;
-    let layout = Layout::of(mesh);
-    let root = document(mesh, &layout, Some(bin_uri.to_owned()));
+    let checked = check_exportable(mesh, true)?;
+    let layout = Layout::of(mesh, &checked);
+    let root = document(mesh, &layout, &checked, Some(bin_uri.to_owned()));
     let mut w = BufWriter::with_capacity(1 << 16, json);
     root.to_writer_pretty(&mut w)?;
     w.write_all(b"\n")?;
@@ -67,9 +67,9 @@ pub fn write_gltf(
 /// Fails with [`ExportError::TooLarge`] when the file would exceed the container's 32-bit length, besides
 /// the errors of [`write_gltf`].
 pub fn write_glb(mesh: &Mesh, w: &mut dyn Write) -> Result<(), ExportError> {
-    check_exportable(mesh, true)?;
-    let layout = Layout::of(mesh);
-    let root = document(mesh, &layout, None);
+    let checked = check_exportable(mesh, true)?;
+    let layout = Layout::of(mesh, &checked);
+    let root = document(mesh, &layout, &checked, None);
     let mut json = root.to_vec()?;
     json.resize(json.len().next_multiple_of(4), b' ');
     let json_len = json.len() as u64;
@@ -113,8 +113,8 @@ struct Layout {
 }
 
 impl Layout {
-    /// The layout for `mesh` (already checked by [`check_exportable`]).
-    fn of(mesh: &Mesh) -> Layout {
+    /// The layout for `mesh`, as [`check_exportable`] found it.
+    fn of(mesh: &Mesh, checked: &Exportable) -> Layout {
         let vertices = mesh.positions.len() as u64;
         let normals = 12 * vertices;
         let after_normals = normals + 12 * vertices;
@@ -124,7 +124,7 @@ impl Layout {
             (None, after_normals)
         };
         let indices = after_uvs.next_multiple_of(4);
-        let index_type = index_component_type(mesh.indices.iter().copied().max().unwrap_or(0));
+        let index_type = index_component_type(checked.max_index);
         let index_bytes = mesh.indices.len() as u64 * index_type.size() as u64;
         Layout {
             vertices,
@@ -150,8 +150,8 @@ pub fn index_component_type(max_index: u32) -> ComponentType {
     }
 }
 
-/// The glTF document for `mesh` laid out as `layout`; `uri` is `None` for GLB's embedded buffer.
-fn document(mesh: &Mesh, layout: &Layout, uri: Option<String>) -> Root {
+/// The glTF document for `mesh` laid out as `layout` (with the bounds `checked` found); `uri` is `None` for GLB's embedded buffer.
+fn document(mesh: &Mesh, layout: &Layout, checked: &Exportable, uri: Option<String>) -> Root {
     let mut root = Root {
         asset: json::Asset {
             generator: Some(format!("revolve {}", env!("CARGO_PKG_VERSION"))),
@@ -191,7 +191,7 @@ fn document(mesh: &Mesh, layout: &Layout, uri: Option<String>) -> Root {
         Target::ElementArrayBuffer,
     );
 
-    let (min, max) = mesh.bounds().unwrap_or_default();
+    let (min, max) = checked.bounds;
     let exact = |v: [f32; 3]| Value::from(v.map(f64::from).to_vec());
     let positions = root.push(accessor(
         position_view,
@@ -290,54 +290,81 @@ fn accessor(
     }
 }
 
-/// Streams the buffer described by `layout` to `w`, followed by `pad` zero bytes.
+/// Writes the buffer described by `layout` to `w`, followed by `pad` zero bytes.
+///
+/// The vertex attributes (and 32-bit indices) go out as the mesh's own memory, one `write_all` per block, when
+/// the target is little-endian as glTF is; narrower indices, and every block on a big-endian target, are
+/// converted through a small buffer. Nothing is copied whole.
 fn write_buffer(
     mesh: &Mesh,
     layout: &Layout,
     w: &mut dyn Write,
     pad: u64,
 ) -> Result<(), ExportError> {
-    let mut w = BufWriter::with_capacity(1 << 16, w);
-    let mut written = 0u64;
-    for p in &mesh.positions {
-        for c in p {
-            w.write_all(&c.to_le_bytes())?;
-        }
-    }
-    for m in &mesh.normals {
-        for c in m {
-            w.write_all(&c.to_le_bytes())?;
-        }
-    }
-    written += 24 * layout.vertices;
-    for t in &mesh.uvs {
-        for c in t {
-            w.write_all(&c.to_le_bytes())?;
-        }
-    }
-    written += 8 * mesh.uvs.len() as u64;
-    for _ in written..layout.indices {
-        w.write_all(&[0])?;
-    }
+    write_f32s(w, mesh.positions.as_flattened())?;
+    write_f32s(w, mesh.normals.as_flattened())?;
+    write_f32s(w, mesh.uvs.as_flattened())?;
+    let written = 24 * layout.vertices + 8 * mesh.uvs.len() as u64;
+    write_zeros(w, layout.indices - written)?;
     match layout.index_type {
-        ComponentType::U8 => {
-            let bytes: Vec<u8> = mesh.indices.iter().map(|&i| i as u8).collect();
-            w.write_all(&bytes)?;
-        }
-        ComponentType::U16 => {
-            for &i in &mesh.indices {
-                w.write_all(&(i as u16).to_le_bytes())?;
-            }
-        }
-        _ => {
-            for &i in &mesh.indices {
-                w.write_all(&i.to_le_bytes())?;
-            }
-        }
+        ComponentType::U8 => write_converted(w, &mesh.indices, |i| [i as u8])?,
+        ComponentType::U16 => write_converted(w, &mesh.indices, |i| (i as u16).to_le_bytes())?,
+        _ => write_u32s(w, &mesh.indices)?,
     }
-    for _ in 0..pad {
-        w.write_all(&[0])?;
-    }
+    write_zeros(w, pad)?;
     w.flush()?;
     Ok(())
+}
+
+/// Writes `v` as little-endian `f32`s.
+fn write_f32s(w: &mut dyn Write, v: &[f32]) -> std::io::Result<()> {
+    if cfg!(target_endian = "little") {
+        w.write_all(memory_of(v))
+    } else {
+        write_converted(w, v, f32::to_le_bytes)
+    }
+}
+
+/// Writes `v` as little-endian `u32`s.
+fn write_u32s(w: &mut dyn Write, v: &[u32]) -> std::io::Result<()> {
+    if cfg!(target_endian = "little") {
+        w.write_all(memory_of(v))
+    } else {
+        write_converted(w, v, u32::to_le_bytes)
+    }
+}
+
+/// Plain numbers whose every byte is initialised and which any byte pattern is a value of (for
+/// [`memory_of`]).
+trait Plain: Copy {}
+impl Plain for f32 {}
+impl Plain for u32 {}
+
+/// The bytes of `v` as they lie in memory: on a little-endian target, their little-endian encoding.
+#[allow(unsafe_code)]
+fn memory_of<T: Plain>(v: &[T]) -> &[u8] {
+    // SAFETY: `T` is `f32` or `u32` (the only `Plain` types), which have no padding, so every byte of `v`
+    // is initialised; `u8` has alignment 1 and any value; the slice covers exactly `v`'s memory
+    // (`size_of_val`), is read-only and borrows `v` for its lifetime.
+    unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), std::mem::size_of_val(v)) }
+}
+
+/// Writes each value of `v` as `encode` spells it, through a 64 KiB buffer.
+fn write_converted<T: Copy, const N: usize>(
+    w: &mut dyn Write,
+    v: &[T],
+    encode: impl Fn(T) -> [u8; N],
+) -> std::io::Result<()> {
+    let mut buf = Vec::with_capacity(1 << 16);
+    for block in v.chunks((1 << 16) / N) {
+        buf.clear();
+        buf.extend(block.iter().flat_map(|&x| encode(x)));
+        w.write_all(&buf)?;
+    }
+    Ok(())
+}
+
+/// Writes `n` zero bytes (padding: at most a few).
+fn write_zeros(w: &mut dyn Write, n: u64) -> std::io::Result<()> {
+    std::io::copy(&mut std::io::repeat(0).take(n), w).map(|_| ())
 }

@@ -22,6 +22,8 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
+
 use crate::Mesh;
 use crate::output::{TempFile, commit_pair, write_atomic};
 
@@ -274,9 +276,28 @@ fn percent_encode(bytes: &[u8]) -> String {
     out
 }
 
+/// What [`check_exportable`] learnt about a mesh it accepted, for the writers that need it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Exportable {
+    /// The largest index (less than the vertex count).
+    pub max_index: u32,
+    /// Axis-aligned bounds of the positions, bit for bit those of [`Mesh::bounds`].
+    pub bounds: ([f32; 3], [f32; 3]),
+}
+
+/// Vertices per job of [`check_exportable`]'s parallel scan (and indices per job, times three).
+const CHECK_CHUNK: usize = 1 << 15;
+
 /// Checks that `mesh` can be written: at least one triangle, consistent buffer lengths, indices in range,
 /// finite values, and (when `unit_normals`) normals of length 1 within [`GLTF_NORMAL_TOLERANCE`].
-pub(crate) fn check_exportable(mesh: &Mesh, unit_normals: bool) -> Result<(), ExportError> {
+///
+/// The buffers are scanned once, in parallel chunks (each chunk notes the first failure of each kind and its
+/// bounds); a failure is reported as the sequential checks would: the first failing vertex of the first
+/// failing kind, in the order position, normal, uv, unit length.
+pub(crate) fn check_exportable(
+    mesh: &Mesh,
+    unit_normals: bool,
+) -> Result<Exportable, ExportError> {
     let n = mesh.positions.len();
     let bad = |msg: String| Err(ExportError::InvalidMesh(msg));
     if !mesh.indices.len().is_multiple_of(3) {
@@ -294,51 +315,117 @@ pub(crate) fn check_exportable(mesh: &Mesh, unit_normals: bool) -> Result<(), Ex
     if !mesh.uvs.is_empty() && mesh.uvs.len() != n {
         return bad(format!("{} uvs for {n} positions", mesh.uvs.len()));
     }
-    if let Some(max) = mesh.indices.iter().max()
-        && *max as usize >= n
-    {
+    let max = mesh
+        .indices
+        .par_chunks(3 * CHECK_CHUNK)
+        .map(|c| c.iter().copied().fold(0, u32::max))
+        .reduce(|| 0, u32::max);
+    if max as usize >= n {
         return bad(format!("index {max} out of range (vertex count {n})"));
     }
-    if let Some(i) = mesh
-        .positions
-        .iter()
-        .position(|p| p.iter().any(|c| !c.is_finite()))
-    {
+    let scan = (0..n.div_ceil(CHECK_CHUNK))
+        .into_par_iter()
+        .map(|c| VertexScan::of(mesh, c * CHECK_CHUNK..n.min((c + 1) * CHECK_CHUNK), unit_normals))
+        .reduce_with(VertexScan::then)
+        .expect("a mesh with triangles has vertices");
+    if let Some(i) = scan.position {
         return bad(format!(
             "vertex {i}: position {:?} is not finite",
             mesh.positions[i]
         ));
     }
-    if let Some(i) = mesh
-        .normals
-        .iter()
-        .position(|m| m.iter().any(|c| !c.is_finite()))
-    {
+    if let Some(i) = scan.normal {
         return bad(format!(
             "vertex {i}: normal {:?} is not finite",
             mesh.normals[i]
         ));
     }
-    if let Some(i) = mesh
-        .uvs
-        .iter()
-        .position(|t| t.iter().any(|c| !c.is_finite()))
-    {
+    if let Some(i) = scan.uv {
         return bad(format!("vertex {i}: uv {:?} is not finite", mesh.uvs[i]));
     }
-    if unit_normals {
+    if let Some(i) = scan.off_unit {
+        return bad(format!(
+            "vertex {i}: normal {:?} is not unit length (glTF requires unit normals)",
+            mesh.normals[i]
+        ));
+    }
+    Ok(Exportable {
+        max_index: max,
+        bounds: (scan.lo, scan.hi),
+    })
+}
+
+/// One chunk's part of [`check_exportable`]: the first vertex failing each test, and the positions' bounds.
+struct VertexScan {
+    position: Option<usize>,
+    normal: Option<usize>,
+    uv: Option<usize>,
+    off_unit: Option<usize>,
+    lo: [f32; 3],
+    hi: [f32; 3],
+}
+
+impl VertexScan {
+    /// Scans the vertices `range` (not empty) of `mesh`.
+    fn of(mesh: &Mesh, range: std::ops::Range<usize>, unit_normals: bool) -> VertexScan {
+        let first = |v: &[[f32; 3]], test: &dyn Fn(&[f32; 3]) -> bool| {
+            v.iter().position(test).map(|i| range.start + i)
+        };
+        let finite3 = |v: &[f32; 3]| v.iter().any(|c| !c.is_finite());
+        let positions = &mesh.positions[range.clone()];
+        let normals = &mesh.normals[range.clone()];
+        let uvs = if mesh.uvs.is_empty() {
+            &[][..]
+        } else {
+            &mesh.uvs[range.clone()]
+        };
         let off = |m: &[f32; 3]| {
             let len = m.iter().map(|&c| f64::from(c).powi(2)).sum::<f64>().sqrt();
             (len - 1.0).abs() > GLTF_NORMAL_TOLERANCE
         };
-        if let Some(i) = mesh.normals.iter().position(off) {
-            return bad(format!(
-                "vertex {i}: normal {:?} is not unit length (glTF requires unit normals)",
-                mesh.normals[i]
-            ));
+        // The same fold as `Mesh::bounds`; chunks are then combined in order with the same `min` and `max`, so
+        // the result is bit for bit the sequential one (signed zeros included).
+        let (mut lo, mut hi) = (positions[0], positions[0]);
+        for p in positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        VertexScan {
+            position: first(positions, &finite3),
+            normal: first(normals, &finite3),
+            uv: uvs
+                .iter()
+                .position(|t| t.iter().any(|c| !c.is_finite()))
+                .map(|i| range.start + i),
+            off_unit: if unit_normals {
+                first(normals, &off)
+            } else {
+                None
+            },
+            lo,
+            hi,
         }
     }
-    Ok(())
+
+    /// This chunk's scan followed by the next chunk's.
+    fn then(self, next: VertexScan) -> VertexScan {
+        let mut lo = self.lo;
+        let mut hi = self.hi;
+        for k in 0..3 {
+            lo[k] = lo[k].min(next.lo[k]);
+            hi[k] = hi[k].max(next.hi[k]);
+        }
+        VertexScan {
+            position: self.position.or(next.position),
+            normal: self.normal.or(next.normal),
+            uv: self.uv.or(next.uv),
+            off_unit: self.off_unit.or(next.off_unit),
+            lo,
+            hi,
+        }
+    }
 }
 
 #[cfg(test)]
