@@ -124,14 +124,26 @@ pub const DEFAULT_ATTENUATION: [f32; 3] = [1.0, 0.0, 0.0];
 /// The light rig used when a scene has no `[[light]]`: `(direction, intensity)` pairs, each direction toward the
 /// light as `(right, up, back)` components of the camera's *level* frame (up is the camera's up vector, back is
 /// the horizontal direction toward the eye, right completes it), so elevations are measured from the horizon
-/// whatever the camera's pitch. A warm key light 40° to the left of the viewer and 35° up (its half vector with
-/// the default view sits about 20° off the view direction, so the highlight lands well inside the silhouette of
-/// a rounded body), a dim cool fill 60° to the right and 10° up, and a rim light from behind and 45° up that
-/// picks out the lips and shoulders of lathe objects.
+/// whatever the camera's pitch.
+///
+/// - A warm **key** light 40° to the left of the viewer and 18° up. Its half vector with the default view
+///   ([`DEFAULT_VIEW_DIRECTION`], 26.6° up) points 24° above the horizon and 21° to the left, 19° off the view
+///   direction, so the highlight lands well inside the silhouette of a rounded body, and also on surfaces whose normals are only
+///   a little above the horizon: the side of a cone or a lampshade (16° up), which a key 35° up missed.
+/// - A dim cool **fill** 60° to the right and 10° up.
+/// - A **rim** light from straight behind, at the default view's elevation: the mirror image of the default
+///   eye, so its half vector is vertical. It picks out lips, shoulders and flat tops (a cylinder's lid, a foot's
+///   edge): every surface facing up catches it, as a lid catches a window behind it.
+///
+/// With it every object of the gallery (`profiles/*.txt`) shows a visible highlight under the default camera
+/// (`tests/rig.rs` measures it: a peak specular contribution of at least 0.25 over at least 10 pixels at 200²).
+/// Vertical walls (a cylinder's side, the bowl of a wine glass) cannot show one from a raised eye: their mirror
+/// direction points below the horizon by the eye's elevation; the cylinder's highlight is its lid, the wine
+/// glass's the edge of its foot and its rim.
 pub const DEFAULT_LIGHT_RIG: [(Vec3, Vec3); 3] = [
-    (Vec3::new(-0.527, 0.574, 0.627), Vec3::new(0.9, 0.86, 0.8)),
+    (Vec3::new(-0.611, 0.309, 0.729), Vec3::new(0.9, 0.86, 0.8)),
     (Vec3::new(0.853, 0.174, 0.492), Vec3::new(0.22, 0.25, 0.3)),
-    (Vec3::new(0.242, 0.707, -0.664), Vec3::new(0.45, 0.45, 0.45)),
+    (Vec3::new(0.0, 0.448, -0.894), Vec3::new(0.6, 0.6, 0.6)),
 ];
 
 /// How the camera projects, as written in a scene file (`projection = "perspective" | "orthographic"`).

@@ -911,9 +911,14 @@ fn default_lights_follow_the_camera_and_show_a_highlight() {
             panic!()
         };
         assert!(
-            rim.dot(level_v) < -0.5 && rim.y > 0.5,
+            rim.dot(level_v) < -0.85 && rim.y > 0.4,
             "eye {eye:?}: rim {rim}"
         );
+        if eye.is_none() {
+            // From the default eye the rim's half vector is vertical: flat tops (a cylinder's lid) catch it.
+            let h = (rim + v).normalize();
+            assert!(h.y > 0.9999, "rim half vector {h}");
+        }
     }
     // On a unit sphere seen by the default camera the brightest point is a highlight near white, not just
     // diffuse: shade the visible hemisphere and compare the peak to the diffuse-only peak.
