@@ -13,9 +13,14 @@
 //! height = 800
 //! background = [0.03, 0.03, 0.03]   # linear RGB
 //! linear = false                # write linear instead of sRGB-encoded PNG values
+//! samples = 1                   # samples per pixel: 1, 4, 9 or 16
 //!
 //! [camera]
-//! # eye = [3.0, 2.0, 5.0]       # missing: framed from the mesh's bounding sphere
+//! # eye = [3.0, 2.0, 5.0]       # missing: aimed by the four keys below, at the bounding sphere
+//! # azimuth = 24.2              # degrees around +y: 0 looks from +z, 90 from +x; -360 ..= 360
+//! # elevation = 26.6            # degrees above the horizon, -89.9 ..= 89.9
+//! # distance = 3.66             # eye to target in bounding-sphere radii, > 0; missing: fits the sphere in view
+//! # view = "iso"                # or "front", "side", "top": preset angles (azimuth/elevation override them)
 //! # target = [0.0, 1.0, 0.0]    # missing: the bounding sphere's centre
 //! up = [0.0, 1.0, 0.0]
 //! projection = "perspective"    # or "orthographic"
@@ -43,6 +48,10 @@
 //! attenuation = [1.0, 0.0, 0.0] # A = min(1, 1/(a0 + a1·d + a2·d²)); each >= 0, not all zero
 //! ```
 //!
+//! `eye` places the eye; `azimuth`, `elevation`, `distance` and `view` aim it instead, relative to the bounding
+//! sphere, so the same file frames a 0.3 m vase and a 30 m tower alike ([`CameraSettings`]); giving both is an
+//! error. [`Scene::aim`] and [`Scene::set_samples`] apply the same keys from the command line.
+//!
 //! Errors ([`SceneError`]) name the file, the line and column (converted from the TOML span's byte offset) and the
 //! dotted key (`light[1].direction`), for syntax errors, unknown keys, wrong types and out-of-range values alike.
 //!
@@ -55,6 +64,7 @@
 use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
 use glam::{DVec3, Vec3};
 use serde::Deserialize;
@@ -75,6 +85,10 @@ pub const MAX_IMAGE_SIZE: u32 = 16384;
 pub const DEFAULT_BACKGROUND: Vec3 = RenderOptions::DEFAULT_BACKGROUND;
 /// Default output encoding: sRGB (false), not linear.
 pub const DEFAULT_LINEAR: bool = false;
+/// The sample counts per pixel `image.samples` accepts: a 1×1, 2×2, 3×3 or 4×4 grid.
+pub const SAMPLE_COUNTS: [u32; 4] = [1, 4, 9, 16];
+/// Default samples per pixel: one, at the pixel's centre.
+pub const DEFAULT_SAMPLES: u32 = 1;
 
 /// Default camera up direction.
 pub const DEFAULT_UP: Vec3 = Vec3::Y;
@@ -85,6 +99,21 @@ pub const DEFAULT_PROJECTION: ProjectionKind = ProjectionKind::Perspective;
 /// Direction from the target toward a framed (default) eye, not normalised: slightly raised, front-right, the
 /// viewpoint of [`Camera::framing`].
 pub const DEFAULT_VIEW_DIRECTION: Vec3 = Vec3::new(0.45, 0.55, 1.0);
+/// The azimuth of [`DEFAULT_VIEW_DIRECTION`] in degrees (`atan(0.45 / 1.0)`), what a scene that gives
+/// `elevation` or `distance` but not `azimuth` (nor `view`) looks from.
+pub const DEFAULT_AZIMUTH_DEG: f32 = 24.227_745;
+/// The elevation of [`DEFAULT_VIEW_DIRECTION`] in degrees (`atan(0.55 / √(0.45² + 1))`), what a scene that
+/// gives `azimuth` or `distance` but not `elevation` (nor `view`) looks from.
+pub const DEFAULT_ELEVATION_DEG: f32 = 26.636_366;
+/// The largest `camera.azimuth` magnitude, degrees: one turn either way.
+pub const MAX_AZIMUTH_DEG: f32 = 360.0;
+/// The largest `camera.elevation` magnitude, degrees: at ±90 the view would be parallel to the default up.
+pub const MAX_ELEVATION_DEG: f32 = 89.9;
+/// The largest `camera.distance`, in bounding-sphere radii (the object is then a few pixels across; farther
+/// only loses depth precision).
+pub const MAX_AIM_DISTANCE: f32 = 1e6;
+/// The elevation of the `iso` view, degrees: `atan(1/√2)`, looking along a cube's diagonal.
+pub const ISO_ELEVATION_DEG: f32 = 35.264_39;
 /// How much room a framed camera leaves around the bounding sphere: the sphere's radius is enlarged by this
 /// factor before it is fitted to the narrower side of the view (and before near/far hug it).
 pub const FRAMING_MARGIN: f32 = 1.1;
@@ -166,6 +195,139 @@ pub enum ViewerKind {
     Local,
 }
 
+/// A named viewpoint, `camera.view = "front" | "side" | "top" | "iso"`: a preset azimuth and elevation
+/// ([`View::angles`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum View {
+    /// From the front, level: azimuth 0, elevation 0 (the eye on +z, looking toward −z).
+    Front,
+    /// From the right side, level: azimuth 90, elevation 0 (the eye on +x, looking toward −x).
+    Side,
+    /// From above: azimuth 0, elevation [`MAX_ELEVATION_DEG`] (89.9). With the default up (+y) the image's up is
+    /// −z, so the front of the object (+z) is at the bottom, as in a plan drawing.
+    Top,
+    /// Isometric: azimuth 45, elevation [`ISO_ELEVATION_DEG`] (35.26), along the diagonal of a cube.
+    Iso,
+}
+
+impl View {
+    /// Every view, in the order their names are listed.
+    pub const ALL: [View; 4] = [View::Front, View::Side, View::Top, View::Iso];
+
+    /// The name in a scene file and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            View::Front => "front",
+            View::Side => "side",
+            View::Top => "top",
+            View::Iso => "iso",
+        }
+    }
+
+    /// `(azimuth, elevation)` in degrees.
+    pub fn angles(self) -> (f32, f32) {
+        match self {
+            View::Front => (0.0, 0.0),
+            View::Side => (90.0, 0.0),
+            View::Top => (0.0, MAX_ELEVATION_DEG),
+            View::Iso => (45.0, ISO_ELEVATION_DEG),
+        }
+    }
+}
+
+impl fmt::Display for View {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for View {
+    type Err = String;
+
+    /// A view by name, case-insensitive (`front`, `side`, `top`, `iso`); the error lists the names.
+    fn from_str(s: &str) -> Result<View, String> {
+        View::ALL
+            .into_iter()
+            .find(|v| v.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| {
+                format!(
+                    "unknown view `{}`: expected front, side, top or iso",
+                    crate::echo::text(s)
+                )
+            })
+    }
+}
+
+/// The unit direction from the target toward an eye at `azimuth_deg` around +y and `elevation_deg` above the
+/// horizon: `(sin az · cos el, sin el, cos az · cos el)`. Azimuth 0 is on +z (looking toward −z), positive
+/// azimuths turn toward +x (90: on +x, looking toward −x); positive elevations look down on the object.
+pub fn view_direction(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
+    let (az, el) = (
+        f64::from(azimuth_deg).to_radians(),
+        f64::from(elevation_deg).to_radians(),
+    );
+    DVec3::new(az.sin() * el.cos(), el.sin(), az.cos() * el.cos()).as_vec3()
+}
+
+/// Checks a `camera.azimuth` (or `--azimuth`) value.
+fn check_azimuth(x: f32) -> Result<f32, String> {
+    if (-MAX_AZIMUTH_DEG..=MAX_AZIMUTH_DEG).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!(
+            "must be from -360 to 360 degrees (0 looks from +z, 90 from +x), got {}",
+            crate::echo::number_f32(x)
+        ))
+    }
+}
+
+/// Checks a `camera.elevation` (or `--elevation`) value.
+fn check_elevation(x: f32) -> Result<f32, String> {
+    if (-MAX_ELEVATION_DEG..=MAX_ELEVATION_DEG).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!(
+            "must be from -89.9 to 89.9 degrees above the horizon (at ±90 the view is parallel to up), got {}",
+            crate::echo::number_f32(x)
+        ))
+    }
+}
+
+/// Checks a `camera.distance` (or `--distance`) value.
+fn check_distance(x: f32) -> Result<f32, String> {
+    if x > 0.0 && x <= MAX_AIM_DISTANCE {
+        Ok(x)
+    } else {
+        Err(format!(
+            "must be > 0 and at most 1e6 bounding-sphere radii, got {}",
+            crate::echo::number_f32(x)
+        ))
+    }
+}
+
+/// Checks an `image.samples` (or `--samples`) value.
+fn check_samples(n: u32) -> Result<u32, String> {
+    if SAMPLE_COUNTS.contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!(
+            "must be 1, 4, 9 or 16 samples per pixel (a 1×1, 2×2, 3×3 or 4×4 grid), got {n}"
+        ))
+    }
+}
+
+/// A setting given outside a scene file (a command-line flag, [`Scene::aim`], [`Scene::set_samples`]) that is
+/// out of range; shown as `KEY: MESSAGE` (`azimuth: must be from -360 to 360 degrees …, got 400`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct OverrideError {
+    /// The setting, as the scene key without its table (`azimuth`, `elevation`, `distance`, `view`, `samples`).
+    pub key: &'static str,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
 /// The `[image]` table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImageSettings {
@@ -177,6 +339,8 @@ pub struct ImageSettings {
     pub background: Vec3,
     /// Write linear values instead of sRGB-encoded ones to the PNG (default [`DEFAULT_LINEAR`]).
     pub linear: bool,
+    /// Samples per pixel, one of [`SAMPLE_COUNTS`] (default [`DEFAULT_SAMPLES`]).
+    pub samples: u32,
 }
 
 impl Default for ImageSettings {
@@ -186,15 +350,35 @@ impl Default for ImageSettings {
             height: DEFAULT_HEIGHT,
             background: DEFAULT_BACKGROUND,
             linear: DEFAULT_LINEAR,
+            samples: DEFAULT_SAMPLES,
         }
     }
 }
 
 /// The `[camera]` table; `None` fields are derived from the mesh's bounds by [`Scene::camera`].
+///
+/// The eye is either placed (`eye`) or aimed (`azimuth`, `elevation`, `distance`, `view`), never both: with
+/// no `eye` it sits at `target + view_direction(azimuth, elevation) · distance · radius`, `radius` being the
+/// bounding sphere's. `view` supplies both angles; `azimuth` or `elevation` given with it replace that one
+/// angle of the preset; a missing angle is the default view's ([`DEFAULT_AZIMUTH_DEG`],
+/// [`DEFAULT_ELEVATION_DEG`]), a missing distance the one that fits the sphere in the view. With none of the
+/// four keys the eye lies along [`DEFAULT_VIEW_DIRECTION`] exactly as before they existed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraSettings {
-    /// Eye position; `None` frames the bounding sphere from [`DEFAULT_VIEW_DIRECTION`].
+    /// Eye position; `None` aims the camera at the target by the angles below (or frames the bounding sphere
+    /// from [`DEFAULT_VIEW_DIRECTION`]).
     pub eye: Option<Vec3>,
+    /// Degrees around +y, −360 ..= 360: 0 looks from +z toward the target, positive turns the eye toward +x
+    /// (90 looks from +x). `None`: the preset's, or [`DEFAULT_AZIMUTH_DEG`].
+    pub azimuth: Option<f32>,
+    /// Degrees above the horizon, −89.9 ..= 89.9 (positive looks down on the object). `None`: the preset's, or
+    /// [`DEFAULT_ELEVATION_DEG`].
+    pub elevation: Option<f32>,
+    /// Eye distance from the target in bounding-sphere radii, in (0, 1e6]. `None`: the distance that fits the
+    /// sphere in the view ([`Scene::camera_for_sphere`]).
+    pub distance: Option<f32>,
+    /// A preset azimuth and elevation.
+    pub view: Option<View>,
     /// Point looked at; `None` is the bounding sphere's centre.
     pub target: Option<Vec3>,
     /// Up direction, non-zero (default [`DEFAULT_UP`]).
@@ -215,6 +399,10 @@ impl Default for CameraSettings {
     fn default() -> Self {
         CameraSettings {
             eye: None,
+            azimuth: None,
+            elevation: None,
+            distance: None,
+            view: None,
             target: None,
             up: DEFAULT_UP,
             projection: DEFAULT_PROJECTION,
@@ -222,6 +410,37 @@ impl Default for CameraSettings {
             height: None,
             near: None,
             far: None,
+        }
+    }
+}
+
+impl CameraSettings {
+    /// Whether the eye is aimed by angles: any of `azimuth`, `elevation`, `distance` or `view` is set.
+    pub fn is_aimed(&self) -> bool {
+        self.azimuth.is_some()
+            || self.elevation.is_some()
+            || self.distance.is_some()
+            || self.view.is_some()
+    }
+
+    /// The azimuth and elevation in degrees the eye is aimed from: the given angle, else the preset's, else the
+    /// default view's.
+    pub fn angles(&self) -> (f32, f32) {
+        let (az, el) = self
+            .view
+            .map_or((DEFAULT_AZIMUTH_DEG, DEFAULT_ELEVATION_DEG), View::angles);
+        (self.azimuth.unwrap_or(az), self.elevation.unwrap_or(el))
+    }
+
+    /// The unit direction from the target toward a derived (not given) eye: [`view_direction`] of
+    /// [`CameraSettings::angles`] when an angle or view is set, else [`DEFAULT_VIEW_DIRECTION`] normalised (also
+    /// when only `distance` is set, so that it moves the default eye along its own line).
+    pub fn eye_direction(&self) -> Vec3 {
+        if self.azimuth.is_some() || self.elevation.is_some() || self.view.is_some() {
+            let (az, el) = self.angles();
+            view_direction(az, el)
+        } else {
+            DEFAULT_VIEW_DIRECTION.normalize()
         }
     }
 }
@@ -379,12 +598,17 @@ struct RawImage {
     height: Option<Spanned<u32>>,
     background: Option<Arr3>,
     linear: Option<bool>,
+    samples: Option<Spanned<u32>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCamera {
     eye: Option<Arr3>,
+    azimuth: Option<Spanned<f64>>,
+    elevation: Option<Spanned<f64>>,
+    distance: Option<Spanned<f64>>,
+    view: Option<Spanned<View>>,
     target: Option<Arr3>,
     up: Option<Arr3>,
     fov: Option<Spanned<f64>>,
@@ -448,6 +672,17 @@ impl Checker<'_> {
                 format!("must be a finite number (an f32), got {}", v.get_ref()),
             ))
         }
+    }
+
+    /// A finite f32 that `check` accepts; its message is the error's.
+    fn checked(
+        &self,
+        v: &Spanned<f64>,
+        key: &str,
+        check: fn(f32) -> Result<f32, String>,
+    ) -> Result<f32, SceneError> {
+        let x = self.scalar(v, key)?;
+        check(x).map_err(|message| self.invalid(v.span(), key, message))
     }
 
     fn positive(&self, v: &Spanned<f64>, key: &str) -> Result<f32, SceneError> {
@@ -639,6 +874,10 @@ impl Scene {
             if let Some(v) = img.linear {
                 s.linear = v;
             }
+            if let Some(v) = &img.samples {
+                s.samples = check_samples(*v.get_ref())
+                    .map_err(|m| ck.invalid(v.span(), "image.samples", m))?;
+            }
         }
 
         if let Some(cam) = raw.camera {
@@ -706,6 +945,57 @@ impl Scene {
         }
         if let Some(v) = &cam.up {
             c.up = ck.direction(v, "camera.up")?;
+        }
+        if let Some(v) = &cam.azimuth {
+            c.azimuth = Some(ck.checked(v, "camera.azimuth", check_azimuth)?);
+        }
+        if let Some(v) = &cam.elevation {
+            c.elevation = Some(ck.checked(v, "camera.elevation", check_elevation)?);
+        }
+        if let Some(v) = &cam.distance {
+            c.distance = Some(ck.checked(v, "camera.distance", check_distance)?);
+        }
+        if let Some(v) = &cam.view {
+            c.view = Some(*v.get_ref());
+        }
+        if let Some(eye) = &cam.eye {
+            // The first aiming key in the file is the one reported.
+            let aims = [
+                ("azimuth", cam.azimuth.as_ref().map(|v| v.span())),
+                ("elevation", cam.elevation.as_ref().map(|v| v.span())),
+                ("distance", cam.distance.as_ref().map(|v| v.span())),
+                ("view", cam.view.as_ref().map(|v| v.span())),
+            ];
+            if let Some((name, span)) = aims
+                .into_iter()
+                .filter_map(|(n, s)| s.map(|s| (n, s)))
+                .min_by_key(|(_, s)| s.start)
+            {
+                let eye_line = Location::of_offset(ck.text, eye.span().start).line;
+                return Err(ck.invalid(
+                    span,
+                    &format!("camera.{name}"),
+                    format!(
+                        "cannot be combined with camera.eye (line {eye_line}): place the eye, or aim it with \
+                         azimuth, elevation, distance and view, not both"
+                    ),
+                ));
+            }
+        }
+        if let Some(up) = &cam.up
+            && (c.azimuth.is_some() || c.elevation.is_some() || c.view.is_some())
+            && c.eye_direction().cross(c.up).length() <= 1e-3
+        {
+            let (az, el) = c.angles();
+            return Err(ck.invalid(
+                up.span(),
+                "camera.up",
+                format!(
+                    "is parallel to the view direction of azimuth {} and elevation {}",
+                    crate::echo::number_f32(az),
+                    crate::echo::number_f32(el)
+                ),
+            ));
         }
         if let Some(v) = &cam.fov {
             if ortho {
@@ -897,6 +1187,86 @@ impl Scene {
         Ok(Light { kind, color })
     }
 
+    /// Overrides the camera's aim from outside the file (the command line's `--azimuth`, `--elevation`,
+    /// `--distance` and `--view`), with the file's ranges. Each given value replaces the scene's; a given `view`
+    /// also drops the scene's own `azimuth` and `elevation` (so `--view top` is the top view whatever the file
+    /// said), and `azimuth` / `elevation` given with it replace that angle of the preset, as in a file. Any
+    /// given value drops the scene's `eye`: the flags win over the file. With nothing given nothing changes. On
+    /// error the scene is left as it was.
+    pub fn aim(
+        &mut self,
+        azimuth: Option<f32>,
+        elevation: Option<f32>,
+        distance: Option<f32>,
+        view: Option<View>,
+    ) -> Result<(), OverrideError> {
+        fn check(
+            key: &'static str,
+            v: Option<f32>,
+            f: fn(f32) -> Result<f32, String>,
+        ) -> Result<Option<f32>, OverrideError> {
+            v.map(|x| {
+                if x.is_finite() {
+                    f(x)
+                } else {
+                    Err(format!(
+                        "must be a finite number, got {}",
+                        crate::echo::number_f32(x)
+                    ))
+                }
+                .map_err(|message| OverrideError { key, message })
+            })
+            .transpose()
+        }
+        let azimuth = check("azimuth", azimuth, check_azimuth)?;
+        let elevation = check("elevation", elevation, check_elevation)?;
+        let distance = check("distance", distance, check_distance)?;
+        if azimuth.is_none() && elevation.is_none() && distance.is_none() && view.is_none() {
+            return Ok(());
+        }
+        let mut c = self.camera;
+        c.eye = None;
+        if view.is_some() {
+            c.view = view;
+            c.azimuth = None;
+            c.elevation = None;
+        }
+        c.azimuth = azimuth.or(c.azimuth);
+        c.elevation = elevation.or(c.elevation);
+        c.distance = distance.or(c.distance);
+        if (c.azimuth.is_some() || c.elevation.is_some() || c.view.is_some())
+            && c.eye_direction().cross(c.up.normalize_or_zero()).length() <= 1e-3
+        {
+            let (az, el) = c.angles();
+            let key = match (view, azimuth, elevation) {
+                (_, _, Some(_)) => "elevation",
+                (_, Some(_), None) => "azimuth",
+                (Some(_), None, None) => "view",
+                _ => "distance",
+            };
+            return Err(OverrideError {
+                key,
+                message: format!(
+                    "gives the view direction of azimuth {} and elevation {}, parallel to the scene's camera.up",
+                    crate::echo::number_f32(az),
+                    crate::echo::number_f32(el)
+                ),
+            });
+        }
+        self.camera = c;
+        Ok(())
+    }
+
+    /// Overrides `image.samples` from outside the file (a `--samples` flag), with the file's rule: one of
+    /// [`SAMPLE_COUNTS`].
+    pub fn set_samples(&mut self, samples: u32) -> Result<(), OverrideError> {
+        self.image.samples = check_samples(samples).map_err(|message| OverrideError {
+            key: "samples",
+            message,
+        })?;
+        Ok(())
+    }
+
     /// The width / height ratio of the scene's image.
     pub fn aspect(&self) -> f32 {
         self.image.width as f32 / self.image.height as f32
@@ -934,7 +1304,9 @@ impl Scene {
     /// The camera for a mesh with `bounds`, seen in an image of aspect `width / height`.
     ///
     /// Missing keys are derived from the bounding sphere (centre: the box's middle, radius: half its diagonal):
-    /// the target is the centre; the eye lies along [`DEFAULT_VIEW_DIRECTION`] from the target, at the distance
+    /// the target is the centre; the eye lies along [`CameraSettings::eye_direction`] from the target
+    /// ([`DEFAULT_VIEW_DIRECTION`] unless aimed by `azimuth`, `elevation` or `view`), `distance` × the radius
+    /// away, or when `distance` is missing at the distance
     /// where the sphere, enlarged by [`FRAMING_MARGIN`], just fits the narrower of the two fields of view (so the
     /// whole sphere is in view whatever the aspect); an orthographic height fits the enlarged sphere the same way;
     /// near and far hug the enlarged sphere (near at least [`MIN_NEAR_RATIO`] × far). When `target` is given but
@@ -965,7 +1337,7 @@ impl Scene {
                 height: c.height.unwrap_or(2.0 * r * (1.0 / aspect).max(1.0)),
             },
         };
-        let dir = DEFAULT_VIEW_DIRECTION.normalize();
+        let dir = c.eye_direction();
         let fit = match c.projection {
             ProjectionKind::Perspective => {
                 let half_v = 0.5 * c.fov.to_radians();
@@ -975,9 +1347,14 @@ impl Scene {
             ProjectionKind::Orthographic => 3.0 * r,
         };
         let target = c.target.unwrap_or(center);
-        let mut eye = c
-            .eye
-            .unwrap_or_else(|| target + dir * (fit + (target - center).length()));
+        let reach = match c.distance {
+            Some(k) if (k * radius).is_finite() => k * radius,
+            _ => fit + (target - center).length(),
+        };
+        let mut eye = c.eye.unwrap_or_else(|| target + dir * reach);
+        if !eye.is_finite() {
+            eye = target + dir * fit;
+        }
         let scale = eye.abs().max(target.abs()).max_element().max(radius);
         if (eye - target).length() <= 1e-6 * scale {
             eye = target + dir * fit;

@@ -7,7 +7,7 @@ use revolve::Mesh;
 use revolve::camera::{Camera, Projection};
 use revolve::raster::Shading;
 use revolve::scene::{
-    self, DEFAULT_LIGHT_RIG, Location, ProjectionKind, Scene, SceneError, ViewerKind,
+    self, DEFAULT_LIGHT_RIG, Location, ProjectionKind, Scene, SceneError, View, ViewerKind,
     default_lights, enclosing_sphere,
 };
 use revolve::shade::{LightKind, Material, Viewer};
@@ -958,4 +958,462 @@ fn too_many_lights_are_refused() {
             && shown.contains(&revolve::scene::MAX_LIGHTS.to_string()),
         "{shown}"
     );
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Aiming the camera by angles, and samples per pixel
+
+/// The unit direction from the target toward the eye of `scene` framing `UNIT_BOX`, and the eye's distance.
+fn aimed(scene: &Scene) -> (Vec3, f32) {
+    let camera = scene.camera(UNIT_BOX, scene.aspect());
+    let d = camera.eye - camera.target;
+    (d.normalize(), d.length())
+}
+
+fn close(a: Vec3, b: Vec3, what: &str) {
+    assert!((a - b).length() < 1e-6, "{what}: {a} vs {b}");
+}
+
+#[test]
+fn aim_keys_and_samples_are_read() {
+    let s = Scene::parse(
+        "[image]\nsamples = 9\n[camera]\nazimuth = -30\nelevation = 12.5\ndistance = 2.5\nview = \"side\"\n",
+    )
+    .unwrap();
+    assert_eq!(s.image.samples, 9);
+    let c = s.camera;
+    assert_eq!(
+        (c.azimuth, c.elevation, c.distance, c.view),
+        (Some(-30.0), Some(12.5), Some(2.5), Some(View::Side))
+    );
+    assert!(c.is_aimed());
+    assert!(!Scene::default().camera.is_aimed());
+    assert_eq!(Scene::default().image.samples, scene::DEFAULT_SAMPLES);
+    for n in scene::SAMPLE_COUNTS {
+        let s = Scene::parse(&format!("[image]\nsamples = {n}\n")).unwrap();
+        assert_eq!(s.image.samples, n);
+    }
+    for v in View::ALL {
+        let s = Scene::parse(&format!("[camera]\nview = \"{v}\"\n")).unwrap();
+        assert_eq!(s.camera.view, Some(v));
+        assert_eq!(v.name().parse::<View>(), Ok(v));
+    }
+    // The ends of the ranges are accepted.
+    for text in [
+        "azimuth = 360",
+        "azimuth = -360",
+        "elevation = 89.9",
+        "elevation = -89.9",
+        "distance = 1e6",
+        "distance = 1e-3",
+    ] {
+        Scene::parse(&format!("[camera]\n{text}\n")).unwrap_or_else(|e| panic!("{text}: {e}"));
+    }
+}
+
+#[test]
+fn aim_values_out_of_range_name_key_value_range_and_line() {
+    for (text, key, needle) in [
+        (
+            "azimuth = 400",
+            "camera.azimuth",
+            "from -360 to 360 degrees",
+        ),
+        ("azimuth = -360.5", "camera.azimuth", "got -360.5"),
+        (
+            "elevation = 90",
+            "camera.elevation",
+            "from -89.9 to 89.9 degrees",
+        ),
+        ("elevation = -95", "camera.elevation", "got -95"),
+        ("elevation = 89.95", "camera.elevation", "-89.9 to 89.9"),
+        ("distance = 0", "camera.distance", "> 0 and at most 1e6"),
+        ("distance = -2", "camera.distance", "got -2"),
+        ("distance = 2e6", "camera.distance", "got 2000000"),
+        ("azimuth = nan", "camera.azimuth", "finite"),
+        ("distance = inf", "camera.distance", "finite"),
+    ] {
+        let e = check_err(&format!("[camera]\nfov = 35\n{text}\n"), 3, key, needle);
+        assert!(matches!(e, SceneError::Invalid { .. }), "{e:?}");
+    }
+    check_err(
+        "[camera]\n\nview = \"bottom\"\n",
+        3,
+        "camera.view",
+        "unknown variant `bottom`, expected one of `front`, `side`, `top`, `iso`",
+    );
+    check_err(
+        "[camera]\nazimuth = \"left\"\n",
+        2,
+        "camera.azimuth",
+        "invalid type",
+    );
+    for n in [0, 2, 3, 5, 8, 25] {
+        check_err(
+            &format!("[image]\nwidth = 64\nsamples = {n}\n"),
+            3,
+            "image.samples",
+            &format!(
+                "must be 1, 4, 9 or 16 samples per pixel (a 1×1, 2×2, 3×3 or 4×4 grid), got {n}"
+            ),
+        );
+    }
+    check_err(
+        "[image]\nsamples = -4\n",
+        2,
+        "image.samples",
+        "invalid value",
+    );
+    check_err(
+        "[image]\nsamples = 4.0\n",
+        2,
+        "image.samples",
+        "invalid type",
+    );
+}
+
+#[test]
+fn eye_with_any_aim_key_is_refused_naming_both() {
+    for (key, value) in [
+        ("azimuth", "30"),
+        ("elevation", "10"),
+        ("distance", "3"),
+        ("view", "\"top\""),
+    ] {
+        // Either order: the error is at the aiming key, and names the eye with its line.
+        let text = format!("[camera]\neye = [1, 2, 3]\nfov = 30\n{key} = {value}\n");
+        let e = check_err(
+            &text,
+            4,
+            &format!("camera.{key}"),
+            "cannot be combined with camera.eye (line 2)",
+        );
+        assert!(matches!(e, SceneError::Invalid { .. }));
+        let text = format!("[camera]\n{key} = {value}\neye = [1, 2, 3]\n");
+        check_err(&text, 2, &format!("camera.{key}"), "camera.eye (line 3)");
+    }
+    // With several, the first in the file is named.
+    check_err(
+        "[camera]\neye = [1, 2, 3]\ndistance = 3\nazimuth = 5\n",
+        3,
+        "camera.distance",
+        "camera.eye",
+    );
+}
+
+#[test]
+fn up_parallel_to_the_aimed_view_is_refused() {
+    check_err(
+        "[camera]\nview = \"front\"\nup = [0, 0, 2]\n",
+        3,
+        "camera.up",
+        "parallel to the view direction of azimuth 0 and elevation 0",
+    );
+    check_err(
+        "[camera]\nup = [1, 0, 0]\nazimuth = -90\nelevation = 0\n",
+        2,
+        "camera.up",
+        "parallel",
+    );
+    // A top view with up along −z is fine (and is what +y gives anyway).
+    Scene::parse("[camera]\nview = \"top\"\nup = [0, 0, -1]\n").unwrap();
+}
+
+#[test]
+fn presets_and_angles_give_the_documented_eye_direction() {
+    let deg = |x: f32| x.to_radians();
+    let top = deg(scene::MAX_ELEVATION_DEG);
+    for (view, want) in [
+        (View::Front, Vec3::Z),
+        (View::Side, Vec3::X),
+        (View::Top, Vec3::new(0.0, top.sin(), top.cos())),
+        (View::Iso, Vec3::ONE.normalize()),
+    ] {
+        let s = Scene::parse(&format!("[camera]\nview = \"{view}\"\n")).unwrap();
+        let (dir, _) = aimed(&s);
+        close(dir, want, view.name());
+        close(s.camera.eye_direction(), want, view.name());
+    }
+    // Azimuth turns the eye from +z toward +x; elevation raises it above the horizon.
+    for (az, el) in [
+        (30.0f32, 20.0f32),
+        (-45.0, 10.0),
+        (180.0, -30.0),
+        (270.0, 60.0),
+        (0.0, 89.9),
+    ] {
+        let s = Scene::parse(&format!("[camera]\nazimuth = {az}\nelevation = {el}\n")).unwrap();
+        let want = Vec3::new(
+            deg(az).sin() * deg(el).cos(),
+            deg(el).sin(),
+            deg(az).cos() * deg(el).cos(),
+        );
+        close(aimed(&s).0, want, &format!("az {az} el {el}"));
+        close(scene::view_direction(az, el), want, "view_direction");
+    }
+    let (right, _) = aimed(&Scene::parse("[camera]\nazimuth = 90\nelevation = 0\n").unwrap());
+    close(right, Vec3::X, "azimuth 90 looks from +x");
+    // An angle with a preset replaces that angle only; a missing angle is the default view's.
+    let s = Scene::parse("[camera]\nview = \"side\"\nelevation = 30\n").unwrap();
+    close(aimed(&s).0, scene::view_direction(90.0, 30.0), "side at 30");
+    let s = Scene::parse("[camera]\nelevation = 0\n").unwrap();
+    close(
+        aimed(&s).0,
+        scene::view_direction(scene::DEFAULT_AZIMUTH_DEG, 0.0),
+        "level default azimuth",
+    );
+    // The default angles are those of DEFAULT_VIEW_DIRECTION.
+    close(
+        scene::view_direction(scene::DEFAULT_AZIMUTH_DEG, scene::DEFAULT_ELEVATION_DEG),
+        scene::DEFAULT_VIEW_DIRECTION.normalize(),
+        "default angles",
+    );
+}
+
+#[test]
+fn distance_is_in_bounding_sphere_radii_and_defaults_to_the_fit() {
+    let (center, radius) = (Vec3::new(0.5, 2.0, -1.0), 0.15);
+    let default = Scene::default().camera_for_sphere(center, radius, 1.0);
+    let fit = (default.eye - center).length();
+    for text in [
+        "distance = 2",
+        "distance = 2\nazimuth = 60\nelevation = -20",
+        "distance = 2\nview = \"iso\"",
+        "distance = 2\nprojection = \"orthographic\"",
+    ] {
+        let s = Scene::parse(&format!("[camera]\n{text}\n")).unwrap();
+        let c = s.camera_for_sphere(center, radius, 1.0);
+        assert_eq!(c.target, center);
+        let d = c.eye - center;
+        assert!(
+            (d.length() - 2.0 * radius).abs() < 1e-6,
+            "{text}: eye at {} = {} radii",
+            d.length(),
+            d.length() / radius
+        );
+        close(d.normalize(), s.camera.eye_direction(), text);
+        assert!(c.near > 0.0 && c.far > c.near, "{text}: {c:?}");
+    }
+    // Distance alone keeps the default direction; angles alone keep the fitted distance.
+    let s = Scene::parse("[camera]\ndistance = 7\n").unwrap();
+    let c = s.camera_for_sphere(center, radius, 1.0);
+    close(
+        (c.eye - center).normalize(),
+        (default.eye - center).normalize(),
+        "distance alone",
+    );
+    for text in ["azimuth = 100", "view = \"top\"", "elevation = -60"] {
+        let s = Scene::parse(&format!("[camera]\n{text}\n")).unwrap();
+        let c = s.camera_for_sphere(center, radius, 1.0);
+        assert!(
+            ((c.eye - center).length() - fit).abs() < 1e-5 * fit,
+            "{text}"
+        );
+        assert!(
+            (c.near - default.near).abs() < 1e-5 * default.near
+                && (c.far - default.far).abs() < 1e-5 * default.far,
+            "{text}: {c:?}"
+        );
+    }
+    // With a target away from the centre, the distance is still counted from the target.
+    let s = Scene::parse("[camera]\ntarget = [0, 5, 0]\ndistance = 3\n").unwrap();
+    let c = s.camera_for_sphere(center, radius, 1.0);
+    assert!(((c.eye - Vec3::new(0.0, 5.0, 0.0)).length() - 3.0 * radius).abs() < 1e-5);
+    // 3.66 radii, as default.toml says, is the fit of a square image at fov 35.
+    assert!((fit / radius - 3.66).abs() < 0.005, "{}", fit / radius);
+}
+
+#[test]
+fn no_aim_key_frames_exactly_as_before() {
+    // The eye of a scene without aiming keys is target + normalize(DEFAULT_VIEW_DIRECTION) · fit, to the bit.
+    for (w, h) in [(800, 800), (1024, 768), (300, 900)] {
+        let scene = Scene::parse(&format!("[image]\nwidth = {w}\nheight = {h}\n")).unwrap();
+        for (center, radius) in [(Vec3::ZERO, 1.0f32), (Vec3::new(0.0, 0.15, 0.0), 0.17)] {
+            let c = scene.camera_for_sphere(center, radius, scene.aspect());
+            let r = radius * scene::FRAMING_MARGIN;
+            let half_v = 0.5 * scene::DEFAULT_FOV_DEG.to_radians();
+            let half_h = (scene.aspect() * half_v.tan()).atan();
+            let fit = r / half_v.min(half_h).sin();
+            let eye = center + scene::DEFAULT_VIEW_DIRECTION.normalize() * (fit + 0.0);
+            assert_eq!(c.eye, eye, "{w}x{h}");
+        }
+    }
+}
+
+#[test]
+fn framed_aims_hold_the_whole_bounding_sphere() {
+    for aim in [
+        "view = \"front\"",
+        "view = \"side\"",
+        "view = \"top\"",
+        "view = \"iso\"",
+        "azimuth = 200\nelevation = -70",
+        "elevation = -89.9",
+    ] {
+        for (w, h) in [(800, 800), (1920, 1080), (400, 1600)] {
+            for projection in ["fov = 35", "fov = 120", "projection = \"orthographic\""] {
+                let text =
+                    format!("[image]\nwidth = {w}\nheight = {h}\n[camera]\n{aim}\n{projection}\n");
+                let scene = Scene::parse(&text).unwrap();
+                for bounds in [UNIT_BOX, ([-0.1, 0.0, -0.1], [0.1, 10.0, 0.1])] {
+                    let (camera, lighting, _) = scene.resolve(bounds);
+                    assert_framed(&camera, w as f32 / h as f32, bounds, &text);
+                    for l in &lighting.lights {
+                        let LightKind::Directional { direction } = l.kind else {
+                            panic!()
+                        };
+                        assert!((direction.length() - 1.0).abs() < 1e-5, "{text}");
+                    }
+                }
+            }
+        }
+    }
+    // From the top the image's up is −z: the front of the object is at the bottom.
+    let s = Scene::parse("[camera]\nview = \"top\"\n").unwrap();
+    let camera = s.camera(UNIT_BOX, 1.0);
+    let screen_up = camera.view().inverse().transform_vector3(Vec3::Y);
+    assert!(screen_up.dot(Vec3::NEG_Z) > 0.999, "{screen_up}");
+}
+
+#[test]
+fn aim_from_flags_overrides_the_file() {
+    let file =
+        Scene::parse("[camera]\nazimuth = 10\nelevation = 5\ndistance = 3\ntarget = [0, 1, 0]\n")
+            .unwrap();
+    // One flag replaces one key.
+    let mut s = file.clone();
+    s.aim(Some(200.0), None, None, None).unwrap();
+    assert_eq!(
+        (s.camera.azimuth, s.camera.elevation, s.camera.distance),
+        (Some(200.0), Some(5.0), Some(3.0))
+    );
+    assert_eq!(s.camera.target, Some(Vec3::Y));
+    // A view flag drops the file's angles; angle flags with it refine it.
+    let mut s = file.clone();
+    s.aim(None, None, None, Some(View::Top)).unwrap();
+    assert_eq!((s.camera.azimuth, s.camera.elevation), (None, None));
+    let (az, el) = View::Top.angles();
+    close(aimed(&s).0, scene::view_direction(az, el), "flag top");
+    let mut s = file.clone();
+    s.aim(None, Some(45.0), Some(2.0), Some(View::Side))
+        .unwrap();
+    close(aimed(&s).0, scene::view_direction(90.0, 45.0), "side at 45");
+    assert_eq!(s.camera.distance, Some(2.0));
+    // Flags win over the file's eye.
+    let mut s = Scene::parse("[camera]\neye = [5, 5, 5]\n").unwrap();
+    s.aim(None, None, None, Some(View::Front)).unwrap();
+    assert_eq!(s.camera.eye, None);
+    close(aimed(&s).0, Vec3::Z, "front over eye");
+    // Nothing given changes nothing, the eye included.
+    let mut s = Scene::parse("[camera]\neye = [5, 5, 5]\n").unwrap();
+    let before = s.clone();
+    s.aim(None, None, None, None).unwrap();
+    assert_eq!(s, before);
+    // Out of range: the same ranges as the file, the scene untouched.
+    for (az, el, d, key, needle) in [
+        (
+            Some(400.0),
+            None,
+            None,
+            "azimuth",
+            "from -360 to 360 degrees",
+        ),
+        (
+            None,
+            Some(90.0),
+            None,
+            "elevation",
+            "from -89.9 to 89.9 degrees",
+        ),
+        (None, None, Some(0.0), "distance", "> 0 and at most 1e6"),
+        (None, None, Some(f32::NAN), "distance", "finite"),
+        (Some(10.0), Some(-91.0), None, "elevation", "got -91"),
+    ] {
+        let mut s = file.clone();
+        let e = s.aim(az, el, d, None).unwrap_err();
+        assert_eq!(e.key, key);
+        let shown = e.to_string();
+        assert!(
+            shown.starts_with(&format!("{key}: ")) && shown.contains(needle),
+            "{shown}"
+        );
+        assert_eq!(s, file, "{shown}: the scene changed");
+    }
+    // A flag view parallel to the file's up.
+    let mut s = Scene::parse("[camera]\nup = [0, 0, 1]\n").unwrap();
+    let e = s.aim(None, None, None, Some(View::Front)).unwrap_err();
+    assert_eq!(e.key, "view");
+    assert!(
+        e.to_string().contains("parallel to the scene's camera.up"),
+        "{e}"
+    );
+}
+
+#[test]
+fn view_names_parse_and_unknown_ones_list_the_choices() {
+    assert_eq!("front".parse::<View>(), Ok(View::Front));
+    assert_eq!(" TOP ".parse::<View>(), Ok(View::Top));
+    assert_eq!("Iso".parse::<View>(), Ok(View::Iso));
+    let e = "bottom".parse::<View>().unwrap_err();
+    assert_eq!(e, "unknown view `bottom`: expected front, side, top or iso");
+    for v in View::ALL {
+        assert_eq!(v.to_string().parse::<View>(), Ok(v));
+    }
+}
+
+#[test]
+fn samples_from_flags_are_checked() {
+    let mut s = Scene::default();
+    s.set_samples(16).unwrap();
+    assert_eq!(s.image.samples, 16);
+    let e = s.set_samples(5).unwrap_err();
+    assert_eq!(e.key, "samples");
+    assert_eq!(
+        e.to_string(),
+        "samples: must be 1, 4, 9 or 16 samples per pixel (a 1×1, 2×2, 3×3 or 4×4 grid), got 5"
+    );
+    assert_eq!(s.image.samples, 16);
+}
+
+/// The height in pixels the gallery vase takes in `scene`'s image, framed as `revolve render` frames it.
+fn vase_height_px(scene: &Scene) -> f32 {
+    let profile =
+        revolve::profile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt"))
+            .unwrap();
+    let (mesh, _) =
+        revolve::revolve::revolve(&profile, &revolve::revolve::RevolveOptions::default()).unwrap();
+    let (camera, _, opts) = scene.resolve_mesh(&mesh);
+    let vp = camera.view_projection(scene.aspect());
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for p in &mesh.positions {
+        let clip = vp * Vec3::from(*p).extend(1.0);
+        let y = clip.y / clip.w;
+        lo = lo.min(y);
+        hi = hi.max(y);
+    }
+    0.5 * (hi - lo) * opts.height as f32
+}
+
+#[test]
+fn sample_scenes_draw_the_gallery_vase_at_a_sensible_size() {
+    // The README's example (examples/scenes/aimed.toml) and the default scene: the 0.3 m vase fills most of the
+    // image height.
+    for name in ["aimed.toml", "default.toml"] {
+        let s = Scene::load(&scenes_dir().join(name)).unwrap();
+        let h = vase_height_px(&s);
+        let frac = h / s.image.height as f32;
+        assert!(
+            (0.55..0.95).contains(&frac),
+            "{name}: the vase is {h} px tall, {frac} of the image"
+        );
+    }
+    let aimed = Scene::load(&scenes_dir().join("aimed.toml")).unwrap();
+    assert!(aimed.camera.is_aimed() && aimed.camera.eye.is_none());
+    // The README's old example placed the eye in absolute units: 0.3 m seen from 3.9 m is about 100 px tall.
+    let old = Scene::parse(
+        "[image]\nwidth = 1024\nheight = 768\n[camera]\neye = [2.0, 1.5, 3.0]\ntarget = [0.0, 0.5, 0.0]\nfov = 35\n",
+    )
+    .unwrap();
+    let h = vase_height_px(&old);
+    assert!(h < 150.0, "{h}");
 }
