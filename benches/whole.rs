@@ -119,7 +119,13 @@ fn bench(c: &mut Criterion) {
         });
     }
     g.finish();
-    for name in ["sphere.glb", "sphere.gltf", "sphere.bin", "sphere.obj", "floor.bin"] {
+    for name in [
+        "sphere.glb",
+        "sphere.gltf",
+        "sphere.bin",
+        "sphere.obj",
+        "floor.bin",
+    ] {
         let _ = fs::remove_file(dir.join(name));
     }
 }

@@ -274,11 +274,18 @@ impl Srgb8Table {
             .map(|i| {
                 let start = i << Self::SHIFT;
                 let k = level[i as usize];
-                let next = bound.get(usize::from(k) + 1).map_or(u32::MAX, |b| b.to_bits());
+                let next = bound
+                    .get(usize::from(k) + 1)
+                    .map_or(u32::MAX, |b| b.to_bits());
                 let offset = next.saturating_sub(start).min(1 << Self::SHIFT);
                 // At most one boundary per bucket: the one after `next` lies beyond it.
-                let after = bound.get(usize::from(k) + 2).map_or(u32::MAX, |b| b.to_bits());
-                assert!(after - start >= 1 << Self::SHIFT, "two sRGB boundaries in bucket {i}");
+                let after = bound
+                    .get(usize::from(k) + 2)
+                    .map_or(u32::MAX, |b| b.to_bits());
+                assert!(
+                    after - start >= 1 << Self::SHIFT,
+                    "two sRGB boundaries in bucket {i}"
+                );
                 (offset << 8) | u32::from(k)
             })
             .collect();
@@ -470,7 +477,17 @@ mod tests {
         .into_iter()
         .map(f32::from_bits)
         .collect();
-        v.extend([1.0f32.next_down(), 1.0f32.next_up(), 1.5, 2.0, 255.0, -1.0, -0.5, -1e-30, 1e-40]);
+        v.extend([
+            1.0f32.next_down(),
+            1.0f32.next_up(),
+            1.5,
+            2.0,
+            255.0,
+            -1.0,
+            -0.5,
+            -1e-30,
+            1e-40,
+        ]);
         for &b in &t.bound {
             let mut x = b;
             for _ in 0..8 {
@@ -535,7 +552,7 @@ mod tests {
                 (c * 255.0 + 0.5) as u8
             })
             .collect();
-        assert!(srgb.len() > 2 * ENCODE_CHUNK && srgb.len() % ENCODE_CHUNK != 0);
+        assert!(srgb.len() > 2 * ENCODE_CHUNK && !srgb.len().is_multiple_of(ENCODE_CHUNK));
         assert!(img.to_rgb8(false) == srgb, "sRGB");
         assert!(img.to_rgb8(true) == linear, "linear");
     }

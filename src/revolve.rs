@@ -691,28 +691,31 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         // Each strip is checked for zero-area f32 triangles as soon as it is written (its corners' positions
         // are all in place by now), so [`check_f32`] need not read the whole index buffer again. (`map` and
         // `reduce`, not `any`, which could stop before every strip is written.)
-        body_degenerate = jobs.into_par_iter().map(|(b, out)| {
-            let a = b - 1;
-            match (columns[a].kind, columns[b].kind) {
-                (Kind::Ring, Kind::Ring) => {
-                    for (j, q) in out.chunks_exact_mut(6).enumerate() {
-                        let (a0, a1, b0, b1) = (at(a, j), at(a, j + 1), at(b, j), at(b, j + 1));
-                        q.copy_from_slice(&[a0, a1, b1, a0, b1, b0]);
+        body_degenerate = jobs
+            .into_par_iter()
+            .map(|(b, out)| {
+                let a = b - 1;
+                match (columns[a].kind, columns[b].kind) {
+                    (Kind::Ring, Kind::Ring) => {
+                        for (j, q) in out.chunks_exact_mut(6).enumerate() {
+                            let (a0, a1, b0, b1) = (at(a, j), at(a, j + 1), at(b, j), at(b, j + 1));
+                            q.copy_from_slice(&[a0, a1, b1, a0, b1, b0]);
+                        }
+                    }
+                    (_, Kind::Ring) => {
+                        for (j, q) in out.chunks_exact_mut(3).enumerate() {
+                            q.copy_from_slice(&[at(a, j), at(b, j + 1), at(b, j)]);
+                        }
+                    }
+                    _ => {
+                        for (j, q) in out.chunks_exact_mut(3).enumerate() {
+                            q.copy_from_slice(&[at(a, j), at(a, j + 1), at(b, j)]);
+                        }
                     }
                 }
-                (_, Kind::Ring) => {
-                    for (j, q) in out.chunks_exact_mut(3).enumerate() {
-                        q.copy_from_slice(&[at(a, j), at(b, j + 1), at(b, j)]);
-                    }
-                }
-                _ => {
-                    for (j, q) in out.chunks_exact_mut(3).enumerate() {
-                        q.copy_from_slice(&[at(a, j), at(a, j + 1), at(b, j)]);
-                    }
-                }
-            }
-            out.chunks_exact(3).any(|t| degenerate(&positions, t))
-        }).reduce(|| false, |x, y| x || y);
+                out.chunks_exact(3).any(|t| degenerate(&positions, t))
+            })
+            .reduce(|| false, |x, y| x || y);
     }
     let mut mesh = Mesh {
         positions,
@@ -1170,7 +1173,11 @@ fn check_f32(
         }
     }
     // Almost always there is nothing to drop: compact only if needed.
-    if !body_degenerate && !mesh.indices[flat_start..].par_chunks_exact(3).any(degenerate) {
+    if !body_degenerate
+        && !mesh.indices[flat_start..]
+            .par_chunks_exact(3)
+            .any(degenerate)
+    {
         return Ok(0);
     }
     if mesh.closed {

@@ -909,6 +909,15 @@ fn negative_option_values_are_reported_as_values() {
 }
 
 /// Width and height of a PNG file's header, and whether it decodes as 8-bit RGB.
+/// The layout `compare` draws for `cols` × `rows` panels of side `panel` with its default two label lines.
+fn compare_layout(panel: u32, cols: usize, rows: usize) -> revolve::sheet::Layout {
+    revolve::compare::CompareOptions {
+        panel,
+        ..Default::default()
+    }
+    .layout(cols, rows, 2)
+}
+
 fn png_size(bytes: Vec<u8>) -> (u32, u32) {
     let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
     let reader = decoder.read_info().expect("a valid PNG");
@@ -1045,10 +1054,16 @@ fn compare_lays_out_three_modes_by_the_segment_rows() {
         "cmp.png",
     ]);
     run.ok();
-    // Three panels across and two down, with the default 4-pixel gutters between them.
+    // Three panels across and two down, with the default 4-pixel gutters between them and a two-line label
+    // strip under each picture (24 pixels at label scale 1).
+    assert_eq!(compare_layout(100, 3, 2).strip(), 24);
     assert_eq!(
         png_size(dir.read("cmp.png")),
-        (3 * 100 + 2 * 4, 2 * 100 + 4)
+        (3 * 100 + 2 * 4, 2 * (100 + 24) + 4)
+    );
+    assert_eq!(
+        png_size(dir.read("cmp.png")),
+        compare_layout(100, 3, 2).size()
     );
     dir.run(&[
         "compare",
@@ -1079,7 +1094,7 @@ fn compare_lays_out_three_modes_by_the_segment_rows() {
         "-o",
         "c.png",
     ])
-    .fails(&["--panel 8192", "3 segment counts", "24584x24584"]);
+    .fails(&["--panel 8192", "3 segment counts", "24584x24728"]);
     assert_eq!(dir.listing(), ["cmp.png"]);
 }
 
@@ -1179,7 +1194,7 @@ fn png_compression_changes_the_file_size_not_the_pixels() {
         "cmp.png",
     ])
     .ok();
-    assert_eq!(png_size(dir.read("cmp.png")), (3 * 64 + 2 * 4, 64));
+    assert_eq!(png_size(dir.read("cmp.png")), (3 * 64 + 2 * 4, 64 + 24));
     dir.run(&[
         "render",
         &gallery("vase.txt"),

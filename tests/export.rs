@@ -1224,13 +1224,19 @@ fn gallery_obj_reads_back_with_tobj_to_the_exact_mesh() {
         let mut map = vec![u32::MAX; n];
         for (&i, &j) in mesh.indices.iter().zip(&t.indices) {
             let m = &mut map[i as usize];
-            assert!(*m == u32::MAX || *m == j, "{name}: vertex {i} read as {m} and {j}");
+            assert!(
+                *m == u32::MAX || *m == j,
+                "{name}: vertex {i} read as {m} and {j}"
+            );
             *m = j;
         }
         let mut seen = vec![false; n];
         for (i, &j) in map.iter().enumerate() {
             assert!(j != u32::MAX, "{name}: vertex {i} is used by no triangle");
-            assert!(!std::mem::replace(&mut seen[j as usize], true), "{name}: {j} twice");
+            assert!(
+                !std::mem::replace(&mut seen[j as usize], true),
+                "{name}: {j} twice"
+            );
         }
         let bits = |v: &[f32]| v.iter().map(|c| c.to_bits()).collect::<Vec<_>>();
         for (i, &j) in map.iter().enumerate() {
@@ -1267,7 +1273,10 @@ fn gallery_obj_reads_back_with_tobj_to_the_exact_mesh() {
                 if a != b {
                     let (x, y) = (a.parse::<f32>().unwrap(), b.parse::<f32>().unwrap());
                     assert_eq!(x.to_bits(), y.to_bits(), "{name}: {new:?} against {old:?}");
-                    assert!(a.contains('e') && !b.contains('e'), "{name}: {a} against {b}");
+                    assert!(
+                        a.contains('e') && !b.contains('e'),
+                        "{name}: {a} against {b}"
+                    );
                     respelled += 1;
                 }
             }

@@ -16,7 +16,7 @@
 //! the CLI's 800²). Before the rig was changed the cylinder (peak 0.020) and the lampshade (0.123) had none, and
 //! the wine glass's only highlight was 5 pixels of glint on its rim.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use revolve::raster::{self, Shading};
@@ -43,7 +43,7 @@ fn gallery() -> Vec<PathBuf> {
 
 /// The peak highlight of the profile at `path` under `scene`'s default framing and lights, and the number of
 /// pixels whose highlight is at least [`HIGHLIGHT_MIN`].
-fn peak_highlight(path: &PathBuf, scene: &Scene) -> (f32, usize) {
+fn peak_highlight(path: &Path, scene: &Scene) -> (f32, usize) {
     let profile = revolve::profile::load(path).unwrap();
     let (mesh, _) = revolve(&profile, &RevolveOptions::default()).unwrap();
     let (camera, lighting, opts) = scene.resolve_mesh(&mesh);

@@ -294,10 +294,7 @@ const CHECK_CHUNK: usize = 1 << 15;
 /// The buffers are scanned once, in parallel chunks (each chunk notes the first failure of each kind and its
 /// bounds); a failure is reported as the sequential checks would: the first failing vertex of the first
 /// failing kind, in the order position, normal, uv, unit length.
-pub(crate) fn check_exportable(
-    mesh: &Mesh,
-    unit_normals: bool,
-) -> Result<Exportable, ExportError> {
+pub(crate) fn check_exportable(mesh: &Mesh, unit_normals: bool) -> Result<Exportable, ExportError> {
     let n = mesh.positions.len();
     let bad = |msg: String| Err(ExportError::InvalidMesh(msg));
     if !mesh.indices.len().is_multiple_of(3) {
@@ -325,7 +322,13 @@ pub(crate) fn check_exportable(
     }
     let scan = (0..n.div_ceil(CHECK_CHUNK))
         .into_par_iter()
-        .map(|c| VertexScan::of(mesh, c * CHECK_CHUNK..n.min((c + 1) * CHECK_CHUNK), unit_normals))
+        .map(|c| {
+            VertexScan::of(
+                mesh,
+                c * CHECK_CHUNK..n.min((c + 1) * CHECK_CHUNK),
+                unit_normals,
+            )
+        })
         .reduce_with(VertexScan::then)
         .expect("a mesh with triangles has vertices");
     if let Some(i) = scan.position {

@@ -165,7 +165,8 @@ fn write_in_order<J: Sync>(
         });
         bufs
     };
-    let write_all = |w: &mut dyn Write, bufs: &[Vec<u8>]| bufs.iter().try_for_each(|b| w.write_all(b));
+    let write_all =
+        |w: &mut dyn Write, bufs: &[Vec<u8>]| bufs.iter().try_for_each(|b| w.write_all(b));
     let windows = jobs.len().div_ceil(window);
     if rayon::current_thread_index().is_some() {
         let mut bufs = Vec::new();
