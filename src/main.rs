@@ -198,14 +198,44 @@ struct SceneArgs {
     /// Without one the object is framed from its bounding sphere under a default key, fill and rim light.
     #[arg(long)]
     scene: Option<PathBuf>,
+
+    /// Camera azimuth, degrees around +y (0 looks from +z, 90 from +x), -360 to 360; overrides the scene.
+    #[arg(long, allow_negative_numbers = true, value_name = "DEG")]
+    azimuth: Option<f32>,
+
+    /// Camera elevation, degrees above the horizon, -89.9 to 89.9 (negative looks from below).
+    #[arg(long, allow_negative_numbers = true, value_name = "DEG")]
+    elevation: Option<f32>,
+
+    /// Eye distance from the target in bounding-sphere radii (> 0; without it the sphere just fits the view).
+    #[arg(long, value_name = "RADII")]
+    distance: Option<f32>,
+
+    /// A preset viewpoint: front, side, top or iso (--azimuth or --elevation replace one of its angles).
+    #[arg(long, value_name = "front|side|top|iso")]
+    view: Option<revolve::scene::View>,
+
+    /// Samples per pixel (1, 4, 9 or 16) on a regular grid, averaged in linear light: anti-aliasing;
+    /// overrides the scene's `[image] samples`.
+    #[arg(long)]
+    samples: Option<u32>,
 }
 
 impl SceneArgs {
+    /// The scene file (or the default scene) with the command line's camera aim and samples applied: the flags
+    /// win over the file, with the file's ranges.
     fn load(&self) -> Result<Scene> {
-        Ok(match &self.scene {
+        let mut scene = match &self.scene {
             Some(p) => Scene::load(p)?,
             None => Scene::default(),
-        })
+        };
+        scene
+            .aim(self.azimuth, self.elevation, self.distance, self.view)
+            .map_err(|e| anyhow::anyhow!("--{e}"))?;
+        if let Some(n) = self.samples {
+            scene.set_samples(n).map_err(|e| anyhow::anyhow!("--{e}"))?;
+        }
+        Ok(scene)
     }
 }
 
@@ -251,10 +281,6 @@ struct RenderCmd {
     /// Print the frame plan first: each effect simulated or skipped, with why, and the kernels that run.
     #[arg(long)]
     explain: bool,
-
-    /// Samples per pixel (1, 4, 9 or 16) on a regular grid, averaged in linear light: anti-aliasing.
-    #[arg(long)]
-    samples: Option<u32>,
 
     /// Overlay the visible triangle edges, one pixel wide, in black.
     #[arg(long)]
@@ -316,10 +342,6 @@ struct CompareCmd {
     #[arg(long)]
     no_times: bool,
 
-    /// Samples per pixel in every panel (1, 4, 9 or 16), averaged in linear light.
-    #[arg(long)]
-    samples: Option<u32>,
-
     /// Overlay each panel's visible triangle edges, one pixel wide, in black.
     #[arg(long)]
     wireframe: bool,
@@ -363,7 +385,8 @@ fn check_image_memory(width: u32, height: u32, extra: u64, hint: &str) -> Result
     Ok(())
 }
 
-/// How much larger than the object's bounding sphere `compare` frames, leaving room for the labels.
+/// How much larger than the object's bounding sphere `compare` frames: a margin so that no silhouette touches
+/// the panel's edge or the label strip under it.
 const COMPARE_LABEL_ROOM: f32 = 1.15;
 
 fn check_png(path: &Path) -> Result<()> {
@@ -421,7 +444,7 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     // The image's buffers checked against the memory limits before they are allocated: a 16384² render under a
     // 2 GB address-space limit aborted ("memory allocation of 3221225472 bytes failed", exit 134) instead of
     // being refused.
-    let samples = check_samples(cmd.samples.unwrap_or(1))?;
+    let samples = scene.image.samples;
     // Supersampling renders `samples` times the pixels (the enlarged frame is the one held in memory).
     check_image_memory(
         opts.width,
@@ -506,11 +529,12 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
             cmd.panel
         );
     }
+    let scene = cmd.scene.load()?;
     let opts = CompareOptions {
         panel: cmd.panel,
         label: !cmd.no_labels,
         times: !cmd.no_times,
-        samples: check_samples(cmd.samples.unwrap_or(1))?,
+        samples: scene.image.samples,
         wireframe: cmd.wireframe,
         ..CompareOptions::default()
     };
@@ -520,7 +544,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         );
     }
     if cmd.terms || cmd.vary.is_some() {
-        return run_sheet(cmd, &opts);
+        return run_sheet(cmd, &opts, &scene);
     }
     // No more pixels than the largest render (`--width` and `--height` at their limit): a layout past that would
     // not fit in memory on most machines, and its allocation failing aborts the process.
@@ -540,7 +564,6 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         u64::from(cmd.panel).pow(2) * u64::from(opts.samples) * LINEAR_PIXEL_BYTES,
         "use fewer segment counts or a smaller --panel",
     )?;
-    let scene = cmd.scene.load()?;
     let (prof, _) = cmd.profile.load()?;
     write_normals(cmd, &prof)?;
     // With a tolerance there is one row, at the segment count it chooses.
@@ -624,15 +647,6 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// A samples-per-pixel count, refused unless 1, 4, 9 or 16.
-fn check_samples(samples: u32) -> Result<u32> {
-    if revolve::supersample::SAMPLES.contains(&samples) {
-        Ok(samples)
-    } else {
-        bail!("--samples {samples} is not supported: expected 1, 4, 9 or 16")
-    }
 }
 
 /// `compare --scanline ROW|auto`: the intensity along one panel row in each mode, and its derivative, as
@@ -742,7 +756,7 @@ fn write_normals(cmd: &CompareCmd, prof: &Profile) -> Result<()> {
 }
 
 /// `compare --terms` and `compare --vary`: a sheet of terms or of one parameter's values, one row per mode.
-fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions) -> Result<()> {
+fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions, scene: &Scene) -> Result<()> {
     let modes: Vec<Shading> = match cmd.shading.as_deref().map(str::trim) {
         Some("all") => Shading::ALL.to_vec(),
         Some(m) => vec![
@@ -752,7 +766,6 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions) -> Result<()> {
         None if cmd.terms => vec![Shading::Phong],
         None => Shading::ALL.to_vec(),
     };
-    let scene = cmd.scene.load()?;
     let (prof, _) = cmd.profile.load()?;
     write_normals(cmd, &prof)?;
     let segments = cmd.finest();

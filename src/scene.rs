@@ -86,7 +86,7 @@ pub const DEFAULT_BACKGROUND: Vec3 = RenderOptions::DEFAULT_BACKGROUND;
 /// Default output encoding: sRGB (false), not linear.
 pub const DEFAULT_LINEAR: bool = false;
 /// The sample counts per pixel `image.samples` accepts: a 1×1, 2×2, 3×3 or 4×4 grid.
-pub const SAMPLE_COUNTS: [u32; 4] = [1, 4, 9, 16];
+pub const SAMPLE_COUNTS: [u32; 4] = crate::supersample::SAMPLES;
 /// Default samples per pixel: one, at the pixel's centre.
 pub const DEFAULT_SAMPLES: u32 = 1;
 

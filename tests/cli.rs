@@ -1235,3 +1235,108 @@ fn render_takes_a_gltf_mesh() {
     dir.run(&["render", "v.glb", "--sweep", "90", "-o", "x.png"])
         .fails(&["--sweep", "drawn as it is"]);
 }
+
+/// The decoded 8-bit RGB pixels of a PNG file.
+fn png_pixels(bytes: Vec<u8>) -> Vec<u8> {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .expect("a valid PNG");
+    let mut buf = vec![0; reader.output_buffer_size().expect("a buffer size")];
+    let info = reader.next_frame(&mut buf).expect("a frame");
+    buf.truncate(info.buffer_size());
+    buf
+}
+
+/// `--azimuth`, `--elevation`, `--distance` and `--view` aim the camera from the command line as the scene's
+/// `[camera]` keys do (the same image either way), a preset equals its angles, a changed angle changes the
+/// image, and a value out of range or an unknown view is refused naming the flag.
+#[test]
+fn camera_flags_aim_like_the_scene_keys() {
+    let dir = Dir::new("camera-flags");
+    let small = ["--width", "96", "--height", "96", "-q"];
+    let render = |name: &str, extra: &[&str]| {
+        let mut args = vec!["render", &*gallery("vase.txt").leak(), "-o", name];
+        args.extend_from_slice(&small);
+        args.extend_from_slice(extra);
+        dir.run(&args).ok();
+        png_pixels(dir.read(name))
+    };
+    let side = render("side.png", &["--view", "side"]);
+    let angles = render("angles.png", &["--azimuth", "90", "--elevation", "0"]);
+    assert_eq!(side, angles, "--view side is azimuth 90, elevation 0");
+    let default = render("default.png", &[]);
+    assert_ne!(
+        side, default,
+        "an aimed camera sees the vase from elsewhere"
+    );
+    dir.write(
+        "aim.toml",
+        "[camera]\nazimuth = -30\nelevation = 10\ndistance = 5\n",
+    );
+    let from_file = render("file.png", &["--scene", "aim.toml"]);
+    let from_flags = render(
+        "flags.png",
+        &["--azimuth", "-30", "--elevation", "10", "--distance", "5"],
+    );
+    assert_eq!(from_file, from_flags, "flags and scene keys aim alike");
+    // Farther away the vase covers fewer pixels of the same background.
+    let bg = |p: &[u8]| p.chunks(3).filter(|c| *c == &p[..3]).count();
+    let far = render(
+        "far.png",
+        &["--azimuth", "-30", "--elevation", "10", "--distance", "10"],
+    );
+    assert!(
+        bg(&far) > bg(&from_flags),
+        "distance 10 draws a smaller vase than 5"
+    );
+    // A value out of range is a refusal (exit 1); an unknown view a usage error (exit 2, as clap gives).
+    for (flag, value, code, needle) in [
+        ("--azimuth", "400", 1, "--azimuth: must be from -360"),
+        ("--elevation", "90", 1, "--elevation: must be from -89.9"),
+        ("--distance", "0", 1, "--distance: must be > 0"),
+        ("--view", "diagonal", 2, "expected front, side, top or iso"),
+    ] {
+        dir.run(&["render", &gallery("vase.txt"), "-o", "bad.png", flag, value])
+            .fails_with(code, &[needle]);
+    }
+    assert!(!dir.path("bad.png").exists());
+}
+
+/// `[image] samples` in a scene and `--samples` give the same anti-aliased image, which differs from one sample;
+/// a count that is not a square grid is refused naming the flag or the key.
+#[test]
+fn samples_come_from_the_scene_or_the_flag() {
+    let dir = Dir::new("samples-key");
+    dir.write("aa.toml", "[image]\nwidth = 80\nheight = 80\nsamples = 4\n");
+    dir.write("one.toml", "[image]\nwidth = 80\nheight = 80\n");
+    let run = |name: &str, extra: &[&str]| {
+        let mut args = vec!["render", &*gallery("pawn.txt").leak(), "-q", "-o", name];
+        args.extend_from_slice(extra);
+        dir.run(&args).ok();
+        png_pixels(dir.read(name))
+    };
+    let key = run("key.png", &["--scene", "aa.toml"]);
+    let flag = run("flag.png", &["--scene", "one.toml", "--samples", "4"]);
+    let one = run("one.png", &["--scene", "one.toml"]);
+    assert_eq!(key, flag);
+    assert_ne!(key, one, "four samples smooth the silhouette");
+    dir.run(&[
+        "render",
+        &gallery("pawn.txt"),
+        "-o",
+        "x.png",
+        "--samples",
+        "3",
+    ])
+    .fails(&["--samples: must be 1, 4, 9 or 16"]);
+    dir.write("bad.toml", "[image]\nsamples = 5\n");
+    dir.run(&[
+        "render",
+        &gallery("pawn.txt"),
+        "-o",
+        "x.png",
+        "--scene",
+        "bad.toml",
+    ])
+    .fails(&["bad.toml", "image.samples"]);
+}

@@ -1417,3 +1417,25 @@ fn sample_scenes_draw_the_gallery_vase_at_a_sensible_size() {
     let h = vase_height_px(&old);
     assert!(h < 150.0, "{h}");
 }
+
+/// The README's scene example is `examples/scenes/aimed.toml` (less its two header comment lines), so what a
+/// user copies from the README is the file the tests above load and render.
+#[test]
+fn readme_scene_example_is_the_aimed_sample() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let file = std::fs::read_to_string(root.join("examples/scenes/aimed.toml")).unwrap();
+    let body: String = file
+        .lines()
+        .skip_while(|l| l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let start = readme
+        .find("**Scene files**")
+        .expect("the README's scene section");
+    let block = &readme[start..];
+    let block = &block[block.find("```toml\n").unwrap() + 8..];
+    let block = &block[..block.find("```").unwrap()];
+    assert_eq!(block, body);
+    revolve::scene::Scene::parse(block).expect("the README's example loads");
+}
