@@ -6,9 +6,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec2;
-use revolve::profile::Profile;
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::tangent::Estimator;
+use revolve::{Estimator, Profile, RevolveOptions, revolve};
 
 /// A vase-like solid with `n` points: wavy side from the base to the rim, both ends on the axis.
 fn big_profile(n: usize) -> Profile {

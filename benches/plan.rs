@@ -1,5 +1,5 @@
 //! What the frame plan saves: the vase (256 segments) at 1024² in Phong under four scenes, each rendered as
-//! planned (`raster::render`: only the effects the scene calls for, the widest kernels) and through the general
+//! planned (`render`: only the effects the scene calls for, the widest kernels) and through the general
 //! path (`RenderOptions::general`: every light and term, positions interpolated, lit one point at a time by
 //! `Lighting::shade`), in the same run.
 //!
@@ -13,11 +13,7 @@ use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
-use revolve::camera::Camera;
-use revolve::raster::{self, RenderOptions, Shading};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
-use revolve::shade::Lighting;
+use revolve::{Camera, Lighting, RenderOptions, RevolveOptions, Scene, Shading, render, revolve};
 
 /// The four scenes, each with its camera and lighting framed on `mesh` at 1024².
 fn scenes(mesh: &revolve::Mesh) -> Vec<(&'static str, Camera, Lighting)> {
@@ -49,7 +45,7 @@ fn scenes(mesh: &revolve::Mesh) -> Vec<(&'static str, Camera, Lighting)> {
 fn bench_plan(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt");
     let mesh = revolve(
-        &revolve::profile::load(&path).unwrap(),
+        &revolve::Profile::load(&path).unwrap(),
         &RevolveOptions::default().with_segments(256).with_uvs(false),
     )
     .unwrap()
@@ -68,11 +64,11 @@ fn bench_plan(c: &mut Criterion) {
                 general,
                 ..base.clone()
             };
-            let (_, stats) = raster::render(&mesh, &camera, &lighting, &opts);
+            let (_, stats) = render(&mesh, &camera, &lighting, &opts);
             group.throughput(Throughput::Elements(stats.shaded_pixels));
             let label = if general { "general" } else { "planned" };
             group.bench_function(label, |b| {
-                b.iter(|| raster::render(black_box(&mesh), &camera, &lighting, black_box(&opts)))
+                b.iter(|| render(black_box(&mesh), &camera, &lighting, black_box(&opts)))
             });
         }
         group.finish();

@@ -6,7 +6,7 @@
 //! `revolve render PROFILE --width 1024 --height 1024 --segments 256` renders it: the default scene's framing
 //! (the mesh's enclosing sphere) and light rig (key, fill and rim, all directional; distant viewer). Two
 //! meshes: the revolved unit sphere (256 segments × 128 profile steps) and the gallery vase
-//! (`profiles/vase.txt`). The three modes go through `raster::render`, which lights with `PreparedLighting`
+//! (`profiles/vase.txt`). The three modes go through `render`, which lights with `PreparedLighting`
 //! (the scene's per-frame constants computed once; Phong rows lit four pixels at a time in SIMD lanes).
 //! `phong_distant` renders Phong through `render_with` and a scalar shader specialised to the scene
 //! (directional lights, distant viewer), lit pixel by pixel: the cost of the plain per-pixel path with cheap
@@ -20,13 +20,11 @@ use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
-use revolve::Mesh;
-use revolve::profile::Shape;
-use revolve::raster::{self, RenderOptions, Shading, SurfaceShader};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
-use revolve::shade::{
-    HALF_VECTOR_EPSILON, LightKind, Lighting, PreparedLighting, Viewer, specular_power,
+use revolve::raster;
+use revolve::{
+    HALF_VECTOR_EPSILON, LightKind, Lighting, Mesh, PreparedLighting, RenderOptions,
+    RevolveOptions, Scene, Shading, Shape, SurfaceShader, Viewer, render, render_with, revolve,
+    specular_power,
 };
 
 /// Blinn-Phong for directional lights and a distant viewer, with every per-light constant (half vector,
@@ -105,7 +103,7 @@ fn sphere() -> Mesh {
 
 fn vase() -> Mesh {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt");
-    let profile = revolve::profile::load(&path).unwrap();
+    let profile = revolve::Profile::load(&path).unwrap();
     revolve(
         &profile,
         &RevolveOptions::default().with_segments(256).with_uvs(false),
@@ -128,25 +126,25 @@ fn bench_render(c: &mut Criterion) {
                 shading: mode,
                 ..base.clone()
             };
-            let (_, stats) = raster::render(&mesh, &camera, &lighting, &opts);
+            let (_, stats) = render(&mesh, &camera, &lighting, &opts);
             eprintln!("{name} {mode}: {stats:?}");
             group.throughput(Throughput::Elements(stats.shaded_pixels));
             group.bench_function(mode.name(), |b| {
-                b.iter(|| raster::render(black_box(&mesh), &camera, &lighting, black_box(&opts)))
+                b.iter(|| render(black_box(&mesh), &camera, &lighting, black_box(&opts)))
             });
         }
         let opts = RenderOptions {
             shading: Shading::Phong,
             ..base.clone()
         };
-        let (_, stats) = raster::render_with(&mesh, &camera, &distant, &opts);
+        let (_, stats) = render_with(&mesh, &camera, &distant, &opts);
         group.throughput(Throughput::Elements(stats.shaded_pixels));
         group.bench_function("phong_distant", |b| {
-            b.iter(|| raster::render_with(black_box(&mesh), &camera, &distant, black_box(&opts)))
+            b.iter(|| render_with(black_box(&mesh), &camera, &distant, black_box(&opts)))
         });
         // Steady-state frames: Phong through `render_into`, the image reused from frame to frame.
         let prepared = PreparedLighting::new(&lighting);
-        let (mut image, _) = raster::render(&mesh, &camera, &lighting, &opts);
+        let (mut image, _) = render(&mesh, &camera, &lighting, &opts);
         group.bench_function("phong_into", |b| {
             b.iter(|| raster::render_into(&mut image, black_box(&mesh), &camera, &prepared, &opts))
         });
@@ -159,7 +157,7 @@ fn bench_render(c: &mut Criterion) {
     let (camera, lighting, base) = scene.resolve_mesh(&empty);
     empty.indices.clear();
     let prepared = PreparedLighting::new(&lighting);
-    let (mut image, _) = raster::render(&empty, &camera, &lighting, &base);
+    let (mut image, _) = render(&empty, &camera, &lighting, &base);
     let mut group = c.benchmark_group("render_1024/floor");
     group.sample_size(30);
     group.throughput(Throughput::Elements(1024 * 1024));
@@ -186,11 +184,11 @@ fn bench_render_encode(c: &mut Criterion) {
     group.throughput(Throughput::Elements(1024 * 1024));
     group.bench_function("phong_to_rgb8", |b| {
         b.iter(|| {
-            let (image, _) = raster::render(black_box(&mesh), &camera, &lighting, black_box(&opts));
+            let (image, _) = render(black_box(&mesh), &camera, &lighting, black_box(&opts));
             image.to_rgb8(false)
         })
     });
-    let (image, _) = raster::render(&mesh, &camera, &lighting, &opts);
+    let (image, _) = render(&mesh, &camera, &lighting, &opts);
     group.bench_function("to_rgb8", |b| b.iter(|| black_box(&image).to_rgb8(false)));
     group.finish();
 }

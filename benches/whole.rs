@@ -24,8 +24,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use revolve::export;
-use revolve::profile::Shape;
-use revolve::revolve::{RevolveOptions, revolve};
+use revolve::{RevolveOptions, Shape, revolve};
 
 /// A byte counter standing in for a file.
 struct Count(u64);

@@ -2,28 +2,27 @@
 //! profiler (`perf record`), where criterion's statistics get in the way.
 //!
 //! Run: `cargo run --release --example frames -- [vase|sphere|empty] [faceted|gouraud|phong] [FRAMES] [fresh]`
-//! (defaults: vase, phong, 200; `fresh` renders each frame into a new image with `raster::render`, as the
+//! (defaults: vase, phong, 200; `fresh` renders each frame into a new image with `render`, as the
 //! benchmark's per-mode figures do). `empty` is the vase's frame with every triangle removed: the cost of a frame
 //! that draws nothing (vertex stage, bands, and writing the background into all 1024² pixels), the floor under
 //! every other figure. The frame is the bench's: 1024×1024, 256 segments, the default scene's framing and light
 //! rig, rendered with `raster::render_into` into one reused image. `RAYON_NUM_THREADS=1` gives a single-core
 //! profile.
 
+use revolve::raster;
+use revolve::{
+    PreparedLighting, Profile, RenderOptions, RevolveOptions, Scene, Shading, Shape, render,
+    revolve,
+};
 use std::path::Path;
 use std::time::Instant;
-
-use revolve::profile::{Profile, Shape};
-use revolve::raster::{self, RenderOptions, Shading};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
-use revolve::shade::PreparedLighting;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let which = args.first().map(String::as_str).unwrap_or("vase");
     let profile: Profile = match which {
         "sphere" => Shape::parse("sphere")?.profile(129),
-        "vase" | "empty" => revolve::profile::load(
+        "vase" | "empty" => revolve::Profile::load(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt"),
         )?,
         other => {
@@ -54,14 +53,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let opts = RenderOptions { shading, ..base };
     let prepared = PreparedLighting::new(&lighting);
 
-    let (mut image, stats) = raster::render(&mesh, &camera, &lighting, &opts);
+    let (mut image, stats) = render(&mesh, &camera, &lighting, &opts);
     let mut ms: Vec<f64> = (0..frames)
         .map(|_| {
             let t = Instant::now();
             if fresh {
                 // The old image freed first, as criterion drops each frame's before the next.
                 image.pixels = Vec::new();
-                image = raster::render(&mesh, &camera, &lighting, &opts).0;
+                image = render(&mesh, &camera, &lighting, &opts).0;
             } else {
                 raster::render_into(&mut image, &mesh, &camera, &prepared, &opts);
             }

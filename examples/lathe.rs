@@ -6,9 +6,7 @@ use std::path::PathBuf;
 
 use glam::DVec2;
 use revolve::export;
-use revolve::profile::{Profile, Shape};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::tangent::Estimator;
+use revolve::{Estimator, Profile, RevolveOptions, Shape, revolve};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));

@@ -3,62 +3,111 @@
 //! Data flows one way:
 //!
 //! ```text
-//! text ──parse──▶ Profile ──tangent──▶ in-plane normals ──revolve──▶ Mesh ──┬──▶ export::{gltf, obj}
-//!                                                                          └──▶ raster (+ shade, scene) ──▶ Image ──▶ PNG
+//! text ──parse──▶ Profile ──tangents──▶ in-plane normals ──revolve──▶ Mesh ──┬──▶ export::{gltf, obj}
+//!                                                                           └──▶ render (Scene, Lighting) ──▶ Image ──▶ PNG
 //! ```
 //!
-//! - [`profile`]: the profile curve, its text format, validation, merging and orientation.
-//! - [`tangent`]: tangent estimators (forward, central, weighted, analytic) and in-plane normals.
-//! - [`revolve`](mod@revolve): sweeping the profile about +y into a [`Mesh`], with poles, seams, creases, caps and cut faces.
-//! - [`mesh`]: the plain output buffer and its structural checks.
-//! - [`tolerance`]: accuracy as a parameter: the segment (and shape point) count that meets a chord or normal-error bound.
-//! - [`export`]: glTF 2.0 (`.gltf`/`.glb`) and OBJ writers that take `&Mesh` and any `Write`.
-//! - [`camera`], [`shade`], [`raster`], [`scene`], [`image`], [`compare`]: the software renderer
-//!   ([`text`]: the bitmap font for the comparison image's labels).
-//! - [`scanline`], [`supersample`], [`wireframe`]: lecture aids on top of the renderer's public API: the
-//!   intensity along a row and its derivative as an SVG (Mach bands), anti-aliasing by supersampling, and the
-//!   visible triangle edges drawn over a render.
-//! - [`exact`], [`reference`](mod@reference): the built-in shapes' exact surfaces (ray intersection, normals, distances in
-//!   `f64`) and an exact ray-cast reference image, independent of the rasterizer, to measure meshes and the
-//!   rasterizer against.
-//! - [`metrics`], [`accuracy`]: image and mesh error against those references, and the study that sets them
-//!   beside the time each case took (`revolve accuracy`).
-//! - [`limits`], [`output`], [`echo`]: what a run may use (memory, input sizes), atomic file output, and user text
-//!   and numbers as error messages show them.
+//! ```
+//! use revolve::{Estimator, Profile, RevolveOptions, Scene, Shading, render, revolve};
+//!
+//! // A profile: one `x y` point per line, x the radius, y the height (or `Profile::load(path)`).
+//! let profile = Profile::parse("0 0\n1 0.5\n0 1\n")?;
+//! let opts = RevolveOptions::default().with_segments(128).with_estimator(Estimator::Weighted);
+//! let (mesh, report) = revolve(&profile, &opts)?; // mesh: positions, normals, uvs, indices
+//! assert_eq!(report.segments, 128);
+//!
+//! // glTF binary into any `Write` (`revolve::export::save(&mesh, path)` picks the format by extension).
+//! let mut glb = Vec::new();
+//! revolve::export::gltf::write_glb(&mesh, &mut glb)?;
+//!
+//! // The CLI's default camera, lights and options for this mesh, at 64 × 64, in Phong shading.
+//! let mut scene = Scene::default();
+//! (scene.image.width, scene.image.height) = (64, 64);
+//! let (camera, lighting, mut options) = scene.resolve_mesh(&mesh);
+//! options.shading = Shading::Phong;
+//! let (image, _stats) = render(&mesh, &camera, &lighting, &options); // linear RGB
+//! assert_eq!((image.width, image.height), (64, 64));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! # The surface
+//!
+//! The pipeline's types and functions are re-exported here, at the crate root, and their modules are private:
+//! a profile ([`Profile`], [`Shape`], [`Profile::parse`], [`Profile::load`]), the revolution ([`revolve()`],
+//! [`RevolveOptions`], [`RevolveReport`]), the [`Mesh`], tangent [`Estimator`]s, and the renderer's inputs and
+//! output ([`Scene`], [`Camera`], [`Lighting`], [`Material`], [`Light`], [`render`], [`RenderOptions`],
+//! [`Shading`], [`Image`]) with the side-by-side [`compare`](fn@compare) image.
+//!
+//! Modules stay public where they are a namespace of their own, whose items read best with the module's name
+//! in front (`export::gltf::write_glb`, `tolerance::chord_error`) or are too specialised for the root:
+//!
+//! - [`export`]: glTF 2.0 (`.gltf`/`.glb`) and OBJ writers that take `&Mesh` and any `Write`, and [`export::save`].
+//! - [`import`]: reading glTF and OBJ meshes back (to render them, or to check the writers).
+//! - [`tolerance`]: accuracy as a parameter: the segment (and shape point) count that meets a chord or
+//!   normal-error bound.
+//! - [`tangent`]: the tangent estimators' building blocks (point tangents, crease and corner rules).
+//! - [`scene`]: the scene file's defaults and limits (`scene::DEFAULT_*`, `scene::MAX_*`) and its parts.
+//! - [`raster`]: the renderer beyond [`render`]: frame plans, lane widths, plug-in [`SurfaceShader`]s,
+//!   coverage and visibility buffers.
+//! - [`compare`](mod@compare): the comparison image's layout (panel sizes, canvas, rows).
+//! - [`scanline`], [`supersample`], [`wireframe`], [`normals_plot`], [`terms`], [`vary`], [`sheet`]: lecture
+//!   aids on top of the renderer: the intensity along a row and its derivative as an SVG (Mach bands),
+//!   anti-aliasing by supersampling, visible triangle edges over a render, profile normals as an SVG, the
+//!   lighting equation's terms one image each, parameter sweeps, and the labelled image sheets they share.
+//! - [`exact`], [`reference`], [`metrics`], [`accuracy`]: the built-in shapes' exact surfaces (ray
+//!   intersection, normals, distances in `f64`), an exact ray-cast reference image independent of the
+//!   rasterizer, image and mesh error against them, and the study that sets errors beside times
+//!   (`revolve accuracy`).
+//! - [`limits`], [`output`], [`echo`]: what a run may use (memory, input sizes), atomic file output, and user
+//!   text and numbers as error messages show them.
 //!
 //! Conventions (y up, right-handed, CCW seen from outside, outside to the right of the profile's direction of
 //! travel) are those of `docs/conventions.md` (cited as "SPEC §N") and are restated where they matter.
 
 pub mod accuracy;
-pub mod camera;
+mod camera;
 pub mod compare;
 mod cutface;
 pub mod echo;
 pub mod exact;
 pub mod export;
-pub mod image;
+mod image;
 pub mod import;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
 pub mod limits;
-pub mod mesh;
+mod mesh;
 pub mod metrics;
 pub mod normals_plot;
 pub mod output;
-pub mod profile;
+mod profile;
 pub mod raster;
 pub mod reference;
-pub mod revolve;
+mod revolve;
 pub mod scanline;
 pub mod scene;
-pub mod shade;
+mod shade;
 pub mod sheet;
 pub mod supersample;
 pub mod tangent;
 pub mod terms;
-pub mod text;
+mod text;
 pub mod tolerance;
 pub mod vary;
 pub mod wireframe;
 
+pub use camera::{Camera, Projection};
+pub use compare::{CompareOptions, PanelReport, compare, compare_with_report};
+pub use image::{Image, PngCompression, srgb_decode, srgb_encode, srgb8};
 pub use mesh::Mesh;
+pub use profile::{Location, Prepared, Profile, ProfileError, Shape};
+pub use raster::{
+    RenderError, RenderOptions, RenderStats, Shading, SurfaceShader, render, render_with,
+};
+pub use revolve::{RevolveError, RevolveOptions, RevolveReport, revolve};
+pub use scene::{Scene, SceneError, View};
+pub use shade::{
+    HALF_VECTOR_EPSILON, Light, LightKind, Lighting, Material, PreparedLighting, Viewer,
+    specular_power,
+};
+pub use tangent::Estimator;

@@ -7,16 +7,14 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
-
-use revolve::Mesh;
-use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, image_size};
-use revolve::image::PngCompression;
-use revolve::profile::{self, Profile, Shape};
-use revolve::raster::{self, Shading};
-use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
-use revolve::scene::{MAX_IMAGE_SIZE, Scene, enclosing_sphere};
-use revolve::tangent::Estimator;
+use revolve::compare::{DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, image_size};
+use revolve::raster;
+use revolve::scene::{MAX_IMAGE_SIZE, enclosing_sphere};
 use revolve::tolerance;
+use revolve::{
+    CompareOptions, Estimator, Mesh, PngCompression, Profile, RenderOptions, RevolveError,
+    RevolveOptions, RevolveReport, Scene, Shading, Shape, revolve,
+};
 
 /// `println!` that never panics: a closed standard output (`revolve render --explain | head -3`) must not
 /// abort the run, whose output file is still written.
@@ -213,7 +211,7 @@ struct SceneArgs {
 
     /// A preset viewpoint: front, side, top or iso (--azimuth or --elevation replace one of its angles).
     #[arg(long, value_name = "front|side|top|iso")]
-    view: Option<revolve::scene::View>,
+    view: Option<revolve::View>,
 
     /// Samples per pixel (1, 4, 9 or 16) on a regular grid, averaged in linear light: anti-aliasing;
     /// overrides the scene's `[image] samples`.
@@ -593,11 +591,11 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         scene.image.background,
         scene.image.linear,
     )?;
-    let lanes = raster::RenderOptions::default().lanes;
+    let lanes = RenderOptions::default().lanes;
     lanes.resolve()?;
     if cmd.explain {
         for shading in Shading::ALL {
-            let ropts = raster::RenderOptions {
+            let ropts = RenderOptions {
                 width: cmd.panel,
                 height: cmd.panel,
                 background: scene.image.background,
@@ -656,8 +654,8 @@ fn write_scanline(
     cmd: &CompareCmd,
     prof: &Profile,
     opts: &CompareOptions,
-    camera: &revolve::camera::Camera,
-    lighting: &revolve::shade::Lighting,
+    camera: &revolve::Camera,
+    lighting: &revolve::Lighting,
     background: glam::Vec3,
     linear: bool,
 ) -> Result<()> {
@@ -672,7 +670,7 @@ fn write_scanline(
         .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
     let (mesh, _) = revolve_named(prof, &cmd.profile.options(coarsest), &cmd.profile.profile)?;
     let layout = opts.layout(1, 1, 0);
-    let images: Vec<(Shading, revolve::image::Image)> = Shading::ALL
+    let images: Vec<(Shading, revolve::Image)> = Shading::ALL
         .iter()
         .map(|&m| {
             let ropts = CompareOptions::panel_options(&layout, background, m);
@@ -977,7 +975,7 @@ impl ProfileArgs {
     fn load(&self) -> Result<(Profile, Option<usize>)> {
         self.check_tolerances()?;
         let Some(spec) = self.profile.strip_prefix('@') else {
-            return Ok((profile::load(Path::new(&self.profile))?, None));
+            return Ok((Profile::load(Path::new(&self.profile))?, None));
         };
         let shape = Shape::parse(spec).map_err(anyhow::Error::msg)?;
         let (points, chosen) = match self.points {
@@ -1090,12 +1088,16 @@ impl ProfileArgs {
     }
 
     /// Revolves the profile with `segments` (or the count the tolerances choose).
-    fn revolve(&self, segments: u32) -> Result<(Mesh, Report)> {
+    fn revolve(&self, segments: u32) -> Result<(Mesh, RevolveReport)> {
         self.revolve_for(segments, None)
     }
 
     /// [`ProfileArgs::revolve`], refusing before generating a mesh whose buffers exceed `max_buffer_bytes`.
-    fn revolve_for(&self, segments: u32, max_buffer_bytes: Option<u64>) -> Result<(Mesh, Report)> {
+    fn revolve_for(
+        &self,
+        segments: u32,
+        max_buffer_bytes: Option<u64>,
+    ) -> Result<(Mesh, RevolveReport)> {
         let (prof, points) = self.load()?;
         let opts = RevolveOptions {
             max_buffer_bytes,
@@ -1134,7 +1136,11 @@ fn glb_budget(output: &Path) -> Option<u64> {
 }
 
 /// Revolves, naming the input in errors that do not already name it (option errors).
-fn revolve_named(prof: &Profile, opts: &RevolveOptions, name: &str) -> Result<(Mesh, Report)> {
+fn revolve_named(
+    prof: &Profile,
+    opts: &RevolveOptions,
+    name: &str,
+) -> Result<(Mesh, RevolveReport)> {
     revolve(prof, opts).map_err(|e| named_error(e, name))
 }
 

@@ -201,6 +201,22 @@ pub struct Profile {
 }
 
 impl Profile {
+    /// Parses the profile text format (see the module docs); errors name `<input>` and the line.
+    pub fn parse(text: &str) -> Result<Profile, ProfileError> {
+        parse(text)
+    }
+
+    /// Parses profile text, naming `source` (a file name, say) in errors.
+    pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
+        parse_named(text, source)
+    }
+
+    /// Reads and parses a profile file (at most [`limits::MAX_PROFILE_BYTES`](crate::limits::MAX_PROFILE_BYTES));
+    /// errors name the file and line.
+    pub fn load(path: &Path) -> Result<Profile, ProfileError> {
+        load(path)
+    }
+
     /// A profile from points (validated: finite, `x >= 0`, enough distinct points). `-0.0` becomes `0.0`.
     pub fn new(points: Vec<DVec2>, closed: bool) -> Result<Profile, ProfileError> {
         Self::build(points, closed, None, "<profile>".into(), None)

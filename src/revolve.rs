@@ -301,7 +301,7 @@ pub enum RevolveError {
 
 /// What a revolution did, for the one-line summary.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Report {
+pub struct RevolveReport {
     /// Segments around the axis: the count asked for, or the one a tolerance chose.
     pub segments: u32,
     /// Whether `segments` was chosen by a tolerance (the summary then names it).
@@ -339,7 +339,7 @@ pub struct Report {
     /// Triangles of an open surface dropped because their f32 corners had zero area.
     pub degenerate_dropped: usize,
     /// Profile points dropped because the cut faces could not resolve them in f32 (an outline denser than
-    /// f32 can triangulate): each lay within [`Report::simplify_distance`] of its kept neighbours' chord.
+    /// f32 can triangulate): each lay within [`RevolveReport::simplify_distance`] of its kept neighbours' chord.
     pub simplified: usize,
     /// The distance the dropped points lay within (absolute, in the profile's units); 0 when none.
     pub simplify_distance: f64,
@@ -347,7 +347,7 @@ pub struct Report {
     pub closed: bool,
 }
 
-impl Report {
+impl RevolveReport {
     /// `", 128 segments chosen"` (and the profile points, when chosen too) when a tolerance chose them, else
     /// empty: the part of a summary line that says what a tolerance picked.
     pub fn chosen_counts(&self) -> String {
@@ -362,7 +362,7 @@ impl Report {
     }
 }
 
-impl fmt::Display for Report {
+impl fmt::Display for RevolveReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
@@ -463,7 +463,10 @@ struct Column {
 }
 
 /// Revolves `profile` with `opts` into a mesh, and reports what was merged, split or reversed.
-pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report), RevolveError> {
+pub fn revolve(
+    profile: &Profile,
+    opts: &RevolveOptions,
+) -> Result<(Mesh, RevolveReport), RevolveError> {
     opts.validate()?;
     let mut prep = profile.prepare(opts.merge_tolerance, opts.flip)?;
     if opts.estimator == Estimator::Analytic && prep.derivatives.is_none() {
@@ -485,7 +488,7 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         opts.estimator,
         crease,
     );
-    let mut report = Report {
+    let mut report = RevolveReport {
         merged: prep.merged,
         snapped: prep.snapped,
         reversed: prep.reversed,
@@ -493,7 +496,7 @@ pub fn revolve(profile: &Profile, opts: &RevolveOptions) -> Result<(Mesh, Report
         flip_ignored: prep.flip_ignored,
         opened: prep.opened,
         trimmed: prep.trimmed,
-        ..Report::default()
+        ..RevolveReport::default()
     };
     let full = opts.sweep_deg == 360.0;
     let cut = !full && (prep.solid || capped);
@@ -822,7 +825,7 @@ fn columns(
     tangents: &[PointTangent],
     crease: f64,
     uvs: bool,
-    report: &mut Report,
+    report: &mut RevolveReport,
 ) -> Vec<Column> {
     let pts = &prep.points;
     let n = pts.len();
@@ -1034,7 +1037,7 @@ fn cut_faces(
     capped: bool,
     opts: &RevolveOptions,
     source: &str,
-    report: &mut Report,
+    report: &mut RevolveReport,
 ) -> Result<(Vec<DVec2>, Vec<[usize; 3]>), RevolveError> {
     let outline = |pts: &[DVec2]| {
         if capped {

@@ -55,21 +55,6 @@ pub fn draw_text(img: &mut Image, x: i32, y: i32, scale: u32, text: &str, color:
     text_width(text, scale)
 }
 
-/// Multiplies every pixel of the rectangle at `(x, y)` of size `w` × `h` (clipped to the image) by `keep`: a dark
-/// backing strip that keeps light text legible over any picture (`keep` = 0.15 turns white into dark grey).
-pub fn darken_rect(img: &mut Image, x: i32, y: i32, w: u32, h: u32, keep: f32) {
-    let x0 = i64::from(x).max(0);
-    let y0 = i64::from(y).max(0);
-    let x1 = (i64::from(x) + i64::from(w)).min(i64::from(img.width));
-    let y1 = (i64::from(y) + i64::from(h)).min(i64::from(img.height));
-    for yy in y0..y1 {
-        for xx in x0..x1 {
-            let p = img.get(xx as u32, yy as u32);
-            img.set(xx as u32, yy as u32, p.map(|c| c * keep));
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,22 +131,5 @@ mod tests {
         draw_text(&mut img, i32::MAX, i32::MIN, u32::MAX, "W", WHITE);
         draw_text(&mut img, 0, 0, 0, "W", WHITE);
         assert!(!lit(&img).is_empty());
-    }
-
-    #[test]
-    fn darken_rect_scales_only_inside_and_clips() {
-        let mut img = Image::filled(6, 4, [1.0, 0.5, 0.2]);
-        darken_rect(&mut img, -2, 1, 5, 10, 0.5);
-        for y in 0..4 {
-            for x in 0..6 {
-                let inside = x < 3 && y >= 1;
-                let want = if inside {
-                    [0.5, 0.25, 0.1]
-                } else {
-                    [1.0, 0.5, 0.2]
-                };
-                assert_eq!(img.get(x, y), want, "at ({x}, {y})");
-            }
-        }
     }
 }

@@ -9,14 +9,11 @@ use std::process::Command;
 use glam::{DVec3, Vec3};
 use revolve::accuracy::{self, CSV_COLUMNS, StudyOptions, StudyScene};
 use revolve::exact::ExactSurface;
-use revolve::image::Image;
 use revolve::metrics::{self, interior_mask};
-use revolve::profile::Shape;
-use revolve::raster::{RenderOptions, Shading, render};
 use revolve::reference::{ReferenceImage, render_reference};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
-use revolve::tangent::Estimator;
+use revolve::{
+    Estimator, Image, RenderOptions, RevolveOptions, Scene, Shading, Shape, render, revolve,
+};
 
 /// A fresh temporary folder for one test.
 fn temp_dir(name: &str) -> PathBuf {
@@ -104,7 +101,7 @@ fn reference_from(pixels: Vec<[f32; 3]>, covered: Vec<bool>, width: u32) -> Refe
 
 /// The linear value whose 8-bit sRGB level is `k` (the middle of its bucket).
 fn level(k: u8) -> f32 {
-    revolve::image::srgb_decode(f32::from(k) / 255.0)
+    revolve::srgb_decode(f32::from(k) / 255.0)
 }
 
 #[test]
@@ -156,7 +153,7 @@ fn silhouette_and_highlight_peak() {
     render.pixels[5] = [level(200), level(200), level(200)];
     let e = metrics::image_error(&reference, &render, &mesh_covered, &[false; 16]);
     let want = [0.9f32, 0.8, 0.7]
-        .map(|c| revolve::image::srgb8(c).abs_diff(200))
+        .map(|c| revolve::srgb8(c).abs_diff(200))
         .into_iter()
         .max()
         .unwrap();
@@ -182,11 +179,11 @@ fn interior_keeps_the_margin_from_every_silhouette() {
             *depth = 5.0;
         }
     }
-    let camera = revolve::camera::Camera {
+    let camera = revolve::Camera {
         eye: Vec3::new(0.0, 0.0, 10.0),
         target: Vec3::ZERO,
         up: Vec3::Y,
-        projection: revolve::camera::Projection::Orthographic { height: 41.0 },
+        projection: revolve::Projection::Orthographic { height: 41.0 },
         near: 1.0,
         far: 20.0,
     };

@@ -6,16 +6,13 @@
 //! value, and no output or temporary file left behind, an existing output untouched and the input never
 //! replaced.
 
+use revolve::{Estimator, Mesh, RevolveOptions};
 use std::collections::{HashMap, HashSet};
 use std::fs;
 use std::path::Path;
 
-use revolve::Mesh;
-use revolve::revolve::RevolveOptions;
-use revolve::tangent::Estimator;
-
-mod util;
-use util::{Dir, Run, gallery};
+mod common;
+use common::{Dir, Run, gallery};
 
 // ---------------------------------------------------------------------------------------------------------
 // Helpers: outputs read back and measured (the harness itself is in `tests/util/mod.rs`).
@@ -911,7 +908,7 @@ fn negative_option_values_are_reported_as_values() {
 /// Width and height of a PNG file's header, and whether it decodes as 8-bit RGB.
 /// The layout `compare` draws for `cols` × `rows` panels of side `panel` with its default two label lines.
 fn compare_layout(panel: u32, cols: usize, rows: usize) -> revolve::sheet::Layout {
-    revolve::compare::CompareOptions {
+    revolve::CompareOptions {
         panel,
         ..Default::default()
     }

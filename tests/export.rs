@@ -11,11 +11,9 @@ use std::path::{Path, PathBuf};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::buffer::Target;
 use gltf::mesh::Semantic;
-use revolve::Mesh;
 use revolve::export::{self, ExportError, Format};
 use revolve::import;
-use revolve::profile::{Shape, parse};
-use revolve::revolve::{RevolveOptions, revolve};
+use revolve::{Mesh, Profile, RevolveOptions, Shape, revolve};
 
 // ---------------------------------------------------------------------------------------------------------
 // Meshes built by hand.
@@ -98,11 +96,11 @@ fn strip(n: u32, uvs: bool) -> Mesh {
 /// Real revolved meshes: closed solids, open surfaces, partial sweeps with cut faces, caps, with and
 /// without uvs, and the minimum segment count.
 fn revolved() -> Vec<(String, Mesh)> {
-    let goblet = parse(
+    let goblet = Profile::parse(
         "0 0\n0.4 0\n0.4 0.05\n0.08 0.1\n0.06 0.5\n0.1 0.6\n0.45 0.8\n0.5 1.2\n0.45 1.2\n0.4 0.85\n0.1 0.68\n0 0.66\n",
     )
     .unwrap();
-    let lampshade = parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap();
+    let lampshade = Profile::parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap();
     let profiles = [
         ("sphere", Shape::Sphere { radius: 1.0 }.profile(24)),
         (
@@ -1167,7 +1165,7 @@ fn gallery_meshes() -> Vec<(String, Mesh)> {
     ];
     let mut out = Vec::new();
     for path in &paths {
-        let profile = revolve::profile::load(path).unwrap();
+        let profile = revolve::Profile::load(path).unwrap();
         let stem = path.file_stem().unwrap().to_string_lossy();
         for (set, opts) in &sets {
             out.push((format!("{stem}_{set}"), revolve(&profile, opts).unwrap().0));

@@ -8,9 +8,7 @@ use std::path::Path;
 
 use proptest::prelude::*;
 use proptest::test_runner::Config;
-use revolve::profile::{self, Shape};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
+use revolve::{Profile, RevolveOptions, Scene, Shape, revolve};
 
 fn config() -> Config {
     let cases = std::env::var("FUZZ_CASES")
@@ -60,7 +58,7 @@ fn shape_spec() -> impl Strategy<Value = String> {
 }
 
 /// Whatever a parser accepted is revolved (coarsely) without panic.
-fn revolve_it(p: &profile::Profile) {
+fn revolve_it(p: &Profile) {
     let _ = revolve(p, &RevolveOptions::default().with_segments(5));
     let _ = revolve(
         p,
@@ -78,7 +76,7 @@ proptest! {
     #[test]
     fn fuzz_profile_text(bytes in format_bytes()) {
         if let Ok(text) = std::str::from_utf8(&bytes) {
-            match profile::parse(text) {
+            match Profile::parse(text) {
                 Ok(p) => revolve_it(&p),
                 Err(e) => prop_assert!(e.to_string().starts_with("<input>")),
             }
@@ -164,7 +162,7 @@ proptest! {
             scene.image.height = 16;
             let mesh = revolve(&Shape::parse("sphere").unwrap().profile(9), &RevolveOptions::default().with_segments(8)).unwrap().0;
             let (camera, lighting, opts) = scene.resolve_mesh(&mesh);
-            let (image, _) = revolve::raster::render(&mesh, &camera, &lighting, &opts);
+            let (image, _) = revolve::render(&mesh, &camera, &lighting, &opts);
             prop_assert!(image.pixels.iter().flatten().all(|c| c.is_finite()));
         }
     }

@@ -2,11 +2,8 @@
 //! `--no-uvs`, `--sweep 90 --caps`) and a few harsher ones; solids come out closed, and the goblet's
 //! non-convex cut face is triangulated exactly.
 
+use revolve::{Estimator, Profile, RevolveOptions, revolve};
 use std::path::PathBuf;
-
-use revolve::profile::load;
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::tangent::Estimator;
 
 fn gallery() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("profiles");
@@ -74,7 +71,7 @@ fn every_gallery_profile_is_sound_under_every_option_set() {
         ),
     ];
     for path in gallery() {
-        let prof = load(&path).unwrap();
+        let prof = Profile::load(&path).unwrap();
         for (what, o) in &sets {
             let (mesh, rep) =
                 revolve(&prof, o).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

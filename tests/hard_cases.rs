@@ -2,10 +2,7 @@
 //! normals, a sound mesh, or a clear error — never a panic, NaN or silent garbage.
 
 use glam::DVec2;
-use revolve::Mesh;
-use revolve::profile::{Profile, parse};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::tangent::Estimator;
+use revolve::{Estimator, Mesh, Profile, RevolveOptions, revolve};
 
 fn sound(mesh: &Mesh, what: &str) {
     let p = mesh.problems(1e-6);
@@ -28,7 +25,7 @@ fn all_estimators(prof: &Profile, base: RevolveOptions, what: &str) -> Vec<Mesh>
 
 #[test]
 fn point_1e_300_from_the_axis_is_a_pole() {
-    let p = parse("1e-300 -1\n0.7 -0.7\n1 0\n0.7 0.7\n1e-300 1\n").unwrap();
+    let p = Profile::parse("1e-300 -1\n0.7 -0.7\n1 0\n0.7 0.7\n1e-300 1\n").unwrap();
     let (m, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
     assert_eq!(rep.snapped, 2);
     assert_eq!(rep.poles, 2);
@@ -43,7 +40,7 @@ fn point_1e_300_from_the_axis_is_a_pole() {
 
 #[test]
 fn exact_and_near_duplicate_consecutive_points_are_merged() {
-    let p = parse("0 0\n0 0\n1 0\n1 1e-12\n1 0.5\n1 0.5\n1 1\n0 1\n0 1\n").unwrap();
+    let p = Profile::parse("0 0\n0 0\n1 0\n1 1e-12\n1 0.5\n1 0.5\n1 1\n0 1\n0 1\n").unwrap();
     let (_, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
     assert_eq!(rep.merged, 4);
     all_estimators(&p, RevolveOptions::default(), "duplicates");
@@ -56,7 +53,7 @@ fn three_collinear_points() {
         "0 0\n1 0\n2 0\n2 1\n0 1\n",
         "0 0\n0.5 0.5\n1 1\n",
     ] {
-        let p = parse(text).unwrap();
+        let p = Profile::parse(text).unwrap();
         all_estimators(&p, RevolveOptions::default(), text);
         all_estimators(
             &p,
@@ -73,7 +70,7 @@ fn three_points_only() {
         "1 0\n2 1\n1 2\n",
         "closed\n1 0\n2 0\n1.5 1\n",
     ] {
-        let p = parse(text).unwrap();
+        let p = Profile::parse(text).unwrap();
         for s in [3, 4, 64] {
             all_estimators(&p, RevolveOptions::default().with_segments(s), text);
         }
@@ -83,7 +80,7 @@ fn three_points_only() {
 #[test]
 fn cusp_of_180_degrees_splits_into_opposite_normals() {
     // The profile goes up the wall, folds back down on itself at (1, 1) and out again.
-    let p = parse("0 0\n1 0\n1 1\n1 0.5\n2 0.5\n2 2\n0 2\n").unwrap();
+    let p = Profile::parse("0 0\n1 0\n1 1\n1 0.5\n2 0.5\n2 2\n0 2\n").unwrap();
     let (m, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
     assert!(rep.creases >= 1);
     assert!(
@@ -125,7 +122,7 @@ fn closed_profile_touching_the_axis_pinches_without_zero_area_triangles() {
 
 #[test]
 fn coordinates_from_1e_minus_8_to_1e8_in_one_profile() {
-    let p = parse("0 0\n1e-8 1e-8\n1e8 1\n1e8 1e8\n1e-8 1e8\n0 1.00000001e8\n").unwrap();
+    let p = Profile::parse("0 0\n1e-8 1e-8\n1e8 1\n1e8 1e8\n1e-8 1e8\n0 1.00000001e8\n").unwrap();
     for o in [
         RevolveOptions::default(),
         RevolveOptions::default().with_sweep(30.0),
@@ -175,7 +172,7 @@ fn a_million_points() {
 
 #[test]
 fn spacing_ratio_of_a_million_between_neighbours() {
-    let p = parse("0 0\n1 0\n1 1e-6\n1 1\n1.000001 1.000001\n0.5 2\n0 2\n").unwrap();
+    let p = Profile::parse("0 0\n1 0\n1 1e-6\n1 1\n1.000001 1.000001\n0.5 2\n0 2\n").unwrap();
     all_estimators(&p, RevolveOptions::default(), "ratio 1e6");
     // With creases disabled a vertex at the sharp rim cannot face both of its faces (that is what
     // splitting is for), but everything stays finite and unit length.
@@ -196,7 +193,7 @@ fn spacing_ratio_of_a_million_between_neighbours() {
 
 #[test]
 fn three_and_a_hundred_thousand_segments() {
-    let p = parse("0 0\n1 0.2\n1 1\n0 1.2\n").unwrap();
+    let p = Profile::parse("0 0\n1 0.2\n1 1\n0 1.2\n").unwrap();
     let (m, _) = revolve(&p, &RevolveOptions::default().with_segments(3)).unwrap();
     sound(&m, "S=3");
     let (m, rep) = revolve(&p, &RevolveOptions::default().with_segments(100_000)).unwrap();
@@ -208,8 +205,8 @@ fn three_and_a_hundred_thousand_segments() {
 fn sweeps_of_1_and_359_999_degrees() {
     for sweep in [1.0, 359.999, 1e-3] {
         for p in [
-            parse("0 0\n1 0.2\n1 1\n0 1.2\n").unwrap(),
-            parse("closed\n2 0\n3 0\n2.5 1\n").unwrap(),
+            Profile::parse("0 0\n1 0.2\n1 1\n0 1.2\n").unwrap(),
+            Profile::parse("closed\n2 0\n3 0\n2.5 1\n").unwrap(),
         ] {
             let (m, rep) = revolve(&p, &RevolveOptions::default().with_sweep(sweep)).unwrap();
             assert!(rep.cut_faces);
@@ -222,7 +219,7 @@ fn sweeps_of_1_and_359_999_degrees() {
 #[test]
 fn tiny_sweep_with_huge_segment_count_drops_only_f32_degenerate_triangles() {
     // 1e5 segments over 0.001° at 45° puts neighbouring ring vertices closer than f32 can tell apart.
-    let p = parse("1 0\n1 1\n").unwrap();
+    let p = Profile::parse("1 0\n1 1\n").unwrap();
     let o = RevolveOptions::default()
         .with_segments(100_000)
         .with_sweep(1e-3)
@@ -234,7 +231,7 @@ fn tiny_sweep_with_huge_segment_count_drops_only_f32_degenerate_triangles() {
 
 #[test]
 fn profile_entirely_on_the_axis_is_an_error_or_empty_not_a_panic() {
-    let p = parse("0 0\n0 1\n").unwrap();
+    let p = Profile::parse("0 0\n0 1\n").unwrap();
     match revolve(&p, &RevolveOptions::default()) {
         Ok((m, _)) => assert_eq!(m.triangle_count(), 0),
         Err(e) => assert!(!e.to_string().is_empty()),
@@ -248,7 +245,7 @@ fn turn_equal_to_the_crease_angle_decides_alike_at_every_point() {
     // A 12-point torus turns by 30° at every point: it split 7 of its 12 points at the default 30°. Now none
     // splits, at 30° (the turn equals the crease angle) or below it (every turn is alike: a smooth curve's
     // sampling, not a corner). (`analytic` measures the exact curve's turn, zero on a torus.)
-    let torus = revolve::profile::Shape::parse("torus").unwrap().profile(12);
+    let torus = revolve::Shape::parse("torus").unwrap().profile(12);
     for estimator in [Estimator::Forward, Estimator::Central, Estimator::Weighted] {
         let opts = RevolveOptions::default()
             .with_segments(12)
@@ -349,7 +346,7 @@ fn pole_at_exactly_the_crease_angle_decides_alike_at_both_ends() {
 /// next to straighter runs, or past 60°, and split.
 #[test]
 fn coarse_smooth_curves_stay_smooth_and_corners_split() {
-    use revolve::profile::Shape;
+    use revolve::Shape;
     let creases = |p: &Profile| {
         revolve(p, &RevolveOptions::default().with_segments(16))
             .unwrap()
@@ -373,15 +370,15 @@ fn coarse_smooth_curves_stay_smooth_and_corners_split() {
     let cone = Shape::parse("cone").unwrap().profile(16);
     assert_eq!(creases(&cone), 1);
     // A chamfer: two 45° turns, each beside a straight run (the top rim's 90° splits too).
-    let chamfer = parse("0 0\n0.5 0\n0.9 0\n1 0.1\n1 0.5\n1 1\n0 1\n").unwrap();
+    let chamfer = Profile::parse("0 0\n0.5 0\n0.9 0\n1 0.1\n1 0.5\n1 1\n0 1\n").unwrap();
     assert_eq!(creases(&chamfer), 3);
     // A square ring: four 90° turns side by side, past 60°.
-    let square = parse("1 0\n2 0\n2 1\n1 1\nclosed\n").unwrap();
+    let square = Profile::parse("1 0\n2 0\n2 1\n1 1\nclosed\n").unwrap();
     assert_eq!(creases(&square), 4);
     // The gallery keeps every corner it had: the goblet's 15 and the candlestick's 11.
     for (name, want) in [("goblet.txt", 15), ("candlestick.txt", 11), ("pawn.txt", 9)] {
         let path = format!("{}/profiles/{name}", env!("CARGO_MANIFEST_DIR"));
-        let p = revolve::profile::load(std::path::Path::new(&path)).unwrap();
+        let p = revolve::Profile::load(std::path::Path::new(&path)).unwrap();
         assert_eq!(creases(&p), want, "{name}");
     }
 }
@@ -415,7 +412,7 @@ fn dense_partial_sweeps_are_simplified_to_what_f32_cut_faces_resolve() {
     // A 10⁶-point half circle: no triangulation of it survives f32 (its ears sag 1e-12), so the profile is
     // simplified; every dropped point lies within the reported distance of the kept outline, the mesh is a
     // sound closed solid, and the kept points' normals are the dense profile's (exact to rounding).
-    let shape = revolve::profile::Shape::parse("sphere").unwrap();
+    let shape = revolve::Shape::parse("sphere").unwrap();
     let n = 1_000_000;
     let prof = shape.profile(n);
     for uvs in [true, false] {
@@ -456,7 +453,7 @@ fn dense_closed_and_creased_profiles_keep_their_corners_when_simplified() {
     // A closed profile (a torus' tube) and a creased one (a cylinder: rims at the corners) simplify to
     // what f32 resolves and keep every crease.
     for (spec, caps) in [("torus", false), ("cylinder", false), ("cone", false)] {
-        let shape = revolve::profile::Shape::parse(spec).unwrap();
+        let shape = revolve::Shape::parse(spec).unwrap();
         let coarse = revolve(
             &shape.profile(64),
             &RevolveOptions::default().with_sweep(270.0).with_caps(caps),
@@ -483,9 +480,7 @@ fn dense_closed_and_creased_profiles_keep_their_corners_when_simplified() {
 #[test]
 fn outlines_that_f32_resolves_are_not_simplified() {
     // 4 000 points of a unit half circle: the plain triangulation survives f32, so nothing is dropped.
-    let prof = revolve::profile::Shape::parse("sphere")
-        .unwrap()
-        .profile(4000);
+    let prof = revolve::Shape::parse("sphere").unwrap().profile(4000);
     let (m, rep) = revolve(
         &prof,
         &RevolveOptions::default().with_segments(8).with_sweep(180.0),

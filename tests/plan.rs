@@ -5,15 +5,11 @@
 //! bit for bit. Lights that cannot change a pixel are dropped, and dropping them changes no bit.
 
 use glam::Vec3;
-use revolve::Mesh;
-use revolve::camera::{Camera, Projection};
-use revolve::profile::{Profile, Shape};
-use revolve::raster::{
-    self, FramePlan, Interpolate, LaneChoice, Lanes, RenderOptions, Resolve, Shading,
+use revolve::raster::{self, FramePlan, Interpolate, LaneChoice, Lanes, Resolve};
+use revolve::{
+    Camera, Light, LightKind, Lighting, Mesh, Profile, Projection, RenderOptions, RevolveOptions,
+    Scene, Shading, Shape, Viewer, render, render_with, revolve,
 };
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
-use revolve::shade::{Light, LightKind, Lighting, Viewer};
 
 /// A closed vase-like solid and an open bowl (a surface seen from both sides).
 fn meshes() -> Vec<(&'static str, Mesh)> {
@@ -93,7 +89,7 @@ fn opts(shading: Shading, lanes: LaneChoice, general: bool) -> RenderOptions {
     }
 }
 
-fn bits(img: &revolve::image::Image) -> Vec<[u32; 3]> {
+fn bits(img: &revolve::Image) -> Vec<[u32; 3]> {
     img.pixels.iter().map(|p| p.map(f32::to_bits)).collect()
 }
 
@@ -107,7 +103,7 @@ fn every_lane_width_gives_the_same_image_bit_for_bit() {
             for (scene_name, lighting) in scenes(&camera) {
                 for mode in Shading::ALL {
                     let what = format!("{mesh_name}, {cam_name}, {scene_name}, {mode}");
-                    let widest = raster::render(
+                    let widest = render(
                         &mesh,
                         &camera,
                         &lighting,
@@ -115,7 +111,7 @@ fn every_lane_width_gives_the_same_image_bit_for_bit() {
                     );
                     assert!(widest.1.shaded_pixels > 300, "{what}: {:?}", widest.1);
                     for &w in &widths {
-                        let got = raster::render(
+                        let got = render(
                             &mesh,
                             &camera,
                             &lighting,
@@ -143,13 +139,13 @@ fn the_planned_frame_equals_the_general_path_within_one_8_bit_step() {
             for (scene_name, lighting) in scenes(&camera) {
                 for mode in Shading::ALL {
                     let what = format!("{mesh_name}, {cam_name}, {scene_name}, {mode}");
-                    let planned = raster::render(
+                    let planned = render(
                         &mesh,
                         &camera,
                         &lighting,
                         &opts(mode, LaneChoice::Auto, false),
                     );
-                    let general = raster::render(
+                    let general = render(
                         &mesh,
                         &camera,
                         &lighting,
@@ -289,11 +285,11 @@ fn a_light_no_drawn_triangle_faces_is_dropped_without_changing_a_bit() {
             );
         }
         // The light kept: `render_with` of the whole prepared lighting (a shader's plan drops nothing).
-        let dropped = raster::render(&sphere, &camera, &behind, &o).0;
-        let kept = raster::render_with(
+        let dropped = render(&sphere, &camera, &behind, &o).0;
+        let kept = render_with(
             &sphere,
             &camera,
-            &revolve::shade::PreparedLighting::new(&behind),
+            &revolve::PreparedLighting::new(&behind),
             &o,
         )
         .0;

@@ -1,12 +1,14 @@
 //! The profile text format and validation: every error names the source, the line and the offending
 //! text; preparation merges, snaps and orients as SPEC §2–3 says.
 
+mod common;
+
 use glam::DVec2;
-use revolve::profile::{Profile, ProfileError, Shape, load, parse, parse_named};
+use revolve::{Profile, ProfileError, Shape};
 
 #[test]
 fn parses_spaces_tabs_commas_comments_and_closed() {
-    let p = parse("# vase\n\n0 0\n1\t0.5  # trailing\n 2, 1\n3,2\nclosed\n").unwrap();
+    let p = Profile::parse("# vase\n\n0 0\n1\t0.5  # trailing\n 2, 1\n3,2\nclosed\n").unwrap();
     assert_eq!(
         p.points(),
         &[
@@ -17,15 +19,15 @@ fn parses_spaces_tabs_commas_comments_and_closed() {
         ]
     );
     assert!(p.is_closed());
-    assert!(!parse("0 0\n1 1\n").unwrap().is_closed());
+    assert!(!Profile::parse("0 0\n1 1\n").unwrap().is_closed());
     assert_eq!(
-        parse("1e-3 -2.5E2\n1 1").unwrap().points()[0],
+        Profile::parse("1e-3 -2.5E2\n1 1").unwrap().points()[0],
         DVec2::new(1e-3, -250.0)
     );
 }
 
 fn err(text: &str) -> String {
-    parse_named(text, "f.txt").unwrap_err().to_string()
+    Profile::parse_named(text, "f.txt").unwrap_err().to_string()
 }
 
 #[test]
@@ -73,7 +75,7 @@ fn errors_name_file_line_and_text() {
 
 #[test]
 fn load_names_missing_file() {
-    let e = load(std::path::Path::new("/nonexistent/x.txt")).unwrap_err();
+    let e = Profile::load(std::path::Path::new("/nonexistent/x.txt")).unwrap_err();
     assert!(matches!(e, ProfileError::Io { .. }));
     assert!(
         e.to_string().starts_with("/nonexistent/x.txt: cannot read"),
@@ -83,13 +85,13 @@ fn load_names_missing_file() {
 
 #[test]
 fn negative_zero_is_on_the_axis() {
-    let p = parse("-0 0\n1 1\n").unwrap();
+    let p = Profile::parse("-0 0\n1 1\n").unwrap();
     assert_eq!(p.points()[0].x.to_bits(), 0.0f64.to_bits());
 }
 
 #[test]
 fn near_duplicates_are_merged_and_counted() {
-    let p = parse("0 0\n1 0\n1 1e-9\n1 1\n1 1\n0 2\n").unwrap();
+    let p = Profile::parse("0 0\n1 0\n1 1e-9\n1 1\n1 1\n0 2\n").unwrap();
     let prep = p.prepare(1e-7, false).unwrap();
     assert_eq!(prep.merged, 2);
     assert_eq!(prep.points.len(), 4);
@@ -97,30 +99,30 @@ fn near_duplicates_are_merged_and_counted() {
 
 #[test]
 fn points_next_to_the_axis_snap_onto_it_and_poles_win_merges() {
-    let p = parse("1e-300 0\n1 0.5\n0 1\n").unwrap();
+    let p = Profile::parse("1e-300 0\n1 0.5\n0 1\n").unwrap();
     let prep = p.prepare(1e-7, false).unwrap();
     assert_eq!(prep.snapped, 1);
     assert_eq!(prep.points[0], DVec2::new(0.0, 0.0));
     // A near-duplicate pair at the end keeps the point on the axis.
-    let p = parse("0 0\n1 0.5\n1e-9 1\n0 1\n").unwrap();
+    let p = Profile::parse("0 0\n1 0.5\n1e-9 1\n0 1\n").unwrap();
     let prep = p.prepare(1e-7, false).unwrap();
     assert_eq!(*prep.points.last().unwrap(), DVec2::new(0.0, 1.0));
 }
 
 #[test]
 fn clockwise_solids_and_closed_profiles_are_reversed() {
-    let cw = parse("0 1\n1 0.5\n0 0\n")
+    let cw = Profile::parse("0 1\n1 0.5\n0 0\n")
         .unwrap()
         .prepare(1e-7, false)
         .unwrap();
     assert!(cw.reversed && cw.solid);
     assert_eq!(cw.points[0], DVec2::new(0.0, 0.0));
-    let ccw = parse("0 0\n1 0.5\n0 1\n")
+    let ccw = Profile::parse("0 0\n1 0.5\n0 1\n")
         .unwrap()
         .prepare(1e-7, false)
         .unwrap();
     assert!(!ccw.reversed);
-    let closed_cw = parse("closed\n2 0\n1.5 -0.5\n1 0\n1.5 0.5\n")
+    let closed_cw = Profile::parse("closed\n2 0\n1.5 -0.5\n1 0\n1.5 0.5\n")
         .unwrap()
         .prepare(1e-7, false)
         .unwrap();
@@ -130,12 +132,12 @@ fn clockwise_solids_and_closed_profiles_are_reversed() {
         DVec2::new(2.0, 0.0),
         "a reversed closed profile keeps its first point"
     );
-    assert!(revolve::profile::signed_area(&closed_cw.points) > 0.0);
+    assert!(common::signed_area(&closed_cw.points) > 0.0);
 }
 
 #[test]
 fn closed_profile_along_the_axis_is_opened_into_a_solid() {
-    let p = parse("closed\n0 -1\n1 0\n0 1\n")
+    let p = Profile::parse("closed\n0 -1\n1 0\n0 1\n")
         .unwrap()
         .prepare(1e-7, false)
         .unwrap();
@@ -148,7 +150,7 @@ fn closed_profile_along_the_axis_is_opened_into_a_solid() {
             DVec2::new(0.0, 1.0)
         ]
     );
-    let twice = parse("closed\n0 0\n0 1\n1 1\n0 2\n0 3\n2 1.5\n")
+    let twice = Profile::parse("closed\n0 0\n0 1\n1 1\n0 2\n0 3\n2 1.5\n")
         .unwrap()
         .prepare(1e-7, false);
     assert!(matches!(

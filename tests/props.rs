@@ -14,10 +14,10 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use glam::DVec2;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError};
-use revolve::Mesh;
-use revolve::profile::{self, Prepared, Profile, ProfileError};
-use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
-use revolve::tangent::Estimator;
+use revolve::{
+    Estimator, Location, Mesh, Prepared, Profile, ProfileError, RevolveError, RevolveOptions,
+    RevolveReport, revolve,
+};
 
 // ---------------------------------------------------------------------------------------------------------
 // Generated profiles.
@@ -559,7 +559,7 @@ fn check_mesh(
     prep: &Prepared,
     region: Option<&[DVec2]>,
     mesh: &Mesh,
-    report: &Report,
+    report: &RevolveReport,
 ) -> Result<(), TestCaseError> {
     let s = opts.segments as usize;
     let full = opts.sweep_deg == 360.0;
@@ -747,7 +747,7 @@ fn check_parse(text: &str) -> Result<(), TestCaseError> {
         .unwrap_or(text)
         .lines()
         .collect();
-    let line_of = |at: &profile::Location| -> Result<&str, TestCaseError> {
+    let line_of = |at: &Location| -> Result<&str, TestCaseError> {
         prop_assert_eq!(&at.source, "<input>");
         prop_assert!(
             (1..=lines.len()).contains(&at.line),
@@ -757,7 +757,7 @@ fn check_parse(text: &str) -> Result<(), TestCaseError> {
         );
         Ok(lines[at.line - 1])
     };
-    match profile::parse(text) {
+    match Profile::parse(text) {
         Ok(p) => {
             prop_assert!(p.points().iter().all(|q| q.is_finite() && q.x >= 0.0));
             let has_closed = lines.iter().any(|l| {
@@ -833,7 +833,7 @@ proptest! {
     ) {
         let sep = if comma { ", " } else { "\t" };
         let text: String = pts.iter().map(|(x, y)| format!("{x}{sep}{y}  # c\n")).collect();
-        let p = profile::parse(&text).unwrap();
+        let p = Profile::parse(&text).unwrap();
         let want: Vec<DVec2> = pts.iter().map(|&(x, y)| DVec2::new(x, y)).collect();
         prop_assert_eq!(p.points(), &want[..]);
     }
@@ -882,7 +882,7 @@ fn frozen_cusp_walk_without_creases() {
 // Bugs found by the properties (minimal inputs). Each must give a sound mesh or an error.
 
 fn sound_or_error(text: &str, opts: RevolveOptions) {
-    let profile = profile::parse(text).expect("the text is a valid profile");
+    let profile = Profile::parse(text).expect("the text is a valid profile");
     match revolve(&profile, &opts) {
         Ok((mesh, report)) => {
             let problems = mesh.problems(1e-6);
@@ -995,7 +995,7 @@ fn bug_caps_crossing_the_profile_are_accepted_with_a_full_sweep() {
         "1 0\n1 1\n2 0.5\n",
         "0 0\n0.9546960480914916 0.29758268726269754\n1.9537867629476953 0.25494768417696784\n",
     ] {
-        let profile = profile::parse(text).unwrap();
+        let profile = Profile::parse(text).unwrap();
         let caps = RevolveOptions::default().with_caps(true).with_segments(3);
         assert!(
             matches!(

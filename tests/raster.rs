@@ -8,15 +8,12 @@
 use std::path::{Path, PathBuf};
 
 use glam::{DVec2, Vec3, Vec4};
-use revolve::Mesh;
-use revolve::camera::{Camera, Projection};
-use revolve::image::Image;
-use revolve::profile::{Profile, Shape};
-use revolve::raster::{
-    self, NO_TRIANGLE, PerspectivePlanes, RenderOptions, RenderStats, Shading, SurfaceShader,
+use revolve::raster::{self, NO_TRIANGLE, PerspectivePlanes};
+use revolve::{
+    Camera, Image, Light, LightKind, Lighting, Material, Mesh, PreparedLighting, Profile,
+    Projection, RenderOptions, RenderStats, RevolveOptions, Shading, Shape, SurfaceShader, Viewer,
+    render, render_with, revolve,
 };
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::shade::{Light, LightKind, Lighting, Material, PreparedLighting, Viewer};
 
 /// Largest per-channel difference (8-bit sRGB) a reference-image pixel may have.
 const IMAGE_CHANNEL_TOLERANCE: u8 = 2;
@@ -95,7 +92,7 @@ fn revolved_sphere(segments: u32, points: usize) -> Mesh {
 
 /// The gallery vase (a closed solid with an inner wall), revolved with `segments`.
 fn vase(segments: u32) -> Mesh {
-    let profile = revolve::profile::load(Path::new("profiles/vase.txt")).unwrap();
+    let profile = revolve::Profile::load(Path::new("profiles/vase.txt")).unwrap();
     let opts = RevolveOptions::default()
         .with_segments(segments)
         .with_uvs(false);
@@ -618,7 +615,7 @@ fn floor_crossing_the_near_plane_is_drawn_only_in_front() {
         );
     }
     for mode in Shading::ALL {
-        let (img, stats) = raster::render(&floor, &cam, &lighting(&cam), &opts(w, h, mode));
+        let (img, stats) = render(&floor, &cam, &lighting(&cam), &opts(w, h, mode));
         assert_finite(&img, "floor");
         assert_eq!(stats.triangles_drawn, 2);
     }
@@ -709,7 +706,7 @@ fn triangle_behind_the_eye_draws_nothing() {
             .iter()
             .all(|&t| t == NO_TRIANGLE)
     );
-    let (img, stats) = raster::render(&m, &cam, &lighting(&cam), &opts(40, 30, Shading::Phong));
+    let (img, stats) = render(&m, &cam, &lighting(&cam), &opts(40, 30, Shading::Phong));
     assert_eq!(
         stats,
         RenderStats {
@@ -740,7 +737,7 @@ fn huge_quad_in_front_of_the_camera_fills_the_image() {
         false,
     );
     for mode in Shading::ALL {
-        let (img, stats) = raster::render(&q, &cam, &lighting(&cam), &opts(40, 30, mode));
+        let (img, stats) = render(&q, &cam, &lighting(&cam), &opts(40, 30, mode));
         assert_finite(&img, "huge quad");
         assert_eq!(stats.shaded_pixels, 40 * 30, "{mode}");
     }
@@ -757,7 +754,7 @@ fn faceted_gives_one_colour_per_triangle() {
     let mesh = revolved_sphere(16, 9);
     let cam = framing(&mesh);
     let light = lighting(&cam);
-    let (img, _) = raster::render(&mesh, &cam, &light, &opts(96, 96, Shading::Faceted));
+    let (img, _) = render(&mesh, &cam, &light, &opts(96, 96, Shading::Faceted));
     let ids = raster::visibility(&mesh, &cam, 96, 96);
     let mut seen = std::collections::HashMap::new();
     for (i, &t) in ids.iter().enumerate() {
@@ -823,7 +820,7 @@ fn gouraud_at_a_vertex_pixel_equals_the_vertex_lighting() {
     let (w, h) = (160u32, 160u32);
     let cam = framing(&mesh);
     let light = lighting(&cam);
-    let (img, _) = raster::render(&mesh, &cam, &light, &opts(w, h, Shading::Gouraud));
+    let (img, _) = render(&mesh, &cam, &light, &opts(w, h, Shading::Gouraud));
     let ids = raster::visibility(&mesh, &cam, w, h);
     let vertex_color =
         |v: usize| light.shade(Vec3::from(mesh.positions[v]), Vec3::from(mesh.normals[v]));
@@ -875,7 +872,7 @@ fn phong_lights_the_interpolated_normal_and_position() {
     let (w, h) = (64u32, 64u32);
     let cam = framing(&mesh);
     let light = local_lighting(&cam);
-    let (img, _) = raster::render(&mesh, &cam, &light, &opts(w, h, Shading::Phong));
+    let (img, _) = render(&mesh, &cam, &light, &opts(w, h, Shading::Phong));
     let ids = raster::visibility(&mesh, &cam, w, h);
     let stage = raster::FrameShading::new(&mesh, &light, Shading::Phong);
     let m = cam.view_projection(1.0);
@@ -953,7 +950,7 @@ fn open_surface_back_side_is_lit_with_the_flipped_normal() {
         ..lighting(&cam)
     };
     for mode in Shading::ALL {
-        let (img, stats) = raster::render(&q, &cam, &light, &opts(40, 30, mode));
+        let (img, stats) = render(&q, &cam, &light, &opts(40, 30, mode));
         assert!(stats.shaded_pixels > 50, "{mode}");
         let c = Vec3::from(img.get(20, 20));
         let expect = light.shade(Vec3::new(0.0, 1.0, -3.0), Vec3::Z);
@@ -961,7 +958,7 @@ fn open_surface_back_side_is_lit_with_the_flipped_normal() {
             (c - expect).abs().max_element() < 1e-4,
             "{mode}: {c} vs {expect} (lit from the front side)"
         );
-        let (_, culled) = raster::render(
+        let (_, culled) = render(
             &Mesh {
                 closed: true,
                 ..q.clone()
@@ -982,7 +979,7 @@ fn open_surface_back_side_is_lit_with_the_flipped_normal() {
 fn stats_count_triangles_and_shaded_pixels() {
     let mesh = revolved_sphere(24, 13);
     let cam = framing(&mesh);
-    let (img, stats) = raster::render(
+    let (img, stats) = render(
         &mesh,
         &cam,
         &lighting(&cam),
@@ -1050,14 +1047,14 @@ fn no_nan_in_any_render() {
         for cam in [&cam, &inside, &edge_on] {
             for light in &lights {
                 for mode in Shading::ALL {
-                    let (img, _) = raster::render(mesh, cam, light, &opts(48, 40, mode));
+                    let (img, _) = render(mesh, cam, light, &opts(48, 40, mode));
                     assert_finite(&img, &format!("{mode}"));
                 }
             }
         }
     }
     // Inside a closed mesh every face is a back face: the background.
-    let (_, stats) = raster::render(&sphere, &inside, &lights[0], &opts(48, 40, Shading::Phong));
+    let (_, stats) = render(&sphere, &inside, &lights[0], &opts(48, 40, Shading::Phong));
     assert_eq!(stats.shaded_pixels, 0);
     // A NaN background is sanitised too.
     let o = RenderOptions {
@@ -1065,10 +1062,7 @@ fn no_nan_in_any_render() {
         ..opts(8, 8, Shading::Faceted)
     };
     assert!(o.validate().is_err());
-    assert_finite(
-        &raster::render(&sphere, &cam, &lights[0], &o).0,
-        "nan background",
-    );
+    assert_finite(&render(&sphere, &cam, &lights[0], &o).0, "nan background");
 }
 
 /// Sizes: zero gives an empty image without panicking, `validate` explains out-of-range sizes.
@@ -1076,7 +1070,7 @@ fn no_nan_in_any_render() {
 fn zero_and_oversized_images_are_handled() {
     let mesh = uv_sphere(1.0, 8, 4);
     let cam = framing(&mesh);
-    let (img, stats) = raster::render(&mesh, &cam, &lighting(&cam), &opts(0, 10, Shading::Phong));
+    let (img, stats) = render(&mesh, &cam, &lighting(&cam), &opts(0, 10, Shading::Phong));
     assert!(img.pixels.is_empty() && stats.shaded_pixels == 0);
     assert!(opts(0, 10, Shading::Phong).validate().is_err());
     assert!(
@@ -1114,7 +1108,7 @@ fn render_is_identical_for_any_thread_count() {
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            pool.install(|| raster::render(&mesh, &cam, &light, &o))
+            pool.install(|| render(&mesh, &cam, &light, &o))
         };
         let (one, s1) = run(1);
         for threads in [2, 3, 7] {
@@ -1149,7 +1143,7 @@ fn render_into_a_reused_image_equals_render() {
                 let light = lighting(&cam);
                 let prepared = PreparedLighting::new(&light);
                 let o = opts(w, h, mode);
-                let (want, want_stats) = raster::render(mesh, &cam, &light, &o);
+                let (want, want_stats) = render(mesh, &cam, &light, &o);
                 let stats = raster::render_into(&mut img, mesh, &cam, &prepared, &o);
                 assert_eq!(stats, want_stats, "{mode} {what} {w}x{h}");
                 assert!(
@@ -1180,7 +1174,7 @@ fn custom_shader_plugs_in() {
     }
     let mesh = bowl(24);
     let cam = framing(&mesh);
-    let (img, stats) = raster::render_with(&mesh, &cam, &Normals, &opts(64, 64, Shading::Phong));
+    let (img, stats) = render_with(&mesh, &cam, &Normals, &opts(64, 64, Shading::Phong));
     assert!(stats.shaded_pixels > 500);
     let ids = raster::visibility(&mesh, &cam, 64, 64);
     for (i, &t) in ids.iter().enumerate() {
@@ -1278,7 +1272,7 @@ fn reference_images_match_for_each_mode() {
                 background: Vec3::splat(0.03),
                 ..opts(96, 96, mode)
             };
-            let (img, _) = raster::render(mesh, &cam, &light, &o);
+            let (img, _) = render(mesh, &cam, &light, &o);
             assert_finite(&img, name);
             check_reference(&format!("{name}_{}", mode.name()), &img);
         }

@@ -5,14 +5,13 @@
 use std::f64::consts::{PI, TAU};
 
 use glam::{DVec2, DVec3, Vec3};
-use revolve::camera::{Camera, Projection};
 use revolve::exact::{ExactSurface, Hit};
-use revolve::image::srgb8;
-use revolve::profile::Shape;
-use revolve::raster::{RenderOptions, Shading};
 use revolve::reference::{ReferenceImage, render_reference};
 use revolve::scene::default_lights;
-use revolve::shade::{Light, LightKind, Lighting, Material, Viewer};
+use revolve::{
+    Camera, Light, LightKind, Lighting, Material, Projection, RenderOptions, Shading, Shape,
+    Viewer, srgb8,
+};
 
 /// A small deterministic generator (Knuth's MMIX LCG, the top 53 bits as the fraction).
 struct Lcg(u64);

@@ -1,11 +1,10 @@
 //! Revolution: structural guarantees of SPEC §2–4 on analytic shapes and hand-made profiles, across option
 //! combinations, plus each special rule (poles, apexes, seams, creases, caps, cut faces) by name.
 
+mod common;
+
 use glam::DVec2;
-use revolve::Mesh;
-use revolve::profile::{Profile, Shape, parse};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::tangent::Estimator;
+use revolve::{Estimator, Mesh, Profile, RevolveOptions, Shape, revolve};
 
 fn sound(mesh: &Mesh, what: &str) {
     let p = mesh.problems(1e-6);
@@ -14,7 +13,7 @@ fn sound(mesh: &Mesh, what: &str) {
 
 fn goblet() -> Profile {
     // Non-convex solid: foot, thin stem, cup with a wall, back down inside to the axis.
-    parse(
+    Profile::parse(
         "0 0\n0.4 0\n0.4 0.05\n0.08 0.1\n0.06 0.5\n0.1 0.6\n0.45 0.8\n0.5 1.2\n0.45 1.2\n0.4 0.85\n0.1 0.68\n0 0.66\n",
     )
     .unwrap()
@@ -43,11 +42,11 @@ fn all_shapes() -> Vec<(String, Profile)> {
     v.push(("goblet".into(), goblet()));
     v.push((
         "lampshade".into(),
-        parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap(),
+        Profile::parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap(),
     ));
     v.push((
         "bowl".into(),
-        parse("0 0\n0.3 0.02\n0.5 0.1\n0.6 0.3\n0.62 0.4\n").unwrap(),
+        Profile::parse("0 0\n0.3 0.02\n0.5 0.1\n0.6 0.3\n0.62 0.4\n").unwrap(),
     ));
     v
 }
@@ -112,7 +111,7 @@ fn sphere_volume_converges_to_four_thirds_pi() {
 
 #[test]
 fn capped_lampshade_is_a_closed_solid() {
-    let prof = parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap();
+    let prof = Profile::parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap();
     for sweep in [360.0, 90.0] {
         let (mesh, rep) = revolve(
             &prof,
@@ -253,7 +252,7 @@ fn creases_split_sharp_rims_and_crease_180_never_splits() {
     let (_, rep) = revolve(&prof, &RevolveOptions::default().with_crease(180.0)).unwrap();
     assert_eq!(rep.creases, 0);
     // A crease splits into two vertices with the flat normals of their own segments.
-    let p = parse("0 0\n1 0\n1 1\n0 1\n").unwrap();
+    let p = Profile::parse("0 0\n1 0\n1 1\n0 1\n").unwrap();
     let (mesh, _) = revolve(
         &p,
         &RevolveOptions::default().with_segments(4).with_uvs(false),
@@ -272,7 +271,7 @@ fn creases_split_sharp_rims_and_crease_180_never_splits() {
 
 #[test]
 fn clockwise_solid_is_reversed_and_reported() {
-    let p = parse("0 1\n1 0.5\n0 0\n").unwrap();
+    let p = Profile::parse("0 1\n1 0.5\n0 0\n").unwrap();
     let (mesh, rep) = revolve(&p, &RevolveOptions::default()).unwrap();
     assert!(rep.reversed);
     assert!(rep.to_string().contains("reversed"));
@@ -282,7 +281,7 @@ fn clockwise_solid_is_reversed_and_reported() {
 
 #[test]
 fn flip_reverses_open_profiles_and_is_ignored_for_solids() {
-    let open = parse("1 0\n1 1\n").unwrap();
+    let open = Profile::parse("1 0\n1 1\n").unwrap();
     let (a, _) = revolve(&open, &RevolveOptions::default().with_segments(4)).unwrap();
     let (b, rep) = revolve(
         &open,
@@ -309,7 +308,7 @@ fn goblet_cut_faces_triangulate_the_non_convex_region() {
     // The start cut face lies in the plane z = 0 (θ0 = 0): its area equals the polygon's, so no triangle
     // outside the non-convex region was kept and none is missing.
     let poly: Vec<DVec2> = goblet().points().to_vec();
-    let area = revolve::profile::signed_area(&poly);
+    let area = common::signed_area(&poly);
     let flat: f64 = (0..mesh.triangle_count())
         .filter(|&t| {
             mesh.triangle(t).iter().all(|&i| {
@@ -358,7 +357,7 @@ fn bad_options_are_errors_naming_the_value() {
 
 #[test]
 fn uv_v_is_arc_length_fraction() {
-    let p = parse("1 0\n1 1\n1 3\n").unwrap();
+    let p = Profile::parse("1 0\n1 1\n1 3\n").unwrap();
     let (mesh, _) = revolve(&p, &RevolveOptions::default().with_segments(3)).unwrap();
     let vs: Vec<f32> = (0..3).map(|r| mesh.uvs[r * 4][1]).collect();
     assert_eq!(vs, [0.0, 1.0 / 3.0, 1.0]);

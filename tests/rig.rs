@@ -19,9 +19,7 @@
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use revolve::raster::{self, Shading};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
+use revolve::{RevolveOptions, Scene, Shading, render, revolve};
 
 /// Image side, pixels.
 const SIZE: u32 = 200;
@@ -44,17 +42,17 @@ fn gallery() -> Vec<PathBuf> {
 /// The peak highlight of the profile at `path` under `scene`'s default framing and lights, and the number of
 /// pixels whose highlight is at least [`HIGHLIGHT_MIN`].
 fn peak_highlight(path: &Path, scene: &Scene) -> (f32, usize) {
-    let profile = revolve::profile::load(path).unwrap();
+    let profile = revolve::Profile::load(path).unwrap();
     let (mesh, _) = revolve(&profile, &RevolveOptions::default()).unwrap();
     let (camera, lighting, opts) = scene.resolve_mesh(&mesh);
     assert_eq!(
         (opts.width, opts.height, opts.shading),
         (SIZE, SIZE, Shading::Phong)
     );
-    let (lit, _) = raster::render(&mesh, &camera, &lighting, &opts);
+    let (lit, _) = render(&mesh, &camera, &lighting, &opts);
     let mut matte = lighting.clone();
     matte.material.specular = Vec3::ZERO;
-    let (flat, _) = raster::render(&mesh, &camera, &matte, &opts);
+    let (flat, _) = render(&mesh, &camera, &matte, &opts);
     let mut peak = 0f32;
     let mut count = 0;
     for (a, b) in lit.pixels.iter().zip(&flat.pixels) {

@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 
 use gltf::json::Value;
 
-mod util;
-use util::{BIN, Dir, Run};
+mod common;
+use common::{BIN, Dir, Run};
 
 // ---------------------------------------------------------------------------------------------------------
 // Helpers: random names and `.gltf` pairs (the harness itself is in `tests/util/mod.rs`).

@@ -1,11 +1,8 @@
 //! Scanline plots: Gouraud's Mach bands measured on a coarse sphere, and the SVG chart's structure.
 
-use revolve::image::Image;
-use revolve::profile::Shape;
-use revolve::raster::{self, NO_TRIANGLE, Shading};
-use revolve::revolve::{RevolveOptions, revolve};
+use revolve::raster::{self, NO_TRIANGLE};
 use revolve::scanline::{derivative, highlight_row, plot_svg, scanline, scanline_unrounded};
-use revolve::scene::Scene;
+use revolve::{Image, RevolveOptions, Scene, Shading, Shape, render, revolve};
 
 const SIZE: u32 = 256;
 
@@ -18,9 +15,9 @@ fn coarse_sphere() -> (Image, Image, Vec<u32>) {
     (scene.image.width, scene.image.height) = (SIZE, SIZE);
     let (camera, lighting, mut opts) = scene.resolve_mesh(&mesh);
     opts.shading = Shading::Gouraud;
-    let (gouraud, _) = raster::render(&mesh, &camera, &lighting, &opts);
+    let (gouraud, _) = render(&mesh, &camera, &lighting, &opts);
     opts.shading = Shading::Phong;
-    let (phong, _) = raster::render(&mesh, &camera, &lighting, &opts);
+    let (phong, _) = render(&mesh, &camera, &lighting, &opts);
     let ids = raster::visibility(&mesh, &camera, SIZE, SIZE);
     (gouraud, phong, ids)
 }

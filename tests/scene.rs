@@ -3,14 +3,12 @@
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3, Vec4};
-use revolve::Mesh;
-use revolve::camera::{Camera, Projection};
-use revolve::raster::Shading;
 use revolve::scene::{
-    self, DEFAULT_LIGHT_RIG, Location, ProjectionKind, Scene, SceneError, View, ViewerKind,
-    default_lights, enclosing_sphere,
+    self, DEFAULT_LIGHT_RIG, Location, ProjectionKind, ViewerKind, default_lights, enclosing_sphere,
 };
-use revolve::shade::{LightKind, Material, Viewer};
+use revolve::{
+    Camera, LightKind, Material, Mesh, Projection, Scene, SceneError, Shading, View, Viewer,
+};
 
 const UNIT_BOX: ([f32; 3], [f32; 3]) = ([-1.0, 0.0, -1.0], [1.0, 2.0, 1.0]);
 
@@ -1378,10 +1376,9 @@ fn samples_from_flags_are_checked() {
 /// The height in pixels the gallery vase takes in `scene`'s image, framed as `revolve render` frames it.
 fn vase_height_px(scene: &Scene) -> f32 {
     let profile =
-        revolve::profile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt"))
+        revolve::Profile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt"))
             .unwrap();
-    let (mesh, _) =
-        revolve::revolve::revolve(&profile, &revolve::revolve::RevolveOptions::default()).unwrap();
+    let (mesh, _) = revolve::revolve(&profile, &revolve::RevolveOptions::default()).unwrap();
     let (camera, _, opts) = scene.resolve_mesh(&mesh);
     let vp = camera.view_projection(scene.aspect());
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
@@ -1437,5 +1434,5 @@ fn readme_scene_example_is_the_aimed_sample() {
     let block = &block[block.find("```toml\n").unwrap() + 8..];
     let block = &block[..block.find("```").unwrap()];
     assert_eq!(block, body);
-    revolve::scene::Scene::parse(block).expect("the README's example loads");
+    revolve::Scene::parse(block).expect("the README's example loads");
 }

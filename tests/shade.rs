@@ -1,9 +1,7 @@
 //! Blinn-Phong (SPEC §5) term by term against hand-computed values, and its degenerate cases.
 
 use glam::Vec3;
-use revolve::shade::{
-    HALF_VECTOR_EPSILON, Light, LightKind, Lighting, Material, Viewer, specular_power,
-};
+use revolve::{HALF_VECTOR_EPSILON, Light, LightKind, Lighting, Material, Viewer, specular_power};
 
 const TOL: f32 = 1e-6;
 

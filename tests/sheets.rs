@@ -1,9 +1,9 @@
 //! The lecture's sheets from the command line: `compare --terms` and `compare --vary`, their layouts, their
 //! rows and their usage errors (exit 2, naming the key and listing the valid ones).
 
-mod util;
+mod common;
 
-use util::{Dir, gallery};
+use common::{Dir, gallery};
 
 fn png_size(bytes: Vec<u8>) -> (u32, u32) {
     let decoder = png::Decoder::new(std::io::Cursor::new(bytes));

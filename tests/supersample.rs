@@ -2,15 +2,12 @@
 //! linear light, and flat regions keep their colour.
 
 use glam::Vec3;
-use revolve::Mesh;
-use revolve::camera::Camera;
-use revolve::image::Image;
-use revolve::profile::Shape;
-use revolve::raster::{self, NO_TRIANGLE, RenderOptions, Shading};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
-use revolve::shade::Lighting;
+use revolve::raster::{self, NO_TRIANGLE};
 use revolve::supersample::render_supersampled;
+use revolve::{
+    Camera, Image, Lighting, Mesh, RenderOptions, RevolveOptions, Scene, Shading, Shape, render,
+    revolve,
+};
 
 const W: u32 = 96;
 const H: u32 = 72;
@@ -29,13 +26,13 @@ fn bits(img: &Image) -> Vec<[u32; 3]> {
     img.pixels.iter().map(|p| p.map(f32::to_bits)).collect()
 }
 
-/// One sample per pixel is `raster::render` itself: the same bits and the same stats, in every mode.
+/// One sample per pixel is `render` itself: the same bits and the same stats, in every mode.
 #[test]
 fn one_sample_is_exactly_the_plain_render() {
     let (mesh, camera, lighting, mut opts) = sphere();
     for mode in Shading::ALL {
         opts.shading = mode;
-        let (plain, plain_stats) = raster::render(&mesh, &camera, &lighting, &opts);
+        let (plain, plain_stats) = render(&mesh, &camera, &lighting, &opts);
         let (img, stats) = render_supersampled(&mesh, &camera, &lighting, &opts, 1).unwrap();
         assert_eq!((img.width, img.height), (W, H));
         assert_eq!(bits(&img), bits(&plain), "{mode}");
@@ -146,7 +143,7 @@ fn flat_regions_keep_their_colour() {
 }
 
 /// Other sample counts are refused with the allowed ones named, and so is a frame whose enlarged side would
-/// pass `MAX_DIMENSION` (which `raster::render` would clamp, giving a wrongly scaled image).
+/// pass `MAX_DIMENSION` (which `render` would clamp, giving a wrongly scaled image).
 #[test]
 fn bad_sample_counts_and_oversized_frames_are_refused() {
     let (mesh, camera, lighting, opts) = sphere();

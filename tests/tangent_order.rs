@@ -2,8 +2,8 @@
 //! first-order error by about 2×, a second-order one by about 4×; `analytic` is exact to 1e-12 rad.
 
 use glam::DVec2;
-use revolve::profile::Shape;
-use revolve::tangent::{Estimator, PointTangent, normal_of, tangents};
+use revolve::tangent::{PointTangent, normal_of, tangents};
+use revolve::{Estimator, Shape};
 
 /// Exact outward normal of the ellipse `(a cos t, b sin t)` at a point on it: ∝ (x/a², y/b²).
 fn ellipse_normal(p: DVec2, a: f64, b: f64) -> DVec2 {

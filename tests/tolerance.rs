@@ -10,14 +10,12 @@ use std::fs;
 use std::path::Path;
 
 use glam::{DVec2, DVec3};
-use revolve::Mesh;
 use revolve::exact::ExactSurface;
-use revolve::profile::{Profile, Shape};
-use revolve::revolve::{Report, RevolveOptions, revolve};
 use revolve::tolerance::{self, Outline};
+use revolve::{Mesh, Profile, RevolveOptions, RevolveReport, Shape, revolve};
 
-mod util;
-use util::{Dir, number_before};
+mod common;
+use common::{Dir, number_before};
 
 /// The analytic shapes, by the names `Shape::parse` and the CLI's `@shape` take.
 const SHAPES: [&str; 5] = ["sphere", "ellipsoid", "torus", "cylinder", "cone"];
@@ -271,7 +269,7 @@ fn normal_angles(tris: &[[DVec3; 3]], scale: f64) -> Vec<(f64, f64)> {
 
 /// Revolves `profile` with `opts`; the profile must come through unmerged and unsnapped, so that the polyline
 /// the measurements use is the one the mesh revolves.
-fn revolved(profile: &Profile, opts: &RevolveOptions) -> (Mesh, Report) {
+fn revolved(profile: &Profile, opts: &RevolveOptions) -> (Mesh, RevolveReport) {
     let (mesh, report) = revolve(profile, opts).expect("revolve");
     assert_eq!((report.merged, report.snapped), (0, 0), "{report:?}");
     (mesh, report)

@@ -2,12 +2,9 @@
 //! edges and the background are left alone.
 
 use glam::{Vec3, Vec4};
-use revolve::Mesh;
-use revolve::camera::Camera;
-use revolve::image::Image;
-use revolve::raster::{self, NO_TRIANGLE, Shading};
-use revolve::scene::Scene;
+use revolve::raster::{self, NO_TRIANGLE};
 use revolve::wireframe::{edge_pixels, overlay_wireframe};
+use revolve::{Camera, Image, Mesh, Scene, Shading, render};
 
 const W: u32 = 160;
 const H: u32 = 120;
@@ -78,7 +75,7 @@ fn overlaid(mesh: &Mesh) -> (Image, Image, Camera, Vec<u32>) {
     (scene.image.width, scene.image.height) = (W, H);
     let (camera, lighting, mut opts) = scene.resolve_mesh(mesh);
     opts.shading = Shading::Faceted;
-    let (before, _) = raster::render(mesh, &camera, &lighting, &opts);
+    let (before, _) = render(mesh, &camera, &lighting, &opts);
     let mut after = before.clone();
     overlay_wireframe(&mut after, mesh, &camera, INK);
     let ids = raster::visibility(mesh, &camera, W, H);

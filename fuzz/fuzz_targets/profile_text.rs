@@ -4,8 +4,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use revolve::profile::{self, Profile};
-use revolve::revolve::{RevolveOptions, revolve};
+use revolve::{Profile, RevolveOptions, revolve};
 
 /// Profiles longer than this are cut to their first `MAX_POINTS` points before revolving, so that no single
 /// input can take long (the parser itself still sees the whole input).
@@ -15,7 +14,7 @@ fuzz_target!(|bytes: &[u8]| {
     let Ok(text) = std::str::from_utf8(bytes) else {
         return;
     };
-    match profile::parse(text) {
+    match Profile::parse(text) {
         Ok(p) => {
             if p.points().len() > MAX_POINTS {
                 if let Ok(cut) = Profile::new(p.points()[..MAX_POINTS].to_vec(), p.is_closed()) {

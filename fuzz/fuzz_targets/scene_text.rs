@@ -6,10 +6,7 @@
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use revolve::mesh::Mesh;
-use revolve::profile::Shape;
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
+use revolve::{Mesh, RevolveOptions, Scene, Shape, revolve};
 
 /// The sphere every accepted scene is resolved against: 9 profile points, 8 segments, built once.
 fn sphere() -> &'static Mesh {

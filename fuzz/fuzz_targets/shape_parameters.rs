@@ -5,8 +5,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use revolve::profile::{Profile, Shape};
-use revolve::revolve::{RevolveOptions, revolve};
+use revolve::{Profile, RevolveOptions, Shape, revolve};
 
 fuzz_target!(|bytes: &[u8]| {
     let Some((&first, rest)) = bytes.split_first() else {

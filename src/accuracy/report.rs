@@ -126,7 +126,7 @@ pub fn summary_markdown(study: &Study) -> String {
     let _ = writeln!(
         s,
         "**Timing:** every time is the median of {} in-process runs on {} rayon thread(s): `mesh_ms` is mesh \
-         generation (`revolve::revolve::revolve`), `render_ms` one `revolve::raster::render` into a new image; \
+         generation (`revolve::revolve`), `render_ms` one `revolve::render` into a new image; \
          errors are measured outside the timed runs. Points: {}.\n",
         o.repeats,
         study.threads,

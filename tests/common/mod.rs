@@ -1,7 +1,8 @@
-//! The harness of the tests that run the built `revolve` binary (`tests/cli.rs`, `tests/robustness.rs`,
-//! `tests/tolerance.rs`), as ripgrep's `tests/util.rs` is: a fresh temporary directory per test, runs of the
-//! binary in it, and assertions on what a run did. Each test crate compiles this module on its own and uses
-//! only part of it, hence the `dead_code` allowance.
+//! Helpers shared by the integration tests. The harness of the tests that run the built `revolve` binary
+//! (`tests/cli.rs`, `tests/robustness.rs`, `tests/tolerance.rs`), as ripgrep's `tests/util.rs` is: a fresh
+//! temporary directory per test, runs of the binary in it, and assertions on what a run did; and the checks
+//! and meshes the library tests share. Each test crate compiles this module on its own and uses only part of
+//! it, hence the `dead_code` allowance.
 
 #![allow(dead_code)]
 
@@ -245,4 +246,14 @@ pub fn number_before(line: &str, word: &str) -> u64 {
         .map_or(0, |i| i + 1)..]
         .parse()
         .unwrap_or_else(|_| panic!("a number before {word:?} in {line:?}"))
+}
+
+/// The signed area of the polygon through `pts` (closed implicitly), positive when counter-clockwise.
+pub fn signed_area(pts: &[glam::DVec2]) -> f64 {
+    let o = pts[0];
+    let mut a = 0.0;
+    for i in 1..pts.len().saturating_sub(1) {
+        a += (pts[i] - o).perp_dot(pts[i + 1] - o);
+    }
+    0.5 * a
 }
