@@ -1,9 +1,12 @@
 //! Revolution: sweeping a prepared profile about +y into a [`Mesh`] (SPEC §1–4).
 //!
-//! Stages: [`Profile::prepare`] (merge, snap, orient) → [`tangent::tangents`] (one tangent per point, two at
-//! creases) → **columns** (one per profile vertex: a ring off the axis, wedge copies or a single vertex on
-//! it) → **strips** between consecutive columns → caps and cut faces → a final check that drops any
-//! triangle whose f32 corners have zero area.
+//! Stages, each a function that [`revolve()`] calls in turn: **prepare** ([`Profile::prepare`]: merge, snap,
+//! orient) → **tangents** ([`tangent::tangents`]: one tangent per point, two at creases; for a partial sweep of a
+//! solid, the cut faces' triangulation too) → **columns** (one per profile vertex: a ring off the axis, wedge
+//! copies or a single vertex on it; the segment count) → **budget** (the vertex and triangle counts, refused
+//! before anything is allocated when they exceed the indices, the caller's limit or the memory) → **body** (the
+//! columns' vertices and the strips between consecutive columns, in parallel) → **ends** (caps and cut faces) →
+//! **check** (drops any triangle whose f32 corners have zero area).
 //!
 //! Rules, each from the SPEC:
 //! - A point at angle θ is `R_y(θ)·(x, y, 0) = (x cos θ, y, −x sin θ)`; its normal is `R_y(θ)·N_z`.
@@ -468,26 +471,10 @@ pub fn revolve(
     opts: &RevolveOptions,
 ) -> Result<(Mesh, RevolveReport), RevolveError> {
     opts.validate()?;
-    let mut prep = profile.prepare(opts.merge_tolerance, opts.flip)?;
-    if opts.estimator == Estimator::Analytic && prep.derivatives.is_none() {
-        return Err(RevolveError::AnalyticNeedsDerivatives(
-            profile.source().to_string(),
-        ));
-    }
-    let capped = opts.caps && !prep.closed && !prep.solid;
-    if capped && signed_area(&capped_polygon(&prep.points)) < 0.0 {
-        // With caps an open profile becomes a solid: orient it like one.
-        reverse_open(&mut prep);
-        prep.reversed = true;
-    }
+    let source = profile.source();
+    let (mut prep, capped) = prepare(profile, opts)?;
     let crease = opts.crease_deg.to_radians();
-    let mut tangents = tangent::tangents(
-        &prep.points,
-        prep.closed,
-        prep.derivatives.as_deref(),
-        opts.estimator,
-        crease,
-    );
+    let mut tangents = tangents(&prep, opts.estimator, crease);
     let mut report = RevolveReport {
         merged: prep.merged,
         snapped: prep.snapped,
@@ -501,84 +488,172 @@ pub fn revolve(
     let full = opts.sweep_deg == 360.0;
     let cut = !full && (prep.solid || capped);
     let (polygon, cut_tris) = if cut {
-        cut_faces(
-            &mut prep,
-            &mut tangents,
-            capped,
-            opts,
-            profile.source(),
-            &mut report,
-        )?
+        cut_faces(&mut prep, &mut tangents, capped, opts, source, &mut report)?
     } else {
         (Vec::new(), Vec::new())
     };
     let columns = columns(&prep, &tangents, crease, opts.uvs, &mut report);
     report.segments = chosen_segments(&prep, capped, opts)?;
     report.segments_chosen = opts.tolerance.is_some() || opts.max_normal_error_deg.is_some();
-
-    let s = report.segments as usize;
-    let wrap = full && !opts.uvs;
-    let theta0 = opts.start_deg.to_radians();
-    let step = opts.sweep_deg.to_radians() / s as f64;
-    // cos/sin at every column angle; a full sweep's last angle is the first's, bit for bit.
-    let mut cs: Vec<(f64, f64)> = (0..=s)
-        .map(|j| {
-            let t = theta0 + j as f64 * step;
-            (t.cos(), t.sin())
-        })
-        .collect();
-    if full {
-        cs[s] = cs[0];
+    let sweep = Sweep::new(report.segments, opts, full);
+    if capped {
+        check_caps(&prep.points, source)?;
     }
-    let mid: Vec<(f64, f64)> = (0..s)
-        .map(|j| {
-            let t = theta0 + (j as f64 + 0.5) * step;
-            (t.cos(), t.sin())
-        })
-        .collect();
-    let ring_len = if wrap { s } else { s + 1 };
+    let cap_ends = cap_ends(&prep.points, capped);
+    let extra = Counts {
+        vertices: cap_ends.len() as u64 * (sweep.ring_len as u64 + 1) + 2 * polygon.len() as u64,
+        triangles: cap_ends.len() as u64 * sweep.s as u64 + 2 * cut_tris.len() as u64,
+    };
+    budget(&columns, &sweep, extra, opts)?;
+    let (mut mesh, body_degenerate) = body(&columns, &sweep, opts.uvs, prep.solid || capped);
+    let flat_start = mesh.indices.len();
+    report.caps += caps(&mut mesh, &cap_ends, &sweep, opts.uvs);
+    if cut {
+        cut_face_ends(&mut mesh, &polygon, &cut_tris, &sweep, opts.uvs);
+        report.cut_faces = true;
+    }
+    report.degenerate_dropped = check_f32(&mut mesh, flat_start, body_degenerate, source)?;
+    report.vertices = mesh.vertex_count();
+    report.triangles = mesh.triangle_count();
+    report.closed = mesh.closed;
+    Ok((mesh, report))
+}
 
-    // Count first, so a mesh too large for u32 indices fails before allocating.
-    let mut nv: u64 = 0;
-    let mut nt: u64 = 0;
+/// Stage *prepare*: merges, snaps and orients the profile, checks the estimator has what it needs, and orients an
+/// open profile that caps will close like a solid. Returns the prepared profile and whether it gets caps.
+fn prepare(profile: &Profile, opts: &RevolveOptions) -> Result<(Prepared, bool), RevolveError> {
+    let mut prep = profile.prepare(opts.merge_tolerance, opts.flip)?;
+    if opts.estimator == Estimator::Analytic && prep.derivatives.is_none() {
+        return Err(RevolveError::AnalyticNeedsDerivatives(
+            profile.source().to_string(),
+        ));
+    }
+    let capped = opts.caps && !prep.closed && !prep.solid;
+    if capped && signed_area(&capped_polygon(&prep.points)) < 0.0 {
+        // With caps an open profile becomes a solid: orient it like one.
+        reverse_open(&mut prep);
+        prep.reversed = true;
+    }
+    Ok((prep, capped))
+}
+
+/// Stage *tangents*: one tangent per prepared point (two at a crease sharper than `crease` radians).
+fn tangents(prep: &Prepared, estimator: Estimator, crease: f64) -> Vec<PointTangent> {
+    tangent::tangents(
+        &prep.points,
+        prep.closed,
+        prep.derivatives.as_deref(),
+        estimator,
+        crease,
+    )
+}
+
+/// The angles of a sweep: `s` segments from the start angle, the cos/sin of every column angle (`cs`) and of
+/// every wedge's middle angle (`mid`), and how many vertices a ring has.
+struct Sweep {
+    /// Segments around the axis.
+    s: usize,
+    /// Whether the last angle is the first's vertex too (a full sweep without UVs: no seam copy).
+    wrap: bool,
+    /// Vertices in a ring: `s`, or `s + 1` with a seam copy or an open sweep.
+    ring_len: usize,
+    /// cos/sin at every column angle; a full sweep's last angle is the first's, bit for bit.
+    cs: Vec<(f64, f64)>,
+    /// cos/sin at every wedge's middle angle.
+    mid: Vec<(f64, f64)>,
+}
+
+impl Sweep {
+    fn new(segments: u32, opts: &RevolveOptions, full: bool) -> Sweep {
+        let s = segments as usize;
+        let wrap = full && !opts.uvs;
+        let theta0 = opts.start_deg.to_radians();
+        let step = opts.sweep_deg.to_radians() / s as f64;
+        let mut cs: Vec<(f64, f64)> = (0..=s)
+            .map(|j| {
+                let t = theta0 + j as f64 * step;
+                (t.cos(), t.sin())
+            })
+            .collect();
+        if full {
+            cs[s] = cs[0];
+        }
+        let mid: Vec<(f64, f64)> = (0..s)
+            .map(|j| {
+                let t = theta0 + (j as f64 + 0.5) * step;
+                (t.cos(), t.sin())
+            })
+            .collect();
+        let ring_len = if wrap { s } else { s + 1 };
+        Sweep {
+            s,
+            wrap,
+            ring_len,
+            cs,
+            mid,
+        }
+    }
+
+    /// The vertices column `c` becomes.
+    fn column_len(&self, c: &Column) -> usize {
+        match c.kind {
+            Kind::Ring => self.ring_len,
+            Kind::Wedge => self.s,
+            Kind::Single => 1,
+        }
+    }
+}
+
+/// Vertex and triangle counts.
+#[derive(Debug, Clone, Copy)]
+struct Counts {
+    vertices: u64,
+    triangles: u64,
+}
+
+/// The caps' rims: each end of a capped profile that lies off the axis, with its normal's sign (−1 at the
+/// start, +1 at the end).
+fn cap_ends(points: &[DVec2], capped: bool) -> Vec<(DVec2, f64)> {
+    if !capped {
+        return Vec::new();
+    }
+    let (first, last) = (points[0], points[points.len() - 1]);
+    [(first, -1.0), (last, 1.0)]
+        .into_iter()
+        .filter(|(p, _)| p.x > 0.0)
+        .collect()
+}
+
+/// Stage *budget*: counts the mesh's vertices and triangles (the body's from the columns, plus `extra` for the
+/// ends) and refuses, before anything is allocated, a mesh beyond u32 indices, beyond the caller's
+/// `max_buffer_bytes` or beyond the memory this machine can give ([`crate::limits::check_memory`]).
+fn budget(
+    columns: &[Column],
+    sweep: &Sweep,
+    extra: Counts,
+    opts: &RevolveOptions,
+) -> Result<(), RevolveError> {
+    let s = sweep.s as u64;
+    let mut nv: u64 = extra.vertices;
+    let mut nt: u64 = extra.triangles;
     let mut prev: Option<Kind> = None;
-    for c in &columns {
+    for c in columns {
         if c.alias.is_none() {
-            nv += match c.kind {
-                Kind::Ring => ring_len as u64,
-                Kind::Wedge => s as u64,
-                Kind::Single => 1,
-            };
+            nv += sweep.column_len(c) as u64;
         }
         if let (true, Some(pk)) = (c.joins, prev) {
             nt += match (pk, c.kind) {
-                (Kind::Ring, Kind::Ring) => 2 * s as u64,
-                (Kind::Ring, _) | (_, Kind::Ring) => s as u64,
+                (Kind::Ring, Kind::Ring) => 2 * s,
+                (Kind::Ring, _) | (_, Kind::Ring) => s,
                 _ => 0,
             };
         }
         prev = Some(c.kind);
     }
-    if capped {
-        check_caps(&prep.points, profile.source())?;
-    }
-    let cap_ends: Vec<(DVec2, f64)> = if capped {
-        let (first, last) = (prep.points[0], prep.points[prep.points.len() - 1]);
-        [(first, -1.0), (last, 1.0)]
-            .into_iter()
-            .filter(|(p, _)| p.x > 0.0)
-            .collect()
-    } else {
-        Vec::new()
-    };
-    nv += cap_ends.len() as u64 * (ring_len as u64 + 1);
-    nt += cap_ends.len() as u64 * s as u64;
-    nv += 2 * polygon.len() as u64;
-    nt += 2 * cut_tris.len() as u64;
     if nv > u32::MAX as u64 || 3 * nt > isize::MAX as u64 / 4 {
         return Err(RevolveError::TooManyVertices { vertices: nv });
     }
-    // Check the memory first: a failed allocation below would abort the process, and a process past its cgroup's
+    // Check the memory first: a failed allocation would abort the process, and a process past its cgroup's
     // limit is killed. More than `limits::memory_limit` (memory and swap, what is available, the cgroup, the
     // address-space limit) is refused outright; otherwise the buffers' total is reserved once and freed
     // untouched, which asks for the same address space in one piece (a map and an unmap, no page touched).
@@ -600,7 +675,19 @@ pub fn revolve(
             bytes,
         });
     }
+    Ok(())
+}
 
+/// Stage *body*: every column's vertices and every strip's triangles, generated in parallel. Returns the mesh
+/// (`closed` as given) and whether any strip has a triangle of zero area in f32.
+fn body(columns: &[Column], sweep: &Sweep, with_uvs: bool, closed: bool) -> (Mesh, bool) {
+    let Sweep {
+        s,
+        wrap,
+        ring_len,
+        ref cs,
+        ref mid,
+    } = *sweep;
     // The body (every column and strip) is generated in parallel into zero-initialised buffers, one
     // disjoint slice per column or strip. Zeroed allocations come from the OS untouched, so each page is
     // written once, by the thread that fills it; caps and cut faces are appended afterwards.
@@ -611,30 +698,22 @@ pub fn revolve(
             Some(a) => base[a],
             None => {
                 let b = body_nv as u32;
-                body_nv += match c.kind {
-                    Kind::Ring => ring_len,
-                    Kind::Wedge => s,
-                    Kind::Single => 1,
-                };
+                body_nv += sweep.column_len(c);
                 b
             }
         };
     }
     let mut positions = vec![[0f32; 3]; body_nv];
     let mut normals = vec![[0f32; 3]; body_nv];
-    let mut uvs = vec![[0f32; 2]; if opts.uvs { body_nv } else { 0 }];
+    let mut uvs = vec![[0f32; 2]; if with_uvs { body_nv } else { 0 }];
     {
         let mut jobs = Vec::with_capacity(columns.len());
         let (mut p, mut n, mut t) = (&mut positions[..], &mut normals[..], &mut uvs[..]);
         for c in columns.iter().filter(|c| c.alias.is_none()) {
-            let len = match c.kind {
-                Kind::Ring => ring_len,
-                Kind::Wedge => s,
-                Kind::Single => 1,
-            };
+            let len = sweep.column_len(c);
             let (p0, p1) = std::mem::take(&mut p).split_at_mut(len);
             let (n0, n1) = std::mem::take(&mut n).split_at_mut(len);
-            let (t0, t1) = std::mem::take(&mut t).split_at_mut(if opts.uvs { len } else { 0 });
+            let (t0, t1) = std::mem::take(&mut t).split_at_mut(if with_uvs { len } else { 0 });
             (p, n, t) = (p1, n1, t1);
             jobs.push((c, p0, n0, t0));
         }
@@ -720,29 +799,33 @@ pub fn revolve(
             })
             .reduce(|| false, |x, y| x || y);
     }
-    let mut mesh = Mesh {
+    let mesh = Mesh {
         positions,
         normals,
         uvs,
         indices,
-        closed: prep.solid || capped,
+        closed,
     };
+    (mesh, body_degenerate)
+}
 
-    let flat_start = mesh.indices.len();
-    // Caps: a fan from the centre on the axis, flat normal −y at the start, +y at the end.
-    for &(p, ny) in &cap_ends {
+/// Stage *ends*, caps: a fan from the centre on the axis at each of `cap_ends`, flat normal −y at the start,
+/// +y at the end. Returns the caps added.
+fn caps(mesh: &mut Mesh, cap_ends: &[(DVec2, f64)], sweep: &Sweep, with_uvs: bool) -> usize {
+    let (s, wrap) = (sweep.s, sweep.wrap);
+    for &(p, ny) in cap_ends {
         let centre = mesh.positions.len() as u32;
         let n = DVec2::new(0.0, ny);
         mesh.positions.push(rot(DVec2::new(0.0, p.y), 1.0, 0.0));
         mesh.normals.push(rot_n(n, 1.0, 0.0));
-        if opts.uvs {
+        if with_uvs {
             mesh.uvs.push([0.5, 0.5]);
         }
         let ring = mesh.positions.len() as u32;
-        for &(co, si) in &cs[..ring_len] {
+        for &(co, si) in &sweep.cs[..sweep.ring_len] {
             mesh.positions.push(rot(p, co, si));
             mesh.normals.push(rot_n(n, co, si));
-            if opts.uvs {
+            if with_uvs {
                 mesh.uvs
                     .push([(0.5 + 0.5 * co) as f32, (0.5 - 0.5 * si) as f32]);
             }
@@ -755,48 +838,46 @@ pub fn revolve(
                 mesh.indices.extend_from_slice(&[centre, r(j + 1), r(j)]);
             }
         }
-        report.caps += 1;
     }
+    cap_ends.len()
+}
 
-    // Cut faces of a partial sweep: the start face looks toward decreasing θ, the end face toward
-    // increasing θ; both are the same planar triangulation, wound oppositely.
-    if cut {
-        let (lo, hi) = cutface::bounds2(&polygon);
-        let ext = (hi - lo).max(DVec2::splat(f64::MIN_POSITIVE));
-        for (face, &(co, si)) in [cs[0], cs[s]].iter().enumerate() {
-            let first = mesh.positions.len() as u32;
-            // Outward normal: −dp/dθ direction at the start, +dp/dθ at the end.
-            let n = if face == 0 {
-                [si, 0.0, co]
-            } else {
-                [-si, 0.0, -co]
-            };
-            for q in &polygon {
-                mesh.positions.push(rot(*q, co, si));
-                mesh.normals.push(n.map(|c| (c + 0.0) as f32));
-                if opts.uvs {
-                    let t = (*q - lo) / ext;
-                    mesh.uvs.push([t.x as f32, (1.0 - t.y) as f32]);
-                }
-            }
-            for &[i0, i1, i2] in &cut_tris {
-                let [i0, i1, i2] = [i0, i1, i2].map(|i| first + i as u32);
-                if face == 0 {
-                    mesh.indices.extend_from_slice(&[i0, i1, i2]);
-                } else {
-                    mesh.indices.extend_from_slice(&[i0, i2, i1]);
-                }
+/// Stage *ends*, cut faces of a partial sweep: the start face looks toward decreasing θ, the end face toward
+/// increasing θ; both are the same planar triangulation (`polygon`, `cut_tris`), wound oppositely.
+fn cut_face_ends(
+    mesh: &mut Mesh,
+    polygon: &[DVec2],
+    cut_tris: &[[usize; 3]],
+    sweep: &Sweep,
+    with_uvs: bool,
+) {
+    let (lo, hi) = cutface::bounds2(polygon);
+    let ext = (hi - lo).max(DVec2::splat(f64::MIN_POSITIVE));
+    for (face, &(co, si)) in [sweep.cs[0], sweep.cs[sweep.s]].iter().enumerate() {
+        let first = mesh.positions.len() as u32;
+        // Outward normal: −dp/dθ direction at the start, +dp/dθ at the end.
+        let n = if face == 0 {
+            [si, 0.0, co]
+        } else {
+            [-si, 0.0, -co]
+        };
+        for q in polygon {
+            mesh.positions.push(rot(*q, co, si));
+            mesh.normals.push(n.map(|c| (c + 0.0) as f32));
+            if with_uvs {
+                let t = (*q - lo) / ext;
+                mesh.uvs.push([t.x as f32, (1.0 - t.y) as f32]);
             }
         }
-        report.cut_faces = true;
+        for &[i0, i1, i2] in cut_tris {
+            let [i0, i1, i2] = [i0, i1, i2].map(|i| first + i as u32);
+            if face == 0 {
+                mesh.indices.extend_from_slice(&[i0, i1, i2]);
+            } else {
+                mesh.indices.extend_from_slice(&[i0, i2, i1]);
+            }
+        }
     }
-
-    report.degenerate_dropped =
-        check_f32(&mut mesh, flat_start, body_degenerate, profile.source())?;
-    report.vertices = mesh.vertex_count();
-    report.triangles = mesh.triangle_count();
-    report.closed = mesh.closed;
-    Ok((mesh, report))
 }
 
 /// `R_y(θ)·(x, y, 0)` as f32, with `-0.0` normalised to `0.0` so positions on the axis weld bitwise.
@@ -819,7 +900,8 @@ fn rot_n(n: DVec2, co: f64, si: f64) -> [f32; 3] {
     ]
 }
 
-/// The profile vertices: one column per smooth point, two per crease, poles and apexes on the axis.
+/// Stage *columns*: the profile vertices, one column per smooth point, two per crease, poles and apexes on the
+/// axis.
 fn columns(
     prep: &Prepared,
     tangents: &[PointTangent],
@@ -977,7 +1059,7 @@ fn reverse_open(prep: &mut Prepared) {
     }
 }
 
-/// The segment count: `opts.segments`, or the smallest that meets the options' tolerances, measured against
+/// Stage *columns*, the segment count: `opts.segments`, or the smallest that meets the options' tolerances, measured against
 /// the surface of revolution of the prepared points (with the caps' radii, when capped).
 fn chosen_segments(
     prep: &Prepared,
@@ -1027,7 +1109,7 @@ const SIMPLIFY_STEPS: f64 = 64.0;
 /// Each further try multiplies the distance by 4; after this many the cut face is refused.
 const SIMPLIFY_TRIES: i32 = 4;
 
-/// The cut faces' outline and triangles. A triangulation whose stored f32 corners would turn a triangle
+/// Stage *tangents*, for a partial sweep of a solid: the cut faces' outline and triangles. A triangulation whose stored f32 corners would turn a triangle
 /// over is retried on the profile simplified by [`cutface::simplify`] (64, 256, 1024, then 4096 f32 steps);
 /// the simplified points replace `prep`'s and `tangents`' (the tangents were estimated on every point, so the
 /// kept points keep their accurate normals), and the body follows, keeping the join vertex for vertex.
@@ -1143,7 +1225,7 @@ fn capped_polygon(pts: &[DVec2]) -> Vec<DVec2> {
     poly
 }
 
-/// The last check, on the stored f32 corners: no triangle may have zero area, and every cap or cut-face
+/// Stage *check*, the last, on the stored f32 corners: no triangle may have zero area, and every cap or cut-face
 /// triangle (from `flat_start` on) must face the way its flat normal points. Zero-area triangles (possible
 /// only when neighbouring ring vertices round to the same f32, e.g. 10⁵ segments over a tiny sweep) are
 /// dropped from an open surface, with the count returned; in a solid they would leave a hole, so they are
