@@ -21,7 +21,10 @@ use crate::sheet::{self, Layout};
 
 /// Default panel size: each panel is this many pixels square.
 pub const DEFAULT_PANEL_SIZE: u32 = 320;
-/// Largest accepted panel size; larger requests are clamped.
+/// Smallest accepted panel size: a label line of 8-pixel glyphs needs room, and a smaller picture shows no
+/// shading to compare. [`CompareOptions::validate`] refuses smaller panels; [`compare`] clamps them.
+pub const MIN_PANEL_SIZE: u32 = 16;
+/// Largest accepted panel size. [`CompareOptions::validate`] refuses larger panels; [`compare`] clamps them.
 pub const MAX_PANEL_SIZE: u32 = 8192;
 /// Default gap between panels, in pixels.
 pub const DEFAULT_GUTTER: u32 = 4;
@@ -37,7 +40,8 @@ pub const LABEL_COLOR: [f32; 3] = sheet::LABEL_COLOR;
 /// Layout of the comparison image.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CompareOptions {
-    /// Side of each square panel in pixels, 1 ..= [`MAX_PANEL_SIZE`] (default [`DEFAULT_PANEL_SIZE`]).
+    /// Side of each square panel in pixels, [`MIN_PANEL_SIZE`] ..= [`MAX_PANEL_SIZE`] (default
+    /// [`DEFAULT_PANEL_SIZE`]).
     pub panel: u32,
     /// Gap between panels in pixels, 0 ..= [`MAX_GUTTER`] (default [`DEFAULT_GUTTER`]).
     pub gutter: u32,
@@ -73,11 +77,51 @@ impl Default for CompareOptions {
     }
 }
 
+/// Why [`CompareOptions`] cannot make a comparison (or a sheet of panels) as given.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CompareError {
+    /// The panel size is outside [`MIN_PANEL_SIZE`] ..= [`MAX_PANEL_SIZE`].
+    #[error("panel {0} is out of range: expected {MIN_PANEL_SIZE} to {MAX_PANEL_SIZE}")]
+    Panel(u32),
+    /// The whole image would have more pixels than the largest render
+    /// ([`MAX_IMAGE_SIZE`](crate::limits::MAX_IMAGE_SIZE) squared).
+    #[error(
+        "a {width}x{height} image has more pixels than the largest render ({max}x{max})",
+        max = crate::limits::MAX_IMAGE_SIZE
+    )]
+    TooLarge {
+        /// The image's width.
+        width: u32,
+        /// The image's height.
+        height: u32,
+    },
+}
+
+/// Refuses a sheet of `width × height` pixels with more pixels than the largest render
+/// ([`MAX_IMAGE_SIZE`](crate::limits::MAX_IMAGE_SIZE) squared): a larger one would not fit in memory on most
+/// machines, and its allocation failing aborts the process.
+pub fn check_image_size(width: u32, height: u32) -> Result<(), CompareError> {
+    let max = u64::from(crate::limits::MAX_IMAGE_SIZE);
+    if u64::from(width) * u64::from(height) > max * max {
+        return Err(CompareError::TooLarge { width, height });
+    }
+    Ok(())
+}
+
 impl CompareOptions {
+    /// Checks the panel size ([`MIN_PANEL_SIZE`] ..= [`MAX_PANEL_SIZE`]); [`compare`] itself clamps it, so
+    /// callers that want a clear error call this first.
+    pub fn validate(&self) -> Result<(), CompareError> {
+        if !(MIN_PANEL_SIZE..=MAX_PANEL_SIZE).contains(&self.panel) {
+            return Err(CompareError::Panel(self.panel));
+        }
+        Ok(())
+    }
+
     /// The sheet layout of `cols` × `rows` panels with `lines` label lines each, panel size, gutter and label
     /// scale clamped.
     pub fn layout(&self, cols: usize, rows: usize, lines: u32) -> Layout {
-        let panel = self.panel.clamp(1, MAX_PANEL_SIZE);
+        let panel = self.panel.clamp(MIN_PANEL_SIZE, MAX_PANEL_SIZE);
         let scale = self
             .label_scale
             .unwrap_or(if panel >= LABEL_SCALE_2_FROM { 2 } else { 1 })
@@ -267,6 +311,30 @@ mod tests {
     use crate::camera::Projection;
     use crate::shade::{Light, LightKind, Material, Viewer};
 
+    #[test]
+    fn validate_refuses_the_panels_layout_would_clamp() {
+        for (panel, ok) in [
+            (MIN_PANEL_SIZE - 1, false),
+            (MIN_PANEL_SIZE, true),
+            (MAX_PANEL_SIZE, true),
+            (MAX_PANEL_SIZE + 1, false),
+        ] {
+            let opts = CompareOptions {
+                panel,
+                ..CompareOptions::default()
+            };
+            assert_eq!(opts.validate().is_ok(), ok, "{panel}");
+            assert_eq!(
+                opts.layout(3, 1, 2).panel,
+                panel.clamp(MIN_PANEL_SIZE, MAX_PANEL_SIZE)
+            );
+        }
+        let max = crate::limits::MAX_IMAGE_SIZE;
+        assert!(check_image_size(max, max).is_ok());
+        let e = check_image_size(max, max + 1).unwrap_err().to_string();
+        assert!(e.contains(&format!("{max}x{}", max + 1)), "{e}");
+    }
+
     /// A unit octahedron with its vertex normals pointing outward.
     fn octahedron() -> Mesh {
         let p: Vec<[f32; 3]> = vec![
@@ -447,7 +515,7 @@ mod tests {
         };
         let img = compare(&[(3, &mesh)], &camera, &lighting, Vec3::ZERO, &opts);
         assert_eq!(image_size(1, &opts), (img.width, img.height));
-        assert_eq!(img.width, 3 + 2 * MAX_GUTTER);
+        assert_eq!(img.width, 3 * MIN_PANEL_SIZE + 2 * MAX_GUTTER);
         // A million rows: the height saturates instead of wrapping.
         let largest = CompareOptions {
             panel: MAX_PANEL_SIZE,

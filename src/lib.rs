@@ -97,7 +97,7 @@ pub mod vary;
 pub mod wireframe;
 
 pub use camera::{Camera, Projection};
-pub use compare::{CompareOptions, PanelReport, compare, compare_with_report};
+pub use compare::{CompareError, CompareOptions, PanelReport, compare, compare_with_report};
 pub use image::{Image, PngCompression, srgb_decode, srgb_encode, srgb8};
 pub use mesh::Mesh;
 pub use profile::{Location, Prepared, Profile, ProfileError, Shape};

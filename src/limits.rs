@@ -15,6 +15,16 @@ use std::fs::File;
 use std::io::{self, Read};
 use std::path::Path;
 
+/// The largest width or height of an image in pixels: a scene's `[image]` size, `render --width`/`--height`,
+/// [`RenderOptions::validate`](crate::RenderOptions::validate), and the pixel count of a comparison or term sheet
+/// (at most `MAX_IMAGE_SIZE²`). A 16384² image is already 3 GiB of `f32` pixels.
+pub const MAX_IMAGE_SIZE: u32 = 16384;
+/// Samples per pixel along one side at the most (16 samples per pixel: a 4 × 4 grid).
+pub const MAX_SAMPLE_GRID: u32 = 4;
+/// The largest side the rasterizer draws: the largest image at the most samples, `4 × 16384`. Keeps every
+/// fixed-point edge function far inside `i64`; the rasterizer and the reference image clamp larger sizes.
+pub const MAX_RASTER_SIZE: u32 = MAX_SAMPLE_GRID * MAX_IMAGE_SIZE;
+
 /// The largest profile file read: 1 GiB, thirty times the text of a ten-million-point profile.
 pub const MAX_PROFILE_BYTES: u64 = 1 << 30;
 /// The largest scene file read: 16 MiB (a scene is a few hundred bytes; ten thousand lights fit in 2 MiB).

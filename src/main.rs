@@ -7,9 +7,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
-use revolve::compare::{DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, image_size};
+use revolve::compare::{DEFAULT_PANEL_SIZE, check_image_size, image_size};
 use revolve::raster;
-use revolve::scene::{MAX_IMAGE_SIZE, enclosing_sphere};
+use revolve::scene::enclosing_sphere;
 use revolve::tolerance;
 use revolve::{
     CompareOptions, Estimator, Mesh, PngCompression, Profile, RenderOptions, RevolveError,
@@ -304,7 +304,7 @@ struct CompareCmd {
     #[command(flatten)]
     png: PngArgs,
 
-    /// Side of each square panel in pixels.
+    /// Side of each square panel in pixels, 16 to 8192.
     #[arg(long, default_value_t = DEFAULT_PANEL_SIZE)]
     panel: u32,
 
@@ -402,19 +402,10 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     refuse_overwriting_input(Some(Path::new(&cmd.profile.profile)), &cmd.output)?;
     refuse_overwriting_input(cmd.scene.scene.as_deref(), &cmd.output)?;
     let mut scene = cmd.scene.load()?;
-    // The scene file's limits, checked before the mesh is made: a larger image would not fit in memory on most
-    // machines (a 65536² one needs 48 GiB of `f32` pixels), and its allocation failing aborts the process.
-    for (flag, size, slot) in [
-        ("--width", cmd.width, &mut scene.image.width),
-        ("--height", cmd.height, &mut scene.image.height),
-    ] {
-        if let Some(n) = size {
-            if !(1..=MAX_IMAGE_SIZE).contains(&n) {
-                bail!("{flag} {n} is out of range: expected 1 to {MAX_IMAGE_SIZE} pixels");
-            }
-            *slot = n;
-        }
-    }
+    // The scene file's limits, checked before the mesh is made.
+    scene
+        .set_size(cmd.width, cmd.height)
+        .map_err(|e| anyhow::anyhow!("--{e}"))?;
     if cmd.profile.is_obj() {
         let flags = cmd.profile.revolution_flags(cmd.segments);
         if !flags.is_empty() {
@@ -521,20 +512,18 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     } else {
         cmd.segments.len()
     };
-    if !(16..=MAX_PANEL_SIZE).contains(&cmd.panel) {
-        bail!(
-            "--panel {} is out of range: expected 16 to {MAX_PANEL_SIZE}",
-            cmd.panel
-        );
-    }
-    let scene = cmd.scene.load()?;
     let opts = CompareOptions {
         panel: cmd.panel,
         label: !cmd.no_labels,
         times: !cmd.no_times,
-        samples: scene.image.samples,
         wireframe: cmd.wireframe,
         ..CompareOptions::default()
+    };
+    opts.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let scene = cmd.scene.load()?;
+    let opts = CompareOptions {
+        samples: scene.image.samples,
+        ..opts
     };
     if cmd.shading.is_some() && !cmd.terms && cmd.vary.is_none() {
         bail!(
@@ -544,17 +533,13 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     if cmd.terms || cmd.vary.is_some() {
         return run_sheet(cmd, &opts, &scene);
     }
-    // No more pixels than the largest render (`--width` and `--height` at their limit): a layout past that would
-    // not fit in memory on most machines, and its allocation failing aborts the process.
     let (width, height) = image_size(rows_asked, &opts);
-    if u64::from(width) * u64::from(height) > u64::from(MAX_IMAGE_SIZE).pow(2) {
-        bail!(
-            "--panel {} with {} segment counts makes a {width}x{height} image: more pixels than the largest \
-             render ({MAX_IMAGE_SIZE}x{MAX_IMAGE_SIZE}); use fewer segment counts or a smaller --panel",
-            cmd.panel,
-            rows_asked
-        );
-    }
+    check_image_size(width, height).map_err(|e| {
+        anyhow::anyhow!(
+            "--panel {} with {rows_asked} segment counts: {e}; use fewer segment counts or a smaller --panel",
+            cmd.panel
+        )
+    })?;
     // One panel is rendered at a time beside the whole image (see `check_image_memory`).
     check_image_memory(
         width,
@@ -787,12 +772,8 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions, scene: &Scene) -> Result<(
         None => revolve::terms::terms(&lighting, cmd.per_light).len(),
     };
     let (width, height) = opts.layout(cols, modes.len(), 3).size();
-    if u64::from(width) * u64::from(height) > u64::from(MAX_IMAGE_SIZE).pow(2) {
-        bail!(
-            "a {width}x{height} sheet has more pixels than the largest render ({MAX_IMAGE_SIZE}x{MAX_IMAGE_SIZE}); \
-             use fewer values or a smaller --panel"
-        );
-    }
+    check_image_size(width, height)
+        .map_err(|e| anyhow::anyhow!("{e}; use fewer values or a smaller --panel"))?;
     check_image_memory(
         width,
         height,

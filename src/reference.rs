@@ -16,9 +16,9 @@ use crate::image::{Image, sanitize};
 use crate::raster::RenderOptions;
 use crate::shade::Lighting;
 
-/// Largest width or height rendered; larger requests are clamped. The same limit as the rasterizer's
-/// (`raster::MAX_DIMENSION`), restated here so that this module does not depend on the rasterizer's internals.
-const MAX_DIMENSION: u32 = 1 << 16;
+/// Largest width or height rendered; larger requests are clamped. The rasterizer's limit, so a reference
+/// matches any render pixel for pixel.
+const MAX_DIMENSION: u32 = crate::limits::MAX_RASTER_SIZE;
 
 /// What the exact renderer produced: the image (linear RGB, same layout as the rasterizer's), which pixels the
 /// surface covers, and the hit distance along the ray per pixel (`f64::INFINITY` where uncovered).

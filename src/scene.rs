@@ -79,8 +79,8 @@ use crate::shade::{Light, LightKind, Lighting, Material, Viewer};
 pub const DEFAULT_WIDTH: u32 = RenderOptions::DEFAULT_WIDTH;
 /// Default image height in pixels.
 pub const DEFAULT_HEIGHT: u32 = RenderOptions::DEFAULT_HEIGHT;
-/// Largest accepted image width or height, in pixels (a 16384² image is already 3 GiB of f32 pixels).
-pub const MAX_IMAGE_SIZE: u32 = 16384;
+/// Largest image width or height (the crate's one image-size limit, [`crate::limits::MAX_IMAGE_SIZE`]).
+pub use crate::limits::MAX_IMAGE_SIZE;
 /// Default background, linear RGB: a dark blue-grey that keeps silhouettes and dark sides readable.
 pub const DEFAULT_BACKGROUND: Vec3 = RenderOptions::DEFAULT_BACKGROUND;
 /// Default output encoding: sRGB (false), not linear.
@@ -303,6 +303,15 @@ fn check_distance(x: f32) -> Result<f32, String> {
             "must be > 0 and at most 1e6 bounding-sphere radii, got {}",
             crate::echo::number_f32(x)
         ))
+    }
+}
+
+/// Checks an `image.width` or `image.height` (or `--width`, `--height`) value: 1 ..= [`MAX_IMAGE_SIZE`].
+fn check_size(n: u32) -> Result<u32, String> {
+    if (1..=MAX_IMAGE_SIZE).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("must be in 1..={MAX_IMAGE_SIZE} pixels, got {n}"))
     }
 }
 
@@ -764,16 +773,7 @@ impl Checker<'_> {
     }
 
     fn size(&self, v: &Spanned<u32>, key: &str) -> Result<u32, SceneError> {
-        let n = *v.get_ref();
-        if (1..=MAX_IMAGE_SIZE).contains(&n) {
-            Ok(n)
-        } else {
-            Err(self.invalid(
-                v.span(),
-                key,
-                format!("must be in 1..={MAX_IMAGE_SIZE} pixels, got {n}"),
-            ))
-        }
+        check_size(*v.get_ref()).map_err(|message| self.invalid(v.span(), key, message))
     }
 }
 
@@ -1264,6 +1264,24 @@ impl Scene {
             key: "samples",
             message,
         })?;
+        Ok(())
+    }
+
+    /// Overrides `image.width` and `image.height` from outside the file (`--width`, `--height` flags), with the
+    /// file's rule: each 1 ..= [`MAX_IMAGE_SIZE`]. `None` keeps the file's value.
+    pub fn set_size(
+        &mut self,
+        width: Option<u32>,
+        height: Option<u32>,
+    ) -> Result<(), OverrideError> {
+        for (key, size, slot) in [
+            ("width", width, &mut self.image.width),
+            ("height", height, &mut self.image.height),
+        ] {
+            if let Some(n) = size {
+                *slot = check_size(n).map_err(|message| OverrideError { key, message })?;
+            }
+        }
         Ok(())
     }
 

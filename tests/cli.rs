@@ -1020,7 +1020,7 @@ fn render_errors_name_the_scene_line_or_the_value_and_leave_nothing() {
         "-o",
         "x.png",
     ])
-    .fails(&["--width 0", "1 to 16384"]);
+    .fails(&["--width: ", "got 0", "1..=16384"]);
     // Past the scene file's limit: refused before anything is allocated (a 65536² image's allocation failing
     // aborted the process).
     dir.run(&[
@@ -1031,7 +1031,7 @@ fn render_errors_name_the_scene_line_or_the_value_and_leave_nothing() {
         "-o",
         "x.png",
     ])
-    .fails(&["--height 65536", "1 to 16384"]);
+    .fails(&["--height: ", "got 65536", "1..=16384"]);
     dir.run(&["render", "missing.obj", "-o", "x.png"])
         .fails(&["missing.obj"]);
     assert_eq!(dir.listing(), ["bad.toml", "typo.toml"]);
@@ -1079,7 +1079,7 @@ fn compare_lays_out_three_modes_by_the_segment_rows() {
         "-o",
         "c.png",
     ])
-    .fails(&["--panel 5"]);
+    .fails(&["--panel 5", "16 to 8192"]);
     // More pixels than the largest render: refused up front, with the size it would have had.
     dir.run(&[
         "compare",

@@ -1436,3 +1436,18 @@ fn readme_scene_example_is_the_aimed_sample() {
     assert_eq!(block, body);
     revolve::Scene::parse(block).expect("the README's example loads");
 }
+
+#[test]
+fn set_size_applies_the_files_range() {
+    let mut scene = Scene::default();
+    scene.set_size(Some(64), None).unwrap();
+    assert_eq!(
+        (scene.image.width, scene.image.height),
+        (64, Scene::default().image.height)
+    );
+    let e = scene.set_size(None, Some(16385)).unwrap_err();
+    assert_eq!(e.key, "height");
+    assert!(e.message.contains("1..=16384"), "{}", e.message);
+    assert!(scene.set_size(Some(0), None).is_err());
+    assert_eq!(scene.image.width, 64, "a refused size changes nothing");
+}

@@ -249,5 +249,5 @@ fn scanline_samples_and_wireframe_from_the_cli() {
     );
     assert_ne!(dir.read("wire.png"), dir.read("one.png"));
     dir.run(&["render", "@sphere", "--samples", "3", "-o", "x.png"])
-        .fails(&["--samples 3 is not supported: expected 1, 4, 9 or 16"]);
+        .fails(&["--samples: must be 1, 4, 9 or 16", "got 3"]);
 }

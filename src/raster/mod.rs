@@ -163,15 +163,15 @@ pub use width::{LANES_ENV, LaneChoice, LaneError, LaneSource, Lanes};
 /// Rows per band: the unit of parallel work and of triangle binning.
 pub const BAND_ROWS: u32 = 32;
 
-/// Largest width or height [`render`] draws; larger values are clamped (see [`RenderOptions::validate`]).
-/// Keeps every fixed-point edge function far inside `i64`.
-pub const MAX_DIMENSION: u32 = 1 << 16;
+/// Largest width or height [`render`] draws ([`crate::limits::MAX_RASTER_SIZE`]: the largest image at 16 samples
+/// per pixel); larger values are clamped. Keeps every fixed-point edge function far inside `i64`.
+pub const MAX_DIMENSION: u32 = crate::limits::MAX_RASTER_SIZE;
 
 /// Why [`RenderOptions`] cannot be rendered as given.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RenderError {
-    /// Width or height is zero or above [`MAX_DIMENSION`].
-    #[error("image size {width}x{height} is out of range: each side must be 1..={max}", max = MAX_DIMENSION)]
+    /// Width or height is zero or above [`crate::limits::MAX_IMAGE_SIZE`].
+    #[error("image size {width}x{height} is out of range: each side must be 1..={max}", max = crate::limits::MAX_IMAGE_SIZE)]
     Size {
         /// Requested width.
         width: u32,
@@ -264,7 +264,7 @@ impl RenderOptions {
     /// Checks the options; [`render`] itself never fails (it clamps the size and sanitises the colour), so
     /// callers that want a clear error call this first.
     pub fn validate(&self) -> Result<(), RenderError> {
-        let ok = |s: u32| (1..=MAX_DIMENSION).contains(&s);
+        let ok = |s: u32| (1..=crate::limits::MAX_IMAGE_SIZE).contains(&s);
         if !ok(self.width) || !ok(self.height) {
             return Err(RenderError::Size {
                 width: self.width,
