@@ -182,16 +182,18 @@ impl std::fmt::Display for PngCompression {
 }
 
 impl std::str::FromStr for PngCompression {
-    type Err = String;
+    type Err = crate::names::UnknownName;
 
     /// Parses `fast`, `balanced` or `high` (case-insensitive).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        PngCompression::ALL
-            .into_iter()
-            .find(|c| c.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| {
-                format!("unknown PNG compression {s:?}: expected fast, balanced or high")
-            })
+        let all = PngCompression::ALL;
+        crate::names::find(
+            &all,
+            PngCompression::name,
+            s,
+            "PNG compression",
+            "fast, balanced or high",
+        )
     }
 }
 
@@ -599,7 +601,8 @@ mod tests {
             "best"
                 .parse::<PngCompression>()
                 .unwrap_err()
-                .contains("\"best\"")
+                .to_string()
+                .contains("`best`")
         );
     }
 }

@@ -76,8 +76,10 @@ pub mod import;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
 pub mod limits;
+mod location;
 mod mesh;
 pub mod metrics;
+mod names;
 pub mod normals_plot;
 pub mod output;
 mod profile;
@@ -99,8 +101,10 @@ pub mod wireframe;
 pub use camera::{Camera, Projection};
 pub use compare::{CompareError, CompareOptions, PanelReport, compare, compare_with_report};
 pub use image::{Image, PngCompression, srgb_decode, srgb_encode, srgb8};
+pub use location::Location;
 pub use mesh::Mesh;
-pub use profile::{Location, Prepared, Profile, ProfileError, Shape};
+pub use names::UnknownName;
+pub use profile::{Prepared, Profile, ProfileError, Shape, ShapeError};
 pub use raster::{
     RenderError, RenderOptions, RenderStats, Shading, SurfaceShader, render, render_with,
 };

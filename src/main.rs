@@ -958,7 +958,7 @@ impl ProfileArgs {
         let Some(spec) = self.profile.strip_prefix('@') else {
             return Ok((Profile::load(Path::new(&self.profile))?, None));
         };
-        let shape = Shape::parse(spec).map_err(anyhow::Error::msg)?;
+        let shape = Shape::parse(spec)?;
         let (points, chosen) = match self.points {
             Some(n) if n < 3 => bail!("--points {n} is too few: a shape needs at least 3"),
             Some(n) if n > tolerance::MAX_SHAPE_POINTS => bail!(

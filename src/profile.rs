@@ -23,27 +23,12 @@
 //! exact derivative at every point, for the `analytic` tangent estimator and as closed-form references.
 
 use std::f64::consts::{PI, TAU};
-use std::fmt;
 use std::path::Path;
 
 use glam::DVec2;
 
 use crate::echo;
-
-/// Where a problem is: a source (a file name, or `<input>` for text parsed without one) and a 1-based line.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Location {
-    /// File name or `<input>`.
-    pub source: String,
-    /// 1-based line number (for profiles built in code: the 1-based point number).
-    pub line: usize,
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}", self.source, self.line)
-    }
-}
+use crate::location::Location;
 
 /// Why a profile could not be read or used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -256,10 +241,7 @@ impl Profile {
         source: String,
         lines: Option<&[usize]>,
     ) -> Result<Profile, ProfileError> {
-        let at = |i: usize| Location {
-            source: source.clone(),
-            line: lines.map_or(i + 1, |l| l[i]),
-        };
+        let at = |i: usize| Location::line(source.clone(), lines.map_or(i + 1, |l| l[i]));
         for (i, p) in points.iter_mut().enumerate() {
             for c in [p.x, p.y] {
                 if !c.is_finite() {
@@ -587,10 +569,7 @@ pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
-        let at = || Location {
-            source: source.to_string(),
-            line,
-        };
+        let at = || Location::line(source, line);
         let body = raw.split('#').next().unwrap_or("").trim();
         if body.is_empty() {
             continue;
@@ -705,6 +684,88 @@ pub fn load(path: &Path) -> Result<Profile, ProfileError> {
     parse_named(&text, &name)
 }
 
+/// Why a `@shape` specification ([`Shape::parse`]) was refused. Messages quote the specification as given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShapeError {
+    /// Not a shape's name.
+    #[error(transparent)]
+    Unknown(crate::names::UnknownName),
+    /// A parameter without `=`.
+    #[error("`{}` in `{}`: expected key=value", echo::text(item), echo::text(spec))]
+    NotKeyValue {
+        /// The parameter.
+        item: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A value that does not parse as a number.
+    #[error("`{}` in `{}` is not a number", echo::text(value), echo::text(spec))]
+    NotANumber {
+        /// The value.
+        value: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A value that is zero, negative or not finite.
+    #[error(
+        "`{}` in `{}`: must be a positive number",
+        echo::text(item),
+        echo::text(spec)
+    )]
+    NotPositive {
+        /// The parameter.
+        item: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A value outside [`Shape::MIN_SIZE`] ..= [`Shape::MAX_SIZE`].
+    #[error(
+        "`{}` in `{}`: a shape's sizes must be from {:e} to {:e}",
+        echo::text(item),
+        echo::text(spec),
+        Shape::MIN_SIZE,
+        Shape::MAX_SIZE
+    )]
+    SizeOutOfRange {
+        /// The parameter.
+        item: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A parameter given twice.
+    #[error("`{}` is given twice in `{}`", echo::text(key), echo::text(spec))]
+    Repeated {
+        /// The parameter's key.
+        key: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A key the shape does not take.
+    #[error("`{}` is not a parameter of {shape}", echo::text(key))]
+    NotAParameter {
+        /// The key.
+        key: String,
+        /// The shape's name.
+        shape: String,
+    },
+    /// A torus whose tube radius `r` is not below its major radius `R`.
+    #[error("torus needs r < R (got R={}, r={})", echo::number(*major), echo::number(*minor))]
+    TorusTubeTooThick {
+        /// The major radius `R`.
+        major: f64,
+        /// The tube radius `r`.
+        minor: f64,
+    },
+    /// Sizes further apart than [`Shape::MAX_RATIO`].
+    #[error(
+        "`{}`: its largest size is more than {:e} times its smallest, finer than the output's f32 coordinates \
+         can draw",
+        echo::text(.0),
+        Shape::MAX_RATIO
+    )]
+    RatioTooLarge(String),
+}
+
 /// Analytic profile shapes that carry their exact derivative (SPEC §3, `analytic` estimator).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
@@ -746,46 +807,36 @@ pub enum Shape {
 impl Shape {
     /// Parses `sphere`, `ellipsoid`, `torus`, `cylinder`, `cone`, optionally with parameters:
     /// `sphere:r=1`, `ellipsoid:a=1,b=0.5`, `torus:R=1,r=0.25`, `cylinder:r=0.5,h=1`, `cone:r=0.5,h=1`.
-    pub fn parse(spec: &str) -> Result<Shape, String> {
+    pub fn parse(spec: &str) -> Result<Shape, ShapeError> {
         let (name, params) = spec.split_once(':').unwrap_or((spec, ""));
         let mut get = std::collections::HashMap::new();
+        let spec_owned = || spec.to_string();
         for kv in params.split(',').filter(|s| !s.is_empty()) {
-            let (k, v) = kv.split_once('=').ok_or_else(|| {
-                format!(
-                    "`{}` in `{}`: expected key=value",
-                    echo::text(kv),
-                    echo::text(spec)
-                )
+            let (k, v) = kv.split_once('=').ok_or_else(|| ShapeError::NotKeyValue {
+                item: kv.to_string(),
+                spec: spec_owned(),
             })?;
-            let v: f64 = v.trim().parse().map_err(|_| {
-                format!(
-                    "`{}` in `{}` is not a number",
-                    echo::text(v),
-                    echo::text(spec)
-                )
+            let v: f64 = v.trim().parse().map_err(|_| ShapeError::NotANumber {
+                value: v.to_string(),
+                spec: spec_owned(),
             })?;
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "`{}` in `{}`: must be a positive number",
-                    echo::text(kv),
-                    echo::text(spec)
-                ));
+                return Err(ShapeError::NotPositive {
+                    item: kv.to_string(),
+                    spec: spec_owned(),
+                });
             }
             if !(Self::MIN_SIZE..=Self::MAX_SIZE).contains(&v) {
-                return Err(format!(
-                    "`{}` in `{}`: a shape's sizes must be from {:e} to {:e}",
-                    echo::text(kv),
-                    echo::text(spec),
-                    Self::MIN_SIZE,
-                    Self::MAX_SIZE
-                ));
+                return Err(ShapeError::SizeOutOfRange {
+                    item: kv.to_string(),
+                    spec: spec_owned(),
+                });
             }
             if get.insert(k.trim().to_string(), v).is_some() {
-                return Err(format!(
-                    "`{}` is given twice in `{}`",
-                    echo::text(k.trim()),
-                    echo::text(spec)
-                ));
+                return Err(ShapeError::Repeated {
+                    key: k.trim().to_string(),
+                    spec: spec_owned(),
+                });
             }
         }
         let mut take = |k: &str, default: f64| get.remove(k).unwrap_or(default);
@@ -810,35 +861,30 @@ impl Shape {
                 height: take("h", 1.0),
             },
             _ => {
-                return Err(format!(
-                    "unknown shape `{}`: expected sphere, ellipsoid, torus, cylinder or cone",
-                    echo::text(name)
-                ));
+                return Err(ShapeError::Unknown(crate::names::UnknownName {
+                    what: "shape",
+                    name: name.to_string(),
+                    expected: "sphere, ellipsoid, torus, cylinder or cone",
+                }));
             }
         };
         if let Some(k) = get.keys().next() {
-            return Err(format!("`{}` is not a parameter of {name}", echo::text(k)));
+            return Err(ShapeError::NotAParameter {
+                key: k.clone(),
+                shape: name.to_string(),
+            });
         }
         if let Shape::Torus { major, minor } = shape
             && minor >= major
         {
-            return Err(format!(
-                "torus needs r < R (got R={}, r={})",
-                echo::number(major),
-                echo::number(minor)
-            ));
+            return Err(ShapeError::TorusTubeTooThick { major, minor });
         }
         let sizes = shape.sizes();
         let (lo, hi) = sizes.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
             (lo.min(v), hi.max(v))
         });
         if hi > Self::MAX_RATIO * lo {
-            return Err(format!(
-                "`{}`: its largest size is more than {:e} times its smallest, finer than the output's f32 \
-                 coordinates can draw",
-                echo::text(spec),
-                Self::MAX_RATIO
-            ));
+            return Err(ShapeError::RatioTooLarge(spec_owned()));
         }
         Ok(shape)
     }

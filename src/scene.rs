@@ -71,6 +71,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::camera::{Camera, Projection};
+use crate::location::Location;
 use crate::mesh::Mesh;
 use crate::raster::{RenderOptions, Shading};
 use crate::shade::{Light, LightKind, Lighting, Material, Viewer};
@@ -243,19 +244,11 @@ impl fmt::Display for View {
 }
 
 impl FromStr for View {
-    type Err = String;
+    type Err = crate::names::UnknownName;
 
     /// A view by name, case-insensitive (`front`, `side`, `top`, `iso`); the error lists the names.
-    fn from_str(s: &str) -> Result<View, String> {
-        View::ALL
-            .into_iter()
-            .find(|v| v.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| {
-                format!(
-                    "unknown view `{}`: expected front, side, top or iso",
-                    crate::echo::text(s)
-                )
-            })
+    fn from_str(s: &str) -> Result<View, Self::Err> {
+        crate::names::find(&View::ALL, View::name, s, "view", "front, side, top or iso")
     }
 }
 
@@ -485,43 +478,6 @@ impl Default for Scene {
     }
 }
 
-/// A position in a scene file: 1-based line and column (in characters), and the file when known.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Location {
-    /// The scene file, when the text came from one ([`Scene::load`]).
-    pub file: Option<PathBuf>,
-    /// 1-based line.
-    pub line: usize,
-    /// 1-based column, counted in characters.
-    pub column: usize,
-}
-
-impl Location {
-    /// The location of byte `offset` in `text` (clamped to the text's length).
-    pub fn of_offset(text: &str, offset: usize) -> Location {
-        let mut offset = offset.min(text.len());
-        while !text.is_char_boundary(offset) {
-            offset -= 1;
-        }
-        let before = &text[..offset];
-        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-        Location {
-            file: None,
-            line: before.matches('\n').count() + 1,
-            column: before[line_start..].chars().count() + 1,
-        }
-    }
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match &self.file {
-            Some(file) => write!(f, "{}:{}:{}", file.display(), self.line, self.column),
-            None => write!(f, "line {}, column {}", self.line, self.column),
-        }
-    }
-}
-
 /// Why a scene could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
@@ -576,7 +532,7 @@ impl SceneError {
     /// The same error, attributed to `path`.
     pub fn with_file(mut self, path: &Path) -> SceneError {
         if let SceneError::Syntax { at, .. } | SceneError::Invalid { at, .. } = &mut self {
-            at.file = Some(path.to_path_buf());
+            at.source = Some(path.display().to_string());
         }
         self
     }

@@ -62,14 +62,13 @@ impl fmt::Display for Estimator {
 }
 
 impl FromStr for Estimator {
-    type Err = String;
+    type Err = crate::names::UnknownName;
+
+    /// Parses `forward`, `central`, `weighted` or `analytic` (case-insensitive).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Estimator::ALL
-            .into_iter()
-            .find(|e| e.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| {
-                format!("unknown estimator `{s}`: expected forward, central, weighted or analytic")
-            })
+        let all = Estimator::ALL;
+        let expected = "forward, central, weighted or analytic";
+        crate::names::find(&all, Estimator::name, s, "estimator", expected)
     }
 }
 

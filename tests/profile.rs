@@ -4,7 +4,7 @@
 mod common;
 
 use glam::DVec2;
-use revolve::{Profile, ProfileError, Shape};
+use revolve::{Profile, ProfileError, Shape, ShapeError, UnknownName};
 
 #[test]
 fn parses_spaces_tabs_commas_comments_and_closed() {
@@ -172,22 +172,27 @@ fn shapes_parse_with_parameters_and_reject_nonsense() {
         Shape::parse("sphere").unwrap(),
         Shape::Sphere { radius: 1.0 }
     );
-    assert!(
-        Shape::parse("cube")
-            .unwrap_err()
-            .contains("unknown shape `cube`")
+    let err = |spec: &str| Shape::parse(spec).unwrap_err();
+    assert!(matches!(
+        err("cube"),
+        ShapeError::Unknown(UnknownName { ref name, .. }) if name == "cube"
+    ));
+    assert!(err("cube").to_string().contains("unknown shape `cube`"));
+    assert_eq!(
+        err("sphere:q=1"),
+        ShapeError::NotAParameter {
+            key: "q".into(),
+            shape: "sphere".into()
+        }
     );
     assert!(
-        Shape::parse("sphere:q=1")
-            .unwrap_err()
+        err("sphere:q=1")
+            .to_string()
             .contains("`q` is not a parameter")
     );
-    assert!(
-        Shape::parse("sphere:r=-1")
-            .unwrap_err()
-            .contains("positive")
-    );
-    assert!(Shape::parse("torus:R=1,r=2").unwrap_err().contains("r < R"));
+    assert!(matches!(err("sphere:r=-1"), ShapeError::NotPositive { .. }));
+    assert!(err("sphere:r=-1").to_string().contains("positive"));
+    assert!(err("torus:R=1,r=2").to_string().contains("r < R"));
 }
 
 #[test]

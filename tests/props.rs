@@ -748,7 +748,7 @@ fn check_parse(text: &str) -> Result<(), TestCaseError> {
         .lines()
         .collect();
     let line_of = |at: &Location| -> Result<&str, TestCaseError> {
-        prop_assert_eq!(&at.source, "<input>");
+        prop_assert_eq!(at.source.as_deref(), Some("<input>"));
         prop_assert!(
             (1..=lines.len()).contains(&at.line),
             "line {} of {}",

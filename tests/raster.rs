@@ -1088,7 +1088,7 @@ fn shading_names_round_trip() {
         assert_eq!(m.name().parse::<Shading>(), Ok(m));
         assert_eq!(m.name().to_uppercase().parse::<Shading>(), Ok(m));
     }
-    let err = "flat".parse::<Shading>().unwrap_err();
+    let err = "flat".parse::<Shading>().unwrap_err().to_string();
     assert!(
         err.contains("faceted") && err.contains("gouraud") && err.contains("phong"),
         "{err}"

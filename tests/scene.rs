@@ -4,10 +4,11 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3, Vec4};
 use revolve::scene::{
-    self, DEFAULT_LIGHT_RIG, Location, ProjectionKind, ViewerKind, default_lights, enclosing_sphere,
+    self, DEFAULT_LIGHT_RIG, ProjectionKind, ViewerKind, default_lights, enclosing_sphere,
 };
 use revolve::{
-    Camera, LightKind, Material, Mesh, Projection, Scene, SceneError, Shading, View, Viewer,
+    Camera, LightKind, Location, Material, Mesh, Projection, Scene, SceneError, Shading, View,
+    Viewer,
 };
 
 const UNIT_BOX: ([f32; 3], [f32; 3]) = ([-1.0, 0.0, -1.0], [1.0, 2.0, 1.0]);
@@ -32,7 +33,10 @@ fn check_err(text: &str, line: usize, key: &str, needle: &str) -> SceneError {
     let msg = e.to_string();
     assert!(msg.contains(needle), "{msg:?} should mention {needle:?}");
     assert!(
-        msg.starts_with(&format!("line {line}, column {}: {key}: ", at.column)),
+        msg.starts_with(&format!(
+            "line {line}, column {}: {key}: ",
+            at.column.unwrap()
+        )),
         "format of {msg:?}"
     );
     e
@@ -228,7 +232,7 @@ fn wrong_types_name_key_and_line() {
         "invalid type",
     );
     assert!(matches!(e, SceneError::Syntax { .. }));
-    assert_eq!(e.location().unwrap().column, 7, "column of the value");
+    assert_eq!(e.location().unwrap().column, Some(7), "column of the value");
     check_err("[image]\nwidth = 800.5\n", 2, "image.width", "invalid type");
     check_err("[image]\nheight = -4\n", 2, "image.height", "invalid value");
     check_err("[image]\nlinear = 1\n", 2, "image.linear", "invalid type");
@@ -455,7 +459,10 @@ fn load_names_the_file_in_every_error() {
     std::fs::write(&path, "# a comment\n[material]\nshininess = -3\n").unwrap();
     let e = Scene::load(&path).unwrap_err();
     let msg = e.to_string();
-    assert_eq!(e.location().unwrap().file.as_deref(), Some(path.as_path()));
+    assert_eq!(
+        e.location().unwrap().source,
+        Some(path.display().to_string())
+    );
     assert!(
         msg.starts_with(&format!("{}:3:13: material.shininess: ", path.display())),
         "{msg}"
@@ -484,26 +491,26 @@ fn location_counts_lines_and_characters() {
     assert_eq!(
         Location::of_offset(text, 0),
         Location {
-            file: None,
+            source: None,
             line: 1,
-            column: 1
+            column: Some(1)
         }
     );
     assert_eq!(
         Location::of_offset(text, 6),
         Location {
-            file: None,
+            source: None,
             line: 2,
-            column: 1
+            column: Some(1)
         }
     );
     let x = text.find('x').unwrap();
     assert_eq!(
         Location::of_offset(text, x),
         Location {
-            file: None,
+            source: None,
             line: 3,
-            column: 11
+            column: Some(11)
         }
     );
     // Past the end, or inside a multi-byte character: clamped, no panic.
@@ -512,9 +519,9 @@ fn location_counts_lines_and_characters() {
     assert_eq!(
         Location::of_offset(text, e_acute + 1),
         Location {
-            file: None,
+            source: None,
             line: 2,
-            column: 3
+            column: Some(3)
         }
     );
 }
@@ -1353,7 +1360,10 @@ fn view_names_parse_and_unknown_ones_list_the_choices() {
     assert_eq!(" TOP ".parse::<View>(), Ok(View::Top));
     assert_eq!("Iso".parse::<View>(), Ok(View::Iso));
     let e = "bottom".parse::<View>().unwrap_err();
-    assert_eq!(e, "unknown view `bottom`: expected front, side, top or iso");
+    assert_eq!(
+        e.to_string(),
+        "unknown view `bottom`: expected front, side, top or iso"
+    );
     for v in View::ALL {
         assert_eq!(v.to_string().parse::<View>(), Ok(v));
     }

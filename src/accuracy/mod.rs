@@ -274,7 +274,7 @@ pub fn shape_named(name: &str) -> Result<Shape, String> {
             SHAPE_NAMES.join(", ")
         ));
     }
-    Shape::parse(name)
+    Shape::parse(name).map_err(|e| e.to_string())
 }
 
 /// One case of the study: a mesh of one shape, rendered in one mode under one scene, against the reference.

@@ -17,6 +17,7 @@
 //!
 //! Material libraries (`mtllib`) are not opened: only geometry is read.
 
+use crate::location::Location;
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -72,12 +73,10 @@ pub enum ImportError {
         path: PathBuf,
     },
     /// A line that is wrong before any parser sees it: a face index out of range, or text that is not UTF-8.
-    #[error("{}:{line}: {message}", path.display())]
+    #[error("{at}: {message}")]
     Line {
-        /// The file.
-        path: PathBuf,
-        /// The 1-based line.
-        line: usize,
+        /// The file and the line.
+        at: Location,
         /// What is wrong.
         message: String,
     },
@@ -139,8 +138,7 @@ pub fn read_obj_with_crease(path: &Path, crease_deg: f64) -> Result<Mesh, Import
 /// name the line.
 pub fn check_obj(bytes: &[u8], path: &Path) -> Result<String, ImportError> {
     let bad = |line: usize, message: String| ImportError::Line {
-        path: path.to_path_buf(),
-        line,
+        at: Location::line(path.display().to_string(), line),
         message,
     };
     let mut out = String::with_capacity(bytes.len());
@@ -751,7 +749,10 @@ mod tests {
     fn errors_name_the_file() {
         let e = parse("v 0 0 0\nf 1 2 3\n").unwrap_err();
         assert!(e.to_string().starts_with("test.obj:2:"), "{e}");
-        assert!(matches!(e, ImportError::Line { line: 2, .. }), "{e:?}");
+        assert!(
+            matches!(e, ImportError::Line { ref at, .. } if at.line == 2),
+            "{e:?}"
+        );
         let e = parse("v 0 0 0\n").unwrap_err();
         assert!(matches!(e, ImportError::Empty { .. }), "{e:?}");
         let e = parse("v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap_err();
@@ -766,6 +767,9 @@ mod tests {
         // check refuses it first, through the reader API too.
         let e = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/-5/1 2/1/1 3/1/1\n")
             .unwrap_err();
-        assert!(matches!(e, ImportError::Line { line: 6, .. }), "{e:?}");
+        assert!(
+            matches!(e, ImportError::Line { ref at, .. } if at.line == 6),
+            "{e:?}"
+        );
     }
 }

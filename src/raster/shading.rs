@@ -35,15 +35,17 @@ impl fmt::Display for Shading {
 }
 
 impl FromStr for Shading {
-    type Err = String;
+    type Err = crate::names::UnknownName;
 
     /// Parses `faceted`, `gouraud` or `phong` (case-insensitive).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Shading::ALL
-            .into_iter()
-            .find(|m| m.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| {
-                format!("unknown shading mode {s:?}: expected faceted, gouraud or phong")
-            })
+        let all = Shading::ALL;
+        crate::names::find(
+            &all,
+            Shading::name,
+            s,
+            "shading mode",
+            "faceted, gouraud or phong",
+        )
     }
 }
