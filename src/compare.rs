@@ -8,7 +8,7 @@
 //!
 //! Each panel is labelled under its picture with its mode, segment count, triangle count and render time (the
 //! least of a few frames after a warm-up, [`crate::sheet::timed`]; left out with [`CompareOptions::times`]
-//! off), in the 8×8 bitmap font of [`crate::text`]: the layout is a [`crate::sheet::Layout`].
+//! off), in the crate's 8×8 bitmap font: the layout is a [`crate::sheet::Layout`].
 
 use glam::Vec3;
 

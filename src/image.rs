@@ -62,7 +62,7 @@ impl Image {
     /// `linear` (then `round(255·c)`).
     ///
     /// Bands of rows are encoded in parallel (rayon), each channel by one look-up without branches
-    /// ([`Srgb8Table::encode_fast`]); the bytes are those of [`srgb8`] channel by channel.
+    /// (a table of the sRGB curve); the bytes are those of [`srgb8`] channel by channel.
     pub fn to_rgb8(&self, linear: bool) -> Vec<u8> {
         let channels = self.pixels.as_flattened();
         let mut out = vec![0u8; channels.len()];

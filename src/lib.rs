@@ -46,7 +46,10 @@
 //! - [`tolerance`]: accuracy as a parameter: the segment (and shape point) count that meets a chord or
 //!   normal-error bound.
 //! - [`tangent`]: the tangent estimators' building blocks (point tangents, crease and corner rules).
-//! - [`scene`]: the scene file's defaults and limits (`scene::DEFAULT_*`, `scene::MAX_*`) and its parts.
+//! - [`scene`]: the scene file's schema: its defaults and limits (`scene::DEFAULT_*`, `scene::MAX_*`) and its
+//!   tables.
+//! - [`framing`]: a scene turned into a camera, lights and render options for one mesh (the camera from its
+//!   bounding sphere, the default light rig placed relative to that camera).
 //! - [`raster`]: the renderer beyond [`render`]: frame plans, lane widths, plug-in [`SurfaceShader`]s,
 //!   coverage and visibility buffers.
 //! - [`compare`](mod@compare): the comparison image's layout (panel sizes, canvas, rows).
@@ -54,7 +57,7 @@
 //!   aids on top of the renderer: the intensity along a row and its derivative as an SVG (Mach bands),
 //!   anti-aliasing by supersampling, visible triangle edges over a render, profile normals as an SVG, the
 //!   lighting equation's terms one image each, parameter sweeps, and the labelled image sheets they share.
-//! - [`exact`], [`reference`], [`metrics`], [`accuracy`]: the built-in shapes' exact surfaces (ray
+//! - [`exact`], [`reference`](mod@reference), [`metrics`], [`accuracy`]: the built-in shapes' exact surfaces (ray
 //!   intersection, normals, distances in `f64`), an exact ray-cast reference image independent of the
 //!   rasterizer, image and mesh error against them, and the study that sets errors beside times
 //!   (`revolve accuracy`).
@@ -71,6 +74,7 @@ mod cutface;
 pub mod echo;
 pub mod exact;
 pub mod export;
+pub mod framing;
 mod image;
 pub mod import;
 #[cfg(target_arch = "x86_64")]

@@ -9,7 +9,6 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use revolve::compare::{DEFAULT_PANEL_SIZE, check_image_size, image_size};
 use revolve::raster;
-use revolve::scene::enclosing_sphere;
 use revolve::tolerance;
 use revolve::{
     CompareOptions, Estimator, Mesh, PngCompression, Profile, RenderOptions, RevolveError,
@@ -563,7 +562,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         .max()
         .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
     let (first, report) = revolve_named(&prof, &cmd.profile.options(finest), &cmd.profile.profile)?;
-    let (center, radius) = enclosing_sphere(&first).unwrap_or((glam::Vec3::ZERO, 1.0));
+    let (center, radius) = first.enclosing_sphere().unwrap_or((glam::Vec3::ZERO, 1.0));
     // Frame a slightly larger sphere so the labels along each panel's top edge do not cover the object.
     let camera = scene.camera_for_sphere(center, radius * COMPARE_LABEL_ROOM, 1.0);
     let lighting = scene.lighting(&camera);
@@ -754,7 +753,7 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions, scene: &Scene) -> Result<(
     let segments = cmd.finest();
     let revolve_opts = cmd.profile.options(segments);
     let (mesh, _) = revolve_named(&prof, &revolve_opts, &cmd.profile.profile)?;
-    let (center, radius) = enclosing_sphere(&mesh).unwrap_or((glam::Vec3::ZERO, 1.0));
+    let (center, radius) = mesh.enclosing_sphere().unwrap_or((glam::Vec3::ZERO, 1.0));
     let camera = scene.camera_for_sphere(center, radius, 1.0);
     let lighting = scene.lighting(&camera);
     let background = scene.image.background;

@@ -8,6 +8,8 @@
 
 use std::collections::HashMap;
 
+use glam::Vec3;
+
 /// An indexed triangle mesh with per-vertex normals and optional texture coordinates.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Mesh {
@@ -199,6 +201,21 @@ impl Mesh {
                     .or_insert(i as u32)
             })
             .collect()
+    }
+
+    /// A tight sphere around the mesh for framing, `None` when it has no vertices: centred on its bounding box's
+    /// middle, the radius reaching the farthest vertex. It always contains the mesh, and is smaller than the
+    /// box's own sphere by up to √3 (for a sphere mesh, whose box corners lie far outside it), so objects fill
+    /// more of the image.
+    pub fn enclosing_sphere(&self) -> Option<(Vec3, f32)> {
+        let (lo, hi) = self.bounds()?;
+        let center = Vec3::from(lo) * 0.5 + Vec3::from(hi) * 0.5;
+        let radius = self
+            .positions
+            .iter()
+            .map(|&p| Vec3::from(p).distance(center))
+            .fold(0.0, f32::max);
+        Some((center, radius))
     }
 
     /// Signed volume enclosed by the triangles (divergence theorem, in f64): positive when a closed mesh

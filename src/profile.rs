@@ -513,7 +513,8 @@ pub struct Prepared {
     pub trimmed: usize,
     /// Whether `flip` was asked for a solid (solids are oriented automatically, so it was ignored).
     pub flip_ignored: bool,
-    /// The absolute distance below which points were merged or snapped (see [`merge_distance`]).
+    /// The absolute distance below which points were merged or snapped: the larger of the tolerance × the
+    /// profile's size and eight f32 steps of its largest coordinate.
     pub merge_distance: f64,
     /// The profile's size (bounding-box diagonal) that the tolerance was relative to.
     pub size: f64,
@@ -895,7 +896,7 @@ impl Shape {
     /// The largest size a shape may have: far below `f32::MAX`, so that squared lengths stay finite.
     pub const MAX_SIZE: f64 = 1e15;
     /// The largest ratio of a shape's sizes: `f32` tells apart about one part in 1.7·10⁷, and a profile keeps
-    /// only points at least [`F32_MERGE_STEPS`] of its steps apart, so a feature smaller than 10⁻⁵ of the shape
+    /// only points at least eight of its steps apart, so a feature smaller than 10⁻⁵ of the shape
     /// would merge away.
     pub const MAX_RATIO: f64 = 1e5;
 

@@ -53,9 +53,8 @@ pub struct RevolveOptions {
     /// Reverse an open, non-solid profile (turns the surface inside out). Default false.
     pub flip: bool,
     /// Points closer than this fraction of the profile's bounding-box diagonal are merged (and points
-    /// that close to the axis snapped onto it); the distance never drops below
-    /// [`crate::profile::F32_MERGE_STEPS`] f32 steps of the largest coordinate (see
-    /// [`crate::profile::merge_distance`]). Default [`RevolveOptions::DEFAULT_MERGE_TOLERANCE`].
+    /// that close to the axis snapped onto it); the distance never drops below eight f32 steps of the largest
+    /// coordinate, which f32 output could not keep apart. Default [`RevolveOptions::DEFAULT_MERGE_TOLERANCE`].
     pub merge_tolerance: f64,
     /// Ask for accuracy instead of a segment count: when set, the segment count is the smallest whose chord
     /// error (the mesh's largest distance from the surface of revolution of the prepared profile polyline, in

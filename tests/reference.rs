@@ -6,8 +6,8 @@ use std::f64::consts::{PI, TAU};
 
 use glam::{DVec2, DVec3, Vec3};
 use revolve::exact::{ExactSurface, Hit};
+use revolve::framing::default_lights;
 use revolve::reference::{ReferenceImage, render_reference};
-use revolve::scene::default_lights;
 use revolve::{
     Camera, Light, LightKind, Lighting, Material, Projection, RenderOptions, Shading, Shape,
     Viewer, srgb8,

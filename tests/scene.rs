@@ -3,9 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3, Vec4};
-use revolve::scene::{
-    self, DEFAULT_LIGHT_RIG, ProjectionKind, ViewerKind, default_lights, enclosing_sphere,
-};
+use revolve::framing::{self, DEFAULT_LIGHT_RIG, default_lights};
+use revolve::scene::{self, ProjectionKind, ViewerKind};
 use revolve::{
     Camera, LightKind, Location, Material, Mesh, Projection, Scene, SceneError, Shading, View,
     Viewer,
@@ -711,12 +710,12 @@ fn uv_sphere(c: Vec3, r: f32, segments: u32) -> Mesh {
 #[test]
 fn resolve_mesh_frames_every_vertex_tighter_than_the_box_sphere() {
     let mesh = uv_sphere(Vec3::new(0.5, 2.0, -1.0), 1.5, 64);
-    let (c, r) = enclosing_sphere(&mesh).unwrap();
+    let (c, r) = mesh.enclosing_sphere().unwrap();
     assert!(
         (r - 1.5).abs() < 1e-3 && (c - Vec3::new(0.5, 2.0, -1.0)).length() < 1e-3,
         "{c} {r}"
     );
-    assert!(enclosing_sphere(&Mesh::default()).is_none());
+    assert!(Mesh::default().enclosing_sphere().is_none());
     for (w, h) in [(800, 800), (1600, 400), (300, 900)] {
         let scene = Scene::parse(&format!("[image]\nwidth = {w}\nheight = {h}\n")).unwrap();
         let (camera, _, _) = scene.resolve_mesh(&mesh);
@@ -1235,7 +1234,7 @@ fn no_aim_key_frames_exactly_as_before() {
         let scene = Scene::parse(&format!("[image]\nwidth = {w}\nheight = {h}\n")).unwrap();
         for (center, radius) in [(Vec3::ZERO, 1.0f32), (Vec3::new(0.0, 0.15, 0.0), 0.17)] {
             let c = scene.camera_for_sphere(center, radius, scene.aspect());
-            let r = radius * scene::FRAMING_MARGIN;
+            let r = radius * framing::FRAMING_MARGIN;
             let half_v = 0.5 * scene::DEFAULT_FOV_DEG.to_radians();
             let half_h = (scene.aspect() * half_v.tan()).atan();
             let fit = r / half_v.min(half_h).sin();

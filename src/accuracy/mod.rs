@@ -23,13 +23,14 @@ use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::exact::ExactSurface;
+use crate::framing::default_lights;
 use crate::image::Image;
 use crate::metrics::{self, DEFAULT_SILHOUETTE_MARGIN, ImageError, NormalError};
 use crate::profile::Shape;
 use crate::raster::{RenderOptions, Shading, render};
 use crate::reference::render_reference;
 use crate::revolve::{RevolveOptions, revolve};
-use crate::scene::{Scene, default_lights};
+use crate::scene::Scene;
 use crate::shade::{Light, LightKind, Lighting, Viewer};
 use crate::tangent::Estimator;
 
