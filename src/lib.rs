@@ -64,6 +64,15 @@
 //! - [`limits`], [`output`], [`echo`]: what a run may use (memory, input sizes), atomic file output, and user
 //!   text and numbers as error messages show them.
 //!
+//! # What the library reads
+//!
+//! Files only where a function takes a path ([`Profile::load`], [`Scene::load`], [`import`]'s readers,
+//! [`export::save`], [`Image::save_png`], [`accuracy::write_study`]); everything else takes text, a [`Mesh`] or
+//! any `Write`. Its one read of the operating system is the memory probe, [`limits::memory_limit`] (Linux's
+//! `/proc/meminfo`, the cgroup's limit and `RLIMIT_AS`), which [`revolve()`] consults before allocating a large
+//! mesh. The renderer also reads the `REVOLVE_LANES` environment variable and the CPU's features when its lane
+//! width is left on auto.
+//!
 //! Conventions (y up, right-handed, CCW seen from outside, outside to the right of the profile's direction of
 //! travel) are those of `docs/conventions.md` (cited as "SPEC §N") and are restated where they matter.
 

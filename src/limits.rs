@@ -1,5 +1,11 @@
 //! What the machine lets a run use, checked before the work starts: how much memory can really be had, and how
-//! large an input file may be. An allocation that fails aborts the process and a process over its cgroup's limit
+//! large an input file or image may be.
+//!
+//! The memory probe ([`memory_limit`], and [`check_memory`] on top of it) is the library's one read of the
+//! operating system: everything else it reads is a file it is handed a path to (or text, or a `Read`), plus the
+//! `REVOLVE_LANES` environment variable and the CPU's features when the renderer picks its lane width
+//! ([`crate::raster::LaneChoice::Auto`]). [`crate::revolve()`] consults the probe before allocating a mesh's
+//! buffers. An allocation that fails aborts the process and a process over its cgroup's limit
 //! is killed, so work too large is refused with its size and the limit instead.
 //!
 //! **Memory** ([`memory_limit`]) is the least of: physical memory plus swap (`MemTotal + SwapTotal`); what is
