@@ -12,7 +12,7 @@ use std::fs;
 use std::path::Path;
 
 mod common;
-use common::{Dir, Run, gallery};
+use common::{Dir, Run, gallery, png_size, sound, vertex_bits};
 
 // ---------------------------------------------------------------------------------------------------------
 // Helpers: outputs read back and measured (the harness itself is in `tests/util/mod.rs`).
@@ -98,11 +98,6 @@ fn glb(profile: &str, args: &[&str]) -> (Run, Back) {
     (run, back)
 }
 
-fn sound(mesh: &Mesh) {
-    let problems = mesh.problems(1e-6);
-    assert!(problems.is_empty(), "{problems:?}");
-}
-
 /// Angle θ of a vertex about +y with `(x, z) = r·(cos θ, −sin θ)`, in degrees.
 fn theta_deg(p: [f32; 3]) -> f64 {
     (-f64::from(p[2])).atan2(f64::from(p[0])).to_degrees()
@@ -110,10 +105,6 @@ fn theta_deg(p: [f32; 3]) -> f64 {
 
 fn radius(p: [f32; 3]) -> f64 {
     f64::from(p[0]).hypot(f64::from(p[2]))
-}
-
-fn bits(p: [f32; 3]) -> [u32; 3] {
-    p.map(|c| (c + 0.0).to_bits())
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -139,7 +130,7 @@ fn mesh_glb_summary_matches_the_file() {
     );
     assert!(back.mesh.has_uvs());
     assert_eq!(back.double_sided, Some(false), "a solid is single-sided");
-    sound(&back.mesh);
+    sound(&back.mesh, "back");
     assert_eq!(dir.listing(), ["out.glb"], "nothing else written");
 }
 
@@ -157,7 +148,7 @@ fn mesh_gltf_writes_the_json_and_its_bin() {
         (back.mesh.vertex_count(), back.mesh.triangle_count()),
         (v, t)
     );
-    sound(&back.mesh);
+    sound(&back.mesh, "back");
 }
 
 #[test]
@@ -249,7 +240,7 @@ fn sweep_and_start_bound_the_angles_and_add_cut_faces() {
         Some(false),
         "a swept solid is still closed"
     );
-    sound(&quarter.mesh);
+    sound(&quarter.mesh, "quarter");
     let max_x = quarter
         .mesh
         .positions
@@ -271,7 +262,7 @@ fn sweep_and_start_bound_the_angles_and_add_cut_faces() {
     within(&turned, 90.0, 180.0);
     let (_, back) = glb("@sphere", &["--sweep", "45", "--start", "-90"]);
     within(&back, -90.0, -45.0);
-    sound(&back.mesh);
+    sound(&back.mesh, "back");
 }
 
 #[test]
@@ -315,7 +306,7 @@ fn estimators_change_the_normals_as_documented() {
     let (_, fwd) = glb(&gallery("egg.txt"), &["-e", "forward"]);
     assert_eq!(central.mesh.positions, fwd.mesh.positions);
     assert_ne!(central.mesh.normals, fwd.mesh.normals);
-    sound(&fwd.mesh);
+    sound(&fwd.mesh, "fwd");
 }
 
 #[test]
@@ -348,7 +339,7 @@ fn crease_splits_sharp_rims_unless_180() {
     };
     assert!(flat_top(&split.mesh));
     assert!(!flat_top(&smooth.mesh));
-    sound(&split.mesh);
+    sound(&split.mesh, "split");
 }
 
 #[test]
@@ -365,7 +356,12 @@ fn no_uvs_drops_texcoords_and_shares_the_seam() {
     );
     assert!(!without.mesh.has_uvs(), "no TEXCOORD_0");
     assert!(without.mesh.vertex_count() < with.mesh.vertex_count());
-    let distinct = |m: &Mesh| m.positions.iter().map(|&p| bits(p)).collect::<HashSet<_>>();
+    let distinct = |m: &Mesh| {
+        m.positions
+            .iter()
+            .map(|&p| vertex_bits(p))
+            .collect::<HashSet<_>>()
+    };
     assert_eq!(
         distinct(&with.mesh),
         distinct(&without.mesh),
@@ -377,13 +373,13 @@ fn no_uvs_drops_texcoords_and_shares_the_seam() {
         .positions
         .iter()
         .filter(|p| !(p[0] == 0.0 && p[2] == 0.0))
-        .map(|&p| bits(p))
+        .map(|&p| vertex_bits(p))
         .collect();
     let unique: HashSet<_> = off_axis.iter().collect();
     assert!(run.stdout.contains("split 2 crease(s)"), "{}", run.stdout);
     let s = RevolveOptions::DEFAULT_SEGMENTS as usize;
     assert_eq!(off_axis.len() - unique.len(), 2 * s);
-    sound(&without.mesh);
+    sound(&without.mesh, "without");
 
     // OBJ: no vt lines, faces `f a//a`.
     let dir = Dir::new("no-uvs-obj");
@@ -410,7 +406,7 @@ fn caps_close_an_open_profile() {
     assert!(run.stdout.contains("2 cap(s)"), "{}", run.stdout);
     assert!(run.stdout.contains("closed solid"), "{}", run.stdout);
     assert_eq!(capped.double_sided, Some(false));
-    sound(&capped.mesh);
+    sound(&capped.mesh, "capped");
     assert!(capped.mesh.signed_volume() > 0.0);
     let (lo, hi) = capped.mesh.bounds().unwrap();
     let has = |y: f32, n: [f32; 3]| {
@@ -428,7 +424,12 @@ fn caps_close_an_open_profile() {
 #[test]
 fn flip_turns_an_open_surface_inside_out_and_is_ignored_for_solids() {
     // Same points, normals reversed: compare the multisets of (position, normal).
-    let key = |p: [f32; 3], n: [f32; 3]| (bits(p), n.map(|c| (f64::from(c) * 1e5).round() as i64));
+    let key = |p: [f32; 3], n: [f32; 3]| {
+        (
+            vertex_bits(p),
+            n.map(|c| (f64::from(c) * 1e5).round() as i64),
+        )
+    };
     let multiset = |m: &Mesh, sign: f32| {
         let mut c: HashMap<_, usize> = HashMap::new();
         for (p, n) in m.positions.iter().zip(&m.normals) {
@@ -440,7 +441,7 @@ fn flip_turns_an_open_surface_inside_out_and_is_ignored_for_solids() {
     let (run, flipped) = glb(&gallery("bowl.txt"), &["--no-uvs", "--flip"]);
     assert!(run.stdout.contains("flipped"), "{}", run.stdout);
     assert_eq!(multiset(&bowl.mesh, 1.0), multiset(&flipped.mesh, -1.0));
-    sound(&flipped.mesh);
+    sound(&flipped.mesh, "flipped");
 
     let dir = Dir::new("flip-solid");
     dir.run(&["mesh", &gallery("vase.txt"), "-o", "a.glb"]).ok();
@@ -503,7 +504,7 @@ fn points_sample_the_built_in_shapes() {
         );
         assert!(!run.stdout.contains("crease"), "{}", run.stdout);
         assert_eq!(back.mesh.vertex_count(), (n - 2) * 8 + 2, "--points {n}");
-        sound(&back.mesh);
+        sound(&back.mesh, "back");
     }
     // A corner does split: the cylinder's two rims.
     let (run, _) = glb("@cylinder", &["--points", "16"]);
@@ -525,7 +526,7 @@ fn points_sample_the_built_in_shapes() {
         (lo - 0.75).abs() < 1e-6 && (hi - 1.25).abs() < 1e-6,
         "{lo} {hi}"
     );
-    sound(&torus.mesh);
+    sound(&torus.mesh, "torus");
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -825,7 +826,7 @@ fn a_failed_run_leaves_an_existing_output_unchanged() {
     // A successful run replaces them.
     for out in ["out.glb", "out.gltf"] {
         dir.run(&["mesh", &gallery("cone.txt"), "-o", out]).ok();
-        sound(&read_gltf(&dir.path(out)).mesh);
+        sound(&read_gltf(&dir.path(out)).mesh, out);
     }
     dir.run(&["mesh", &gallery("cone.txt"), "-o", "out.obj"])
         .ok();
@@ -913,15 +914,6 @@ fn compare_layout(panel: u32, cols: usize, rows: usize) -> revolve::sheet::Layou
         ..Default::default()
     }
     .layout(cols, rows, 2)
-}
-
-fn png_size(bytes: Vec<u8>) -> (u32, u32) {
-    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-    let reader = decoder.read_info().expect("a valid PNG");
-    let info = reader.info();
-    assert_eq!(info.color_type, png::ColorType::Rgb);
-    assert_eq!(info.bit_depth, png::BitDepth::Eight);
-    (info.width, info.height)
 }
 
 #[test]

@@ -2,23 +2,14 @@
 //! `--no-uvs`, `--sweep 90 --caps`) and a few harsher ones; solids come out closed, and the goblet's
 //! non-convex cut face is triangulated exactly.
 
-use revolve::{Estimator, Profile, RevolveOptions, revolve};
-use std::path::PathBuf;
+mod common;
+use common::gallery_profiles;
 
-fn gallery() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("profiles");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .collect();
-    v.sort();
-    v
-}
+use revolve::{Estimator, Profile, RevolveOptions, revolve};
 
 #[test]
 fn gallery_has_the_required_objects() {
-    let names: Vec<String> = gallery()
+    let names: Vec<String> = gallery_profiles()
         .iter()
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
@@ -70,7 +61,7 @@ fn every_gallery_profile_is_sound_under_every_option_set() {
                 .with_sweep(300.0),
         ),
     ];
-    for path in gallery() {
+    for path in gallery_profiles() {
         let prof = Profile::load(&path).unwrap();
         for (what, o) in &sets {
             let (mesh, rep) =

@@ -1,14 +1,11 @@
 //! SPEC §9 hard cases for the geometry: each one named after its cause. Expected: finite output, unit
 //! normals, a sound mesh, or a clear error — never a panic, NaN or silent garbage.
 
+mod common;
+use common::sound;
+
 use glam::DVec2;
 use revolve::{Estimator, Mesh, Profile, RevolveOptions, revolve};
-
-fn sound(mesh: &Mesh, what: &str) {
-    let p = mesh.problems(1e-6);
-    assert!(p.is_empty(), "{what}: {p:?}");
-    assert!(mesh.triangle_count() > 0, "{what}: empty");
-}
 
 fn all_estimators(prof: &Profile, base: RevolveOptions, what: &str) -> Vec<Mesh> {
     [Estimator::Forward, Estimator::Central, Estimator::Weighted]

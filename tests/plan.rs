@@ -4,6 +4,9 @@
 //! `PreparedLighting` keeps to `Lighting::shade`), and every lane width this CPU runs gives the same image
 //! bit for bit. Lights that cannot change a pixel are dropped, and dropping them changes no bit.
 
+mod common;
+use common::image_bits;
+
 use glam::Vec3;
 use revolve::raster::{self, FramePlan, Interpolate, LaneChoice, Lanes, Resolve};
 use revolve::{
@@ -89,10 +92,6 @@ fn opts(shading: Shading, lanes: LaneChoice, general: bool) -> RenderOptions {
     }
 }
 
-fn bits(img: &revolve::Image) -> Vec<[u32; 3]> {
-    img.pixels.iter().map(|p| p.map(f32::to_bits)).collect()
-}
-
 #[test]
 fn every_lane_width_gives_the_same_image_bit_for_bit() {
     let widths = Lanes::supported();
@@ -119,7 +118,7 @@ fn every_lane_width_gives_the_same_image_bit_for_bit() {
                         );
                         assert_eq!(got.1, widest.1, "{what} at {w}");
                         assert!(
-                            bits(&got.0) == bits(&widest.0),
+                            image_bits(&got.0) == image_bits(&widest.0),
                             "{what}: {w} differs from {}",
                             Lanes::cpu()
                         );
@@ -294,7 +293,7 @@ fn a_light_no_drawn_triangle_faces_is_dropped_without_changing_a_bit() {
         )
         .0;
         assert!(
-            bits(&dropped) == bits(&kept),
+            image_bits(&dropped) == image_bits(&kept),
             "{mode}: dropping {:?} changed pixels",
             plan.dropped_lights
         );

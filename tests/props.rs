@@ -8,6 +8,9 @@
 //! the bug is open; `SKIP_KNOWN_BUGS` keeps the random properties off those inputs meanwhile), and the
 //! random runs can be made longer with `PROPTEST_CASES=N`.
 
+mod common;
+use common::vertex_bits;
+
 use std::collections::{HashMap, HashSet};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -374,10 +377,6 @@ fn revisits(pts: &[DVec2], closed: bool) -> bool {
     })
 }
 
-fn bits(p: [f32; 3]) -> [u32; 3] {
-    p.map(|c| (c + 0.0).to_bits())
-}
-
 fn on_axis(p: [f32; 3]) -> bool {
     p[0] == 0.0 && p[2] == 0.0
 }
@@ -639,10 +638,10 @@ fn check_mesh(
     if full && opts.uvs && !capped {
         let at_one: HashSet<([u32; 3], [u32; 3])> = (0..mesh.vertex_count())
             .filter(|&i| mesh.uvs[i][0] == 1.0)
-            .map(|i| (bits(mesh.positions[i]), bits(mesh.normals[i])))
+            .map(|i| (vertex_bits(mesh.positions[i]), vertex_bits(mesh.normals[i])))
             .collect();
         for i in (0..mesh.vertex_count()).filter(|&i| mesh.uvs[i][0] == 0.0) {
-            let key = (bits(mesh.positions[i]), bits(mesh.normals[i]));
+            let key = (vertex_bits(mesh.positions[i]), vertex_bits(mesh.normals[i]));
             prop_assert!(
                 at_one.contains(&key),
                 "seam vertex {} at u = 0 has no bitwise twin at u = 1",
@@ -658,7 +657,7 @@ fn check_mesh(
         let mut off_axis = 0;
         for &p in mesh.positions.iter().filter(|p| !on_axis(**p)) {
             off_axis += 1;
-            *count.entry(bits(p)).or_default() += 1;
+            *count.entry(vertex_bits(p)).or_default() += 1;
         }
         let extra = off_axis - count.len();
         prop_assert_eq!(

@@ -5,6 +5,9 @@
 //! [`IMAGE_CHANNEL_TOLERANCE`] of the reference and at most [`IMAGE_OUTLIER_FRACTION`] of the pixels exceed it.
 //! `REVOLVE_BLESS=1 cargo test --test raster` rewrites them.
 
+mod common;
+use common::uv_sphere;
+
 use std::path::{Path, PathBuf};
 
 use glam::{DVec2, Vec3, Vec4};
@@ -40,45 +43,6 @@ impl Rng {
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
-}
-
-/// A closed UV sphere built by hand (one vertex per pole, shared seam: watertight), CCW from outside.
-fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
-    let mut m = Mesh {
-        closed: true,
-        ..Mesh::default()
-    };
-    let push = |m: &mut Mesh, phi: f64, theta: f64| {
-        let (x, y) = (phi.sin(), phi.cos());
-        let n = [
-            (x * theta.cos()) as f32,
-            y as f32,
-            (-x * theta.sin()) as f32,
-        ];
-        m.positions.push(n.map(|c| c * radius));
-        m.normals.push(n);
-    };
-    push(&mut m, 0.0, 0.0);
-    for i in 1..rings {
-        for j in 0..segments {
-            let phi = std::f64::consts::PI * f64::from(i) / f64::from(rings);
-            let theta = std::f64::consts::TAU * f64::from(j) / f64::from(segments);
-            push(&mut m, phi, theta);
-        }
-    }
-    push(&mut m, std::f64::consts::PI, 0.0);
-    let south = m.positions.len() as u32 - 1;
-    let at = |i: u32, j: u32| 1 + (i - 1) * segments + j % segments;
-    for j in 0..segments {
-        m.indices.extend([0, at(1, j), at(1, j + 1)]);
-        for i in 1..rings - 1 {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
-            m.indices.extend([a, b, c, c, b, d]);
-        }
-        m.indices
-            .extend([at(rings - 1, j), south, at(rings - 1, j + 1)]);
-    }
-    m
 }
 
 /// The lead's revolved sphere: `segments` around, `points` along the profile, no UVs (watertight).

@@ -2,14 +2,10 @@
 //! combinations, plus each special rule (poles, apexes, seams, creases, caps, cut faces) by name.
 
 mod common;
+use common::sound;
 
 use glam::DVec2;
-use revolve::{Estimator, Mesh, Profile, RevolveOptions, Shape, revolve};
-
-fn sound(mesh: &Mesh, what: &str) {
-    let p = mesh.problems(1e-6);
-    assert!(p.is_empty(), "{what}: {p:?}");
-}
+use revolve::{Estimator, Profile, RevolveOptions, Shape, revolve};
 
 fn goblet() -> Profile {
     // Non-convex solid: foot, thin stem, cup with a wall, back down inside to the axis.

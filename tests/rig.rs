@@ -16,7 +16,10 @@
 //! the CLI's 800²). Before the rig was changed the cylinder (peak 0.020) and the lampshade (0.123) had none, and
 //! the wine glass's only highlight was 5 pixels of glint on its rim.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::gallery_profiles;
+
+use std::path::Path;
 
 use glam::Vec3;
 use revolve::{RevolveOptions, Scene, Shading, render, revolve};
@@ -27,17 +30,6 @@ const SIZE: u32 = 200;
 const HIGHLIGHT_MIN: f32 = 0.25;
 /// Fewest pixels at [`HIGHLIGHT_MIN`] or more that make a visible highlight; see the module docs.
 const MIN_PIXELS: usize = 10;
-
-fn gallery() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("profiles");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .collect();
-    v.sort();
-    v
-}
 
 /// The peak highlight of the profile at `path` under `scene`'s default framing and lights, and the number of
 /// pixels whose highlight is at least [`HIGHLIGHT_MIN`].
@@ -69,7 +61,7 @@ fn every_gallery_object_has_a_visible_highlight() {
     scene.image.width = SIZE;
     scene.image.height = SIZE;
     let mut failed = Vec::new();
-    let paths = gallery();
+    let paths = gallery_profiles();
     assert!(
         paths.len() >= 18,
         "the gallery has {} profiles",

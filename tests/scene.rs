@@ -1,5 +1,8 @@
 //! Scene files: defaults, every key, errors that name file:line and key, the sample scenes, and resolve()'s framing.
 
+mod common;
+use common::uv_sphere;
+
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3, Vec4};
@@ -689,27 +692,12 @@ fn default_framing_holds_the_whole_bounding_sphere() {
     assert_eq!(checked, 5 * 5 * 6);
 }
 
-/// A UV sphere of radius `r` about `c`, enough for framing tests (normals unused).
-fn uv_sphere(c: Vec3, r: f32, segments: u32) -> Mesh {
-    let mut m = Mesh::default();
-    let rings = segments / 2;
-    for i in 0..=rings {
-        for j in 0..segments {
-            let (th, ph) = (
-                std::f32::consts::PI * i as f32 / rings as f32,
-                std::f32::consts::TAU * j as f32 / segments as f32,
-            );
-            let n = Vec3::new(th.sin() * ph.cos(), th.cos(), -th.sin() * ph.sin());
-            m.positions.push((c + r * n).to_array());
-            m.normals.push(n.to_array());
-        }
-    }
-    m
-}
-
 #[test]
 fn resolve_mesh_frames_every_vertex_tighter_than_the_box_sphere() {
-    let mesh = uv_sphere(Vec3::new(0.5, 2.0, -1.0), 1.5, 64);
+    let mut mesh = uv_sphere(1.5, 64, 32);
+    for p in &mut mesh.positions {
+        *p = (Vec3::from(*p) + Vec3::new(0.5, 2.0, -1.0)).to_array();
+    }
     let (c, r) = mesh.enclosing_sphere().unwrap();
     assert!(
         (r - 1.5).abs() < 1e-3 && (c - Vec3::new(0.5, 2.0, -1.0)).length() < 1e-3,

@@ -3,14 +3,7 @@
 
 mod common;
 
-use common::{Dir, gallery};
-
-fn png_size(bytes: Vec<u8>) -> (u32, u32) {
-    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-    let reader = decoder.read_info().unwrap();
-    let info = reader.info();
-    (info.width, info.height)
-}
+use common::{Dir, gallery, png_size};
 
 /// Width and height of a sheet of `cols` × `rows` 64-pixel panels with three label lines (strip 34 px).
 fn sheet(cols: u32, rows: u32) -> (u32, u32) {

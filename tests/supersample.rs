@@ -1,12 +1,14 @@
 //! Supersampling: one sample is the plain render bit for bit, edges take coverage-weighted values mixed in
 //! linear light, and flat regions keep their colour.
 
+mod common;
+use common::image_bits;
+
 use glam::Vec3;
 use revolve::raster::{self, NO_TRIANGLE};
 use revolve::supersample::render_supersampled;
 use revolve::{
-    Camera, Image, Lighting, Mesh, RenderOptions, RevolveOptions, Scene, Shading, Shape, render,
-    revolve,
+    Camera, Lighting, Mesh, RenderOptions, RevolveOptions, Scene, Shading, Shape, render, revolve,
 };
 
 const W: u32 = 96;
@@ -22,10 +24,6 @@ fn sphere() -> (Mesh, Camera, Lighting, RenderOptions) {
     (mesh, camera, lighting, opts)
 }
 
-fn bits(img: &Image) -> Vec<[u32; 3]> {
-    img.pixels.iter().map(|p| p.map(f32::to_bits)).collect()
-}
-
 /// One sample per pixel is `render` itself: the same bits and the same stats, in every mode.
 #[test]
 fn one_sample_is_exactly_the_plain_render() {
@@ -35,7 +33,7 @@ fn one_sample_is_exactly_the_plain_render() {
         let (plain, plain_stats) = render(&mesh, &camera, &lighting, &opts);
         let (img, stats) = render_supersampled(&mesh, &camera, &lighting, &opts, 1).unwrap();
         assert_eq!((img.width, img.height), (W, H));
-        assert_eq!(bits(&img), bits(&plain), "{mode}");
+        assert_eq!(image_bits(&img), image_bits(&plain), "{mode}");
         assert_eq!(stats, plain_stats, "{mode}");
     }
 }

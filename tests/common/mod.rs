@@ -21,3 +21,83 @@ pub fn signed_area(pts: &[glam::DVec2]) -> f64 {
     }
     0.5 * a
 }
+
+/// Asserts that `mesh` passes every structural check ([`revolve::Mesh::problems`]) and has triangles, naming
+/// `what` in the failure.
+pub fn sound(mesh: &revolve::Mesh, what: &str) {
+    let p = mesh.problems(1e-6);
+    assert!(p.is_empty(), "{what}: {p:?}");
+    assert!(mesh.triangle_count() > 0, "{what}: empty");
+}
+
+/// The gallery's profiles (`profiles/*.txt`), sorted by name.
+pub fn gallery_profiles() -> Vec<std::path::PathBuf> {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("profiles");
+    let mut v: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// A vertex's bits, with −0 read as +0: equal exactly when two stored f32 triples are the same point.
+pub fn vertex_bits(p: [f32; 3]) -> [u32; 3] {
+    p.map(|c| (c + 0.0).to_bits())
+}
+
+/// An image's pixels as bits, to compare two renders bit for bit.
+pub fn image_bits(img: &revolve::Image) -> Vec<[u32; 3]> {
+    img.pixels.iter().map(|p| p.map(f32::to_bits)).collect()
+}
+
+/// The width and height of a PNG, which must be 8-bit RGB (what `revolve` writes).
+pub fn png_size(bytes: Vec<u8>) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let reader = decoder.read_info().expect("a valid PNG");
+    let info = reader.info();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    (info.width, info.height)
+}
+
+/// A closed UV sphere of `radius` about the origin built by hand, independent of `revolve()`: one vertex per
+/// pole, a shared seam (watertight), `segments` around and `rings` from pole to pole, CCW from outside.
+pub fn uv_sphere(radius: f32, segments: u32, rings: u32) -> revolve::Mesh {
+    let mut m = revolve::Mesh {
+        closed: true,
+        ..revolve::Mesh::default()
+    };
+    let push = |m: &mut revolve::Mesh, phi: f64, theta: f64| {
+        let (x, y) = (phi.sin(), phi.cos());
+        let n = [
+            (x * theta.cos()) as f32,
+            y as f32,
+            (-x * theta.sin()) as f32,
+        ];
+        m.positions.push(n.map(|c| c * radius));
+        m.normals.push(n);
+    };
+    push(&mut m, 0.0, 0.0);
+    for i in 1..rings {
+        for j in 0..segments {
+            let phi = std::f64::consts::PI * f64::from(i) / f64::from(rings);
+            let theta = std::f64::consts::TAU * f64::from(j) / f64::from(segments);
+            push(&mut m, phi, theta);
+        }
+    }
+    push(&mut m, std::f64::consts::PI, 0.0);
+    let south = m.positions.len() as u32 - 1;
+    let at = |i: u32, j: u32| 1 + (i - 1) * segments + j % segments;
+    for j in 0..segments {
+        m.indices.extend([0, at(1, j), at(1, j + 1)]);
+        for i in 1..rings - 1 {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+            m.indices.extend([a, b, c, c, b, d]);
+        }
+        m.indices
+            .extend([at(rings - 1, j), south, at(rings - 1, j + 1)]);
+    }
+    m
+}
