@@ -12,10 +12,10 @@ use std::fs;
 use std::path::Path;
 
 mod common;
-use common::{Dir, Run, gallery, png_size, sound, vertex_bits};
+use common::{Dir, Run, gallery, png_size, read_gltf_bytes, read_obj_file, sound, vertex_bits};
 
 // ---------------------------------------------------------------------------------------------------------
-// Helpers: outputs read back and measured (the harness itself is in `tests/util/mod.rs`).
+// Helpers: outputs read back and measured (the harness itself and the readers are in `tests/common/`).
 
 /// A mesh read back from a written file, with what the file says about sidedness.
 struct Back {
@@ -27,59 +27,19 @@ struct Back {
 /// Reads a `.glb`, or a `.gltf` with its external buffer, with the `gltf` crate.
 fn read_gltf(path: &Path) -> Back {
     let bytes = fs::read(path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
-    let g = gltf::Gltf::from_slice(&bytes).expect("the gltf crate accepts the file");
-    let buffers: Vec<Vec<u8>> = g
-        .document
-        .buffers()
-        .map(|b| match b.source() {
-            gltf::buffer::Source::Bin => g.blob.clone().expect("GLB binary chunk"),
-            gltf::buffer::Source::Uri(uri) => {
-                fs::read(path.with_file_name(uri)).expect("the .bin beside the .gltf")
-            }
-        })
-        .collect();
-    let doc = &g.document;
-    assert_eq!(doc.meshes().count(), 1);
-    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
-    let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-    let positions: Vec<[f32; 3]> = reader.read_positions().expect("POSITION").collect();
-    let normals: Vec<[f32; 3]> = reader.read_normals().expect("NORMAL").collect();
-    let uvs: Vec<[f32; 2]> = reader
-        .read_tex_coords(0)
-        .map(|t| t.into_f32().collect())
-        .unwrap_or_default();
-    let indices: Vec<u32> = reader.read_indices().expect("indices").into_u32().collect();
-    let double_sided = prim.material().double_sided();
+    let (mesh, _) = read_gltf_bytes(&bytes, |uri| {
+        fs::read(path.with_file_name(uri)).expect("the .bin beside the .gltf")
+    });
     Back {
-        mesh: Mesh {
-            positions,
-            normals,
-            uvs,
-            indices,
-            closed: !double_sided,
-        },
-        double_sided: Some(double_sided),
+        double_sided: Some(!mesh.closed),
+        mesh,
     }
 }
 
-/// Reads an `.obj` with `tobj` (one index per corner, as written).
+/// Reads an `.obj` with the `tobj` crate.
 fn read_obj(path: &Path) -> Back {
-    let opts = tobj::LoadOptions {
-        single_index: true,
-        ..Default::default()
-    };
-    let (models, _) = tobj::load_obj(path, &opts).expect("tobj reads the file");
-    assert_eq!(models.len(), 1);
-    let m = &models[0].mesh;
-    let triples = |v: &[f32]| v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     Back {
-        mesh: Mesh {
-            positions: triples(&m.positions),
-            normals: triples(&m.normals),
-            uvs: m.texcoords.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
-            indices: m.indices.clone(),
-            closed: false,
-        },
+        mesh: read_obj_file(path),
         double_sided: None,
     }
 }

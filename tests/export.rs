@@ -4,6 +4,9 @@
 //! Set `REVOLVE_SAMPLE_DIR=DIR` to keep the sample files of `write_validator_samples` in `DIR`, for
 //! `.ci/validate.mjs` and `.ci/trimesh_check.py`.
 
+mod common;
+use common::read_gltf_bytes;
+
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -218,23 +221,8 @@ struct GltfBack {
 /// Parses (and so validates, as far as the `gltf` crate does) a document, reading its one buffer from
 /// the GLB blob or from `bin`.
 fn read_gltf(bytes: &[u8], bin: Option<&[u8]>) -> GltfBack {
-    let g = gltf::Gltf::from_slice(bytes).expect("the gltf crate accepts the file");
-    let blob = g.blob.clone();
-    let data: Vec<u8> = bin.map(<[u8]>::to_vec).or(blob).expect("buffer data");
-    let doc = g.document;
-    assert_eq!(doc.meshes().count(), 1);
-    let gmesh = doc.meshes().next().unwrap();
-    assert_eq!(gmesh.primitives().count(), 1);
-    let prim = gmesh.primitives().next().unwrap();
-    assert_eq!(prim.mode(), gltf::mesh::Mode::Triangles);
-    let reader = prim.reader(|_| Some(&data[..]));
-    let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
-    let normals: Vec<[f32; 3]> = reader.read_normals().unwrap().collect();
-    let uvs: Vec<[f32; 2]> = reader
-        .read_tex_coords(0)
-        .map(|t| t.into_f32().collect())
-        .unwrap_or_default();
-    let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
+    let (mesh, doc) = read_gltf_bytes(bytes, |_| bin.expect("buffer data").to_vec());
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
     let pos = prim.get(&Semantic::Positions).unwrap();
     assert_eq!(pos.data_type(), DataType::F32);
     assert_eq!(pos.dimensions(), Dimensions::Vec3);
@@ -265,15 +253,8 @@ fn read_gltf(bytes: &[u8], bin: Option<&[u8]>) -> GltfBack {
         }
     }
     let index_type = prim.indices().unwrap().data_type();
-    let closed = !prim.material().double_sided();
     GltfBack {
-        mesh: Mesh {
-            positions,
-            normals,
-            uvs,
-            indices,
-            closed,
-        },
+        mesh,
         index_type,
         min,
         max,

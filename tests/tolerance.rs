@@ -7,7 +7,6 @@
 
 use std::f64::consts::{PI, TAU};
 use std::fs;
-use std::path::Path;
 
 use glam::{DVec2, DVec3};
 use revolve::exact::ExactSurface;
@@ -15,7 +14,7 @@ use revolve::tolerance::{self, Outline};
 use revolve::{Mesh, Profile, RevolveOptions, RevolveReport, Shape, revolve};
 
 mod common;
-use common::{Dir, number_before};
+use common::{Dir, number_before, read_obj_file};
 
 /// The analytic shapes, by the names `Shape::parse` and the CLI's `@shape` take.
 const SHAPES: [&str; 5] = ["sphere", "ellipsoid", "torus", "cylinder", "cone"];
@@ -684,27 +683,6 @@ fn chosen_counts(line: &str) -> (u32, usize) {
     (segments as u32, points as usize)
 }
 
-/// Reads an OBJ with `tobj`, triangulated, one index per corner.
-fn read_obj(path: &Path) -> Mesh {
-    let opts = tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ..Default::default()
-    };
-    let (models, _) = tobj::load_obj(path, &opts).expect("tobj reads the file");
-    assert_eq!(models.len(), 1);
-    let m = &models[0].mesh;
-    Mesh {
-        positions: m
-            .positions
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
-        indices: m.indices.clone(),
-        ..Mesh::default()
-    }
-}
-
 #[test]
 fn a_shape_meshed_to_a_tolerance_lies_within_it_of_the_exact_surface() {
     for name in ["sphere", "torus", "ellipsoid"] {
@@ -727,7 +705,7 @@ fn a_shape_meshed_to_a_tolerance_lies_within_it_of_the_exact_surface() {
             let opts = RevolveOptions::default().with_tolerance(0.5 * t);
             let (_, report) = revolved(&shape(name).profile(points), &opts);
             assert_eq!(segments, report.segments, "{line}");
-            let mesh = read_obj(&dir.path("out.obj"));
+            let mesh = read_obj_file(&dir.path("out.obj"));
             // Every strip is two triangles per segment, but a strip ending at a pole (sphere, ellipsoid: two of
             // the `points − 1`) is one: the file holds what the summary says was chosen.
             let strips_of_two = if name == "torus" {

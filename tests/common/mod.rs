@@ -101,3 +101,64 @@ pub fn uv_sphere(radius: f32, segments: u32, rings: u32) -> revolve::Mesh {
     }
     m
 }
+
+/// Reads back a glTF document (`.glb` bytes, or `.gltf` JSON with `buffer(uri)` giving an external buffer's bytes)
+/// with the `gltf` crate, independent of revolve's importer; the file must hold one mesh of one triangle-list
+/// primitive. Returns it as a [`revolve::Mesh`] (`closed` when its material is not double-sided) and the document.
+pub fn read_gltf_bytes(
+    bytes: &[u8],
+    buffer: impl Fn(&str) -> Vec<u8>,
+) -> (revolve::Mesh, gltf::Document) {
+    let g = gltf::Gltf::from_slice(bytes).expect("the gltf crate accepts the file");
+    let buffers: Vec<Vec<u8>> = g
+        .document
+        .buffers()
+        .map(|b| match b.source() {
+            gltf::buffer::Source::Bin => g.blob.clone().expect("GLB binary chunk"),
+            gltf::buffer::Source::Uri(uri) => buffer(uri),
+        })
+        .collect();
+    let doc = g.document.clone();
+    assert_eq!(doc.meshes().count(), 1);
+    let gmesh = doc.meshes().next().unwrap();
+    assert_eq!(gmesh.primitives().count(), 1);
+    let prim = gmesh.primitives().next().unwrap();
+    assert_eq!(prim.mode(), gltf::mesh::Mode::Triangles);
+    let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+    let positions: Vec<[f32; 3]> = reader.read_positions().expect("POSITION").collect();
+    let normals: Vec<[f32; 3]> = reader.read_normals().expect("NORMAL").collect();
+    let uvs: Vec<[f32; 2]> = reader
+        .read_tex_coords(0)
+        .map(|t| t.into_f32().collect())
+        .unwrap_or_default();
+    let indices: Vec<u32> = reader.read_indices().expect("indices").into_u32().collect();
+    let mesh = revolve::Mesh {
+        positions,
+        normals,
+        uvs,
+        indices,
+        closed: !prim.material().double_sided(),
+    };
+    (mesh, doc)
+}
+
+/// Reads back an OBJ file with `tobj` (one model, single index, triangulated), independent of revolve's importer:
+/// positions, normals and texture coordinates as the file has them (`closed` is left false: OBJ does not say).
+pub fn read_obj_file(path: &std::path::Path) -> revolve::Mesh {
+    let opts = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ..Default::default()
+    };
+    let (models, _) = tobj::load_obj(path, &opts).expect("tobj reads the file");
+    assert_eq!(models.len(), 1);
+    let m = &models[0].mesh;
+    let triples = |v: &[f32]| v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    revolve::Mesh {
+        positions: triples(&m.positions),
+        normals: triples(&m.normals),
+        uvs: m.texcoords.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+        indices: m.indices.clone(),
+        closed: false,
+    }
+}
