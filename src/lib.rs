@@ -36,7 +36,10 @@
 //! a profile ([`Profile`], [`Shape`], [`Profile::parse`], [`Profile::load`]), the revolution ([`revolve()`],
 //! [`RevolveOptions`], [`RevolveReport`]), the [`Mesh`], tangent [`Estimator`]s, and the renderer's inputs and
 //! output ([`Scene`], [`Camera`], [`Lighting`], [`Material`], [`Light`], [`render`], [`RenderOptions`],
-//! [`Shading`], [`Image`]) with the side-by-side [`compare`](fn@compare) image.
+//! [`Shading`], [`Image`]) with the side-by-side [`compare`](fn@compare) image. Each step has its own error
+//! type ([`ProfileError`], [`ShapeError`], [`RevolveError`], [`SceneError`], [`RenderError`], [`CompareError`];
+//! a name that is none of a set's is an [`UnknownName`]), and parsers name where a problem is with one
+//! [`Location`].
 //!
 //! Modules stay public where they are a namespace of their own, whose items read best with the module's name
 //! in front (`export::gltf::write_glb`, `tolerance::chord_error`) or are too specialised for the root:
@@ -61,8 +64,8 @@
 //!   intersection, normals, distances in `f64`), an exact ray-cast reference image independent of the
 //!   rasterizer, image and mesh error against them, and the study that sets errors beside times
 //!   (`revolve accuracy`).
-//! - [`limits`], [`output`], [`echo`]: what a run may use (memory, input sizes), atomic file output, and user
-//!   text and numbers as error messages show them.
+//! - [`limits`], [`output`], [`echo`]: what a run may use (memory, input sizes, the one image-size limit),
+//!   atomic file output, and user text and numbers as error messages show them.
 //!
 //! # What the library reads
 //!
