@@ -959,12 +959,10 @@ impl ProfileArgs {
         };
         let shape = Shape::parse(spec)?;
         let (points, chosen) = match self.points {
-            Some(n) if n < 3 => bail!("--points {n} is too few: a shape needs at least 3"),
-            Some(n) if n > tolerance::MAX_SHAPE_POINTS => bail!(
-                "--points {n} is too many: a shape is sampled with at most {}",
-                tolerance::MAX_SHAPE_POINTS
+            Some(n) => (
+                Shape::check_points(n).map_err(|e| anyhow::anyhow!("--{e}"))?,
+                None,
             ),
-            Some(n) => (n, None),
             None => match self.shape_points(&shape)? {
                 Some(n) => (n, Some(n)),
                 None => (DEFAULT_SHAPE_POINTS, None),

@@ -757,6 +757,9 @@ pub enum ShapeError {
         /// The tube radius `r`.
         minor: f64,
     },
+    /// A point count outside [`Shape::MIN_POINTS`] ..= [`Shape::MAX_POINTS`] ([`Shape::check_points`]).
+    #[error("points {0} is out of range: expected {min} to {max}", min = Shape::MIN_POINTS, max = Shape::MAX_POINTS)]
+    Points(usize),
     /// Sizes further apart than [`Shape::MAX_RATIO`].
     #[error(
         "`{}`: its largest size is more than {:e} times its smallest, finer than the output's f32 coordinates \
@@ -900,6 +903,21 @@ impl Shape {
     /// would merge away.
     pub const MAX_RATIO: f64 = 1e5;
 
+    /// The fewest points a shape is sampled with.
+    pub const MIN_POINTS: usize = 3;
+    /// The most points a shape is sampled with (and the most a tolerance may choose): 2²⁴.
+    pub const MAX_POINTS: usize = 1 << 24;
+
+    /// Checks a point count asked of a shape: [`Shape::MIN_POINTS`] ..= [`Shape::MAX_POINTS`] ([`Shape::profile`]
+    /// raises fewer to 3 and takes any more, slowly).
+    pub fn check_points(n: usize) -> Result<usize, ShapeError> {
+        if (Self::MIN_POINTS..=Self::MAX_POINTS).contains(&n) {
+            Ok(n)
+        } else {
+            Err(ShapeError::Points(n))
+        }
+    }
+
     /// The shape's sizes (radii, heights, semi-axes).
     fn sizes(&self) -> Vec<f64> {
         match *self {
@@ -973,7 +991,7 @@ impl Shape {
     /// If the shape's sizes are outside what [`Shape::parse`] accepts (a non-finite, zero or negative size, or
     /// sizes so far apart that the sampled points coincide); every shape `parse` returns samples without panic.
     pub fn profile(&self, n: usize) -> Profile {
-        let n = n.max(3);
+        let n = n.max(Self::MIN_POINTS);
         // A closed curve's last sample would repeat its first.
         let last = if matches!(self, Shape::Torus { .. }) {
             n

@@ -48,8 +48,9 @@ use crate::tangent::normal_of;
 /// what any mesh can hold: 2⁴⁰).
 pub const SEARCH_LIMIT: u64 = 1 << 40;
 
-/// The largest point count [`shape_points_for_tolerance`] and [`shape_points_for_normal_error`] consider.
-pub const MAX_SHAPE_POINTS: usize = 1 << 24;
+/// The largest point count [`shape_points_for_tolerance`] and [`shape_points_for_normal_error`] consider: the
+/// most a shape is sampled with, [`Shape::MAX_POINTS`].
+pub const MAX_SHAPE_POINTS: usize = Shape::MAX_POINTS;
 
 /// Strips shorter than this many profile points are measured on the calling thread.
 const PARALLEL_MIN: usize = 4096;

@@ -234,3 +234,14 @@ fn profiles_built_in_code_are_validated() {
         "{e}"
     );
 }
+
+#[test]
+fn shape_point_counts_have_one_range() {
+    assert_eq!(Shape::check_points(Shape::MIN_POINTS), Ok(3));
+    assert_eq!(Shape::check_points(Shape::MAX_POINTS), Ok(1 << 24));
+    assert_eq!(Shape::check_points(2), Err(ShapeError::Points(2)));
+    let e = Shape::check_points(Shape::MAX_POINTS + 1)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("expected 3 to 16777216"), "{e}");
+}
