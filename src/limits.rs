@@ -1,5 +1,11 @@
 //! What the machine lets a run use, checked before the work starts: how much memory can really be had, and how
-//! large an input file may be. An allocation that fails aborts the process and a process over its cgroup's limit
+//! large an input file or image may be.
+//!
+//! The memory probe ([`memory_limit`], and [`check_memory`] on top of it) is the library's one read of the
+//! operating system: everything else it reads is a file it is handed a path to (or text, or a `Read`), plus the
+//! `REVOLVE_LANES` environment variable and the CPU's features when the renderer picks its lane width
+//! ([`crate::raster::LaneChoice::Auto`]). [`crate::revolve()`] consults the probe before allocating a mesh's
+//! buffers. An allocation that fails aborts the process and a process over its cgroup's limit
 //! is killed, so work too large is refused with its size and the limit instead.
 //!
 //! **Memory** ([`memory_limit`]) is the least of: physical memory plus swap (`MemTotal + SwapTotal`); what is
@@ -14,6 +20,16 @@
 use std::fs::File;
 use std::io::{self, Read};
 use std::path::Path;
+
+/// The largest width or height of an image in pixels: a scene's `[image]` size, `render --width`/`--height`,
+/// [`RenderOptions::validate`](crate::RenderOptions::validate), and the pixel count of a comparison or term sheet
+/// (at most `MAX_IMAGE_SIZE²`). A 16384² image is already 3 GiB of `f32` pixels.
+pub const MAX_IMAGE_SIZE: u32 = 16384;
+/// Samples per pixel along one side at the most (16 samples per pixel: a 4 × 4 grid).
+pub const MAX_SAMPLE_GRID: u32 = 4;
+/// The largest side the rasterizer draws: the largest image at the most samples, `4 × 16384`. Keeps every
+/// fixed-point edge function far inside `i64`; the rasterizer and the reference image clamp larger sizes.
+pub const MAX_RASTER_SIZE: u32 = MAX_SAMPLE_GRID * MAX_IMAGE_SIZE;
 
 /// The largest profile file read: 1 GiB, thirty times the text of a ten-million-point profile.
 pub const MAX_PROFILE_BYTES: u64 = 1 << 30;

@@ -7,16 +7,13 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
-
-use revolve::Mesh;
-use revolve::compare::{CompareOptions, DEFAULT_PANEL_SIZE, MAX_PANEL_SIZE, image_size};
-use revolve::image::PngCompression;
-use revolve::profile::{self, Profile, Shape};
-use revolve::raster::{self, Shading};
-use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
-use revolve::scene::{MAX_IMAGE_SIZE, Scene, enclosing_sphere};
-use revolve::tangent::Estimator;
+use revolve::compare::{DEFAULT_PANEL_SIZE, check_image_size, image_size};
+use revolve::raster;
 use revolve::tolerance;
+use revolve::{
+    CompareOptions, Estimator, Mesh, PngCompression, Profile, RenderOptions, RevolveError,
+    RevolveOptions, RevolveReport, Scene, Shading, Shape, revolve,
+};
 
 /// `println!` that never panics: a closed standard output (`revolve render --explain | head -3`) must not
 /// abort the run, whose output file is still written.
@@ -213,7 +210,7 @@ struct SceneArgs {
 
     /// A preset viewpoint: front, side, top or iso (--azimuth or --elevation replace one of its angles).
     #[arg(long, value_name = "front|side|top|iso")]
-    view: Option<revolve::scene::View>,
+    view: Option<revolve::View>,
 
     /// Samples per pixel (1, 4, 9 or 16) on a regular grid, averaged in linear light: anti-aliasing;
     /// overrides the scene's `[image] samples`.
@@ -306,7 +303,7 @@ struct CompareCmd {
     #[command(flatten)]
     png: PngArgs,
 
-    /// Side of each square panel in pixels.
+    /// Side of each square panel in pixels, 16 to 8192.
     #[arg(long, default_value_t = DEFAULT_PANEL_SIZE)]
     panel: u32,
 
@@ -404,19 +401,10 @@ fn run_render(cmd: &RenderCmd) -> Result<()> {
     refuse_overwriting_input(Some(Path::new(&cmd.profile.profile)), &cmd.output)?;
     refuse_overwriting_input(cmd.scene.scene.as_deref(), &cmd.output)?;
     let mut scene = cmd.scene.load()?;
-    // The scene file's limits, checked before the mesh is made: a larger image would not fit in memory on most
-    // machines (a 65536² one needs 48 GiB of `f32` pixels), and its allocation failing aborts the process.
-    for (flag, size, slot) in [
-        ("--width", cmd.width, &mut scene.image.width),
-        ("--height", cmd.height, &mut scene.image.height),
-    ] {
-        if let Some(n) = size {
-            if !(1..=MAX_IMAGE_SIZE).contains(&n) {
-                bail!("{flag} {n} is out of range: expected 1 to {MAX_IMAGE_SIZE} pixels");
-            }
-            *slot = n;
-        }
-    }
+    // The scene file's limits, checked before the mesh is made.
+    scene
+        .set_size(cmd.width, cmd.height)
+        .map_err(|e| anyhow::anyhow!("--{e}"))?;
     if cmd.profile.is_obj() {
         let flags = cmd.profile.revolution_flags(cmd.segments);
         if !flags.is_empty() {
@@ -523,20 +511,18 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     } else {
         cmd.segments.len()
     };
-    if !(16..=MAX_PANEL_SIZE).contains(&cmd.panel) {
-        bail!(
-            "--panel {} is out of range: expected 16 to {MAX_PANEL_SIZE}",
-            cmd.panel
-        );
-    }
-    let scene = cmd.scene.load()?;
     let opts = CompareOptions {
         panel: cmd.panel,
         label: !cmd.no_labels,
         times: !cmd.no_times,
-        samples: scene.image.samples,
         wireframe: cmd.wireframe,
         ..CompareOptions::default()
+    };
+    opts.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    let scene = cmd.scene.load()?;
+    let opts = CompareOptions {
+        samples: scene.image.samples,
+        ..opts
     };
     if cmd.shading.is_some() && !cmd.terms && cmd.vary.is_none() {
         bail!(
@@ -546,17 +532,13 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
     if cmd.terms || cmd.vary.is_some() {
         return run_sheet(cmd, &opts, &scene);
     }
-    // No more pixels than the largest render (`--width` and `--height` at their limit): a layout past that would
-    // not fit in memory on most machines, and its allocation failing aborts the process.
     let (width, height) = image_size(rows_asked, &opts);
-    if u64::from(width) * u64::from(height) > u64::from(MAX_IMAGE_SIZE).pow(2) {
-        bail!(
-            "--panel {} with {} segment counts makes a {width}x{height} image: more pixels than the largest \
-             render ({MAX_IMAGE_SIZE}x{MAX_IMAGE_SIZE}); use fewer segment counts or a smaller --panel",
-            cmd.panel,
-            rows_asked
-        );
-    }
+    check_image_size(width, height).map_err(|e| {
+        anyhow::anyhow!(
+            "--panel {} with {rows_asked} segment counts: {e}; use fewer segment counts or a smaller --panel",
+            cmd.panel
+        )
+    })?;
     // One panel is rendered at a time beside the whole image (see `check_image_memory`).
     check_image_memory(
         width,
@@ -580,7 +562,7 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         .max()
         .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
     let (first, report) = revolve_named(&prof, &cmd.profile.options(finest), &cmd.profile.profile)?;
-    let (center, radius) = enclosing_sphere(&first).unwrap_or((glam::Vec3::ZERO, 1.0));
+    let (center, radius) = first.enclosing_sphere().unwrap_or((glam::Vec3::ZERO, 1.0));
     // Frame a slightly larger sphere so the labels along each panel's top edge do not cover the object.
     let camera = scene.camera_for_sphere(center, radius * COMPARE_LABEL_ROOM, 1.0);
     let lighting = scene.lighting(&camera);
@@ -593,11 +575,11 @@ fn run_compare(cmd: &CompareCmd) -> Result<()> {
         scene.image.background,
         scene.image.linear,
     )?;
-    let lanes = raster::RenderOptions::default().lanes;
+    let lanes = RenderOptions::default().lanes;
     lanes.resolve()?;
     if cmd.explain {
         for shading in Shading::ALL {
-            let ropts = raster::RenderOptions {
+            let ropts = RenderOptions {
                 width: cmd.panel,
                 height: cmd.panel,
                 background: scene.image.background,
@@ -656,8 +638,8 @@ fn write_scanline(
     cmd: &CompareCmd,
     prof: &Profile,
     opts: &CompareOptions,
-    camera: &revolve::camera::Camera,
-    lighting: &revolve::shade::Lighting,
+    camera: &revolve::Camera,
+    lighting: &revolve::Lighting,
     background: glam::Vec3,
     linear: bool,
 ) -> Result<()> {
@@ -672,7 +654,7 @@ fn write_scanline(
         .unwrap_or(RevolveOptions::DEFAULT_SEGMENTS);
     let (mesh, _) = revolve_named(prof, &cmd.profile.options(coarsest), &cmd.profile.profile)?;
     let layout = opts.layout(1, 1, 0);
-    let images: Vec<(Shading, revolve::image::Image)> = Shading::ALL
+    let images: Vec<(Shading, revolve::Image)> = Shading::ALL
         .iter()
         .map(|&m| {
             let ropts = CompareOptions::panel_options(&layout, background, m);
@@ -771,7 +753,7 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions, scene: &Scene) -> Result<(
     let segments = cmd.finest();
     let revolve_opts = cmd.profile.options(segments);
     let (mesh, _) = revolve_named(&prof, &revolve_opts, &cmd.profile.profile)?;
-    let (center, radius) = enclosing_sphere(&mesh).unwrap_or((glam::Vec3::ZERO, 1.0));
+    let (center, radius) = mesh.enclosing_sphere().unwrap_or((glam::Vec3::ZERO, 1.0));
     let camera = scene.camera_for_sphere(center, radius, 1.0);
     let lighting = scene.lighting(&camera);
     let background = scene.image.background;
@@ -789,12 +771,8 @@ fn run_sheet(cmd: &CompareCmd, opts: &CompareOptions, scene: &Scene) -> Result<(
         None => revolve::terms::terms(&lighting, cmd.per_light).len(),
     };
     let (width, height) = opts.layout(cols, modes.len(), 3).size();
-    if u64::from(width) * u64::from(height) > u64::from(MAX_IMAGE_SIZE).pow(2) {
-        bail!(
-            "a {width}x{height} sheet has more pixels than the largest render ({MAX_IMAGE_SIZE}x{MAX_IMAGE_SIZE}); \
-             use fewer values or a smaller --panel"
-        );
-    }
+    check_image_size(width, height)
+        .map_err(|e| anyhow::anyhow!("{e}; use fewer values or a smaller --panel"))?;
     check_image_memory(
         width,
         height,
@@ -977,16 +955,14 @@ impl ProfileArgs {
     fn load(&self) -> Result<(Profile, Option<usize>)> {
         self.check_tolerances()?;
         let Some(spec) = self.profile.strip_prefix('@') else {
-            return Ok((profile::load(Path::new(&self.profile))?, None));
+            return Ok((Profile::load(Path::new(&self.profile))?, None));
         };
-        let shape = Shape::parse(spec).map_err(anyhow::Error::msg)?;
+        let shape = Shape::parse(spec)?;
         let (points, chosen) = match self.points {
-            Some(n) if n < 3 => bail!("--points {n} is too few: a shape needs at least 3"),
-            Some(n) if n > tolerance::MAX_SHAPE_POINTS => bail!(
-                "--points {n} is too many: a shape is sampled with at most {}",
-                tolerance::MAX_SHAPE_POINTS
+            Some(n) => (
+                Shape::check_points(n).map_err(|e| anyhow::anyhow!("--{e}"))?,
+                None,
             ),
-            Some(n) => (n, None),
             None => match self.shape_points(&shape)? {
                 Some(n) => (n, Some(n)),
                 None => (DEFAULT_SHAPE_POINTS, None),
@@ -1090,12 +1066,16 @@ impl ProfileArgs {
     }
 
     /// Revolves the profile with `segments` (or the count the tolerances choose).
-    fn revolve(&self, segments: u32) -> Result<(Mesh, Report)> {
+    fn revolve(&self, segments: u32) -> Result<(Mesh, RevolveReport)> {
         self.revolve_for(segments, None)
     }
 
     /// [`ProfileArgs::revolve`], refusing before generating a mesh whose buffers exceed `max_buffer_bytes`.
-    fn revolve_for(&self, segments: u32, max_buffer_bytes: Option<u64>) -> Result<(Mesh, Report)> {
+    fn revolve_for(
+        &self,
+        segments: u32,
+        max_buffer_bytes: Option<u64>,
+    ) -> Result<(Mesh, RevolveReport)> {
         let (prof, points) = self.load()?;
         let opts = RevolveOptions {
             max_buffer_bytes,
@@ -1134,7 +1114,11 @@ fn glb_budget(output: &Path) -> Option<u64> {
 }
 
 /// Revolves, naming the input in errors that do not already name it (option errors).
-fn revolve_named(prof: &Profile, opts: &RevolveOptions, name: &str) -> Result<(Mesh, Report)> {
+fn revolve_named(
+    prof: &Profile,
+    opts: &RevolveOptions,
+    name: &str,
+) -> Result<(Mesh, RevolveReport)> {
     revolve(prof, opts).map_err(|e| named_error(e, name))
 }
 

@@ -23,27 +23,12 @@
 //! exact derivative at every point, for the `analytic` tangent estimator and as closed-form references.
 
 use std::f64::consts::{PI, TAU};
-use std::fmt;
 use std::path::Path;
 
 use glam::DVec2;
 
 use crate::echo;
-
-/// Where a problem is: a source (a file name, or `<input>` for text parsed without one) and a 1-based line.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Location {
-    /// File name or `<input>`.
-    pub source: String,
-    /// 1-based line number (for profiles built in code: the 1-based point number).
-    pub line: usize,
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}", self.source, self.line)
-    }
-}
+use crate::location::Location;
 
 /// Why a profile could not be read or used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -201,6 +186,22 @@ pub struct Profile {
 }
 
 impl Profile {
+    /// Parses the profile text format (see the module docs); errors name `<input>` and the line.
+    pub fn parse(text: &str) -> Result<Profile, ProfileError> {
+        parse(text)
+    }
+
+    /// Parses profile text, naming `source` (a file name, say) in errors.
+    pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
+        parse_named(text, source)
+    }
+
+    /// Reads and parses a profile file (at most [`limits::MAX_PROFILE_BYTES`](crate::limits::MAX_PROFILE_BYTES));
+    /// errors name the file and line.
+    pub fn load(path: &Path) -> Result<Profile, ProfileError> {
+        load(path)
+    }
+
     /// A profile from points (validated: finite, `x >= 0`, enough distinct points). `-0.0` becomes `0.0`.
     pub fn new(points: Vec<DVec2>, closed: bool) -> Result<Profile, ProfileError> {
         Self::build(points, closed, None, "<profile>".into(), None)
@@ -240,10 +241,7 @@ impl Profile {
         source: String,
         lines: Option<&[usize]>,
     ) -> Result<Profile, ProfileError> {
-        let at = |i: usize| Location {
-            source: source.clone(),
-            line: lines.map_or(i + 1, |l| l[i]),
-        };
+        let at = |i: usize| Location::line(source.clone(), lines.map_or(i + 1, |l| l[i]));
         for (i, p) in points.iter_mut().enumerate() {
             for c in [p.x, p.y] {
                 if !c.is_finite() {
@@ -515,7 +513,8 @@ pub struct Prepared {
     pub trimmed: usize,
     /// Whether `flip` was asked for a solid (solids are oriented automatically, so it was ignored).
     pub flip_ignored: bool,
-    /// The absolute distance below which points were merged or snapped (see [`merge_distance`]).
+    /// The absolute distance below which points were merged or snapped: the larger of the tolerance × the
+    /// profile's size and eight f32 steps of its largest coordinate.
     pub merge_distance: f64,
     /// The profile's size (bounding-box diagonal) that the tolerance was relative to.
     pub size: f64,
@@ -571,10 +570,7 @@ pub fn parse_named(text: &str, source: &str) -> Result<Profile, ProfileError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
-        let at = || Location {
-            source: source.to_string(),
-            line,
-        };
+        let at = || Location::line(source, line);
         let body = raw.split('#').next().unwrap_or("").trim();
         if body.is_empty() {
             continue;
@@ -689,6 +685,91 @@ pub fn load(path: &Path) -> Result<Profile, ProfileError> {
     parse_named(&text, &name)
 }
 
+/// Why a `@shape` specification ([`Shape::parse`]) was refused. Messages quote the specification as given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShapeError {
+    /// Not a shape's name.
+    #[error(transparent)]
+    Unknown(crate::names::UnknownName),
+    /// A parameter without `=`.
+    #[error("`{}` in `{}`: expected key=value", echo::text(item), echo::text(spec))]
+    NotKeyValue {
+        /// The parameter.
+        item: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A value that does not parse as a number.
+    #[error("`{}` in `{}` is not a number", echo::text(value), echo::text(spec))]
+    NotANumber {
+        /// The value.
+        value: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A value that is zero, negative or not finite.
+    #[error(
+        "`{}` in `{}`: must be a positive number",
+        echo::text(item),
+        echo::text(spec)
+    )]
+    NotPositive {
+        /// The parameter.
+        item: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A value outside [`Shape::MIN_SIZE`] ..= [`Shape::MAX_SIZE`].
+    #[error(
+        "`{}` in `{}`: a shape's sizes must be from {:e} to {:e}",
+        echo::text(item),
+        echo::text(spec),
+        Shape::MIN_SIZE,
+        Shape::MAX_SIZE
+    )]
+    SizeOutOfRange {
+        /// The parameter.
+        item: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A parameter given twice.
+    #[error("`{}` is given twice in `{}`", echo::text(key), echo::text(spec))]
+    Repeated {
+        /// The parameter's key.
+        key: String,
+        /// The whole specification.
+        spec: String,
+    },
+    /// A key the shape does not take.
+    #[error("`{}` is not a parameter of {shape}", echo::text(key))]
+    NotAParameter {
+        /// The key.
+        key: String,
+        /// The shape's name.
+        shape: String,
+    },
+    /// A torus whose tube radius `r` is not below its major radius `R`.
+    #[error("torus needs r < R (got R={}, r={})", echo::number(*major), echo::number(*minor))]
+    TorusTubeTooThick {
+        /// The major radius `R`.
+        major: f64,
+        /// The tube radius `r`.
+        minor: f64,
+    },
+    /// A point count outside [`Shape::MIN_POINTS`] ..= [`Shape::MAX_POINTS`] ([`Shape::check_points`]).
+    #[error("points {0} is out of range: expected {min} to {max}", min = Shape::MIN_POINTS, max = Shape::MAX_POINTS)]
+    Points(usize),
+    /// Sizes further apart than [`Shape::MAX_RATIO`].
+    #[error(
+        "`{}`: its largest size is more than {:e} times its smallest, finer than the output's f32 coordinates \
+         can draw",
+        echo::text(.0),
+        Shape::MAX_RATIO
+    )]
+    RatioTooLarge(String),
+}
+
 /// Analytic profile shapes that carry their exact derivative (SPEC §3, `analytic` estimator).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
@@ -730,46 +811,36 @@ pub enum Shape {
 impl Shape {
     /// Parses `sphere`, `ellipsoid`, `torus`, `cylinder`, `cone`, optionally with parameters:
     /// `sphere:r=1`, `ellipsoid:a=1,b=0.5`, `torus:R=1,r=0.25`, `cylinder:r=0.5,h=1`, `cone:r=0.5,h=1`.
-    pub fn parse(spec: &str) -> Result<Shape, String> {
+    pub fn parse(spec: &str) -> Result<Shape, ShapeError> {
         let (name, params) = spec.split_once(':').unwrap_or((spec, ""));
         let mut get = std::collections::HashMap::new();
+        let spec_owned = || spec.to_string();
         for kv in params.split(',').filter(|s| !s.is_empty()) {
-            let (k, v) = kv.split_once('=').ok_or_else(|| {
-                format!(
-                    "`{}` in `{}`: expected key=value",
-                    echo::text(kv),
-                    echo::text(spec)
-                )
+            let (k, v) = kv.split_once('=').ok_or_else(|| ShapeError::NotKeyValue {
+                item: kv.to_string(),
+                spec: spec_owned(),
             })?;
-            let v: f64 = v.trim().parse().map_err(|_| {
-                format!(
-                    "`{}` in `{}` is not a number",
-                    echo::text(v),
-                    echo::text(spec)
-                )
+            let v: f64 = v.trim().parse().map_err(|_| ShapeError::NotANumber {
+                value: v.to_string(),
+                spec: spec_owned(),
             })?;
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "`{}` in `{}`: must be a positive number",
-                    echo::text(kv),
-                    echo::text(spec)
-                ));
+                return Err(ShapeError::NotPositive {
+                    item: kv.to_string(),
+                    spec: spec_owned(),
+                });
             }
             if !(Self::MIN_SIZE..=Self::MAX_SIZE).contains(&v) {
-                return Err(format!(
-                    "`{}` in `{}`: a shape's sizes must be from {:e} to {:e}",
-                    echo::text(kv),
-                    echo::text(spec),
-                    Self::MIN_SIZE,
-                    Self::MAX_SIZE
-                ));
+                return Err(ShapeError::SizeOutOfRange {
+                    item: kv.to_string(),
+                    spec: spec_owned(),
+                });
             }
             if get.insert(k.trim().to_string(), v).is_some() {
-                return Err(format!(
-                    "`{}` is given twice in `{}`",
-                    echo::text(k.trim()),
-                    echo::text(spec)
-                ));
+                return Err(ShapeError::Repeated {
+                    key: k.trim().to_string(),
+                    spec: spec_owned(),
+                });
             }
         }
         let mut take = |k: &str, default: f64| get.remove(k).unwrap_or(default);
@@ -794,35 +865,30 @@ impl Shape {
                 height: take("h", 1.0),
             },
             _ => {
-                return Err(format!(
-                    "unknown shape `{}`: expected sphere, ellipsoid, torus, cylinder or cone",
-                    echo::text(name)
-                ));
+                return Err(ShapeError::Unknown(crate::names::UnknownName {
+                    what: "shape",
+                    name: name.to_string(),
+                    expected: "sphere, ellipsoid, torus, cylinder or cone",
+                }));
             }
         };
         if let Some(k) = get.keys().next() {
-            return Err(format!("`{}` is not a parameter of {name}", echo::text(k)));
+            return Err(ShapeError::NotAParameter {
+                key: k.clone(),
+                shape: name.to_string(),
+            });
         }
         if let Shape::Torus { major, minor } = shape
             && minor >= major
         {
-            return Err(format!(
-                "torus needs r < R (got R={}, r={})",
-                echo::number(major),
-                echo::number(minor)
-            ));
+            return Err(ShapeError::TorusTubeTooThick { major, minor });
         }
         let sizes = shape.sizes();
         let (lo, hi) = sizes.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
             (lo.min(v), hi.max(v))
         });
         if hi > Self::MAX_RATIO * lo {
-            return Err(format!(
-                "`{}`: its largest size is more than {:e} times its smallest, finer than the output's f32 \
-                 coordinates can draw",
-                echo::text(spec),
-                Self::MAX_RATIO
-            ));
+            return Err(ShapeError::RatioTooLarge(spec_owned()));
         }
         Ok(shape)
     }
@@ -833,9 +899,24 @@ impl Shape {
     /// The largest size a shape may have: far below `f32::MAX`, so that squared lengths stay finite.
     pub const MAX_SIZE: f64 = 1e15;
     /// The largest ratio of a shape's sizes: `f32` tells apart about one part in 1.7·10⁷, and a profile keeps
-    /// only points at least [`F32_MERGE_STEPS`] of its steps apart, so a feature smaller than 10⁻⁵ of the shape
+    /// only points at least eight of its steps apart, so a feature smaller than 10⁻⁵ of the shape
     /// would merge away.
     pub const MAX_RATIO: f64 = 1e5;
+
+    /// The fewest points a shape is sampled with.
+    pub const MIN_POINTS: usize = 3;
+    /// The most points a shape is sampled with (and the most a tolerance may choose): 2²⁴.
+    pub const MAX_POINTS: usize = 1 << 24;
+
+    /// Checks a point count asked of a shape: [`Shape::MIN_POINTS`] ..= [`Shape::MAX_POINTS`] ([`Shape::profile`]
+    /// raises fewer to 3 and takes any more, slowly).
+    pub fn check_points(n: usize) -> Result<usize, ShapeError> {
+        if (Self::MIN_POINTS..=Self::MAX_POINTS).contains(&n) {
+            Ok(n)
+        } else {
+            Err(ShapeError::Points(n))
+        }
+    }
 
     /// The shape's sizes (radii, heights, semi-axes).
     fn sizes(&self) -> Vec<f64> {
@@ -910,7 +991,7 @@ impl Shape {
     /// If the shape's sizes are outside what [`Shape::parse`] accepts (a non-finite, zero or negative size, or
     /// sizes so far apart that the sampled points coincide); every shape `parse` returns samples without panic.
     pub fn profile(&self, n: usize) -> Profile {
-        let n = n.max(3);
+        let n = n.max(Self::MIN_POINTS);
         // A closed curve's last sample would repeat its first.
         let last = if matches!(self, Shape::Torus { .. }) {
             n

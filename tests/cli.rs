@@ -6,19 +6,16 @@
 //! value, and no output or temporary file left behind, an existing output untouched and the input never
 //! replaced.
 
+use revolve::{Estimator, Mesh, RevolveOptions};
 use std::collections::{HashMap, HashSet};
 use std::fs;
 use std::path::Path;
 
-use revolve::Mesh;
-use revolve::revolve::RevolveOptions;
-use revolve::tangent::Estimator;
-
-mod util;
-use util::{Dir, Run, gallery};
+mod common;
+use common::{Dir, Run, gallery, png_size, read_gltf_bytes, read_obj_file, sound, vertex_bits};
 
 // ---------------------------------------------------------------------------------------------------------
-// Helpers: outputs read back and measured (the harness itself is in `tests/util/mod.rs`).
+// Helpers: outputs read back and measured (the harness itself and the readers are in `tests/common/`).
 
 /// A mesh read back from a written file, with what the file says about sidedness.
 struct Back {
@@ -30,59 +27,19 @@ struct Back {
 /// Reads a `.glb`, or a `.gltf` with its external buffer, with the `gltf` crate.
 fn read_gltf(path: &Path) -> Back {
     let bytes = fs::read(path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
-    let g = gltf::Gltf::from_slice(&bytes).expect("the gltf crate accepts the file");
-    let buffers: Vec<Vec<u8>> = g
-        .document
-        .buffers()
-        .map(|b| match b.source() {
-            gltf::buffer::Source::Bin => g.blob.clone().expect("GLB binary chunk"),
-            gltf::buffer::Source::Uri(uri) => {
-                fs::read(path.with_file_name(uri)).expect("the .bin beside the .gltf")
-            }
-        })
-        .collect();
-    let doc = &g.document;
-    assert_eq!(doc.meshes().count(), 1);
-    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
-    let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-    let positions: Vec<[f32; 3]> = reader.read_positions().expect("POSITION").collect();
-    let normals: Vec<[f32; 3]> = reader.read_normals().expect("NORMAL").collect();
-    let uvs: Vec<[f32; 2]> = reader
-        .read_tex_coords(0)
-        .map(|t| t.into_f32().collect())
-        .unwrap_or_default();
-    let indices: Vec<u32> = reader.read_indices().expect("indices").into_u32().collect();
-    let double_sided = prim.material().double_sided();
+    let (mesh, _) = read_gltf_bytes(&bytes, |uri| {
+        fs::read(path.with_file_name(uri)).expect("the .bin beside the .gltf")
+    });
     Back {
-        mesh: Mesh {
-            positions,
-            normals,
-            uvs,
-            indices,
-            closed: !double_sided,
-        },
-        double_sided: Some(double_sided),
+        double_sided: Some(!mesh.closed),
+        mesh,
     }
 }
 
-/// Reads an `.obj` with `tobj` (one index per corner, as written).
+/// Reads an `.obj` with the `tobj` crate.
 fn read_obj(path: &Path) -> Back {
-    let opts = tobj::LoadOptions {
-        single_index: true,
-        ..Default::default()
-    };
-    let (models, _) = tobj::load_obj(path, &opts).expect("tobj reads the file");
-    assert_eq!(models.len(), 1);
-    let m = &models[0].mesh;
-    let triples = |v: &[f32]| v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     Back {
-        mesh: Mesh {
-            positions: triples(&m.positions),
-            normals: triples(&m.normals),
-            uvs: m.texcoords.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
-            indices: m.indices.clone(),
-            closed: false,
-        },
+        mesh: read_obj_file(path),
         double_sided: None,
     }
 }
@@ -101,11 +58,6 @@ fn glb(profile: &str, args: &[&str]) -> (Run, Back) {
     (run, back)
 }
 
-fn sound(mesh: &Mesh) {
-    let problems = mesh.problems(1e-6);
-    assert!(problems.is_empty(), "{problems:?}");
-}
-
 /// Angle θ of a vertex about +y with `(x, z) = r·(cos θ, −sin θ)`, in degrees.
 fn theta_deg(p: [f32; 3]) -> f64 {
     (-f64::from(p[2])).atan2(f64::from(p[0])).to_degrees()
@@ -113,10 +65,6 @@ fn theta_deg(p: [f32; 3]) -> f64 {
 
 fn radius(p: [f32; 3]) -> f64 {
     f64::from(p[0]).hypot(f64::from(p[2]))
-}
-
-fn bits(p: [f32; 3]) -> [u32; 3] {
-    p.map(|c| (c + 0.0).to_bits())
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -142,7 +90,7 @@ fn mesh_glb_summary_matches_the_file() {
     );
     assert!(back.mesh.has_uvs());
     assert_eq!(back.double_sided, Some(false), "a solid is single-sided");
-    sound(&back.mesh);
+    sound(&back.mesh, "back");
     assert_eq!(dir.listing(), ["out.glb"], "nothing else written");
 }
 
@@ -160,7 +108,7 @@ fn mesh_gltf_writes_the_json_and_its_bin() {
         (back.mesh.vertex_count(), back.mesh.triangle_count()),
         (v, t)
     );
-    sound(&back.mesh);
+    sound(&back.mesh, "back");
 }
 
 #[test]
@@ -252,7 +200,7 @@ fn sweep_and_start_bound_the_angles_and_add_cut_faces() {
         Some(false),
         "a swept solid is still closed"
     );
-    sound(&quarter.mesh);
+    sound(&quarter.mesh, "quarter");
     let max_x = quarter
         .mesh
         .positions
@@ -274,7 +222,7 @@ fn sweep_and_start_bound_the_angles_and_add_cut_faces() {
     within(&turned, 90.0, 180.0);
     let (_, back) = glb("@sphere", &["--sweep", "45", "--start", "-90"]);
     within(&back, -90.0, -45.0);
-    sound(&back.mesh);
+    sound(&back.mesh, "back");
 }
 
 #[test]
@@ -318,7 +266,7 @@ fn estimators_change_the_normals_as_documented() {
     let (_, fwd) = glb(&gallery("egg.txt"), &["-e", "forward"]);
     assert_eq!(central.mesh.positions, fwd.mesh.positions);
     assert_ne!(central.mesh.normals, fwd.mesh.normals);
-    sound(&fwd.mesh);
+    sound(&fwd.mesh, "fwd");
 }
 
 #[test]
@@ -351,7 +299,7 @@ fn crease_splits_sharp_rims_unless_180() {
     };
     assert!(flat_top(&split.mesh));
     assert!(!flat_top(&smooth.mesh));
-    sound(&split.mesh);
+    sound(&split.mesh, "split");
 }
 
 #[test]
@@ -368,7 +316,12 @@ fn no_uvs_drops_texcoords_and_shares_the_seam() {
     );
     assert!(!without.mesh.has_uvs(), "no TEXCOORD_0");
     assert!(without.mesh.vertex_count() < with.mesh.vertex_count());
-    let distinct = |m: &Mesh| m.positions.iter().map(|&p| bits(p)).collect::<HashSet<_>>();
+    let distinct = |m: &Mesh| {
+        m.positions
+            .iter()
+            .map(|&p| vertex_bits(p))
+            .collect::<HashSet<_>>()
+    };
     assert_eq!(
         distinct(&with.mesh),
         distinct(&without.mesh),
@@ -380,13 +333,13 @@ fn no_uvs_drops_texcoords_and_shares_the_seam() {
         .positions
         .iter()
         .filter(|p| !(p[0] == 0.0 && p[2] == 0.0))
-        .map(|&p| bits(p))
+        .map(|&p| vertex_bits(p))
         .collect();
     let unique: HashSet<_> = off_axis.iter().collect();
     assert!(run.stdout.contains("split 2 crease(s)"), "{}", run.stdout);
     let s = RevolveOptions::DEFAULT_SEGMENTS as usize;
     assert_eq!(off_axis.len() - unique.len(), 2 * s);
-    sound(&without.mesh);
+    sound(&without.mesh, "without");
 
     // OBJ: no vt lines, faces `f a//a`.
     let dir = Dir::new("no-uvs-obj");
@@ -413,7 +366,7 @@ fn caps_close_an_open_profile() {
     assert!(run.stdout.contains("2 cap(s)"), "{}", run.stdout);
     assert!(run.stdout.contains("closed solid"), "{}", run.stdout);
     assert_eq!(capped.double_sided, Some(false));
-    sound(&capped.mesh);
+    sound(&capped.mesh, "capped");
     assert!(capped.mesh.signed_volume() > 0.0);
     let (lo, hi) = capped.mesh.bounds().unwrap();
     let has = |y: f32, n: [f32; 3]| {
@@ -431,7 +384,12 @@ fn caps_close_an_open_profile() {
 #[test]
 fn flip_turns_an_open_surface_inside_out_and_is_ignored_for_solids() {
     // Same points, normals reversed: compare the multisets of (position, normal).
-    let key = |p: [f32; 3], n: [f32; 3]| (bits(p), n.map(|c| (f64::from(c) * 1e5).round() as i64));
+    let key = |p: [f32; 3], n: [f32; 3]| {
+        (
+            vertex_bits(p),
+            n.map(|c| (f64::from(c) * 1e5).round() as i64),
+        )
+    };
     let multiset = |m: &Mesh, sign: f32| {
         let mut c: HashMap<_, usize> = HashMap::new();
         for (p, n) in m.positions.iter().zip(&m.normals) {
@@ -443,7 +401,7 @@ fn flip_turns_an_open_surface_inside_out_and_is_ignored_for_solids() {
     let (run, flipped) = glb(&gallery("bowl.txt"), &["--no-uvs", "--flip"]);
     assert!(run.stdout.contains("flipped"), "{}", run.stdout);
     assert_eq!(multiset(&bowl.mesh, 1.0), multiset(&flipped.mesh, -1.0));
-    sound(&flipped.mesh);
+    sound(&flipped.mesh, "flipped");
 
     let dir = Dir::new("flip-solid");
     dir.run(&["mesh", &gallery("vase.txt"), "-o", "a.glb"]).ok();
@@ -506,7 +464,7 @@ fn points_sample_the_built_in_shapes() {
         );
         assert!(!run.stdout.contains("crease"), "{}", run.stdout);
         assert_eq!(back.mesh.vertex_count(), (n - 2) * 8 + 2, "--points {n}");
-        sound(&back.mesh);
+        sound(&back.mesh, "back");
     }
     // A corner does split: the cylinder's two rims.
     let (run, _) = glb("@cylinder", &["--points", "16"]);
@@ -528,7 +486,7 @@ fn points_sample_the_built_in_shapes() {
         (lo - 0.75).abs() < 1e-6 && (hi - 1.25).abs() < 1e-6,
         "{lo} {hi}"
     );
-    sound(&torus.mesh);
+    sound(&torus.mesh, "torus");
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -828,7 +786,7 @@ fn a_failed_run_leaves_an_existing_output_unchanged() {
     // A successful run replaces them.
     for out in ["out.glb", "out.gltf"] {
         dir.run(&["mesh", &gallery("cone.txt"), "-o", out]).ok();
-        sound(&read_gltf(&dir.path(out)).mesh);
+        sound(&read_gltf(&dir.path(out)).mesh, out);
     }
     dir.run(&["mesh", &gallery("cone.txt"), "-o", "out.obj"])
         .ok();
@@ -911,20 +869,11 @@ fn negative_option_values_are_reported_as_values() {
 /// Width and height of a PNG file's header, and whether it decodes as 8-bit RGB.
 /// The layout `compare` draws for `cols` × `rows` panels of side `panel` with its default two label lines.
 fn compare_layout(panel: u32, cols: usize, rows: usize) -> revolve::sheet::Layout {
-    revolve::compare::CompareOptions {
+    revolve::CompareOptions {
         panel,
         ..Default::default()
     }
     .layout(cols, rows, 2)
-}
-
-fn png_size(bytes: Vec<u8>) -> (u32, u32) {
-    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-    let reader = decoder.read_info().expect("a valid PNG");
-    let info = reader.info();
-    assert_eq!(info.color_type, png::ColorType::Rgb);
-    assert_eq!(info.bit_depth, png::BitDepth::Eight);
-    (info.width, info.height)
 }
 
 #[test]
@@ -1023,7 +972,7 @@ fn render_errors_name_the_scene_line_or_the_value_and_leave_nothing() {
         "-o",
         "x.png",
     ])
-    .fails(&["--width 0", "1 to 16384"]);
+    .fails(&["--width: ", "got 0", "1..=16384"]);
     // Past the scene file's limit: refused before anything is allocated (a 65536² image's allocation failing
     // aborted the process).
     dir.run(&[
@@ -1034,7 +983,7 @@ fn render_errors_name_the_scene_line_or_the_value_and_leave_nothing() {
         "-o",
         "x.png",
     ])
-    .fails(&["--height 65536", "1 to 16384"]);
+    .fails(&["--height: ", "got 65536", "1..=16384"]);
     dir.run(&["render", "missing.obj", "-o", "x.png"])
         .fails(&["missing.obj"]);
     assert_eq!(dir.listing(), ["bad.toml", "typo.toml"]);
@@ -1082,7 +1031,7 @@ fn compare_lays_out_three_modes_by_the_segment_rows() {
         "-o",
         "c.png",
     ])
-    .fails(&["--panel 5"]);
+    .fails(&["--panel 5", "16 to 8192"]);
     // More pixels than the largest render: refused up front, with the size it would have had.
     dir.run(&[
         "compare",

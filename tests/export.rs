@@ -4,6 +4,9 @@
 //! Set `REVOLVE_SAMPLE_DIR=DIR` to keep the sample files of `write_validator_samples` in `DIR`, for
 //! `.ci/validate.mjs` and `.ci/trimesh_check.py`.
 
+mod common;
+use common::read_gltf_bytes;
+
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -11,11 +14,9 @@ use std::path::{Path, PathBuf};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::buffer::Target;
 use gltf::mesh::Semantic;
-use revolve::Mesh;
 use revolve::export::{self, ExportError, Format};
 use revolve::import;
-use revolve::profile::{Shape, parse};
-use revolve::revolve::{RevolveOptions, revolve};
+use revolve::{Mesh, Profile, RevolveOptions, Shape, revolve};
 
 // ---------------------------------------------------------------------------------------------------------
 // Meshes built by hand.
@@ -98,11 +99,11 @@ fn strip(n: u32, uvs: bool) -> Mesh {
 /// Real revolved meshes: closed solids, open surfaces, partial sweeps with cut faces, caps, with and
 /// without uvs, and the minimum segment count.
 fn revolved() -> Vec<(String, Mesh)> {
-    let goblet = parse(
+    let goblet = Profile::parse(
         "0 0\n0.4 0\n0.4 0.05\n0.08 0.1\n0.06 0.5\n0.1 0.6\n0.45 0.8\n0.5 1.2\n0.45 1.2\n0.4 0.85\n0.1 0.68\n0 0.66\n",
     )
     .unwrap();
-    let lampshade = parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap();
+    let lampshade = Profile::parse("0.5 0\n0.45 0.2\n0.3 0.5\n").unwrap();
     let profiles = [
         ("sphere", Shape::Sphere { radius: 1.0 }.profile(24)),
         (
@@ -220,23 +221,8 @@ struct GltfBack {
 /// Parses (and so validates, as far as the `gltf` crate does) a document, reading its one buffer from
 /// the GLB blob or from `bin`.
 fn read_gltf(bytes: &[u8], bin: Option<&[u8]>) -> GltfBack {
-    let g = gltf::Gltf::from_slice(bytes).expect("the gltf crate accepts the file");
-    let blob = g.blob.clone();
-    let data: Vec<u8> = bin.map(<[u8]>::to_vec).or(blob).expect("buffer data");
-    let doc = g.document;
-    assert_eq!(doc.meshes().count(), 1);
-    let gmesh = doc.meshes().next().unwrap();
-    assert_eq!(gmesh.primitives().count(), 1);
-    let prim = gmesh.primitives().next().unwrap();
-    assert_eq!(prim.mode(), gltf::mesh::Mode::Triangles);
-    let reader = prim.reader(|_| Some(&data[..]));
-    let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
-    let normals: Vec<[f32; 3]> = reader.read_normals().unwrap().collect();
-    let uvs: Vec<[f32; 2]> = reader
-        .read_tex_coords(0)
-        .map(|t| t.into_f32().collect())
-        .unwrap_or_default();
-    let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
+    let (mesh, doc) = read_gltf_bytes(bytes, |_| bin.expect("buffer data").to_vec());
+    let prim = doc.meshes().next().unwrap().primitives().next().unwrap();
     let pos = prim.get(&Semantic::Positions).unwrap();
     assert_eq!(pos.data_type(), DataType::F32);
     assert_eq!(pos.dimensions(), Dimensions::Vec3);
@@ -267,15 +253,8 @@ fn read_gltf(bytes: &[u8], bin: Option<&[u8]>) -> GltfBack {
         }
     }
     let index_type = prim.indices().unwrap().data_type();
-    let closed = !prim.material().double_sided();
     GltfBack {
-        mesh: Mesh {
-            positions,
-            normals,
-            uvs,
-            indices,
-            closed,
-        },
+        mesh,
         index_type,
         min,
         max,
@@ -1167,7 +1146,7 @@ fn gallery_meshes() -> Vec<(String, Mesh)> {
     ];
     let mut out = Vec::new();
     for path in &paths {
-        let profile = revolve::profile::load(path).unwrap();
+        let profile = revolve::Profile::load(path).unwrap();
         let stem = path.file_stem().unwrap().to_string_lossy();
         for (set, opts) in &sets {
             out.push((format!("{stem}_{set}"), revolve(&profile, opts).unwrap().0));

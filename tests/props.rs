@@ -8,16 +8,19 @@
 //! the bug is open; `SKIP_KNOWN_BUGS` keeps the random properties off those inputs meanwhile), and the
 //! random runs can be made longer with `PROPTEST_CASES=N`.
 
+mod common;
+use common::vertex_bits;
+
 use std::collections::{HashMap, HashSet};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use glam::DVec2;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError};
-use revolve::Mesh;
-use revolve::profile::{self, Prepared, Profile, ProfileError};
-use revolve::revolve::{Report, RevolveError, RevolveOptions, revolve};
-use revolve::tangent::Estimator;
+use revolve::{
+    Estimator, Location, Mesh, Prepared, Profile, ProfileError, RevolveError, RevolveOptions,
+    RevolveReport, revolve,
+};
 
 // ---------------------------------------------------------------------------------------------------------
 // Generated profiles.
@@ -374,10 +377,6 @@ fn revisits(pts: &[DVec2], closed: bool) -> bool {
     })
 }
 
-fn bits(p: [f32; 3]) -> [u32; 3] {
-    p.map(|c| (c + 0.0).to_bits())
-}
-
 fn on_axis(p: [f32; 3]) -> bool {
     p[0] == 0.0 && p[2] == 0.0
 }
@@ -559,7 +558,7 @@ fn check_mesh(
     prep: &Prepared,
     region: Option<&[DVec2]>,
     mesh: &Mesh,
-    report: &Report,
+    report: &RevolveReport,
 ) -> Result<(), TestCaseError> {
     let s = opts.segments as usize;
     let full = opts.sweep_deg == 360.0;
@@ -639,10 +638,10 @@ fn check_mesh(
     if full && opts.uvs && !capped {
         let at_one: HashSet<([u32; 3], [u32; 3])> = (0..mesh.vertex_count())
             .filter(|&i| mesh.uvs[i][0] == 1.0)
-            .map(|i| (bits(mesh.positions[i]), bits(mesh.normals[i])))
+            .map(|i| (vertex_bits(mesh.positions[i]), vertex_bits(mesh.normals[i])))
             .collect();
         for i in (0..mesh.vertex_count()).filter(|&i| mesh.uvs[i][0] == 0.0) {
-            let key = (bits(mesh.positions[i]), bits(mesh.normals[i]));
+            let key = (vertex_bits(mesh.positions[i]), vertex_bits(mesh.normals[i]));
             prop_assert!(
                 at_one.contains(&key),
                 "seam vertex {} at u = 0 has no bitwise twin at u = 1",
@@ -658,7 +657,7 @@ fn check_mesh(
         let mut off_axis = 0;
         for &p in mesh.positions.iter().filter(|p| !on_axis(**p)) {
             off_axis += 1;
-            *count.entry(bits(p)).or_default() += 1;
+            *count.entry(vertex_bits(p)).or_default() += 1;
         }
         let extra = off_axis - count.len();
         prop_assert_eq!(
@@ -747,8 +746,8 @@ fn check_parse(text: &str) -> Result<(), TestCaseError> {
         .unwrap_or(text)
         .lines()
         .collect();
-    let line_of = |at: &profile::Location| -> Result<&str, TestCaseError> {
-        prop_assert_eq!(&at.source, "<input>");
+    let line_of = |at: &Location| -> Result<&str, TestCaseError> {
+        prop_assert_eq!(at.source.as_deref(), Some("<input>"));
         prop_assert!(
             (1..=lines.len()).contains(&at.line),
             "line {} of {}",
@@ -757,7 +756,7 @@ fn check_parse(text: &str) -> Result<(), TestCaseError> {
         );
         Ok(lines[at.line - 1])
     };
-    match profile::parse(text) {
+    match Profile::parse(text) {
         Ok(p) => {
             prop_assert!(p.points().iter().all(|q| q.is_finite() && q.x >= 0.0));
             let has_closed = lines.iter().any(|l| {
@@ -833,7 +832,7 @@ proptest! {
     ) {
         let sep = if comma { ", " } else { "\t" };
         let text: String = pts.iter().map(|(x, y)| format!("{x}{sep}{y}  # c\n")).collect();
-        let p = profile::parse(&text).unwrap();
+        let p = Profile::parse(&text).unwrap();
         let want: Vec<DVec2> = pts.iter().map(|&(x, y)| DVec2::new(x, y)).collect();
         prop_assert_eq!(p.points(), &want[..]);
     }
@@ -882,7 +881,7 @@ fn frozen_cusp_walk_without_creases() {
 // Bugs found by the properties (minimal inputs). Each must give a sound mesh or an error.
 
 fn sound_or_error(text: &str, opts: RevolveOptions) {
-    let profile = profile::parse(text).expect("the text is a valid profile");
+    let profile = Profile::parse(text).expect("the text is a valid profile");
     match revolve(&profile, &opts) {
         Ok((mesh, report)) => {
             let problems = mesh.problems(1e-6);
@@ -995,7 +994,7 @@ fn bug_caps_crossing_the_profile_are_accepted_with_a_full_sweep() {
         "1 0\n1 1\n2 0.5\n",
         "0 0\n0.9546960480914916 0.29758268726269754\n1.9537867629476953 0.25494768417696784\n",
     ] {
-        let profile = profile::parse(text).unwrap();
+        let profile = Profile::parse(text).unwrap();
         let caps = RevolveOptions::default().with_caps(true).with_segments(3);
         assert!(
             matches!(

@@ -16,12 +16,13 @@
 //! the CLI's 800²). Before the rig was changed the cylinder (peak 0.020) and the lampshade (0.123) had none, and
 //! the wine glass's only highlight was 5 pixels of glint on its rim.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::gallery_profiles;
+
+use std::path::Path;
 
 use glam::Vec3;
-use revolve::raster::{self, Shading};
-use revolve::revolve::{RevolveOptions, revolve};
-use revolve::scene::Scene;
+use revolve::{RevolveOptions, Scene, Shading, render, revolve};
 
 /// Image side, pixels.
 const SIZE: u32 = 200;
@@ -30,31 +31,20 @@ const HIGHLIGHT_MIN: f32 = 0.25;
 /// Fewest pixels at [`HIGHLIGHT_MIN`] or more that make a visible highlight; see the module docs.
 const MIN_PIXELS: usize = 10;
 
-fn gallery() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("profiles");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .collect();
-    v.sort();
-    v
-}
-
 /// The peak highlight of the profile at `path` under `scene`'s default framing and lights, and the number of
 /// pixels whose highlight is at least [`HIGHLIGHT_MIN`].
 fn peak_highlight(path: &Path, scene: &Scene) -> (f32, usize) {
-    let profile = revolve::profile::load(path).unwrap();
+    let profile = revolve::Profile::load(path).unwrap();
     let (mesh, _) = revolve(&profile, &RevolveOptions::default()).unwrap();
     let (camera, lighting, opts) = scene.resolve_mesh(&mesh);
     assert_eq!(
         (opts.width, opts.height, opts.shading),
         (SIZE, SIZE, Shading::Phong)
     );
-    let (lit, _) = raster::render(&mesh, &camera, &lighting, &opts);
+    let (lit, _) = render(&mesh, &camera, &lighting, &opts);
     let mut matte = lighting.clone();
     matte.material.specular = Vec3::ZERO;
-    let (flat, _) = raster::render(&mesh, &camera, &matte, &opts);
+    let (flat, _) = render(&mesh, &camera, &matte, &opts);
     let mut peak = 0f32;
     let mut count = 0;
     for (a, b) in lit.pixels.iter().zip(&flat.pixels) {
@@ -71,7 +61,7 @@ fn every_gallery_object_has_a_visible_highlight() {
     scene.image.width = SIZE;
     scene.image.height = SIZE;
     let mut failed = Vec::new();
-    let paths = gallery();
+    let paths = gallery_profiles();
     assert!(
         paths.len() >= 18,
         "the gallery has {} profiles",

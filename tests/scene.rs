@@ -1,16 +1,17 @@
 //! Scene files: defaults, every key, errors that name file:line and key, the sample scenes, and resolve()'s framing.
 
+mod common;
+use common::uv_sphere;
+
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3, Vec4};
-use revolve::Mesh;
-use revolve::camera::{Camera, Projection};
-use revolve::raster::Shading;
-use revolve::scene::{
-    self, DEFAULT_LIGHT_RIG, Location, ProjectionKind, Scene, SceneError, View, ViewerKind,
-    default_lights, enclosing_sphere,
+use revolve::framing::{self, DEFAULT_LIGHT_RIG, default_lights};
+use revolve::scene::{self, ProjectionKind, ViewerKind};
+use revolve::{
+    Camera, LightKind, Location, Material, Mesh, Projection, Scene, SceneError, Shading, View,
+    Viewer,
 };
-use revolve::shade::{LightKind, Material, Viewer};
 
 const UNIT_BOX: ([f32; 3], [f32; 3]) = ([-1.0, 0.0, -1.0], [1.0, 2.0, 1.0]);
 
@@ -34,7 +35,10 @@ fn check_err(text: &str, line: usize, key: &str, needle: &str) -> SceneError {
     let msg = e.to_string();
     assert!(msg.contains(needle), "{msg:?} should mention {needle:?}");
     assert!(
-        msg.starts_with(&format!("line {line}, column {}: {key}: ", at.column)),
+        msg.starts_with(&format!(
+            "line {line}, column {}: {key}: ",
+            at.column.unwrap()
+        )),
         "format of {msg:?}"
     );
     e
@@ -230,7 +234,7 @@ fn wrong_types_name_key_and_line() {
         "invalid type",
     );
     assert!(matches!(e, SceneError::Syntax { .. }));
-    assert_eq!(e.location().unwrap().column, 7, "column of the value");
+    assert_eq!(e.location().unwrap().column, Some(7), "column of the value");
     check_err("[image]\nwidth = 800.5\n", 2, "image.width", "invalid type");
     check_err("[image]\nheight = -4\n", 2, "image.height", "invalid value");
     check_err("[image]\nlinear = 1\n", 2, "image.linear", "invalid type");
@@ -457,7 +461,10 @@ fn load_names_the_file_in_every_error() {
     std::fs::write(&path, "# a comment\n[material]\nshininess = -3\n").unwrap();
     let e = Scene::load(&path).unwrap_err();
     let msg = e.to_string();
-    assert_eq!(e.location().unwrap().file.as_deref(), Some(path.as_path()));
+    assert_eq!(
+        e.location().unwrap().source,
+        Some(path.display().to_string())
+    );
     assert!(
         msg.starts_with(&format!("{}:3:13: material.shininess: ", path.display())),
         "{msg}"
@@ -486,26 +493,26 @@ fn location_counts_lines_and_characters() {
     assert_eq!(
         Location::of_offset(text, 0),
         Location {
-            file: None,
+            source: None,
             line: 1,
-            column: 1
+            column: Some(1)
         }
     );
     assert_eq!(
         Location::of_offset(text, 6),
         Location {
-            file: None,
+            source: None,
             line: 2,
-            column: 1
+            column: Some(1)
         }
     );
     let x = text.find('x').unwrap();
     assert_eq!(
         Location::of_offset(text, x),
         Location {
-            file: None,
+            source: None,
             line: 3,
-            column: 11
+            column: Some(11)
         }
     );
     // Past the end, or inside a multi-byte character: clamped, no panic.
@@ -514,9 +521,9 @@ fn location_counts_lines_and_characters() {
     assert_eq!(
         Location::of_offset(text, e_acute + 1),
         Location {
-            file: None,
+            source: None,
             line: 2,
-            column: 3
+            column: Some(3)
         }
     );
 }
@@ -685,33 +692,18 @@ fn default_framing_holds_the_whole_bounding_sphere() {
     assert_eq!(checked, 5 * 5 * 6);
 }
 
-/// A UV sphere of radius `r` about `c`, enough for framing tests (normals unused).
-fn uv_sphere(c: Vec3, r: f32, segments: u32) -> Mesh {
-    let mut m = Mesh::default();
-    let rings = segments / 2;
-    for i in 0..=rings {
-        for j in 0..segments {
-            let (th, ph) = (
-                std::f32::consts::PI * i as f32 / rings as f32,
-                std::f32::consts::TAU * j as f32 / segments as f32,
-            );
-            let n = Vec3::new(th.sin() * ph.cos(), th.cos(), -th.sin() * ph.sin());
-            m.positions.push((c + r * n).to_array());
-            m.normals.push(n.to_array());
-        }
-    }
-    m
-}
-
 #[test]
 fn resolve_mesh_frames_every_vertex_tighter_than_the_box_sphere() {
-    let mesh = uv_sphere(Vec3::new(0.5, 2.0, -1.0), 1.5, 64);
-    let (c, r) = enclosing_sphere(&mesh).unwrap();
+    let mut mesh = uv_sphere(1.5, 64, 32);
+    for p in &mut mesh.positions {
+        *p = (Vec3::from(*p) + Vec3::new(0.5, 2.0, -1.0)).to_array();
+    }
+    let (c, r) = mesh.enclosing_sphere().unwrap();
     assert!(
         (r - 1.5).abs() < 1e-3 && (c - Vec3::new(0.5, 2.0, -1.0)).length() < 1e-3,
         "{c} {r}"
     );
-    assert!(enclosing_sphere(&Mesh::default()).is_none());
+    assert!(Mesh::default().enclosing_sphere().is_none());
     for (w, h) in [(800, 800), (1600, 400), (300, 900)] {
         let scene = Scene::parse(&format!("[image]\nwidth = {w}\nheight = {h}\n")).unwrap();
         let (camera, _, _) = scene.resolve_mesh(&mesh);
@@ -1230,7 +1222,7 @@ fn no_aim_key_frames_exactly_as_before() {
         let scene = Scene::parse(&format!("[image]\nwidth = {w}\nheight = {h}\n")).unwrap();
         for (center, radius) in [(Vec3::ZERO, 1.0f32), (Vec3::new(0.0, 0.15, 0.0), 0.17)] {
             let c = scene.camera_for_sphere(center, radius, scene.aspect());
-            let r = radius * scene::FRAMING_MARGIN;
+            let r = radius * framing::FRAMING_MARGIN;
             let half_v = 0.5 * scene::DEFAULT_FOV_DEG.to_radians();
             let half_h = (scene.aspect() * half_v.tan()).atan();
             let fit = r / half_v.min(half_h).sin();
@@ -1355,7 +1347,10 @@ fn view_names_parse_and_unknown_ones_list_the_choices() {
     assert_eq!(" TOP ".parse::<View>(), Ok(View::Top));
     assert_eq!("Iso".parse::<View>(), Ok(View::Iso));
     let e = "bottom".parse::<View>().unwrap_err();
-    assert_eq!(e, "unknown view `bottom`: expected front, side, top or iso");
+    assert_eq!(
+        e.to_string(),
+        "unknown view `bottom`: expected front, side, top or iso"
+    );
     for v in View::ALL {
         assert_eq!(v.to_string().parse::<View>(), Ok(v));
     }
@@ -1378,10 +1373,9 @@ fn samples_from_flags_are_checked() {
 /// The height in pixels the gallery vase takes in `scene`'s image, framed as `revolve render` frames it.
 fn vase_height_px(scene: &Scene) -> f32 {
     let profile =
-        revolve::profile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt"))
+        revolve::Profile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/vase.txt"))
             .unwrap();
-    let (mesh, _) =
-        revolve::revolve::revolve(&profile, &revolve::revolve::RevolveOptions::default()).unwrap();
+    let (mesh, _) = revolve::revolve(&profile, &revolve::RevolveOptions::default()).unwrap();
     let (camera, _, opts) = scene.resolve_mesh(&mesh);
     let vp = camera.view_projection(scene.aspect());
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
@@ -1437,5 +1431,20 @@ fn readme_scene_example_is_the_aimed_sample() {
     let block = &block[block.find("```toml\n").unwrap() + 8..];
     let block = &block[..block.find("```").unwrap()];
     assert_eq!(block, body);
-    revolve::scene::Scene::parse(block).expect("the README's example loads");
+    revolve::Scene::parse(block).expect("the README's example loads");
+}
+
+#[test]
+fn set_size_applies_the_files_range() {
+    let mut scene = Scene::default();
+    scene.set_size(Some(64), None).unwrap();
+    assert_eq!(
+        (scene.image.width, scene.image.height),
+        (64, Scene::default().image.height)
+    );
+    let e = scene.set_size(None, Some(16385)).unwrap_err();
+    assert_eq!(e.key, "height");
+    assert!(e.message.contains("1..=16384"), "{}", e.message);
+    assert!(scene.set_size(Some(0), None).is_err());
+    assert_eq!(scene.image.width, 64, "a refused size changes nothing");
 }

@@ -1,16 +1,9 @@
 //! The lecture's sheets from the command line: `compare --terms` and `compare --vary`, their layouts, their
 //! rows and their usage errors (exit 2, naming the key and listing the valid ones).
 
-mod util;
+mod common;
 
-use util::{Dir, gallery};
-
-fn png_size(bytes: Vec<u8>) -> (u32, u32) {
-    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-    let reader = decoder.read_info().unwrap();
-    let info = reader.info();
-    (info.width, info.height)
-}
+use common::{Dir, gallery, png_size};
 
 /// Width and height of a sheet of `cols` × `rows` 64-pixel panels with three label lines (strip 34 px).
 fn sheet(cols: u32, rows: u32) -> (u32, u32) {
@@ -249,5 +242,5 @@ fn scanline_samples_and_wireframe_from_the_cli() {
     );
     assert_ne!(dir.read("wire.png"), dir.read("one.png"));
     dir.run(&["render", "@sphere", "--samples", "3", "-o", "x.png"])
-        .fails(&["--samples 3 is not supported: expected 1, 4, 9 or 16"]);
+        .fails(&["--samples: must be 1, 4, 9 or 16", "got 3"]);
 }

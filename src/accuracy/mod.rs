@@ -23,13 +23,14 @@ use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::exact::ExactSurface;
+use crate::framing::default_lights;
 use crate::image::Image;
 use crate::metrics::{self, DEFAULT_SILHOUETTE_MARGIN, ImageError, NormalError};
 use crate::profile::Shape;
 use crate::raster::{RenderOptions, Shading, render};
 use crate::reference::render_reference;
 use crate::revolve::{RevolveOptions, revolve};
-use crate::scene::{Scene, default_lights};
+use crate::scene::Scene;
 use crate::shade::{Light, LightKind, Lighting, Viewer};
 use crate::tangent::Estimator;
 
@@ -274,7 +275,7 @@ pub fn shape_named(name: &str) -> Result<Shape, String> {
             SHAPE_NAMES.join(", ")
         ));
     }
-    Shape::parse(name)
+    Shape::parse(name).map_err(|e| e.to_string())
 }
 
 /// One case of the study: a mesh of one shape, rendered in one mode under one scene, against the reference.

@@ -1,9 +1,6 @@
 //! The harness of the tests that run the built `revolve` binary (`tests/cli.rs`, `tests/robustness.rs`,
-//! `tests/tolerance.rs`), as ripgrep's `tests/util.rs` is: a fresh temporary directory per test, runs of the
-//! binary in it, and assertions on what a run did. Each test crate compiles this module on its own and uses
-//! only part of it, hence the `dead_code` allowance.
-
-#![allow(dead_code)]
+//! `tests/sheets.rs`, `tests/tolerance.rs`), as ripgrep's `tests/util.rs` is: a fresh temporary directory per
+//! test, runs of the binary in it, and assertions on what a run did.
 
 use std::fs;
 use std::os::unix::fs::PermissionsExt;
