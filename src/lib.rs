@@ -38,8 +38,6 @@ pub mod exact;
 pub mod export;
 pub mod image;
 pub mod import;
-#[cfg(target_arch = "x86_64")]
-mod lanes;
 pub mod limits;
 pub mod mesh;
 pub mod metrics;
@@ -59,6 +57,8 @@ pub mod terms;
 pub mod text;
 pub mod tolerance;
 pub mod vary;
+#[cfg(target_arch = "x86_64")]
+mod wide;
 pub mod wireframe;
 
 pub use mesh::Mesh;

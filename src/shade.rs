@@ -13,14 +13,17 @@
 //! [`PreparedLighting`] is the same model with what does not depend on the surface point worked out once per
 //! frame (the half vectors of directional lights under a distant viewer, the exponent's kind); the rasterizer's
 //! [`crate::raster::render`] shades through it. It equals [`Lighting::shade`] up to float rounding.
+//!
+//! The prepared lighting is one kernel, [`PreparedLighting::shade_lanes`], generic over the lane type of
+//! `crate::wide` (with the specular power, [`Exponent::power`], and the normalisation it uses, `wide::normalize`):
+//! the scalar [`PreparedLighting::shade`] is that kernel at width 1, and four, eight and sixteen pixels at once
+//! are the same kernel at those widths, so every width gives the same bits by construction.
 
-#[cfg(target_arch = "x86_64")]
-use std::arch::x86_64::*;
+use glam::{Vec3, Vec4};
 
-use glam::{DVec4, Vec3, Vec4};
-
-#[cfg(target_arch = "x86_64")]
-use crate::lanes;
+use crate::wide::{
+    F32s, F32x4, Mask, V3, add3, dot, length, mul3, normalize, normalize_with_length, splat3, sub3,
+};
 
 /// Surface reflectance, all colours linear RGB in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,14 +118,13 @@ pub const HALF_VECTOR_EPSILON: f32 = 1e-6;
 /// `max(c, 0)^n` that is finite and in [0, 1] for every `n >= 0`: `0^0` is taken as 1 (the limit of a
 /// light at grazing incidence with exponent 0 is full strength), and huge `n` underflows cleanly to 0.
 pub fn specular_power(c: f32, n: f32) -> f32 {
-    let c = c.clamp(0.0, 1.0);
-    if n <= 0.0 {
-        1.0
-    } else if c == 0.0 {
-        0.0
+    // `Exponent::General` powers with `powf` (0 for a zero `c`); `n <= 0` is 1.
+    let e = if n <= 0.0 {
+        Exponent::Zero
     } else {
-        c.powf(n)
-    }
+        Exponent::General(n)
+    };
+    e.power(c)
 }
 
 impl Lighting {
@@ -166,83 +168,6 @@ impl Lighting {
     }
 }
 
-/// The material's part of [`PreparedLighting`] in eight AVX2 lanes, and the term every light adds.
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
-struct Material8 {
-    /// `k_e + k_a·I_a`, per channel.
-    base: [__m256; 3],
-    exponent: Exponent,
-}
-
-/// A directional light under a distant viewer in eight AVX2 lanes: `L`, the unit half vector `Ĥ`, whether it
-/// adds a highlight, and its colour times the material's diffuse and specular colours.
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
-pub(crate) struct Light8 {
-    l: [__m256; 3],
-    /// The unit half vector `Ĥ`.
-    h: [__m256; 3],
-    highlight: bool,
-    /// `I·k_d`, per channel.
-    diffuse: [__m256; 3],
-    /// `I·k_s`, per channel.
-    specular: [__m256; 3],
-}
-
-/// [`PreparedLighting`] with `N` directional lights under a distant viewer, its constants in eight AVX2 lanes
-/// ([`PreparedLighting::lanes8`]).
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
-pub(crate) struct Lanes8<const N: usize> {
-    material: Material8,
-    lights: [Light8; N],
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Material8 {
-    /// Adds `light`'s term at unit normals `n` to `c`: the operations of [`PreparedLighting::term`], lane by
-    /// lane. `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right; unlit lanes add +0, as `shade` skips the
-    /// light there (`c + 0 == c`).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn add_term(&self, c: &mut [__m256; 3], n: [__m256; 3], light: &Light8) {
-        let dot = |v: &[__m256; 3]| {
-            let xy = _mm256_add_ps(_mm256_mul_ps(n[0], v[0]), _mm256_mul_ps(n[1], v[1]));
-            _mm256_add_ps(xy, _mm256_mul_ps(n[2], v[2]))
-        };
-        let nl = dot(&light.l);
-        // `shade` skips a light only where `N·L <= 0`: "not less or equal" is true for NaN, as there.
-        let lit = _mm256_cmp_ps::<_CMP_NLE_UQ>(nl, _mm256_setzero_ps());
-        if _mm256_movemask_ps(lit) == 0 {
-            return;
-        }
-        let spec = if light.highlight {
-            self.exponent.power8(dot(&light.h))
-        } else {
-            _mm256_setzero_ps()
-        };
-        for (c, (d, s)) in c.iter_mut().zip(light.diffuse.iter().zip(&light.specular)) {
-            let ds = _mm256_add_ps(_mm256_mul_ps(*d, nl), _mm256_mul_ps(*s, spec));
-            *c = _mm256_add_ps(*c, _mm256_and_ps(ds, lit));
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl<const N: usize> Lanes8<N> {
-    /// [`PreparedLighting::shade8`] of eight unit normals, bit for bit.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    pub(crate) fn shade(&self, n: [__m256; 3]) -> [__m256; 3] {
-        let mut c = self.material.base;
-        for light in &self.lights {
-            self.material.add_term(&mut c, n, light);
-        }
-        c
-    }
-}
-
 /// The specular exponent as [`PreparedLighting`] evaluates it: decided once per frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Exponent {
@@ -280,160 +205,44 @@ impl Exponent {
         }
     }
 
-    /// [`specular_power`]`(c, n)`: within a relative `(n − 1) · 2⁻²⁴` of the exact power for a small integer
-    /// (see [`Exponent::MAX_SMALL`]), otherwise the same value up to the last bit of `powf` (both are within an
-    /// ulp of the exact power; the `f64` path is exact to ~1e-15 before the final rounding to `f32`).
+    /// The specular power `max(c, 0)^n` in lanes, the one kernel of every width and of [`specular_power`]:
+    /// `c + 0` (a −0 made +0, so that a zero powers to +0 at any exponent) clamped to `[0, 1]` as `f32::clamp`
+    /// does (a NaN stays NaN), then 1 for `n <= 0`, binary powering in `f32` for a small integer (within a
+    /// relative `(n − 1) · 2⁻²⁴` of the exact power, see [`Exponent::MAX_SMALL`]), in `f64` for a larger one
+    /// (exact to ~1e-15 before the rounding to `f32`), and `powf` lane by lane otherwise (`0` for a zero `c`,
+    /// whatever `n` is).
     #[inline(always)]
-    fn power(self, c: f32) -> f32 {
-        let c = c.clamp(0.0, 1.0);
+    fn power<L: F32s>(self, c: L) -> L {
+        // `max`/`min` return their second operand for a NaN, which stays NaN.
+        let c = L::splat(1.0).min(L::splat(0.0).max(c + L::splat(0.0)));
         match self {
-            Exponent::Zero => 1.0,
-            _ if c == 0.0 => 0.0,
-            // Every wider path makes the same products in the same order.
-            Exponent::Small(e) => binary_power(c, 1.0, e),
-            Exponent::Integer(e) => binary_power(f64::from(c), 1.0, e) as f32,
-            Exponent::General(n) => c.powf(n),
-        }
-    }
-
-    /// [`Exponent::power`] of eight values at once in AVX2 lanes, lane for lane bit-identical to it: a small
-    /// integer's `f32` products in eight lanes, a larger one's `f64` products on two halves of four lanes,
-    /// anything else lane by lane.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn power8(self, c: __m256) -> __m256 {
-        // `f32::clamp(0, 1)`: the bound first, as `max`/`min` return their second operand for a NaN (which stays
-        // NaN, as in `power`) and for equal zeros (so −0 stays −0).
-        let clamp = |c| _mm256_min_ps(_mm256_set1_ps(1.0), _mm256_max_ps(_mm256_setzero_ps(), c));
-        let mut e = match self {
-            Exponent::Integer(e) => e,
-            Exponent::Small(mut e) => {
-                // `power`'s `f32` loop from the lowest set bit of `e` (at least 1): `1 · b` is `b` exactly.
-                let mut b = clamp(c);
-                for _ in 0..e.trailing_zeros() {
-                    b = _mm256_mul_ps(b, b);
-                }
-                let mut r = b;
-                e >>= e.trailing_zeros() + 1;
-                while e != 0 {
-                    b = _mm256_mul_ps(b, b);
-                    if e & 1 != 0 {
-                        r = _mm256_mul_ps(r, b);
-                    }
-                    e >>= 1;
-                }
-                return r;
-            }
-            _ => return lanes::load8(&lanes::to_array8(c).map(|c| self.power(c))),
-        };
-        let c = clamp(c);
-        let mut b = [
-            _mm256_cvtps_pd(_mm256_castps256_ps128(c)),
-            _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(c)),
-        ];
-        // `power`'s loop, starting at the lowest set bit of `e` (at least 1 here): its product `1 · b` is `b`
-        // exactly, so that multiplication is skipped.
-        for _ in 0..e.trailing_zeros() {
-            b = [_mm256_mul_pd(b[0], b[0]), _mm256_mul_pd(b[1], b[1])];
-        }
-        let mut r = b;
-        e >>= e.trailing_zeros() + 1;
-        while e != 0 {
-            b = [_mm256_mul_pd(b[0], b[0]), _mm256_mul_pd(b[1], b[1])];
-            if e & 1 != 0 {
-                r = [_mm256_mul_pd(r[0], b[0]), _mm256_mul_pd(r[1], b[1])];
-            }
-            e >>= 1;
-        }
-        _mm256_set_m128(_mm256_cvtpd_ps(r[1]), _mm256_cvtpd_ps(r[0]))
-    }
-
-    /// [`Exponent::power8`] of sixteen values at once in AVX-512 lanes (two halves of eight `f64` lanes).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    fn power16(self, c: __m512) -> __m512 {
-        // As in `power8`.
-        let clamp = |c| _mm512_min_ps(_mm512_set1_ps(1.0), _mm512_max_ps(_mm512_setzero_ps(), c));
-        let mut e = match self {
-            Exponent::Integer(e) => e,
-            Exponent::Small(mut e) => {
-                let mut b = clamp(c);
-                let mut r = _mm512_set1_ps(1.0);
-                loop {
-                    if e & 1 != 0 {
-                        r = _mm512_mul_ps(r, b);
-                    }
-                    e >>= 1;
-                    if e == 0 {
-                        break;
-                    }
-                    b = _mm512_mul_ps(b, b);
-                }
-                return r;
-            }
-            _ => return lanes::load16(&lanes::to_array16(c).map(|c| self.power(c))),
-        };
-        let c = clamp(c);
-        let mut b = [
-            _mm512_cvtps_pd(_mm512_castps512_ps256(c)),
-            _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
-                _mm512_castps_pd(c),
-            ))),
-        ];
-        let mut r = [_mm512_set1_pd(1.0); 2];
-        loop {
-            if e & 1 != 0 {
-                r = [_mm512_mul_pd(r[0], b[0]), _mm512_mul_pd(r[1], b[1])];
-            }
-            e >>= 1;
-            if e == 0 {
-                break;
-            }
-            b = [_mm512_mul_pd(b[0], b[0]), _mm512_mul_pd(b[1], b[1])];
-        }
-        // The two halves of eight `f32`, joined as two halves of four `f64`-sized lanes.
-        let (lo, hi) = (_mm512_cvtpd_ps(r[0]), _mm512_cvtpd_ps(r[1]));
-        let lo = _mm512_castpd256_pd512(_mm256_castps_pd(lo));
-        _mm512_castpd_ps(_mm512_insertf64x4::<1>(lo, _mm256_castps_pd(hi)))
-    }
-
-    /// [`Exponent::power`] of four values at once, lane for lane bit-identical to it (the integer paths run
-    /// the same products in four independent chains).
-    #[inline(always)]
-    fn power4(self, c: [f32; 4]) -> [f32; 4] {
-        match self {
-            // `power`'s loops in four lanes (`clamp` as there; 0 needs no special case: 0^e = 0 for e >= 1).
-            Exponent::Small(e) => {
-                let b = Vec4::from_array(c.map(|c| c.clamp(0.0, 1.0)));
-                binary_power(b, Vec4::ONE, e).to_array()
-            }
-            Exponent::Integer(e) => {
-                let b = DVec4::from_array(c.map(|c| f64::from(c.clamp(0.0, 1.0))));
-                binary_power(b, DVec4::ONE, e).to_array().map(|r| r as f32)
-            }
-            _ => c.map(|c| self.power(c)),
+            Exponent::Zero => L::splat(1.0),
+            Exponent::Small(e) => binary_power(c, e),
+            Exponent::Integer(e) => L::from_f64(binary_power(c.to_f64(), e)),
+            Exponent::General(n) => c.map(|c| if c == 0.0 { 0.0 } else { c.powf(n) }),
         }
     }
 }
 
-/// `b^e` by binary powering from `one`: at each bit of `e` from the lowest, `r *= b` where the bit is set,
-/// then `b *= b`. The one loop of every scalar and four-lane path (`f32`, `f64`, `Vec4`, `DVec4`), so they
-/// make the same products in the same order; the wider lanes repeat it with intrinsics.
+/// `b^e` for `e >= 1` by binary powering: squarings up to the lowest set bit of `e` (where the product `1 · b`
+/// is `b` exactly), then at each higher bit `b *= b`, and `r *= b` where the bit is set. The one loop of every
+/// width, `f32` and `f64`.
 #[inline(always)]
-fn binary_power<T: Copy + std::ops::Mul<Output = T>>(mut b: T, one: T, mut e: u32) -> T {
-    let mut r = one;
-    loop {
+fn binary_power<T: Copy + std::ops::Mul<Output = T>>(mut b: T, mut e: u32) -> T {
+    debug_assert!(e >= 1);
+    for _ in 0..e.trailing_zeros() {
+        b = b * b;
+    }
+    let mut r = b;
+    e >>= e.trailing_zeros() + 1;
+    while e != 0 {
+        b = b * b;
         if e & 1 != 0 {
             r = r * b;
         }
         e >>= 1;
-        if e == 0 {
-            return r;
-        }
-        b = b * b;
     }
+    r
 }
 
 /// One light of a [`PreparedLighting`].
@@ -566,139 +375,136 @@ impl PreparedLighting {
         self.needs_position
     }
 
-    /// One light's `B·[(ac·k_d)·(N·L) + (ac·k_s)·(N·Ĥ)^n_s]`, with `ac` its attenuated colour (a directional
-    /// light passes its colour, which is what `1.0 · I` is exactly), `hu` the unit half vector `H / |H|` and
-    /// `hl` the length `|H|` that gates the highlight. Zero when `N·L <= 0`. The colour multiplies the
-    /// material first (once per light and frame in the lanes), not the sum: three multiplications fewer per
-    /// light and pixel, and the same value to rounding.
-    #[inline(always)]
-    fn term(&self, n: Vec3, l: Vec3, hu: Vec3, hl: f32, ac: Vec3) -> Vec3 {
-        let nl = n.dot(l);
-        if nl <= 0.0 {
-            return Vec3::ZERO; // B_j = 0
-        }
-        let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
-            self.exponent.power(n.dot(hu))
-        } else {
-            0.0
-        };
-        (ac * self.diffuse) * nl + (ac * self.specular) * spec
-    }
-
     /// [`PreparedLighting::shade`] at four points at once in structure-of-arrays form (`p[0]` the four x,
-    /// `p[1]` the y, `p[2]` the z; likewise `n` and the returned r, g, b), lane `i` bit-identical to `shade`
-    /// of point `i`.
-    ///
-    /// With only directional lights and a distant viewer (the common scene) the four points run in SIMD
-    /// lanes, the same float operations in the same order per lane; otherwise it shades them one by one.
+    /// `p[1]` the y, `p[2]` the z; likewise `n` and the returned r, g, b): [`PreparedLighting::shade_lanes`] at
+    /// four lanes, lane `i` bit-identical to `shade` of point `i` for every kind of light and viewer.
     #[inline]
     pub fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
-        if !self.all_distant {
-            let (p, n) = (p.map(|v| v.to_array()), n.map(|v| v.to_array()));
-            let c: [Vec3; 4] = std::array::from_fn(|i| {
-                self.shade(
-                    Vec3::new(p[0][i], p[1][i], p[2][i]),
-                    Vec3::new(n[0][i], n[1][i], n[2][i]),
-                )
-            });
-            return [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])));
-        }
-        let [nx, ny, nz] = n;
-        let (mut r, mut g, mut b) = (
-            Vec4::splat(self.base.x),
-            Vec4::splat(self.base.y),
-            Vec4::splat(self.base.z),
-        );
-        for light in &self.lights {
-            let Some((l, h, hl, color)) = light.distant_half() else {
-                continue; // not reached: `all_distant`
-            };
-            // `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right.
-            let nl = nx * l.x + ny * l.y + nz * l.z;
-            // `shade` skips a light only where `N·L <= 0` (a NaN normal goes on, to a NaN colour).
-            let lit = !nl.cmple(Vec4::ZERO);
-            if !lit.any() {
-                continue;
-            }
-            let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
-                let c = nx * h.x + ny * h.y + nz * h.z;
-                Vec4::from_array(self.exponent.power4(c.to_array()))
-            } else {
-                Vec4::ZERO
-            };
-            let (kd, ks) = (color * self.diffuse, color * self.specular);
-            // Unlit lanes add nothing, as `shade` skips the light there (`c + 0 == c`).
-            let term = |d: f32, s: f32| Vec4::select(lit, d * nl + s * spec, Vec4::ZERO);
-            r += term(kd.x, ks.x);
-            g += term(kd.y, ks.y);
-            b += term(kd.z, ks.z);
-        }
-        [r, g, b]
+        self.shade_lanes(p.map(F32x4), n.map(F32x4)).map(|v| v.0)
     }
 
-    /// Whether [`PreparedLighting::shade8`] can light this frame: only directional lights and a distant viewer
-    /// (the common scene).
-    pub(crate) fn lights_in_lanes(&self) -> bool {
-        self.all_distant
-    }
-
-    /// [`PreparedLighting::shade4`] of eight unit normals at once in AVX2 lanes (`n[0]` the eight x, and so on;
-    /// the point does not matter), for lighting that [`PreparedLighting::lights_in_lanes`]: lane `i`
-    /// bit-identical to `shade` of normal `i`, the same float operations in the same order (no fused
-    /// multiply-adds), a small integer exponent's `f32` powering in eight lanes and a larger one's `f64`
-    /// powering in four-lane halves. Any number of lights;
-    /// [`PreparedLighting::lanes8`] is the same with the constants broadcast once, for a fixed number.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    pub(crate) fn shade8(&self, n: [__m256; 3]) -> [__m256; 3] {
-        let m = self.material8();
-        let mut c = m.base;
+    /// [`PreparedLighting::shade`] at world points `p` with unit normals `n`, `L::LANES` at a time: the one
+    /// Blinn-Phong kernel of the prepared lighting, at every width (the scalar `shade` is this at width 1).
+    /// Every kind of light and viewer; lane `i` is `shade(p_i, n_i)` bit for bit, as every width makes the same
+    /// float operations in the same order: glam's `length` and `normalize_or_zero`, the per-point gates (`N·L
+    /// <= 0`, `|H| > ε`) as lane masks, an unlit lane adding `+0` (which is what `c += Vec3::ZERO` does).
+    #[inline(always)]
+    pub(crate) fn shade_lanes<L: F32s>(&self, p: V3<L>, n: V3<L>) -> V3<L> {
+        let v = match self.viewer {
+            Viewer::Distant(d) => splat3(d.to_array()),
+            Viewer::Local(eye) => normalize(sub3(splat3(eye.to_array()), p)),
+        };
+        let mut c = splat3(self.base.to_array());
         for light in &self.lights {
-            if let Some(light) = self.light8(light) {
-                m.add_term(&mut c, n, &light);
+            match *light {
+                PreparedLight::DistantHalf { .. } => {
+                    if let Some(light) = self.lane_light::<L>(light) {
+                        add_distant(self.exponent, &mut c, n, &light);
+                    }
+                }
+                PreparedLight::Directional { direction, color } => {
+                    let l = splat3(direction.to_array());
+                    let Some((nl, lit)) = facing(n, l) else {
+                        add_nothing(&mut c);
+                        continue;
+                    };
+                    let spec = self.local_spec(n, l, v, lit);
+                    // `ac = color` (not `1.0 * color`): the products are the same in every lane.
+                    let (kd, ks) = (color * self.diffuse, color * self.specular);
+                    add_term(
+                        &mut c,
+                        (nl, lit),
+                        spec,
+                        splat3(kd.to_array()),
+                        splat3(ks.to_array()),
+                    );
+                }
+                PreparedLight::Point {
+                    position,
+                    attenuation,
+                    color,
+                } => {
+                    // `to = position − p`, `d = |to|`, `L = to / d` (glam's `normalize_or_zero` takes the same
+                    // length again).
+                    let to = sub3(splat3(position.to_array()), p);
+                    let d = length(to);
+                    let l = normalize_with_length(to, d);
+                    let Some((nl, lit)) = facing(n, l) else {
+                        add_nothing(&mut c);
+                        continue;
+                    };
+                    let a = attenuation_at(d, attenuation);
+                    let spec = self.local_spec(n, l, v, lit);
+                    // `a · color` (each channel), then times `k_d` and `k_s`.
+                    let ac = [color.x, color.y, color.z].map(|k| a * L::splat(k));
+                    let kd = mul3(ac, splat3(self.diffuse.to_array()));
+                    let ks = mul3(ac, splat3(self.specular.to_array()));
+                    add_term(&mut c, (nl, lit), spec, kd, ks);
+                }
             }
         }
         c
     }
 
-    /// The material's constants in eight lanes.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn material8(&self) -> Material8 {
-        let lanes = |v: Vec3| [v.x, v.y, v.z].map(|c| _mm256_set1_ps(c));
-        Material8 {
-            base: lanes(self.base),
-            exponent: self.exponent,
-        }
-    }
-
-    /// A directional light under a distant viewer in eight lanes; `None` for any other light (which
-    /// [`PreparedLighting::lights_in_lanes`] rules out).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn light8(&self, light: &PreparedLight) -> Option<Light8> {
+    /// A directional light under a distant viewer in lanes (its constants broadcast); `None` for any other
+    /// light.
+    #[inline(always)]
+    fn lane_light<L: F32s>(&self, light: &PreparedLight) -> Option<LaneLight<L>> {
         let (l, h, hl, color) = light.distant_half()?;
-        let lanes = |v: Vec3| [v.x, v.y, v.z].map(|c| _mm256_set1_ps(c));
-        Some(Light8 {
-            l: lanes(l),
-            h: lanes(h),
+        Some(LaneLight {
+            l: splat3(l.to_array()),
+            h: splat3(h.to_array()),
             highlight: !self.no_specular && hl > HALF_VECTOR_EPSILON,
-            // What `term` multiplies first.
-            diffuse: lanes(color * self.diffuse),
-            specular: lanes(color * self.specular),
+            // `ac · k_d` and `ac · k_s` with `ac = color`, made once.
+            kd: splat3((color * self.diffuse).to_array()),
+            ks: splat3((color * self.specular).to_array()),
         })
     }
 
-    /// How many lights the frame has.
-    #[cfg(target_arch = "x86_64")]
-    pub(crate) fn light_count(&self) -> usize {
-        self.lights.len()
+    /// The lighting's constants broadcast to lanes once, when every light is directional under a distant viewer
+    /// (the point does not matter) and there are exactly `N`: [`Rig::shade`] is then
+    /// [`PreparedLighting::shade_lanes`] bit for bit (the same [`add_distant`] per light), with the loop over
+    /// the lights unrolled and nothing reloaded per group of pixels (15% fewer instructions in a vase frame's
+    /// resolve than the loop over the lights).
+    #[inline(always)]
+    pub(crate) fn rig<L: F32s, const N: usize>(&self) -> Option<Rig<L, N>> {
+        if !self.all_distant || self.lights.len() != N {
+            return None;
+        }
+        let mut lights = [None; N];
+        for (out, light) in lights.iter_mut().zip(&self.lights) {
+            *out = Some(self.lane_light::<L>(light)?);
+        }
+        Some(Rig {
+            base: splat3(self.base.to_array()),
+            exponent: self.exponent,
+            lights: lights.map(|l| l.expect("every light in lanes")),
+            finite: self.always_finite,
+        })
     }
 
-    /// Whether [`PreparedLighting::shade8`] (and [`Lanes8::shade`]) gives a finite colour for every unit or zero
+    /// `term`'s `spec` for a half vector that varies per point: `h = l + v; hl = |h|`, then the power of
+    /// `n · (h / hl)` where `!no_specular && hl > HALF_VECTOR_EPSILON`, 0 elsewhere. Nothing is computed when no
+    /// `lit` lane has a highlight (the other lanes' values are not added).
+    #[inline(always)]
+    fn local_spec<L: F32s>(&self, n: V3<L>, l: V3<L>, v: V3<L>, lit: L::Mask) -> L {
+        let zero = L::splat(0.0);
+        if self.no_specular {
+            return zero;
+        }
+        let h = add3(l, v);
+        let hl = length(h);
+        // `hl > HALF_VECTOR_EPSILON`, ordered: false for NaN, as `>` is.
+        let highlight = hl.gt(L::splat(HALF_VECTOR_EPSILON));
+        if !(highlight & lit).any() {
+            return zero;
+        }
+        // `h / hl`: a division per axis, as glam's `Vec3 / f32` (not a product with `1 / hl`).
+        let hu = [h[0] / hl, h[1] / hl, h[2] / hl];
+        self.exponent.power(dot(n, hu)).keep(highlight)
+    }
+
+    /// Whether [`PreparedLighting::shade_lanes`] (and [`Rig::shade`]) gives a finite colour for every unit or zero
     /// normal, so the resolve need not test: only directional lights under a distant viewer (no attenuation),
     /// each `L` and `Ĥ` finite (so `N·L` and `N·Ĥ` are at most 1 and rounding), and per channel `|base| +
     /// Σ |I_j|·(|k_d| + |k_s|)`, computed in `f64` with a margin for that rounding, below a quarter of
@@ -730,411 +536,116 @@ impl PreparedLighting {
         })
     }
 
-    /// This lighting's constants broadcast to eight lanes once, when it [lights in
-    /// lanes](PreparedLighting::lights_in_lanes) and has exactly `N` lights: [`Lanes8::shade`] is then
-    /// [`PreparedLighting::shade8`] bit for bit, with the loop over the lights unrolled and nothing reloaded
-    /// per group of pixels (the general loop kept its sums and constants on the stack; this takes 15% fewer
-    /// instructions in a vase frame's resolve).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    pub(crate) fn lanes8<const N: usize>(&self) -> Option<Lanes8<N>> {
-        if !self.all_distant || self.lights.len() != N {
-            return None;
-        }
-        let zero = [_mm256_setzero_ps(); 3];
-        let mut lights = [Light8 {
-            l: zero,
-            h: zero,
-            highlight: false,
-            diffuse: zero,
-            specular: zero,
-        }; N];
-        for (out, light) in lights.iter_mut().zip(&self.lights) {
-            *out = self.light8(light)?;
-        }
-        Some(Lanes8 {
-            material: self.material8(),
-            lights,
-        })
-    }
-
-    /// [`PreparedLighting::shade8`] of sixteen unit normals at once in AVX-512 lanes: the same operations line
-    /// for line, the lit lanes kept in a mask register.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    pub(crate) fn shade16(&self, n: [__m512; 3]) -> [__m512; 3] {
-        let [nx, ny, nz] = n;
-        // `Vec3::dot` is `(x·x') + (y·y') + (z·z')`, left to right.
-        let dot = |v: Vec3| {
-            let xy = _mm512_add_ps(
-                _mm512_mul_ps(nx, _mm512_set1_ps(v.x)),
-                _mm512_mul_ps(ny, _mm512_set1_ps(v.y)),
-            );
-            _mm512_add_ps(xy, _mm512_mul_ps(nz, _mm512_set1_ps(v.z)))
-        };
-        let mut c = [self.base.x, self.base.y, self.base.z].map(|b| _mm512_set1_ps(b));
-        for light in &self.lights {
-            let Some((l, h, hl, color)) = light.distant_half() else {
-                continue; // not reached: `all_distant`
-            };
-            let nl = dot(l);
-            // `shade` skips a light only where `N·L <= 0`: "not less or equal" is true for NaN, as there.
-            let lit = _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(nl, _mm512_setzero_ps());
-            if lit == 0 {
-                continue;
-            }
-            let spec = if !self.no_specular && hl > HALF_VECTOR_EPSILON {
-                self.exponent.power16(dot(h))
-            } else {
-                _mm512_setzero_ps()
-            };
-            // What `term` multiplies first.
-            let (kd, ks) = (color * self.diffuse, color * self.specular);
-            for (c, (d, s)) in c.iter_mut().zip([(kd.x, ks.x), (kd.y, ks.y), (kd.z, ks.z)]) {
-                let ds = _mm512_add_ps(
-                    _mm512_mul_ps(_mm512_set1_ps(d), nl),
-                    _mm512_mul_ps(_mm512_set1_ps(s), spec),
-                );
-                // Unlit lanes add +0, as `shade` skips the light there (`c + 0 == c`).
-                *c = _mm512_add_ps(*c, _mm512_maskz_mov_ps(lit, ds));
-            }
-        }
-        c
-    }
-
-    /// [`Lighting::shade`] at world point `p` with unit normal `n`, up to float rounding.
+    /// [`Lighting::shade`] at world point `p` with unit normal `n`, up to float rounding:
+    /// [`PreparedLighting::shade_lanes`] at width 1.
     #[inline]
     pub fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
-        let v = match self.viewer {
-            Viewer::Distant(d) => d,
-            Viewer::Local(eye) => (eye - p).normalize_or_zero(),
-        };
+        Vec3::from(self.shade_lanes::<f32>(p.to_array(), n.to_array()))
+    }
+}
+
+/// A directional light under a distant viewer in lanes: `L`, the unit half vector `Ĥ`, whether it adds a
+/// highlight, and its colour times the material's diffuse and specular colours.
+#[derive(Clone, Copy)]
+pub(crate) struct LaneLight<L> {
+    l: V3<L>,
+    h: V3<L>,
+    highlight: bool,
+    /// `I·k_d`, per channel.
+    kd: V3<L>,
+    /// `I·k_s`, per channel.
+    ks: V3<L>,
+}
+
+/// [`PreparedLighting`] with `N` directional lights under a distant viewer, its constants in lanes
+/// ([`PreparedLighting::rig`]).
+#[derive(Clone, Copy)]
+pub(crate) struct Rig<L, const N: usize> {
+    /// `k_e + k_a·I_a`, per channel.
+    base: V3<L>,
+    exponent: Exponent,
+    lights: [LaneLight<L>; N],
+    /// [`PreparedLighting::colours_always_finite`].
+    finite: bool,
+}
+
+impl<L: F32s, const N: usize> Rig<L, N> {
+    /// [`PreparedLighting::shade_lanes`] of unit normals `n` (the point does not matter), bit for bit.
+    #[inline(always)]
+    pub(crate) fn shade(&self, n: V3<L>) -> V3<L> {
         let mut c = self.base;
         for light in &self.lights {
-            c += match *light {
-                PreparedLight::DistantHalf {
-                    direction,
-                    half,
-                    half_len,
-                    color,
-                } => self.term(n, direction, half, half_len, color),
-                PreparedLight::Directional { direction, color } => {
-                    let h = direction + v;
-                    let hl = h.length();
-                    self.term(n, direction, h / hl, hl, color)
-                }
-                PreparedLight::Point {
-                    position,
-                    attenuation: [a0, a1, a2],
-                    color,
-                } => {
-                    let to = position - p;
-                    let d = to.length();
-                    let denom = a0 + a1 * d + a2 * d * d;
-                    let a = if denom > 1.0 { 1.0 / denom } else { 1.0 };
-                    let l = to.normalize_or_zero();
-                    let h = l + v;
-                    let hl = h.length();
-                    self.term(n, l, h / hl, hl, a * color)
-                }
-            };
+            add_distant(self.exponent, &mut c, n, light);
         }
         c
     }
 
-    /// [`PreparedLighting::shade`] at eight surface points `p` with unit normals `n` in AVX2 lanes (`p[0]` the
-    /// eight x, and so on), for every kind of light and viewer: point lights and a local viewer included, where
-    /// [`PreparedLighting::shade8`] cannot go. Lane `i` is `shade(p_i, n_i)` bit for bit: the same float
-    /// operations in the same order per lane (no fused multiply-adds), glam's `length` and `normalize_or_zero`
-    /// replicated, and the per-point gates (`N·L <= 0`, `|H| > ε`) turned into lane masks.
-    ///
-    /// The Phong resolve of point-lit and local-viewer scenes lights through it (tested against `shade` below).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    pub(crate) fn shade8_at(&self, p: [__m256; 3], n: [__m256; 3]) -> [__m256; 3] {
-        // `let v = match self.viewer { .. }`.
-        let v = match self.viewer {
-            Viewer::Distant(d) => splat8(d),
-            Viewer::Local(eye) => {
-                let to = sub8(splat8(eye), p);
-                normalize_or_zero8(to, length8(to))
-            }
-        };
-        // `let mut c = self.base`, then `c += ..` per light.
-        let mut c = splat8(self.base);
-        for light in &self.lights {
-            match *light {
-                PreparedLight::DistantHalf {
-                    direction,
-                    half,
-                    half_len,
-                    color,
-                } => self.distant_half_term8(&mut c, n, direction, half, half_len, color),
-                PreparedLight::Directional { direction, color } => {
-                    self.directional_term8(&mut c, n, v, direction, color)
-                }
-                PreparedLight::Point {
-                    position,
-                    attenuation,
-                    color,
-                } => self.point_term8(&mut c, n, p, v, (position, attenuation), color),
-            }
-        }
-        c
-    }
-
-    /// `c += term(n, direction, half, half_len, color)` in lanes: a directional light under a distant viewer,
-    /// whose unit half vector, highlight gate and coloured reflectances are the same in every lane.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn distant_half_term8(
-        &self,
-        c: &mut [__m256; 3],
-        n: [__m256; 3],
-        direction: Vec3,
-        half: Vec3,
-        half_len: f32,
-        color: Vec3,
-    ) {
-        let Some((nl, lit)) = facing8(n, splat8(direction)) else {
-            add_nothing8(c);
-            return;
-        };
-        // `term`'s `spec`, its gate decided once for every lane.
-        let spec = if !self.no_specular && half_len > HALF_VECTOR_EPSILON {
-            self.power8_of_dot(n, splat8(half))
-        } else {
-            _mm256_setzero_ps()
-        };
-        // `(ac * self.diffuse)` and `(ac * self.specular)` with `ac = color`, the same in every lane.
-        let (kd, ks) = (color * self.diffuse, color * self.specular);
-        add_term8(c, (nl, lit), spec, splat8(kd), splat8(ks));
-    }
-
-    /// `c += term(n, direction, h / hl, hl, color)` in lanes, with `h = direction + v` per point: a directional
-    /// light under a local viewer.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn directional_term8(
-        &self,
-        c: &mut [__m256; 3],
-        n: [__m256; 3],
-        v: [__m256; 3],
-        direction: Vec3,
-        color: Vec3,
-    ) {
-        let l = splat8(direction);
-        let Some((nl, lit)) = facing8(n, l) else {
-            add_nothing8(c);
-            return;
-        };
-        let spec = self.local_spec8(n, l, v, lit);
-        // `ac = color` (not `1.0 * color`): the products are the same in every lane.
-        let (kd, ks) = (color * self.diffuse, color * self.specular);
-        add_term8(c, (nl, lit), spec, splat8(kd), splat8(ks));
-    }
-
-    /// `c += term(n, l, h / hl, hl, a * color)` in lanes for a point light at `position`: `to = position - p`,
-    /// `d = to.length()`, `l = to.normalize_or_zero()`, the attenuation `a` of `d`, and `h = l + v`, all per
-    /// point.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn point_term8(
-        &self,
-        c: &mut [__m256; 3],
-        n: [__m256; 3],
-        p: [__m256; 3],
-        v: [__m256; 3],
-        (position, attenuation): (Vec3, [f32; 3]),
-        color: Vec3,
-    ) {
-        // `let to = position - p; let d = to.length();`
-        let to = sub8(splat8(position), p);
-        let d = length8(to);
-        // `let l = to.normalize_or_zero();` (which takes `to.length()` again: the same `d`).
-        let l = normalize_or_zero8(to, d);
-        let Some((nl, lit)) = facing8(n, l) else {
-            add_nothing8(c);
-            return;
-        };
-        let a = attenuation8(d, attenuation);
-        let spec = self.local_spec8(n, l, v, lit);
-        // `a * color` (`f32 * Vec3`: `a` times each channel), then `(ac * self.diffuse)`, `(ac * self.specular)`.
-        let ac = color
-            .to_array()
-            .map(|k| _mm256_mul_ps(a, _mm256_set1_ps(k)));
-        let kd = mul8(ac, splat8(self.diffuse));
-        let ks = mul8(ac, splat8(self.specular));
-        add_term8(c, (nl, lit), spec, kd, ks);
-    }
-
-    /// `term`'s `spec` for a half vector that varies per point: `h = l + v; hl = h.length()`, then
-    /// `self.exponent.power(n.dot(h / hl))` where `!self.no_specular && hl > HALF_VECTOR_EPSILON`, 0 elsewhere.
-    /// Nothing is computed when no `lit` lane has a highlight (the other lanes' values are not added).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn local_spec8(&self, n: [__m256; 3], l: [__m256; 3], v: [__m256; 3], lit: __m256) -> __m256 {
-        let zero = _mm256_setzero_ps();
-        if self.no_specular {
-            return zero;
-        }
-        let h = add8(l, v);
-        let hl = length8(h);
-        // `hl > HALF_VECTOR_EPSILON`, per lane ("greater, ordered": false for NaN, as `>` is).
-        let highlight = _mm256_cmp_ps::<_CMP_GT_OQ>(hl, _mm256_set1_ps(HALF_VECTOR_EPSILON));
-        if _mm256_movemask_ps(_mm256_and_ps(highlight, lit)) == 0 {
-            return zero;
-        }
-        // `h / hl`: a division per axis, as glam's `Vec3 / f32` (not a product with `1 / hl`).
-        let hu = h.map(|h| _mm256_div_ps(h, hl));
-        // `spec = 0.0` where the gate is false.
-        _mm256_and_ps(self.power8_of_dot(n, hu), highlight)
-    }
-
-    /// `self.exponent.power(n.dot(hu))` in lanes, through [`Exponent::power8`]. `power` returns +0 for either
-    /// zero (its `c == 0.0` case), while `power8`'s integer products keep a −0 for an odd exponent: adding +0
-    /// first turns −0 into +0 and leaves every other value as it is (a NaN keeps its bits).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn power8_of_dot(&self, n: [__m256; 3], hu: [__m256; 3]) -> __m256 {
-        let c = _mm256_add_ps(dot8(n, hu), _mm256_setzero_ps());
-        self.exponent.power8(c)
+    /// [`PreparedLighting::colours_always_finite`] of the lighting it was made from.
+    pub(crate) fn colours_always_finite(&self) -> bool {
+        self.finite
     }
 }
 
-/// `v` in all eight lanes of each axis.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn splat8(v: Vec3) -> [__m256; 3] {
-    v.to_array().map(|c| _mm256_set1_ps(c))
-}
-
-/// `a + b` for eight `Vec3`s (glam's `Vec3 + Vec3`: `a.x + b.x` per axis).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn add8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
-    [0, 1, 2].map(|k| _mm256_add_ps(a[k], b[k]))
-}
-
-/// `a - b` for eight `Vec3`s (`a.x - b.x` per axis).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn sub8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
-    [0, 1, 2].map(|k| _mm256_sub_ps(a[k], b[k]))
-}
-
-/// `a * b` for eight `Vec3`s, axis by axis (`a.x * b.x`).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn mul8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
-    [0, 1, 2].map(|k| _mm256_mul_ps(a[k], b[k]))
-}
-
-/// glam's `Vec3::dot` in lanes: `(a.x * b.x) + (a.y * b.y) + (a.z * b.z)`, summed left to right.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn dot8(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
-    let xy = _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1]));
-    _mm256_add_ps(xy, _mm256_mul_ps(a[2], b[2]))
-}
-
-/// glam's `Vec3::length` in lanes: `sqrt(v.dot(v))`, the square root correctly rounded as `f32::sqrt` is.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn length8(v: [__m256; 3]) -> __m256 {
-    _mm256_sqrt_ps(dot8(v, v))
-}
-
-/// glam's `Vec3::normalize_or_zero` in lanes, given `len = v.length()`: it takes `rcp = 1.0 / len` (its
-/// `length_recip`) and returns `v * rcp` where `rcp.is_finite() && rcp > 0.0`, else `Vec3::ZERO`. So a zero
-/// length (`rcp` infinite), an infinite one (`rcp` 0, e.g. a far point whose `x·x` overflows) and a NaN one
-/// all give +0 in every axis.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn normalize_or_zero8(v: [__m256; 3], len: __m256) -> [__m256; 3] {
-    let rcp = _mm256_div_ps(_mm256_set1_ps(1.0), len);
-    // `0 < rcp < ∞`, both compares ordered (false for NaN).
-    let ok = _mm256_and_ps(
-        _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, _mm256_setzero_ps()),
-        _mm256_cmp_ps::<_CMP_LT_OQ>(rcp, _mm256_set1_ps(f32::INFINITY)),
-    );
-    v.map(|v| _mm256_and_ps(_mm256_mul_ps(v, rcp), ok))
+/// `c += term(n, L, Ĥ, |H|, colour)` in lanes for a directional light under a distant viewer, whose half vector,
+/// highlight gate and coloured reflectances are the same in every lane.
+#[inline(always)]
+fn add_distant<L: F32s>(exponent: Exponent, c: &mut V3<L>, n: V3<L>, light: &LaneLight<L>) {
+    let Some((nl, lit)) = facing(n, light.l) else {
+        add_nothing(c);
+        return;
+    };
+    let spec = if light.highlight {
+        exponent.power(dot(n, light.h))
+    } else {
+        L::splat(0.0)
+    };
+    add_term(c, (nl, lit), spec, light.kd, light.ks);
 }
 
 /// A point light's attenuation at distances `d`: `denom = a0 + a1 * d + a2 * d * d`, which Rust reads as
 /// `(a0 + (a1 * d)) + ((a2 * d) * d)`, then `if denom > 1.0 { 1.0 / denom } else { 1.0 }` (a NaN `denom`, as
 /// from `0 · ∞`, gives 1: `>` is false for it).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn attenuation8(d: __m256, [a0, a1, a2]: [f32; 3]) -> __m256 {
-    let [a0, a1, a2] = [a0, a1, a2].map(|a| _mm256_set1_ps(a));
-    let denom = _mm256_add_ps(
-        _mm256_add_ps(a0, _mm256_mul_ps(a1, d)),
-        _mm256_mul_ps(_mm256_mul_ps(a2, d), d),
-    );
-    let one = _mm256_set1_ps(1.0);
-    let far = _mm256_cmp_ps::<_CMP_GT_OQ>(denom, one);
-    _mm256_blendv_ps(one, _mm256_div_ps(one, denom), far)
+#[inline(always)]
+fn attenuation_at<L: F32s>(d: L, [a0, a1, a2]: [f32; 3]) -> L {
+    let denom = L::splat(a0) + L::splat(a1) * d + L::splat(a2) * d * d;
+    let one = L::splat(1.0);
+    L::select(denom.gt(one), one / denom, one)
 }
 
-/// `term`'s `nl = n.dot(l)` and the lanes it lights, `None` where it lights none. `term` returns zero where
-/// `nl <= 0.0`: the lit lanes are "not less or equal, unordered", true for a NaN `nl` (a NaN normal goes on,
-/// to a NaN colour), as there.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn facing8(n: [__m256; 3], l: [__m256; 3]) -> Option<(__m256, __m256)> {
-    let nl = dot8(n, l);
-    let lit = _mm256_cmp_ps::<_CMP_NLE_UQ>(nl, _mm256_setzero_ps());
-    (_mm256_movemask_ps(lit) != 0).then_some((nl, lit))
+/// `term`'s `nl = n · l` and the lanes it lights, `None` where it lights none. `term` returns zero where
+/// `nl <= 0.0`: the lit lanes are "not less or equal", true for a NaN `nl` (a NaN normal goes on, to a NaN
+/// colour), as there.
+#[inline(always)]
+fn facing<L: F32s>(n: V3<L>, l: V3<L>) -> Option<(L, L::Mask)> {
+    let nl = dot(n, l);
+    let lit = nl.not_le(L::splat(0.0));
+    lit.any().then_some((nl, lit))
 }
 
 /// `c += Vec3::ZERO`, what `shade` adds for a light that lights no lane: `c + 0.0` is `c`, except that it turns
 /// −0 into +0, so it is added rather than skipped.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn add_nothing8(c: &mut [__m256; 3]) {
-    *c = c.map(|c| _mm256_add_ps(c, _mm256_setzero_ps()));
+#[inline(always)]
+fn add_nothing<L: F32s>(c: &mut V3<L>) {
+    *c = [
+        c[0] + L::splat(0.0),
+        c[1] + L::splat(0.0),
+        c[2] + L::splat(0.0),
+    ];
 }
 
-/// `c += term(..)` in lanes: `(ac * k_d) * nl + (ac * k_s) * spec` (`kd`, `ks` those products) where `lit`,
-/// and +0 elsewhere, where `term` returns `Vec3::ZERO` (the mask's +0, added, gives `c + 0.0` bit for bit).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn add_term8(
-    c: &mut [__m256; 3],
-    (nl, lit): (__m256, __m256),
-    spec: __m256,
-    kd: [__m256; 3],
-    ks: [__m256; 3],
-) {
+/// `c += term(..)` in lanes: `(ac · k_d) · nl + (ac · k_s) · spec` (`kd`, `ks` those products) where `lit`, and
+/// +0 elsewhere, where `term` returns `Vec3::ZERO`.
+#[inline(always)]
+fn add_term<L: F32s>(c: &mut V3<L>, (nl, lit): (L, L::Mask), spec: L, kd: V3<L>, ks: V3<L>) {
     for k in 0..3 {
-        let ds = _mm256_add_ps(_mm256_mul_ps(kd[k], nl), _mm256_mul_ps(ks[k], spec));
-        c[k] = _mm256_add_ps(c[k], _mm256_and_ps(ds, lit));
+        c[k] = c[k] + (kd[k] * nl + ks[k] * spec).keep(lit);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::wide::{self, Kernel, Width};
 
     /// A small deterministic generator (xorshift64*), so the test needs no dependency and never flakes.
     struct Rng(u64);
@@ -1207,6 +718,13 @@ mod tests {
                 // Mostly near 1, where large exponents give values that are not 0.
                 let c = 1.0 - rng.next().powi(3) * rng.next();
                 let (want, got) = (specular_power(c, n), e.power(c));
+                for w in [Width::Four, Width::Eight, Width::Sixteen] {
+                    assert_eq!(
+                        power_at(e, c, w).to_bits(),
+                        got.to_bits(),
+                        "{c}^{n} at {w:?}"
+                    );
+                }
                 assert!(
                     (want - got).abs() <= relative * want + 1e-37,
                     "{c}^{n}: powf {want}, prepared {got}"
@@ -1214,16 +732,15 @@ mod tests {
                 if want > 1e-30 {
                     worst = worst.max((want - got).abs() / want);
                 }
-                assert_eq!(e.power4([c; 4]), [got; 4], "{c}^{n} in four lanes");
             }
             // The bound is not loose by orders of magnitude: f32 powering does round.
             if small && n >= 32.0 {
                 assert!(worst > 2f32.powi(-24), "{n}: worst relative error {worst}");
             }
-            assert_eq!(e.power(0.0), 0.0);
-            assert_eq!(e.power(-0.5), 0.0);
-            assert_eq!(e.power(1.0), 1.0);
-            assert_eq!(e.power(2.0), 1.0);
+            assert_eq!(e.power(0.0f32), 0.0);
+            assert_eq!(e.power(-0.5f32), 0.0);
+            assert_eq!(e.power(1.0f32), 1.0);
+            assert_eq!(e.power(2.0f32), 1.0);
         }
         assert_eq!(Exponent::new(0.0), Exponent::Zero);
         assert_eq!(Exponent::new(-3.0), Exponent::Zero);
@@ -1234,48 +751,101 @@ mod tests {
             Exponent::new(f32::INFINITY),
             Exponent::General(f32::INFINITY)
         );
-        assert_eq!(Exponent::Zero.power(0.0), 1.0);
+        assert_eq!(Exponent::Zero.power(0.0f32), 1.0);
     }
 
-    /// [`PreparedLighting::shade8`] of eight normals, colour per lane.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn shade8_lanes(prepared: &PreparedLighting, n: [Vec3; 8]) -> [[f32; 3]; 8] {
-        let axis = |k: usize| lanes::load8(&n.map(|n| n[k]));
-        let c = prepared
-            .shade8([axis(0), axis(1), axis(2)])
-            .map(|v| lanes::to_array8(v));
-        std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
+    /// [`PreparedLighting::shade_lanes`] at `width` of the points `p` with normals `n`, colour per point (a
+    /// short last group padded with its last point).
+    fn shade_at(
+        prepared: &PreparedLighting,
+        p: &[Vec3],
+        n: &[Vec3],
+        width: Width,
+    ) -> Vec<[f32; 3]> {
+        wide::run(
+            width,
+            ShadeAt {
+                prepared,
+                p,
+                n,
+                rig: false,
+            },
+        )
+        .expect("no rig asked for")
     }
 
-    /// [`Lanes8::shade`] of eight normals, colour per lane, for the lighting's number of lights (`None` beyond
-    /// four, or when it does not light in lanes).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn lanes8_lanes(prepared: &PreparedLighting, n: [Vec3; 8]) -> Option<[[f32; 3]; 8]> {
-        let axis = |k: usize| lanes::load8(&n.map(|n| n[k]));
-        let n = [axis(0), axis(1), axis(2)];
-        let c = match prepared.lights.len() {
-            0 => prepared.lanes8::<0>()?.shade(n),
-            1 => prepared.lanes8::<1>()?.shade(n),
-            2 => prepared.lanes8::<2>()?.shade(n),
-            3 => prepared.lanes8::<3>()?.shade(n),
-            4 => prepared.lanes8::<4>()?.shade(n),
-            _ => return None,
+    /// [`Rig::shade`] at `width` of the normals `n`, when the lighting has a rig of up to four lights.
+    fn rig_at(prepared: &PreparedLighting, n: &[Vec3], width: Width) -> Option<Vec<[f32; 3]>> {
+        let p = vec![Vec3::ZERO; n.len()];
+        wide::run(
+            width,
+            ShadeAt {
+                prepared,
+                p: &p,
+                n,
+                rig: true,
+            },
+        )
+    }
+
+    struct ShadeAt<'a> {
+        prepared: &'a PreparedLighting,
+        p: &'a [Vec3],
+        n: &'a [Vec3],
+        rig: bool,
+    }
+
+    impl Kernel for ShadeAt<'_> {
+        type Output = Option<Vec<[f32; 3]>>;
+        #[inline(always)]
+        fn run<L: F32s>(self) -> Option<Vec<[f32; 3]>> {
+            let len = self.p.len();
+            let mut out = vec![[0.0; 3]; len.next_multiple_of(L::LANES)];
+            for (g, o) in out.chunks_mut(L::LANES).enumerate() {
+                let soa = |v: &[Vec3]| {
+                    [0, 1, 2].map(|k| {
+                        let mut a = [0.0; 16];
+                        for (i, a) in a.iter_mut().enumerate().take(L::LANES) {
+                            *a = v[(g * L::LANES + i).min(len - 1)][k];
+                        }
+                        L::from_slice(&a)
+                    })
+                };
+                let (p, n) = (soa(self.p), soa(self.n));
+                let c = if self.rig {
+                    let l = self.prepared;
+                    match l.lights.len() {
+                        0 => l.rig::<L, 0>()?.shade(n),
+                        1 => l.rig::<L, 1>()?.shade(n),
+                        2 => l.rig::<L, 2>()?.shade(n),
+                        3 => l.rig::<L, 3>()?.shade(n),
+                        4 => l.rig::<L, 4>()?.shade(n),
+                        _ => return None,
+                    }
+                } else {
+                    self.prepared.shade_lanes(p, n)
+                };
+                L::store_rgb(c, o);
+            }
+            out.truncate(len);
+            Some(out)
         }
-        .map(|v| lanes::to_array8(v));
-        Some(std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]]))
     }
 
-    /// [`PreparedLighting::shade16`] of sixteen normals, colour per lane.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn shade16_lanes(prepared: &PreparedLighting, n: [Vec3; 16]) -> [[f32; 3]; 16] {
-        let axis = |k: usize| lanes::load16(&n.map(|n| n[k]));
-        let c = prepared
-            .shade16([axis(0), axis(1), axis(2)])
-            .map(|v| lanes::to_array16(v));
-        std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
+    /// [`Exponent::power`] at `width` of `c` in every lane, lane 0's result (every lane checked equal).
+    fn power_at(e: Exponent, c: f32, width: Width) -> f32 {
+        struct Power(Exponent, f32);
+        impl Kernel for Power {
+            type Output = f32;
+            #[inline(always)]
+            fn run<L: F32s>(self) -> f32 {
+                let r = self.0.power(L::splat(self.1)).to_array();
+                let r = r.as_ref();
+                assert!(r.iter().all(|v| v.to_bits() == r[0].to_bits()));
+                r[0]
+            }
+        }
+        wide::run(width, Power(e, c))
     }
 
     /// The resolve skips its finiteness test exactly when `colours_always_finite` promises every colour is
@@ -1337,7 +907,6 @@ mod tests {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         let mut checked = 0;
         let mut lit = 0;
-        #[cfg(target_arch = "x86_64")]
         let mut rigs = 0;
         for scene in 0..400 {
             let shininess = [0.0, 1.0, 60.0, 1e6, 0.5, 37.25, 2.0][scene % 7];
@@ -1363,7 +932,7 @@ mod tests {
             } else {
                 Viewer::Local(eye)
             };
-            // One to three lights, and now and then none or four (the counts `Lanes8` is built for).
+            // One to three lights, and now and then none or four (the counts a `Rig` is built for).
             let count = match scene % 17 {
                 0 => 0,
                 16 => 4,
@@ -1434,13 +1003,9 @@ mod tests {
                         );
                     }
                 }
-                #[cfg(target_arch = "x86_64")]
-                if checked % 8 == 7
-                    && prepared.lights_in_lanes()
-                    && std::arch::is_x86_feature_detected!("avx2")
-                {
-                    // Eight lanes at once (the point does not matter here): identical bits, NaN, zero and
-                    // negative-zero normals included.
+                if checked % 8 == 7 && prepared.all_distant {
+                    // Eight and sixteen lanes at once (the point does not matter here): identical bits, NaN,
+                    // zero and negative-zero normals included.
                     let odd = if scene % 13 == 0 { Vec3::NAN } else { -n };
                     let ns = [
                         n,
@@ -1451,51 +1016,30 @@ mod tests {
                         Vec3::new(0.0, -0.0, 0.0),
                         -n,
                         rng.unit(),
+                        rng.unit(),
+                        -n * 3.0,
+                        Vec3::X,
+                        odd,
+                        rng.unit(),
+                        Vec3::new(-0.0, 1.0, -0.0),
+                        rng.unit(),
+                        -n,
                     ];
-                    // SAFETY: the CPU has AVX2 (checked above), the only requirement of `shade8_lanes` and
-                    // `lanes8_lanes`.
-                    #[allow(unsafe_code)]
-                    let (got, rig) =
-                        unsafe { (shade8_lanes(&prepared, ns), lanes8_lanes(&prepared, ns)) };
-                    for (i, (got, n)) in got.iter().zip(ns).enumerate() {
-                        assert_eq!(
-                            got.map(f32::to_bits),
-                            prepared.shade(Vec3::ZERO, n).to_array().map(f32::to_bits),
-                            "scene {scene} lane {i} of eight"
-                        );
-                    }
-                    // The constants broadcast once (up to four lights): the same bits again.
-                    assert_eq!(rig.is_some(), prepared.lights.len() <= 4, "scene {scene}");
-                    if let Some(rig) = rig {
-                        assert_eq!(
-                            rig.map(|c| c.map(f32::to_bits)),
-                            got.map(|c| c.map(f32::to_bits))
-                        );
-                        rigs += 1;
-                    }
-                    if std::arch::is_x86_feature_detected!("avx512f") {
-                        // Sixteen lanes: these eight normals, then eight more.
-                        let more = [
-                            rng.unit(),
-                            -ns[1],
-                            ns[4] * 3.0,
-                            Vec3::X,
-                            rng.unit(),
-                            ns[7],
-                            odd,
-                            -ns[4],
-                        ];
-                        let ns: [Vec3; 16] =
-                            std::array::from_fn(|i| if i < 8 { ns[i] } else { more[i - 8] });
-                        // SAFETY: the CPU has AVX-512F (checked just above).
-                        #[allow(unsafe_code)]
-                        let got = unsafe { shade16_lanes(&prepared, ns) };
-                        for (i, (got, n)) in got.iter().zip(ns).enumerate() {
-                            assert_eq!(
-                                got.map(f32::to_bits),
-                                prepared.shade(Vec3::ZERO, n).to_array().map(f32::to_bits),
-                                "scene {scene} lane {i} of sixteen"
-                            );
+                    let want: Vec<[u32; 3]> = (ns.iter())
+                        .map(|&n| prepared.shade(Vec3::ZERO, n).to_array().map(f32::to_bits))
+                        .collect();
+                    let bits = |c: Vec<[f32; 3]>| -> Vec<[u32; 3]> {
+                        c.iter().map(|c| c.map(f32::to_bits)).collect()
+                    };
+                    for w in [Width::Eight, Width::Sixteen] {
+                        let got = shade_at(&prepared, &[Vec3::ZERO; 16], &ns, w);
+                        assert_eq!(bits(got), want, "scene {scene} at {w:?}");
+                        // The constants broadcast once (up to four lights): the same bits again.
+                        let rig = rig_at(&prepared, &ns, w);
+                        assert_eq!(rig.is_some(), prepared.lights.len() <= 4, "scene {scene}");
+                        if let Some(rig) = rig {
+                            assert_eq!(bits(rig), want, "scene {scene}: rig at {w:?}");
+                            rigs += 1;
                         }
                     }
                 }
@@ -1511,26 +1055,12 @@ mod tests {
             }
         }
         assert_eq!(checked, 200_000);
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            assert!(rigs > 1000, "only {rigs} groups lit through `Lanes8`");
-        }
+        assert!(rigs > 1000, "only {rigs} groups lit through a rig");
         // Most samples must have been lit by some light, or the comparison proved little.
         assert!(lit > checked / 2, "only {lit} of {checked} samples lit");
     }
 
-    /// [`PreparedLighting::shade8_at`] of eight points and normals, colour per lane.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn shade8_at_lanes(prepared: &PreparedLighting, p: [Vec3; 8], n: [Vec3; 8]) -> [[f32; 3]; 8] {
-        let soa = |v: [Vec3; 8]| [0, 1, 2].map(|k| lanes::load8(&v.map(|v| v[k])));
-        let c = prepared
-            .shade8_at(soa(p), soa(n))
-            .map(|v| lanes::to_array8(v));
-        std::array::from_fn(|i| [c[0][i], c[1][i], c[2][i]])
-    }
-
-    /// A random scene for [`shade8_at_matches_shade`]: two in three with a local viewer, two lights in three
+    /// A random scene for [`shade_lanes_matches_shade`]: two in three with a local viewer, two lights in three
     /// point lights, and the values that take `shade`'s other branches: no specular, every kind of exponent,
     /// zero, huge and overflowing attenuation, a light exactly behind a distant viewer, and now and then
     /// negative-zero colour channels (a −0 base colour, −0 reflectances and light colours).
@@ -1602,18 +1132,15 @@ mod tests {
         }
     }
 
-    /// [`PreparedLighting::shade8_at`] is [`PreparedLighting::shade`] bit for bit in every lane, for every
+    /// [`PreparedLighting::shade_lanes`] at four, eight and sixteen lanes is [`PreparedLighting::shade`] (the
+    /// kernel at width 1) bit for bit in every lane, for every
     /// kind of light and viewer, at ordinary points and at the ones that take `shade`'s edge branches: NaN,
     /// zero and negative-zero normals, negative-zero coordinates, a point on a point light (`d = 0`, `L = 0`),
     /// a point at the eye (`V = 0`), a point halfway between the eye and a light or on a directional light's
     /// line through the eye (`H` near 0), and points far away (at 1e20 `|L|` and `|V|` overflow to ∞, so
     /// `normalize_or_zero` gives 0) or at infinity (where `v · (1/|v|)` would be `∞ · 0`, NaN).
-    #[cfg(target_arch = "x86_64")]
     #[test]
-    fn shade8_at_matches_shade() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            return;
-        }
+    fn shade_lanes_matches_shade() {
         let mut rng = Rng(0x0ddb_a11c_afe5_eed5);
         let (mut groups, mut point_groups, mut local_groups, mut both_groups) = (0, 0, 0, 0);
         let (mut lit, mut nan) = (0, 0);
@@ -1679,9 +1206,19 @@ mod tests {
                         _ => {}
                     }
                 }
-                // SAFETY: the CPU has AVX2 (checked at the top), the only requirement of `shade8_at_lanes`.
-                #[allow(unsafe_code)]
-                let got = unsafe { shade8_at_lanes(&prepared, ps, ns) };
+                // Eight lanes, and the same points at sixteen and four.
+                let got = shade_at(&prepared, &ps, &ns, Width::Eight);
+                for w in [Width::Four, Width::Sixteen] {
+                    let other = shade_at(&prepared, &ps, &ns, w);
+                    assert_eq!(
+                        other
+                            .iter()
+                            .map(|c| c.map(f32::to_bits))
+                            .collect::<Vec<_>>(),
+                        got.iter().map(|c| c.map(f32::to_bits)).collect::<Vec<_>>(),
+                        "scene {scene} at {w:?}"
+                    );
+                }
                 for i in 0..8 {
                     let want = prepared.shade(ps[i], ns[i]);
                     assert_eq!(
@@ -1724,15 +1261,11 @@ mod tests {
         assert!(nan > groups / 10, "only {nan} NaN colours");
     }
 
-    /// The signed zeros `shade8_at` must keep: with a −0 base colour and −0 diffuse reflectance, a light that
+    /// The signed zeros the lanes must keep: with a −0 base colour and −0 diffuse reflectance, a light that
     /// lights no lane still turns −0 into +0 (`c += Vec3::ZERO`), and a half vector with `N·Ĥ = −0` under an odd
-    /// exponent gives `power`'s +0 (which `power8` alone would give as −0, and the sum would keep).
-    #[cfg(target_arch = "x86_64")]
+    /// exponent gives +0 (an odd power of −0 would be −0, and the sum would keep it).
     #[test]
-    fn shade8_at_keeps_signed_zeros() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            return;
-        }
+    fn shade_lanes_keeps_signed_zeros() {
         // `Ĥ = (+0, 1, 0)` exactly: `v.x + l.x` is `0.6 + -0.6 = +0`, and `5 · 0.2` rounds to `0.6 · 5`'s `v`.
         let v = Vec3::new(0.6, 0.8, 0.0);
         let direction = Vec3::new(-0.6, 0.8, 0.0);
@@ -1745,11 +1278,10 @@ mod tests {
         );
         let n = Vec3::new(-1.0, -0.0, -0.0);
         assert_eq!(n.dot(Vec3::Y).to_bits(), (-0.0f32).to_bits());
-        // SAFETY: the CPU has AVX2 (checked at the top), the only requirement of `power8`.
-        #[allow(unsafe_code)]
-        let raw = unsafe { power8_lanes(Exponent::Small(1), -0.0) };
-        assert_eq!(raw.to_bits(), (-0.0f32).to_bits(), "power8 keeps -0");
-        assert_eq!(Exponent::Small(1).power(-0.0).to_bits(), 0);
+        // `power` makes −0 +0 before powering, at every width (an odd power of −0 would be −0).
+        for w in [Width::One, Width::Four, Width::Eight, Width::Sixteen] {
+            assert_eq!(power_at(Exponent::Small(1), -0.0, w).to_bits(), 0, "{w:?}");
+        }
         for viewer in [Viewer::Distant(v), Viewer::Local(Vec3::new(3.0, 4.0, 0.0))] {
             let lighting = Lighting {
                 material: Material {
@@ -1770,9 +1302,7 @@ mod tests {
             assert_eq!(prepared.base.x.to_bits(), (-0.0f32).to_bits());
             // Lit with `N·Ĥ = -0`, then facing away from the light.
             let ns = [n, n, Vec3::X, Vec3::X, n, Vec3::X, n, Vec3::X];
-            // SAFETY: the CPU has AVX2 (checked at the top), the only requirement of `shade8_at_lanes`.
-            #[allow(unsafe_code)]
-            let got = unsafe { shade8_at_lanes(&prepared, [Vec3::ZERO; 8], ns) };
+            let got = shade_at(&prepared, &[Vec3::ZERO; 8], &ns, Width::Eight);
             for (i, (got, n)) in got.iter().zip(ns).enumerate() {
                 let want = prepared.shade(Vec3::ZERO, n);
                 // Both cases end at +0 (`-0 + +0`), where skipping either step would leave -0.
@@ -1784,12 +1314,5 @@ mod tests {
                 assert_eq!(got.map(f32::to_bits), [0; 3], "{viewer:?} lane {i}");
             }
         }
-    }
-
-    /// [`Exponent::power8`] of one value in every lane, lane 0's result.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn power8_lanes(e: Exponent, c: f32) -> f32 {
-        lanes::to_array8(e.power8(_mm256_set1_ps(c)))[0]
     }
 }

@@ -159,9 +159,9 @@ pub(crate) struct RowBuffer {
 }
 
 impl RowBuffer {
-    /// A buffer for rows of `width` pixels (room for an eight-wide group starting at the last pixel).
+    /// A buffer for rows of `width` pixels (room for a sixteen-wide group starting at the last pixel).
     fn new(width: usize) -> RowBuffer {
-        let lanes = || vec![0.0; width + 8];
+        let lanes = || vec![0.0; width + 16];
         RowBuffer {
             len: 0,
             x: vec![0; width + 8],
@@ -181,7 +181,7 @@ impl RowBuffer {
         self.len = i + 1;
     }
 
-    /// Pads points and normals to a multiple of `lanes` (4 or 8) with copies of the last pixel (whose colours
+    /// Pads points and normals to a multiple of `lanes` (1, 4, 8 or 16) with copies of the last pixel (whose colours
     /// are dropped).
     pub(crate) fn pad(&mut self, lanes: usize) {
         let Some(last) = self.len.checked_sub(1) else {

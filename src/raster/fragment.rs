@@ -15,13 +15,14 @@
 //! Nothing here knows about coverage or depth: the rasterizer calls it once per covered pixel after the depth
 //! pass, through a [`Mode`] (a set-up per run of pixels showing one triangle, then a small per-pixel function),
 //! and a ray caster can call [`FrameShading::color`] with its own hit points. The shader it lights with is a
-//! [`SurfaceShader`] (`shader.rs`); normals are made unit with `unit.rs`'s operations at every lane width, so
-//! every width lights every vertex, face and pixel with the same bits.
+//! [`SurfaceShader`] (`shader.rs`); vertex colours and the faceted table are each one kernel over the lane layer
+//! (`crate::wide`), normals made unit by its one normalisation, so every width lights every vertex, face and
+//! pixel with the same bits.
 
 use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use glam::{Vec3, Vec3A, Vec4};
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 use super::bin::{Facing, Geometry};
@@ -31,13 +32,9 @@ use super::plan::{FramePlan, Interpolate};
 use super::setup::ShadeRecord;
 use super::shader::SurfaceShader;
 use super::shading::Shading;
-#[cfg(target_arch = "x86_64")]
-use super::unit::normalize_or_zero8;
-use super::unit::{normalize_or_zero4, unit};
 use super::width::Lanes;
 use crate::mesh::Mesh;
-#[cfg(target_arch = "x86_64")]
-use crate::shade::PreparedLighting;
+use crate::wide::{self, F32s, Kernel, normalize};
 
 /// Vertex counts below this are lit on the calling thread.
 const PARALLEL_MIN: usize = 2048;
@@ -183,65 +180,32 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         self.shader
     }
 
-    /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black): eight at a
-    /// time in AVX2 lanes where [`vertex_colors8`] can, otherwise four at a time.
+    /// Every vertex lit with its normal times `sign`, or only those marked in `used` (the rest black): one
+    /// kernel ([`VertexColors`]) at the frame's width, on chunks of vertices in parallel for a large mesh.
     pub(crate) fn vertex_colors(&self, sign: f32, used: Option<&[bool]>) -> Vec<Vec3> {
         let n = self.mesh.positions.len();
-        #[cfg(target_arch = "x86_64")]
-        if let Some(l) = self.shader.as_prepared()
-            && l.lights_in_lanes()
-            && self.lanes.avx2()
-        {
-            // SAFETY: `Lanes::avx2` holds only on a CPU with AVX2, the only requirement of `vertex_colors8`.
-            #[allow(unsafe_code)]
-            return unsafe { vertex_colors8(l, &self.normals[..n], sign, used) };
-        }
-        if self.lanes == Lanes::Scalar {
-            // One vertex at a time through `shade`, the unit normal made as `normalize_or_zero4` makes it.
-            let one = |i: usize| -> Vec3 {
-                if used.is_some_and(|u| !u[i]) {
-                    return Vec3::ZERO;
-                }
-                let m = self.normals[i];
-                let [x, y, z] =
-                    normalize_or_zero4([0, 1, 2].map(|k| Vec4::splat(m[k]))).map(|c| sign * c.x);
-                self.shader
-                    .shade(Vec3::from(self.mesh.positions[i]), Vec3::new(x, y, z))
+        let mut colors = vec![Vec3::ZERO; n];
+        let width = self.lanes.wide();
+        let chunk = |(c, out): (usize, &mut [Vec3])| {
+            let at = c * VERTEX_CHUNK;
+            let kernel = VertexColors {
+                shader: self.shader,
+                positions: &self.mesh.positions[at..at + out.len()],
+                normals: &self.normals[at..at + out.len()],
+                used: used.map(|u| &u[at..at + out.len()]),
+                sign,
+                out,
             };
-            return (0..n).map(one).collect();
-        }
-        // Four vertices at a time through `shade4` (whose lanes equal `shade`); a short last group repeats its
-        // last vertex, and a group with no used vertex is not lit at all.
-        type Group<'m> = (usize, (&'m [[f32; 3]], &'m [[f32; 3]]));
-        let four = |(g, (ps, ms)): Group<'_>| -> [Vec3; 4] {
-            let is_used = |i: usize| used.is_none_or(|u| u[4 * g + i]);
-            if !(0..ps.len()).any(is_used) {
-                return [Vec3::ZERO; 4];
-            }
-            let at = |i: usize| i.min(ps.len() - 1);
-            let soa = |v: &[[f32; 3]]| {
-                [0, 1, 2].map(|k| Vec4::from_array([0, 1, 2, 3].map(|i| v[at(i)][k])))
-            };
-            let m = normalize_or_zero4(soa(ms)).map(|c| sign * c);
-            let [r, g, b] = self.shader.shade4(soa(ps), m).map(|v| v.to_array());
-            std::array::from_fn(|i| {
-                if i < ps.len() && is_used(i) {
-                    Vec3::new(r[i], g[i], b[i])
-                } else {
-                    Vec3::ZERO
-                }
-            })
+            wide::run(width, kernel);
         };
-        let normals = &self.normals[..n];
-        let groups: Vec<[Vec3; 4]> = if n < PARALLEL_MIN {
-            let pairs = self.mesh.positions.chunks(4).zip(normals.chunks(4));
-            pairs.enumerate().map(four).collect()
+        if n < PARALLEL_MIN {
+            colors.chunks_mut(VERTEX_CHUNK).enumerate().for_each(chunk);
         } else {
-            let pairs = self.mesh.positions.par_chunks(4).zip(normals.par_chunks(4));
-            pairs.enumerate().with_min_len(128).map(four).collect()
-        };
-        let mut colors = groups.into_flattened();
-        colors.truncate(n);
+            colors
+                .par_chunks_mut(VERTEX_CHUNK)
+                .enumerate()
+                .for_each(chunk);
+        }
         colors
     }
 
@@ -291,70 +255,18 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 
     /// The faceted colour of each record's triangle into `out` (by record id), made finite by [`sanitize`]
-    /// (what the write stage does to every colour), eight triangles at a time in AVX2 lanes where
-    /// [`FrameShading::flat_colors8`] can, otherwise four at a time through `shade4` (whose lanes equal `shade`,
-    /// so each is [`FrameShading::color`]'s faceted colour).
+    /// (what the write stage does to every colour): one kernel ([`FlatColors`]) at the frame's width, each
+    /// colour [`FrameShading::color`]'s faceted colour bit for bit.
     pub(crate) fn flat_colors(&self, records: &[ShadeRecord], out: &mut Vec<[f32; 3]>) {
         out.clear();
-        if self.lanes == Lanes::Scalar {
-            // One triangle at a time: `FrameShading::faceted`, the colour `color` gives.
-            out.extend(
-                records
-                    .iter()
-                    .map(|r| sanitize(self.faceted(r.verts, r.back)).to_array()),
-            );
-            return;
-        }
-        #[cfg(target_arch = "x86_64")]
-        if let Some(l) = self.shader.as_prepared()
-            && l.lights_in_lanes()
-            && self.lanes.avx2()
-        {
-            // SAFETY: `Lanes::avx2` holds only on a CPU with AVX2, the only requirement of `flat_colors8`.
-            #[allow(unsafe_code)]
-            unsafe {
-                self.flat_colors8(l, records, out)
-            };
-            return;
-        }
-        for group in records.chunks(4) {
-            let at = |i: usize| &group[i.min(group.len() - 1)];
-            let faces: [(Vec3, Vec3); 4] =
-                std::array::from_fn(|i| self.face(at(i).verts, at(i).back));
-            let c = lanes4(self.shader, faces.map(|f| f.0), faces.map(|f| f.1));
-            out.extend(c[..group.len()].iter().map(|&c| sanitize(c).to_array()));
-        }
-    }
-
-    /// [`FrameShading::flat_colors`] eight triangles at a time in AVX2 lanes through [`PreparedLighting::shade8`],
-    /// for lighting that [`PreparedLighting::lights_in_lanes`] (the centroid is not needed): each face normal is
-    /// the cross product of [`FrameShading::face`], made unit with its operations in lanes
-    /// ([`normalize_or_zero8`]) and turned over by its sign bit where seen from behind (`-n`), so every colour
-    /// is the four-lane path's bit for bit.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn flat_colors8(&self, l: &PreparedLighting, records: &[ShadeRecord], out: &mut Vec<[f32; 3]>) {
-        use std::arch::x86_64::*;
-        for group in records.chunks(8) {
-            let at = |i: usize| &group[i.min(group.len() - 1)];
-            let cross: [Vec3; 8] = std::array::from_fn(|i| {
-                let [a, b, c] = at(i)
-                    .verts
-                    .map(|v| Vec3::from(self.mesh.positions[v as usize]));
-                (b - a).cross(c - a)
-            });
-            let m = [0, 1, 2].map(|k| crate::lanes::load8(&cross.map(|v| v[k])));
-            let flip: [f32; 8] = std::array::from_fn(|i| if at(i).back { -0.0 } else { 0.0 });
-            let flip = crate::lanes::load8(&flip);
-            let n = normalize_or_zero8(m).map(|c| _mm256_xor_ps(c, flip));
-            let mut rgb = [[0.0f32; 3]; 8];
-            crate::lanes::store_rgb8(&mut rgb, l.shade8(n));
-            out.extend(
-                rgb[..group.len()]
-                    .iter()
-                    .map(|&c| sanitize(Vec3::from(c)).to_array()),
-            );
-        }
+        out.resize(records.len(), [0.0; 3]);
+        let kernel = FlatColors {
+            shader: self.shader,
+            positions: &self.mesh.positions,
+            records,
+            out,
+        };
+        wide::run(self.lanes.wide(), kernel);
     }
 
     /// Gouraud: the vertex colours weighted by `l`.
@@ -464,13 +376,15 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     #[inline(always)]
     fn color(&self, run: &PhongRun, x: i32) -> Vec3 {
         let (p, n) = self.surface(run, x);
-        self.0.shader.shade(p, unit(n.into()))
+        self.0
+            .shader
+            .shade(p, Vec3::from(normalize::<f32>(n.to_array())))
     }
 }
 
 impl<S: SurfaceShader> Phong<'_, '_, S> {
     /// The point (zero when the shader does not need it) and the blended normal, *not yet normalised*
-    /// ([`unit()`] or [`unit4`](super::unit::unit4) does that), at column `x` of the run.
+    /// ([`normalize`] does that), at column `x` of the run.
     #[inline(always)]
     pub(crate) fn surface(&self, run: &PhongRun, x: i32) -> (Vec3, Vec3) {
         match run {
@@ -491,61 +405,102 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
     }
 }
 
-/// [`SurfaceShader::shade4`] of four points and unit normals given one by one: the colours of the four lanes,
-/// each equal to `shade` of its point and normal.
+/// Vertices per chunk of [`FrameShading::vertex_colors`] (a multiple of every width): the unit of parallel
+/// work, and of one entry into the lane kernel.
+const VERTEX_CHUNK: usize = 1024;
+
+/// `L::LANES` values from `f(i)` for lanes `i`, lane `i` of a short group repeating the last (`len` values).
 #[inline(always)]
-fn lanes4<S: SurfaceShader>(shader: &S, p: [Vec3; 4], n: [Vec3; 4]) -> [Vec3; 4] {
-    let soa = |v: [Vec3; 4]| [0, 1, 2].map(|k| Vec4::from_array(v.map(|v| v[k])));
-    let [r, g, b] = shader.shade4(soa(p), soa(n)).map(|v| v.to_array());
-    std::array::from_fn(|i| Vec3::new(r[i], g[i], b[i]))
+fn gather<L: F32s>(len: usize, f: impl Fn(usize) -> f32) -> L {
+    let mut buf = [0.0f32; 16];
+    for (i, b) in buf.iter_mut().take(L::LANES).enumerate() {
+        *b = f(i.min(len - 1));
+    }
+    L::from_slice(&buf)
 }
 
-/// [`FrameShading::vertex_colors`] eight vertices at a time in AVX2 lanes through [`PreparedLighting::shade8`],
-/// for lighting that [`PreparedLighting::lights_in_lanes`] (no point needed): each lane is the four-lane
-/// path's colour bit for bit, as the normals are made unit with [`normalize_or_zero4`]'s operations and `shade8`
-/// equals `shade` lane by lane. A short last group repeats its last vertex; a group with no used vertex is not
-/// lit.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn vertex_colors8(
-    l: &PreparedLighting,
-    normals: &[[f32; 3]],
+/// The kernel of [`FrameShading::vertex_colors`] on one chunk of vertices: a group of `L::LANES` vertices at
+/// a time, the normals made unit ([`normalize`]) and times the sign (so a masked lane is `±0`, as `sign · 0`),
+/// lit through [`SurfaceShader::shade_lanes`]. A short last group repeats its last vertex; a group with no used
+/// vertex is not lit.
+struct VertexColors<'a, S> {
+    shader: &'a S,
+    positions: &'a [[f32; 3]],
+    normals: &'a [[f32; 3]],
+    used: Option<&'a [bool]>,
     sign: f32,
-    used: Option<&[bool]>,
-) -> Vec<Vec3> {
-    use std::arch::x86_64::*;
-    let eight = |(g, ms): (usize, &[[f32; 3]])| -> [Vec3; 8] {
-        let is_used = |i: usize| used.is_none_or(|u| u[8 * g + i]);
-        if !(0..ms.len()).any(is_used) {
-            return [Vec3::ZERO; 8];
-        }
-        let at = |i: usize| i.min(ms.len() - 1);
-        let m = [0, 1, 2].map(|k| crate::lanes::load8(&std::array::from_fn(|i| ms[at(i)][k])));
-        // `sign · select(ok, c·rcp, 0)`, as the four-lane path: masked lanes are +0 before the sign.
-        let n = normalize_or_zero8(m).map(|c| _mm256_mul_ps(_mm256_set1_ps(sign), c));
-        let mut rgb = [[0.0f32; 3]; 8];
-        crate::lanes::store_rgb8(&mut rgb, l.shade8(n));
-        std::array::from_fn(|i| {
-            if i < ms.len() && is_used(i) {
-                Vec3::from(rgb[i])
-            } else {
-                Vec3::ZERO
+    out: &'a mut [Vec3],
+}
+
+impl<S: SurfaceShader> Kernel for VertexColors<'_, S> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<L: F32s>(self) {
+        let sign = L::splat(self.sign);
+        for (g, out) in self.out.chunks_mut(L::LANES).enumerate() {
+            let base = g * L::LANES;
+            let is_used = |i: usize| self.used.is_none_or(|u| u[base + i]);
+            if !(0..out.len()).any(is_used) {
+                continue; // already black
             }
-        })
-    };
-    let groups: Vec<[Vec3; 8]> = if normals.len() < PARALLEL_MIN {
-        normals.chunks(8).enumerate().map(eight).collect()
-    } else {
-        normals
-            .par_chunks(8)
-            .enumerate()
-            .with_min_len(64)
-            .map(eight)
-            .collect()
-    };
-    let mut colors = groups.into_flattened();
-    colors.truncate(normals.len());
-    colors
+            let len = out.len();
+            let soa = |v: &[[f32; 3]], k: usize| gather::<L>(len, |i| v[base + i][k]);
+            let p = [0, 1, 2].map(|k| soa(self.positions, k));
+            let m = normalize([0, 1, 2].map(|k| soa(self.normals, k)));
+            let c = self
+                .shader
+                .shade_lanes(p, m.map(|c| sign * c))
+                .map(L::to_array);
+            for (i, o) in out.iter_mut().enumerate() {
+                if is_used(i) {
+                    *o = Vec3::new(c[0].as_ref()[i], c[1].as_ref()[i], c[2].as_ref()[i]);
+                }
+            }
+        }
+    }
+}
+
+/// The kernel of [`FrameShading::flat_colors`]: a group of `L::LANES` records at a time, each face normal the
+/// cross product of [`FrameShading::face`] made unit in lanes ([`normalize`], its operations) and negated where
+/// seen from behind, lit at the centroid through [`SurfaceShader::shade_lanes`]. A short last group repeats its
+/// last record.
+struct FlatColors<'a, S> {
+    shader: &'a S,
+    positions: &'a [[f32; 3]],
+    records: &'a [ShadeRecord],
+    out: &'a mut [[f32; 3]],
+}
+
+impl<S: SurfaceShader> Kernel for FlatColors<'_, S> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<L: F32s>(self) {
+        for (group, out) in self
+            .records
+            .chunks(L::LANES)
+            .zip(self.out.chunks_mut(L::LANES))
+        {
+            let len = group.len();
+            // Per lane, in scalar: the corners' cross product and centroid, as `face` makes them.
+            let mut faces = [(Vec3::ZERO, Vec3::ZERO); 16];
+            for (f, r) in faces.iter_mut().zip(group) {
+                let [a, b, c] = r.verts.map(|i| Vec3::from(self.positions[i as usize]));
+                *f = ((b - a).cross(c - a), (a + b + c) / 3.0);
+            }
+            let back =
+                gather::<L>(len, |i| if group[i].back { -1.0 } else { 1.0 }).lt(L::splat(0.0));
+            let cross = [0, 1, 2].map(|k| gather::<L>(len, |i| faces[i].0[k]));
+            let p = [0, 1, 2].map(|k| gather::<L>(len, |i| faces[i].1[k]));
+            let n = normalize(cross).map(|c| L::select(back, -c, c));
+            let c = self.shader.shade_lanes(p, n);
+            L::store_rgb(c, out);
+            for o in out.iter_mut() {
+                *o = sanitize(Vec3::from(*o)).to_array();
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -137,7 +137,6 @@ mod shading;
 mod stamp;
 #[cfg(test)]
 mod test_util;
-mod unit;
 mod vertex;
 mod width;
 
@@ -150,13 +149,14 @@ use crate::mesh::Mesh;
 use crate::shade::{Lighting, PreparedLighting};
 use pixel::sanitize;
 
+pub use crate::wide::{F32s, Mask};
 pub use clip::GUARD_BAND;
 pub use coverage::SUBPIXEL_BITS;
 pub use fragment::FrameShading;
 pub use interp::PerspectivePlanes;
 pub use pixel::NO_TRIANGLE;
 pub use plan::{Effect, FramePlan, Interpolate, Resolve, UNSEEN_LIGHT_MARGIN};
-pub use shader::SurfaceShader;
+pub use shader::{LaneJob, LaneShader, SurfaceShader};
 pub use shading::Shading;
 pub use width::{LANES_ENV, LaneChoice, LaneError, LaneSource, Lanes};
 

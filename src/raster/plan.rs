@@ -21,18 +21,18 @@
 
 use std::fmt;
 
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 use rayon::prelude::*;
 
 use super::bin::Geometry;
 use super::interp::vertex_normals;
 use super::shader::SurfaceShader;
 use super::shading::Shading;
-use super::unit::normalize_or_zero4;
 use super::width::{LaneChoice, LaneSource, Lanes};
 use crate::camera::{Camera, Projection};
 use crate::mesh::Mesh;
 use crate::shade::{LightKind, Lighting, Viewer};
+use crate::wide::normalize;
 
 /// What the depth pass keeps per pixel and setup makes per triangle: what the resolve reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -137,7 +137,6 @@ impl FramePlan {
         choice: LaneChoice,
     ) -> FramePlan {
         let (lanes, lanes_source) = choice.resolve_or_cpu();
-        let in_lanes = shader.as_prepared().is_some_and(|l| l.lights_in_lanes());
         let needs_position = shader.needs_position();
         let (interpolate, resolve) = match shading {
             Shading::Faceted => (Interpolate::FaceId, Resolve::FacetedTable),
@@ -147,15 +146,9 @@ impl FramePlan {
             }
             Shading::Phong => (Interpolate::NormalPlanes, Resolve::PhongNormals),
         };
-        // The widest kernel each resolve has: sixteen lanes only for lighting in lanes from normal planes,
-        // eight for the other lane kernels, four through a shader's `shade4`.
-        let resolve_lanes = match resolve {
-            Resolve::PhongNormals if in_lanes => lanes,
-            Resolve::PhongSurface if shader.as_prepared().is_some() => lanes.min(Lanes::Eight),
-            Resolve::FacetedTable if in_lanes => lanes.min(Lanes::Eight),
-            Resolve::GouraudPlanes => lanes.min(Lanes::Eight),
-            _ => lanes.min(Lanes::Four),
-        };
+        // Every resolve is one kernel over the lane layer, run at the frame's width for any shader (one that
+        // does not light in lanes is called lane by lane by `SurfaceShader::shade_lanes`'s default).
+        let resolve_lanes = lanes;
         FramePlan {
             mode: shading,
             lanes,
@@ -223,10 +216,7 @@ fn dropped_lights(
         if !mesh.closed {
             continue; // two-sided: a flipped normal may face any light
         }
-        let unit = |m: [f32; 3]| {
-            let v = normalize_or_zero4([0, 1, 2].map(|c| Vec4::splat(m[c])));
-            Vec3::new(v[0].x, v[1].x, v[2].x)
-        };
+        let unit = |m: [f32; 3]| Vec3::from(normalize::<f32>(m));
         let tri = |t: u32| {
             let i = 3 * t as usize;
             [0, 1, 2].map(|c| mesh.indices[i + c] as usize)

@@ -1,9 +1,16 @@
-//! The plug-in point for lighting: [`SurfaceShader`], a colour for a surface point and its unit normal, and
-//! its implementations for the crate's [`Lighting`] and [`PreparedLighting`].
+//! The plug-in point for lighting: [`SurfaceShader`], a colour for a surface point and its unit normal, at one
+//! point or a group of lanes, and its implementations for the crate's [`Lighting`] and [`PreparedLighting`].
+//!
+//! A resolve lights a band's pixels a group of lanes at a time ([`F32s`], the width the frame plan chose):
+//! it hands the shader a [`LaneJob`] through [`SurfaceShader::with_lanes`], which runs it with a
+//! [`LaneShader`] ready for the band. By default that is [`SurfaceShader::shade_lanes`], which by default
+//! calls `shade` lane by lane; a shader that lights in lanes overrides `shade_lanes`, and one with per-band
+//! constants (as [`PreparedLighting`] broadcasts its lights) overrides `with_lanes` too.
 
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 
-use crate::shade::{LightKind, Lighting, PreparedLighting, Viewer};
+use crate::shade::{LightKind, Lighting, PreparedLighting, Rig, Viewer};
+use crate::wide::{F32s, V3};
 
 /// Lighting as the rasterizer sees it: a colour for a world point and a unit normal facing the viewer.
 ///
@@ -14,41 +21,69 @@ pub trait SurfaceShader: Sync {
     /// Linear RGB at world point `p` with unit normal `n` (already turned toward the viewer).
     fn shade(&self, p: Vec3, n: Vec3) -> Vec3;
 
-    /// [`SurfaceShader::shade`] at four points at once, in structure-of-arrays form: `p[0]` holds the four
-    /// points' x, `p[1]` their y, `p[2]` their z (likewise `n` and the returned colour's r, g, b). Lane `i`
-    /// must equal `shade` of point `i`. Phong without a surface point, Gouraud's vertices and faceted's faces are
-    /// lit four at a time through this (and Phong with a point when [`SurfaceShader::batched`]), so a shader can
-    /// work in SIMD lanes.
-    #[inline]
-    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
-        let (p, n) = (p.map(|v| v.to_array()), n.map(|v| v.to_array()));
-        let c: [Vec3; 4] = std::array::from_fn(|i| {
-            self.shade(
-                Vec3::new(p[0][i], p[1][i], p[2][i]),
-                Vec3::new(n[0][i], n[1][i], n[2][i]),
-            )
-        });
-        [0, 1, 2].map(|k| Vec4::from_array(c.map(|c| c[k])))
+    /// [`SurfaceShader::shade`] at `L::LANES` points at once, in structure-of-arrays form: `p[0]` holds the
+    /// points' x, `p[1]` their y, `p[2]` their z (likewise `n` and the returned colour's r, g, b). Lane `i` must
+    /// equal `shade` of point `i`. Every resolve lights through this at the frame's width (one, four, eight or
+    /// sixteen lanes), so a shader written over [`F32s`] runs in SIMD lanes; the default calls `shade` lane by
+    /// lane.
+    #[inline(always)]
+    fn shade_lanes<L: F32s>(&self, p: V3<L>, n: V3<L>) -> V3<L> {
+        let (p, n) = (p.map(L::to_array), n.map(L::to_array));
+        let [mut r, mut g, mut b] = [p[0]; 3];
+        for i in 0..L::LANES {
+            let at =
+                |v: &[L::Array; 3]| Vec3::new(v[0].as_ref()[i], v[1].as_ref()[i], v[2].as_ref()[i]);
+            let c = self.shade(at(&p), at(&n));
+            (r.as_mut()[i], g.as_mut()[i], b.as_mut()[i]) = (c.x, c.y, c.z);
+        }
+        [r, g, b].map(L::from_array)
     }
 
-    /// Whether Phong *with a surface point* should light a row four pixels at a time through
-    /// [`SurfaceShader::shade4`] (worth it when `shade4` really runs in SIMD lanes) rather than pixel by pixel
-    /// through `shade`. The colours are the same either way; the default is pixel by pixel.
-    fn batched(&self) -> bool {
-        false
-    }
-
-    /// This shader as a [`PreparedLighting`], if it is one. The Phong resolve then lights sixteen pixels at once
-    /// in AVX-512 lanes or eight in AVX2 lanes where the CPU has them (lane for lane equal to `shade`); any
-    /// other shader is lit four at a time through [`SurfaceShader::shade4`].
-    fn as_prepared(&self) -> Option<&PreparedLighting> {
-        None
+    /// Runs `job` (a resolve's loop over a band's groups of lanes) with this shader ready for the band. The
+    /// default hands it [`SurfaceShader::shade_lanes`]; [`PreparedLighting`] hands it its lights broadcast to
+    /// lanes once per band.
+    #[inline(always)]
+    fn with_lanes<L: F32s, J: LaneJob<L>>(&self, job: J) -> J::Output
+    where
+        Self: Sized,
+    {
+        job.with(&ByLanes(self))
     }
 
     /// Whether [`SurfaceShader::shade`] depends on `p` (a point light or a local viewer). When false, Phong does
     /// not interpolate positions and passes `Vec3::ZERO`.
     fn needs_position(&self) -> bool {
         true
+    }
+}
+
+/// A shader ready to light groups of `L::LANES` points (see [`SurfaceShader::with_lanes`]).
+pub trait LaneShader<L: F32s> {
+    /// [`SurfaceShader::shade_lanes`].
+    fn shade(&self, p: V3<L>, n: V3<L>) -> V3<L>;
+
+    /// Whether every colour is finite for unit or zero normals (so the resolve need not test): false unless the
+    /// shader proves it.
+    fn always_finite(&self) -> bool {
+        false
+    }
+}
+
+/// What a resolve does with a [`LaneShader`]: its loop over a band's groups of lanes.
+pub trait LaneJob<L: F32s> {
+    /// What the loop returns.
+    type Output;
+    /// The loop, lighting through `shader`.
+    fn with<K: LaneShader<L>>(self, shader: &K) -> Self::Output;
+}
+
+/// A shader as a [`LaneShader`] through [`SurfaceShader::shade_lanes`].
+struct ByLanes<'a, S>(&'a S);
+
+impl<L: F32s, S: SurfaceShader> LaneShader<L> for ByLanes<'_, S> {
+    #[inline(always)]
+    fn shade(&self, p: V3<L>, n: V3<L>) -> V3<L> {
+        self.0.shade_lanes(p, n)
     }
 }
 
@@ -67,6 +102,30 @@ impl SurfaceShader for Lighting {
     }
 }
 
+/// The prepared lighting with its finiteness promise.
+impl<L: F32s> LaneShader<L> for PreparedLighting {
+    #[inline(always)]
+    fn shade(&self, p: V3<L>, n: V3<L>) -> V3<L> {
+        self.shade_lanes(p, n)
+    }
+
+    fn always_finite(&self) -> bool {
+        self.colours_always_finite()
+    }
+}
+
+/// The prepared lighting's lights broadcast once ([`PreparedLighting::rig`]).
+impl<L: F32s, const N: usize> LaneShader<L> for Rig<L, N> {
+    #[inline(always)]
+    fn shade(&self, _: V3<L>, n: V3<L>) -> V3<L> {
+        Rig::shade(self, n)
+    }
+
+    fn always_finite(&self) -> bool {
+        self.colours_always_finite()
+    }
+}
+
 impl SurfaceShader for PreparedLighting {
     #[inline(always)]
     fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
@@ -74,16 +133,27 @@ impl SurfaceShader for PreparedLighting {
     }
 
     #[inline(always)]
-    fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
-        PreparedLighting::shade4(self, p, n)
+    fn shade_lanes<L: F32s>(&self, p: V3<L>, n: V3<L>) -> V3<L> {
+        PreparedLighting::shade_lanes(self, p, n)
     }
 
-    fn batched(&self) -> bool {
-        true
-    }
-
-    fn as_prepared(&self) -> Option<&PreparedLighting> {
-        Some(self)
+    /// Up to four directional lights under a distant viewer (the default rig has three) broadcast once per
+    /// band ([`PreparedLighting::rig`]); anything else through [`PreparedLighting::shade_lanes`].
+    #[inline(always)]
+    fn with_lanes<L: F32s, J: LaneJob<L>>(&self, job: J) -> J::Output {
+        if let Some(rig) = self.rig::<L, 1>() {
+            return job.with(&rig);
+        }
+        if let Some(rig) = self.rig::<L, 2>() {
+            return job.with(&rig);
+        }
+        if let Some(rig) = self.rig::<L, 3>() {
+            return job.with(&rig);
+        }
+        if let Some(rig) = self.rig::<L, 4>() {
+            return job.with(&rig);
+        }
+        job.with(self)
     }
 
     fn needs_position(&self) -> bool {

@@ -74,9 +74,15 @@ impl Lanes {
         self >= Lanes::Eight && Lanes::cpu() >= Lanes::Eight
     }
 
-    /// Whether the AVX-512 kernels run: this width is sixteen and the CPU has AVX-512F.
-    pub(crate) fn avx512(self) -> bool {
-        self == Lanes::Sixteen && Lanes::cpu() == Lanes::Sixteen
+    /// This width in the lane layer, for [`crate::wide::run`] (which checks the CPU again).
+    pub(crate) fn wide(self) -> crate::wide::Width {
+        use crate::wide::Width;
+        match self {
+            Lanes::Scalar => Width::One,
+            Lanes::Four => Width::Four,
+            Lanes::Eight => Width::Eight,
+            Lanes::Sixteen => Width::Sixteen,
+        }
     }
 }
 
