@@ -14,8 +14,8 @@
 //! frame (the half vectors of directional lights under a distant viewer, the exponent's kind); the rasterizer's
 //! [`crate::raster::render`] shades through it. It equals [`Lighting::shade`] up to float rounding.
 //!
-//! The prepared lighting is one kernel, [`PreparedLighting::shade_lanes`], generic over the lane type of
-//! `crate::wide` (with the specular power, [`Exponent::power`], and the normalisation it uses, `wide::normalize`):
+//! The prepared lighting is one kernel, `PreparedLighting::shade_lanes`, generic over the lane type of
+//! `crate::wide` (with the specular power, `Exponent::power`, and the normalisation it uses, `wide::normalize`):
 //! the scalar [`PreparedLighting::shade`] is that kernel at width 1, and four, eight and sixteen pixels at once
 //! are the same kernel at those widths, so every width gives the same bits by construction.
 
@@ -376,7 +376,7 @@ impl PreparedLighting {
     }
 
     /// [`PreparedLighting::shade`] at four points at once in structure-of-arrays form (`p[0]` the four x,
-    /// `p[1]` the y, `p[2]` the z; likewise `n` and the returned r, g, b): [`PreparedLighting::shade_lanes`] at
+    /// `p[1]` the y, `p[2]` the z; likewise `n` and the returned r, g, b): `PreparedLighting::shade_lanes` at
     /// four lanes, lane `i` bit-identical to `shade` of point `i` for every kind of light and viewer.
     #[inline]
     pub fn shade4(&self, p: [Vec4; 3], n: [Vec4; 3]) -> [Vec4; 3] {
@@ -436,7 +436,11 @@ impl PreparedLighting {
                     let a = attenuation_at(d, attenuation);
                     let spec = self.local_spec(n, l, v, lit);
                     // `a · color` (each channel), then times `k_d` and `k_s`.
-                    let ac = [color.x, color.y, color.z].map(|k| a * L::splat(k));
+                    let ac = [
+                        a * L::splat(color.x),
+                        a * L::splat(color.y),
+                        a * L::splat(color.z),
+                    ];
                     let kd = mul3(ac, splat3(self.diffuse.to_array()));
                     let ks = mul3(ac, splat3(self.specular.to_array()));
                     add_term(&mut c, (nl, lit), spec, kd, ks);
@@ -471,14 +475,24 @@ impl PreparedLighting {
         if !self.all_distant || self.lights.len() != N {
             return None;
         }
-        let mut lights = [None; N];
+        // No closures (`array::map`): each is a function of its own, maybe compiled without the width's
+        // instructions.
+        let zero = splat3([0.0; 3]);
+        let unlit = LaneLight {
+            l: zero,
+            h: zero,
+            highlight: false,
+            kd: zero,
+            ks: zero,
+        };
+        let mut lights = [unlit; N];
         for (out, light) in lights.iter_mut().zip(&self.lights) {
-            *out = Some(self.lane_light::<L>(light)?);
+            *out = self.lane_light::<L>(light)?;
         }
         Some(Rig {
             base: splat3(self.base.to_array()),
             exponent: self.exponent,
-            lights: lights.map(|l| l.expect("every light in lanes")),
+            lights,
             finite: self.always_finite,
         })
     }
@@ -537,7 +551,7 @@ impl PreparedLighting {
     }
 
     /// [`Lighting::shade`] at world point `p` with unit normal `n`, up to float rounding:
-    /// [`PreparedLighting::shade_lanes`] at width 1.
+    /// `PreparedLighting::shade_lanes` at width 1.
     #[inline]
     pub fn shade(&self, p: Vec3, n: Vec3) -> Vec3 {
         Vec3::from(self.shade_lanes::<f32>(p.to_array(), n.to_array()))

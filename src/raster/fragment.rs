@@ -34,7 +34,7 @@ use super::shader::SurfaceShader;
 use super::shading::Shading;
 use super::width::Lanes;
 use crate::mesh::Mesh;
-use crate::wide::{self, F32s, Kernel, normalize};
+use crate::wide::{self, F32s, Kernel, V3, normalize};
 
 /// Vertex counts below this are lit on the calling thread.
 const PARALLEL_MIN: usize = 2048;
@@ -258,7 +258,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     /// (what the write stage does to every colour): one kernel ([`FlatColors`]) at the frame's width, each
     /// colour [`FrameShading::color`]'s faceted colour bit for bit.
     pub(crate) fn flat_colors(&self, records: &[ShadeRecord], out: &mut Vec<[f32; 3]>) {
-        out.clear();
+        // Every colour is written below: only a longer table than the band's last is filled first.
         out.resize(records.len(), [0.0; 3]);
         let kernel = FlatColors {
             shader: self.shader,
@@ -409,14 +409,32 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
 /// work, and of one entry into the lane kernel.
 const VERTEX_CHUNK: usize = 1024;
 
-/// `L::LANES` values from `f(i)` for lanes `i`, lane `i` of a short group repeating the last (`len` values).
+/// Lanes `[x, y, z]` of the vectors `v[base + i]` (`len` of them), lane `i` of a short group repeating the last.
+/// Loops, not closures: a closure is a function of its own, maybe compiled without the width's instructions.
 #[inline(always)]
-fn gather<L: F32s>(len: usize, f: impl Fn(usize) -> f32) -> L {
-    let mut buf = [0.0f32; 16];
-    for (i, b) in buf.iter_mut().take(L::LANES).enumerate() {
-        *b = f(i.min(len - 1));
+fn gather3<L: F32s>(v: &[[f32; 3]], base: usize, len: usize) -> V3<L> {
+    let mut buf = [[0.0f32; 16]; 3];
+    for i in 0..L::LANES {
+        let at = base + i.min(len - 1);
+        for k in 0..3 {
+            buf[k][i] = v[at][k];
+        }
     }
-    L::from_slice(&buf)
+    [
+        L::from_slice(&buf[0]),
+        L::from_slice(&buf[1]),
+        L::from_slice(&buf[2]),
+    ]
+}
+
+/// The first `L::LANES` values of three structure-of-arrays buffers, as lanes.
+#[inline(always)]
+fn soa<L: F32s>(v: &[[f32; 16]; 3]) -> V3<L> {
+    [
+        L::from_slice(&v[0]),
+        L::from_slice(&v[1]),
+        L::from_slice(&v[2]),
+    ]
 }
 
 /// The kernel of [`FrameShading::vertex_colors`] on one chunk of vertices: a group of `L::LANES` vertices at
@@ -440,20 +458,19 @@ impl<S: SurfaceShader> Kernel for VertexColors<'_, S> {
         let sign = L::splat(self.sign);
         for (g, out) in self.out.chunks_mut(L::LANES).enumerate() {
             let base = g * L::LANES;
-            let is_used = |i: usize| self.used.is_none_or(|u| u[base + i]);
-            if !(0..out.len()).any(is_used) {
+            let used = self.used.map(|u| &u[base..base + out.len()]);
+            if used.is_some_and(|u| !u.contains(&true)) {
                 continue; // already black
             }
             let len = out.len();
-            let soa = |v: &[[f32; 3]], k: usize| gather::<L>(len, |i| v[base + i][k]);
-            let p = [0, 1, 2].map(|k| soa(self.positions, k));
-            let m = normalize([0, 1, 2].map(|k| soa(self.normals, k)));
+            let p = gather3::<L>(self.positions, base, len);
+            let m = normalize(gather3::<L>(self.normals, base, len));
             let c = self
                 .shader
-                .shade_lanes(p, m.map(|c| sign * c))
-                .map(L::to_array);
+                .shade_lanes(p, [sign * m[0], sign * m[1], sign * m[2]]);
+            let c = [c[0].to_array(), c[1].to_array(), c[2].to_array()];
             for (i, o) in out.iter_mut().enumerate() {
-                if is_used(i) {
+                if used.is_none_or(|u| u[i]) {
                     *o = Vec3::new(c[0].as_ref()[i], c[1].as_ref()[i], c[2].as_ref()[i]);
                 }
             }
@@ -477,24 +494,44 @@ impl<S: SurfaceShader> Kernel for FlatColors<'_, S> {
 
     #[inline(always)]
     fn run<L: F32s>(self) {
+        // The centroid only for a shader that needs the point (the zero point otherwise, as `shade` is then
+        // the same at every point).
+        let position = self.shader.needs_position();
         for (group, out) in self
             .records
             .chunks(L::LANES)
             .zip(self.out.chunks_mut(L::LANES))
         {
-            let len = group.len();
-            // Per lane, in scalar: the corners' cross product and centroid, as `face` makes them.
-            let mut faces = [(Vec3::ZERO, Vec3::ZERO); 16];
-            for (f, r) in faces.iter_mut().zip(group) {
+            // Per lane, in scalar: the corners' cross product and centroid, as `face` makes them, and whether
+            // seen from behind (1), in structure-of-arrays buffers.
+            let (mut cross, mut centroid) = ([[0.0f32; 16]; 3], [[0.0f32; 16]; 3]);
+            let mut back = [0.0f32; 16];
+            let len = group.len().min(16);
+            for (i, r) in group[..len].iter().enumerate() {
                 let [a, b, c] = r.verts.map(|i| Vec3::from(self.positions[i as usize]));
-                *f = ((b - a).cross(c - a), (a + b + c) / 3.0);
+                let n = (b - a).cross(c - a);
+                (cross[0][i], cross[1][i], cross[2][i]) = (n.x, n.y, n.z);
+                if position {
+                    let p = (a + b + c) / 3.0;
+                    (centroid[0][i], centroid[1][i], centroid[2][i]) = (p.x, p.y, p.z);
+                }
+                back[i] = f32::from(u8::from(r.back));
             }
-            let back =
-                gather::<L>(len, |i| if group[i].back { -1.0 } else { 1.0 }).lt(L::splat(0.0));
-            let cross = [0, 1, 2].map(|k| gather::<L>(len, |i| faces[i].0[k]));
-            let p = [0, 1, 2].map(|k| gather::<L>(len, |i| faces[i].1[k]));
-            let n = normalize(cross).map(|c| L::select(back, -c, c));
-            let c = self.shader.shade_lanes(p, n);
+            // A short last group repeats its last record.
+            for i in len..L::LANES {
+                for k in 0..3 {
+                    (cross[k][i], centroid[k][i]) = (cross[k][len - 1], centroid[k][len - 1]);
+                }
+                back[i] = back[len - 1];
+            }
+            let back = L::from_slice(&back).gt(L::splat(0.0));
+            let n = normalize(soa::<L>(&cross));
+            let n = [
+                L::select(back, -n[0], n[0]),
+                L::select(back, -n[1], n[1]),
+                L::select(back, -n[2], n[2]),
+            ];
+            let c = self.shader.shade_lanes(soa::<L>(&centroid), n);
             L::store_rgb(c, out);
             for o in out.iter_mut() {
                 *o = sanitize(Vec3::from(*o)).to_array();

@@ -57,13 +57,14 @@
 //!    most sixteen pixels wide is tested a row of eight or sixteen pixels at a time (the *stamp*: exact `i32` edge
 //!    functions and the same float depths, so the result is bit for bit the span-by-span pass's), and so is the
 //!    hidden test (`stamp.rs`).
-//! 6. **resolve** (`resolve.rs`; the per-frame shade stage and its modes in `fragment.rs`, unit normals in
-//!    `unit.rs`): every covered pixel is shaded exactly once; outside the band's columns the background is filled
-//!    without reading the z-buffer. From blended attributes, a row is resolved a group of four, eight or sixteen
-//!    pixels at a time: Phong renormalises and lights the normals, Gouraud divides the colours. Otherwise run by
-//!    run (a run is a stretch of one row showing one triangle, whose vertex data is fetched once): faceted looks
-//!    each pixel's triangle colour up in a table; Phong with a surface point collects a row's points and normals
-//!    and lights the row four at a time. Perspective-correct barycentrics come from plane equations `e_i(x, y) =
+//! 6. **resolve** (`resolve.rs`; the per-frame shade stage and its modes in `fragment.rs`, unit normals by the
+//!    lane layer's one normalisation): every covered pixel is shaded exactly once; outside the band's columns the
+//!    background is filled without reading the z-buffer. From blended attributes, a row is resolved a group of
+//!    one, four, eight or sixteen pixels at a time (one kernel, at the plan's width): Phong renormalises and
+//!    lights the normals, Gouraud divides the colours. Otherwise run by run (a run is a stretch of one row showing
+//!    one triangle, whose vertex data is fetched once): faceted looks each pixel's triangle colour up in a table
+//!    (lit a group of triangles at a time); Phong with a surface point collects a row's points and normals and
+//!    lights the row a group at a time. Perspective-correct barycentrics come from plane equations `e_i(x, y) =
 //!    λ_i / w` (up to a common factor), renormalised `λ_i = e_i / Σ e_j`: for an unclipped triangle `e_i = E_i /
 //!    w_i`, its exact edge function opposite vertex `i` over that vertex's `w` (the snapped triangle's own
 //!    barycentrics, so interpolation agrees with coverage); for a clipped one, the homogeneous plane equations of
@@ -86,7 +87,8 @@
 //! Besides the stages: `plan.rs` decides everything a frame simulates and runs ([`FramePlan`]) from the mode
 //! (`shading.rs`, [`Shading`]), the lighting (`shader.rs`, [`SurfaceShader`]) and the lane width (`width.rs`,
 //! [`Lanes`], [`LaneChoice`]); `draw.rs` drives the stages band by band; `lanes/` holds the AVX2 lane kernels
-//! of the vertex stage, binning and setup. This file keeps the entry points, the options and the re-exports.
+//! of the vertex stage, binning and setup (hand-written eight-lane copies, not yet on the lane layer). This file
+//! keeps the entry points, the options and the re-exports.
 //! The rules (the first two checked by `.ci/raster-imports.sh`):
 //!
 //! - each file is one stage or one concept and imports the files it needs by name: no file names an item of
@@ -95,23 +97,31 @@
 //! - a lane kernel is called only by the stage that dispatches to it after the run-time check, and imports
 //!   only the types it shares with that stage (`projected.rs`, `batch.rs`, `bin.rs`'s band lists,
 //!   `coverage.rs`, `clip.rs`), never the stage;
+//! - a kernel with lanes (the resolves, the faceted table, the vertex colours, and the lighting they call) is
+//!   written once, generic over the lane layer's [`F32s`], and entered through `wide::run` at the plan's width:
+//!   the scalar path is the same kernel at width 1;
 //! - every lane width gives the same image bit for bit, and a unit test lives in the file whose code it tests
 //!   (shared scenes and helpers in `test_util.rs`).
 //!
 //! # Unsafe code
 //!
-//! The crate's `unsafe` code is in: the lane kernels (`lanes/vertex8.rs`, `lanes/classify8.rs`,
-//! `lanes/bin8.rs`, `lanes/setup8.rs`: AVX2 intrinsics, and loads at indices checked first); the stamp's and
-//! the hidden test's unaligned loads and stores (`stamp.rs`); the calls into them after the run-time checks
-//! (`vertex.rs`, `bin.rs`, `setup.rs`, `depth.rs`), with the `set_len` of the vertex arrays (`vertex.rs`) and
-//! of the band lists (`bin.rs`) once every slot is written; the calls into the wide resolves and lighting
-//! (`resolve.rs`, `fragment.rs`); and the eight-lane resolve's loads, unchecked per group once the band's
-//! buffer lengths are asserted (`resolve.rs`). Each `unsafe` block says why it is sound (`// SAFETY:`).
+//! The crate's `unsafe` code is in: the lane layer `src/wide/` (every AVX2 and AVX-512 intrinsic of the lighting,
+//! the resolves, the vertex colours and the faceted table; its trampolines' calls after the run-time check; the
+//! unchecked loads, each with its `# Safety`), and the calls to those loads in the group resolve (`resolve.rs`,
+//! once the band's buffer lengths are asserted); and, not yet written over the lane layer, the AVX2 kernels of the
+//! vertex stage, binning and setup (`lanes/vertex8.rs`, `lanes/classify8.rs`, `lanes/bin8.rs`, `lanes/setup8.rs`:
+//! intrinsics, and loads at indices checked first), the stamp's and the hidden test's unaligned loads and stores
+//! (`stamp.rs`), and the calls into them after the run-time checks (`vertex.rs`, `bin.rs`, `setup.rs`,
+//! `depth.rs`), with the `set_len` of the vertex arrays (`vertex.rs`) and of the band lists (`bin.rs`) once every
+//! slot is written. Each `unsafe` block says why it is sound (`// SAFETY:`).
 //!
 //! # Plugging in
 //!
 //! Lighting enters only through [`SurfaceShader`] ([`Lighting`] implements it by calling [`Lighting::shade`];
-//! [`render`] uses [`PreparedLighting`], the same model with its per-frame constants computed once);
+//! [`render`] uses [`PreparedLighting`], the same model with its per-frame constants computed once). Every
+//! resolve lights a group of lanes at a time through [`SurfaceShader::shade_lanes`], generic over [`F32s`] (the
+//! lane layer's `f32` lanes): a shader written over it runs in SIMD lanes at the frame's width, one that is not
+//! is called lane by lane;
 //! a shader specialised for one scene goes to [`render_with`], and [`render_into`] renders into an existing
 //! image, reusing its buffer from frame to frame. [`FrameShading`] is the per-frame shade stage on
 //! its own, for a renderer that finds visible surface points another way (a ray caster).

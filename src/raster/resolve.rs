@@ -2,13 +2,15 @@
 //! kernel the plan chose ([`Resolve`](super::plan::Resolve)) at its width:
 //!
 //! - faceted ([`resolve_faceted`]): each record's colour looked up in a table lit once per band;
-//! - Gouraud ([`resolve_colors`]): the depth pass's colour planes divided, one, four or eight pixels at a time;
-//! - Phong from normal planes ([`resolve_normals`]): renormalised and lit one, four, eight or sixteen at a time;
+//! - Gouraud ([`resolve_colors`]): the depth pass's colour planes divided;
+//! - Phong from normal planes ([`resolve_normals`]): renormalised and lit;
 //! - Phong with a surface point ([`resolve_phong`]): each row's points and normals collected run by run, then
-//!   lit four or eight at a time; [`resolve`] pixel by pixel through a [`Mode`] (the scalar reference).
+//!   lit; [`resolve`] pixel by pixel through a [`Mode`] (the scalar reference).
 //!
-//! Every width makes the same float operations in the same order, so every width gives the same colours bit
-//! for bit; outside the band's columns the background is written without a look at the z-buffer.
+//! The last three are each one kernel over the lane layer (`crate::wide`), generic over the lane type and run at
+//! the plan's width (one, four, eight or sixteen pixels at a time) through its trampoline, so every width gives
+//! the same colours bit for bit by construction; outside the band's columns the background is written without a
+//! look at the z-buffer.
 
 use glam::Vec3;
 
@@ -219,10 +221,22 @@ impl<S: SurfaceShader> Kernel for LightRow<'_, S> {
         let LightRow { row, orow, shader } = self;
         let len = row.len;
         row.pad(L::LANES);
+        // No closures: each is a function of its own, which might be compiled without the width's instructions.
         for (g, xs) in row.x[..len].chunks(L::LANES).enumerate() {
-            let at = |v: &Vec<f32>| L::from_slice(&v[L::LANES * g..]);
-            let (p, n) = (row.p.each_ref().map(at), row.n.each_ref().map(at));
-            let c = shader.shade_lanes(p, normalize(n)).map(L::to_array);
+            let at = L::LANES * g;
+            let (rp, rn) = (&row.p, &row.n);
+            let p = [
+                L::from_slice(&rp[0][at..]),
+                L::from_slice(&rp[1][at..]),
+                L::from_slice(&rp[2][at..]),
+            ];
+            let n = [
+                L::from_slice(&rn[0][at..]),
+                L::from_slice(&rn[1][at..]),
+                L::from_slice(&rn[2][at..]),
+            ];
+            let c = shader.shade_lanes(p, normalize(n));
+            let c = [c[0].to_array(), c[1].to_array(), c[2].to_array()];
             for (i, &px) in xs.iter().enumerate() {
                 let v = Vec3::new(c[0].as_ref()[i], c[1].as_ref()[i], c[2].as_ref()[i]);
                 orow[px as usize] = sanitize(v).to_array();
@@ -279,46 +293,120 @@ impl<S: SurfaceShader> Kernel for Normals<'_, S> {
 impl<L: F32s, S: SurfaceShader> LaneJob<L> for Normals<'_, S> {
     type Output = u64;
 
-    /// Each group's blended normals made unit ([`normalize`]) and lit.
     #[inline(always)]
     fn with<K: LaneShader<L>>(self, shader: &K) -> u64 {
-        let s = self.s;
-        let zero = [L::splat(0.0); 3];
-        resolve_groups::<L>(
-            s,
-            self.background,
-            self.out,
-            (shader.always_finite(), 3),
-            |at| {
-                // SAFETY: `at` comes from `resolve_groups`, which asserts the three normal buffers' lengths.
-                #[allow(unsafe_code)]
-                let n = unsafe {
-                    [
-                        L::load_unchecked(&s.n[0], at),
-                        L::load_unchecked(&s.n[1], at),
-                        L::load_unchecked(&s.n[2], at),
-                    ]
-                };
-                shader.shade(zero, normalize(n))
-            },
-        )
+        let finite = shader.always_finite();
+        resolve_groups::<L, _>(self.s, self.background, self.out, finite, Lit(shader))
     }
 }
 
-/// The rows of a band for the group resolves, `n` pixels at a time: `background` outside the band's columns, and
-/// inside them, for each group of `n` pixels from the first column, `group(at, out)` with `at` the group's first
-/// index in the scratch buffers (whose `n` values lie inside them: rows are padded by
-/// [`PITCH_PAD`](super::band::PITCH_PAD) and the buffers by [`STAMP`](super::coverage::STAMP), both at least 16)
-/// and `out` the group's pixels (lanes past the image's right edge are not there), which writes them and returns
-/// how many it shaded.
+/// What a group resolve computes per group of `L::LANES` pixels from the band's buffers: a trait with an
+/// `#[inline(always)]` method rather than a closure, so that it is compiled inside the kernel's trampoline
+/// (a closure is a function of its own, compiled without the width's instructions when not inlined).
+trait GroupColor<L: F32s> {
+    /// How many attribute buffers (`Scratch::n`) [`GroupColor::color`] reads, unchecked.
+    const READS: usize;
+    /// The colours of the group at `at`, whose `L::LANES` values lie inside the first [`GroupColor::READS`]
+    /// attribute buffers (which `resolve_groups` asserts).
+    fn color(&self, s: &Scratch, at: usize) -> V3<L>;
+}
+
+/// Phong from normal planes: each group's blended normals made unit ([`normalize`]) and lit.
+struct Lit<'a, K>(&'a K);
+
+impl<L: F32s, K: LaneShader<L>> GroupColor<L> for Lit<'_, K> {
+    const READS: usize = 3;
+
+    #[inline(always)]
+    fn color(&self, s: &Scratch, at: usize) -> V3<L> {
+        // SAFETY: `at` comes from `resolve_groups`, which asserts the three normal buffers' lengths.
+        #[allow(unsafe_code)]
+        let n = unsafe {
+            [
+                L::load_unchecked(&s.n[0], at),
+                L::load_unchecked(&s.n[1], at),
+                L::load_unchecked(&s.n[2], at),
+            ]
+        };
+        let zero = L::splat(0.0);
+        self.0.shade([zero, zero, zero], normalize(n))
+    }
+}
+
+/// Gouraud from colour planes: each channel over the blend's fourth component, black where it is not positive.
+struct Divided;
+
+impl<L: F32s> GroupColor<L> for Divided {
+    const READS: usize = 4;
+
+    #[inline(always)]
+    fn color(&self, s: &Scratch, at: usize) -> V3<L> {
+        // SAFETY: `at` comes from `resolve_groups`, which asserts the four buffers' lengths.
+        #[allow(unsafe_code)]
+        let [r, g, b, w] = unsafe {
+            [
+                L::load_unchecked(&s.n[0], at),
+                L::load_unchecked(&s.n[1], at),
+                L::load_unchecked(&s.n[2], at),
+                L::load_unchecked(&s.n[3], at),
+            ]
+        };
+        let positive = w.gt(L::splat(0.0));
+        [
+            (r / w).keep(positive),
+            (g / w).keep(positive),
+            (b / w).keep(positive),
+        ]
+    }
+}
+
+/// Writes one group's pixels: lane `i` of `rgb` where bit `i` of `covered` is set, `background` elsewhere;
+/// each colour made finite by [`sanitize`] unless `finite` says every lane already is.
 #[inline(always)]
-fn for_each_group(
+fn write_group(
+    out: &mut [[f32; 3]],
+    covered: u32,
+    rgb: [&[f32]; 3],
+    finite: bool,
+    background: [f32; 3],
+) {
+    for (i, px) in out.iter_mut().enumerate() {
+        *px = if covered & (1 << i) != 0 {
+            let v = Vec3::new(rgb[0][i], rgb[1][i], rgb[2][i]);
+            if finite { v } else { sanitize(v) }.to_array()
+        } else {
+            background
+        };
+    }
+}
+
+/// The row driver of [`resolve_normals`] and [`resolve_colors`] at lane type `L`: `background` outside the band's
+/// columns, and inside them, per group of `L::LANES` pixels from the first column, the colours
+/// [`GroupColor::color`] gives (asked only when one of them is covered); covered pixels get them (made finite by
+/// [`sanitize`] unless every covered lane already is, which `finite` promises without a test:
+/// [`LaneShader::always_finite`]), the others the background.
+#[inline(always)]
+fn resolve_groups<L: F32s, C: GroupColor<L>>(
     s: &Scratch,
-    n: usize,
     background: [f32; 3],
     out: &mut [[f32; 3]],
-    mut group: impl FnMut(usize, &mut [[f32; 3]]) -> u64,
+    finite: bool,
+    color: C,
 ) -> u64 {
+    let n = L::LANES;
+    // What makes the unchecked loads sound: every group's lanes lie inside the band's rows of the buffers (`at +
+    // LANES <= r·pitch + width + 16 <= (r + 1)·pitch`, the rows padded by at least sixteen), and the attribute
+    // buffers `color` reads have the z-buffer's length.
+    let rows = out.len().div_ceil(s.width.max(1));
+    assert!(
+        rows * s.pitch <= s.z.len()
+            && s.pitch >= s.width + 16
+            && s.n[..C::READS].iter().all(|n| n.len() == s.z.len()),
+        "band buffers shorter than the band"
+    );
+    let far = L::splat(FAR);
+    let all = u32::MAX >> (32 - n);
+    let bg = splat3::<L>(background);
     let mut count = 0;
     let (w, p) = (s.width, s.pitch);
     for (r, orow) in out.chunks_mut(w).enumerate() {
@@ -333,88 +421,39 @@ fn for_each_group(
         // Chunks, not `orow[x..end.min(x + n)]` per group: that slicing and its checks (a division by the
         // pixel's 12 bytes among them) would run for every group.
         for (g, o) in orow[lo..end].chunks_mut(n).enumerate() {
-            count += group(r * p + lo + g * n, o);
-        }
-    }
-    count
-}
-
-/// Writes one group's pixels: lane `i` of `rgb` where bit `i` of `covered` is set, `background` elsewhere;
-/// each colour made finite by [`sanitize`] unless `finite` says every lane already is. Returns the shaded count.
-#[inline(always)]
-fn write_group(
-    out: &mut [[f32; 3]],
-    covered: u32,
-    rgb: [&[f32]; 3],
-    finite: bool,
-    background: [f32; 3],
-) -> u64 {
-    let mut count = 0;
-    for (i, px) in out.iter_mut().enumerate() {
-        *px = if covered & (1 << i) != 0 {
-            count += 1;
-            let v = Vec3::new(rgb[0][i], rgb[1][i], rgb[2][i]);
-            if finite { v } else { sanitize(v) }.to_array()
-        } else {
-            background
-        };
-    }
-    count
-}
-
-/// The row driver of [`resolve_normals`] and [`resolve_colors`] at lane type `L`: per group of `L::LANES`
-/// pixels from `at`, `color(at)` gives their channels in lanes (called only when one of them is covered);
-/// covered pixels get them (made finite by [`sanitize`] unless every covered lane already is, which `finite`
-/// promises without a test: [`LaneShader::always_finite`]), the others the background. `color` reads the first
-/// `reads` attribute buffers, unchecked.
-#[inline(always)]
-fn resolve_groups<L: F32s>(
-    s: &Scratch,
-    background: [f32; 3],
-    out: &mut [[f32; 3]],
-    (finite, reads): (bool, usize),
-    color: impl Fn(usize) -> V3<L>,
-) -> u64 {
-    // What makes the unchecked loads sound: every group's lanes lie inside the band's rows of the z-buffer
-    // (`for_each_group`: `at + LANES <= (r + 1)·pitch`, as rows are padded by at least sixteen), and the `reads`
-    // attribute buffers `color` reads have its length.
-    let rows = out.len().div_ceil(s.width.max(1));
-    assert!(
-        rows * s.pitch <= s.z.len() && s.n[..reads].iter().all(|n| n.len() == s.z.len()),
-        "band buffers shorter than the band"
-    );
-    let far = L::splat(FAR);
-    let all = u32::MAX >> (32 - L::LANES);
-    let bg = splat3::<L>(background);
-    for_each_group(s, L::LANES, background, out, |at, o| {
-        // SAFETY: see the assertion above.
-        #[allow(unsafe_code)]
-        let cover = unsafe { L::load_unchecked(&s.z, at) }.lt(far);
-        let covered = cover.bits();
-        if covered == 0 {
-            if !s.prefilled {
-                fill_pixels(o, background);
+            let at = r * p + lo + g * n;
+            // SAFETY: see the assertion above.
+            #[allow(unsafe_code)]
+            let cover = unsafe { L::load_unchecked(&s.z, at) }.lt(far);
+            let covered = cover.bits();
+            if covered == 0 {
+                if !s.prefilled {
+                    fill_pixels(o, background);
+                }
+                continue;
             }
-            return 0;
+            let c = color.color(s, at);
+            // Every covered lane finite: `|r + g + b| < ∞` (false for NaN).
+            let finite =
+                finite || ((c[0] + c[1] + c[2]).is_finite().bits() | !covered) & all == all;
+            count += u64::from(covered.count_ones());
+            if finite && o.len() == n {
+                // A whole group, branch-free: the background blended into the uncovered lanes, then
+                // interleaved.
+                let c = [
+                    L::select(cover, c[0], bg[0]),
+                    L::select(cover, c[1], bg[1]),
+                    L::select(cover, c[2], bg[2]),
+                ];
+                L::store_rgb(c, o);
+                continue;
+            }
+            let rgb = [c[0].to_array(), c[1].to_array(), c[2].to_array()];
+            let rgb = [rgb[0].as_ref(), rgb[1].as_ref(), rgb[2].as_ref()];
+            write_group(o, covered, rgb, finite, background);
         }
-        let c = color(at);
-        // Every covered lane finite: `|r + g + b| < ∞` (false for NaN).
-        let finite = finite || ((c[0] + c[1] + c[2]).is_finite().bits() | !covered) & all == all;
-        if finite && o.len() == L::LANES {
-            // A whole group, branch-free: the background blended into the uncovered lanes, then interleaved.
-            let c = [0, 1, 2].map(|k| L::select(cover, c[k], bg[k]));
-            L::store_rgb(c, o);
-            return u64::from(covered.count_ones());
-        }
-        let rgb = c.map(L::to_array);
-        write_group(
-            o,
-            covered,
-            rgb.each_ref().map(|v| v.as_ref()),
-            finite,
-            background,
-        )
-    })
+    }
+    count
 }
 
 /// [`resolve`] for Gouraud when the frame interpolates colour planes: the depth pass left every covered
@@ -445,25 +484,7 @@ impl Kernel for Colors<'_> {
 
     #[inline(always)]
     fn run<L: F32s>(self) -> u64 {
-        let s = self.s;
-        resolve_groups::<L>(s, self.background, self.out, (false, 4), |at| {
-            // SAFETY: `at` comes from `resolve_groups`, which asserts the four buffers' lengths.
-            #[allow(unsafe_code)]
-            let [r, g, b, w] = unsafe {
-                [
-                    L::load_unchecked(&s.n[0], at),
-                    L::load_unchecked(&s.n[1], at),
-                    L::load_unchecked(&s.n[2], at),
-                    L::load_unchecked(&s.n[3], at),
-                ]
-            };
-            let positive = w.gt(L::splat(0.0));
-            [
-                (r / w).keep(positive),
-                (g / w).keep(positive),
-                (b / w).keep(positive),
-            ]
-        })
+        resolve_groups::<L, _>(self.s, self.background, self.out, false, Divided)
     }
 }
 

@@ -28,15 +28,16 @@ pub trait SurfaceShader: Sync {
     /// lane.
     #[inline(always)]
     fn shade_lanes<L: F32s>(&self, p: V3<L>, n: V3<L>) -> V3<L> {
-        let (p, n) = (p.map(L::to_array), n.map(L::to_array));
-        let [mut r, mut g, mut b] = [p[0]; 3];
+        let p = [p[0].to_array(), p[1].to_array(), p[2].to_array()];
+        let n = [n[0].to_array(), n[1].to_array(), n[2].to_array()];
+        let [mut r, mut g, mut b] = p;
         for i in 0..L::LANES {
             let at =
                 |v: &[L::Array; 3]| Vec3::new(v[0].as_ref()[i], v[1].as_ref()[i], v[2].as_ref()[i]);
             let c = self.shade(at(&p), at(&n));
             (r.as_mut()[i], g.as_mut()[i], b.as_mut()[i]) = (c.x, c.y, c.z);
         }
-        [r, g, b].map(L::from_array)
+        [L::from_array(r), L::from_array(g), L::from_array(b)]
     }
 
     /// Runs `job` (a resolve's loop over a band's groups of lanes) with this shader ready for the band. The
@@ -138,7 +139,7 @@ impl SurfaceShader for PreparedLighting {
     }
 
     /// Up to four directional lights under a distant viewer (the default rig has three) broadcast once per
-    /// band ([`PreparedLighting::rig`]); anything else through [`PreparedLighting::shade_lanes`].
+    /// band (`PreparedLighting::rig`); anything else through its `shade_lanes`.
     #[inline(always)]
     fn with_lanes<L: F32s, J: LaneJob<L>>(&self, job: J) -> J::Output {
         if let Some(rig) = self.rig::<L, 1>() {
