@@ -62,7 +62,8 @@ impl F32s for f32 {
     }
     #[inline(always)]
     fn not_le(self, o: f32) -> bool {
-        !(self <= o)
+        // Greater, or unordered (a NaN).
+        self.partial_cmp(&o).is_none_or(|c| c.is_gt())
     }
     #[inline(always)]
     fn is_finite(self) -> bool {

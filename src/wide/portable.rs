@@ -127,7 +127,7 @@ impl<const N: usize> F32s for F32xN<N> {
     }
     #[inline(always)]
     fn not_le(self, o: Self) -> M32xN<N> {
-        M32xN(self.zip(o, |a, b| !(a <= b)))
+        M32xN(self.zip(o, |a, b| a.partial_cmp(&b).is_none_or(|c| c.is_gt())))
     }
     #[inline(always)]
     fn is_finite(self) -> M32xN<N> {
