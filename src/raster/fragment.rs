@@ -413,12 +413,21 @@ const VERTEX_CHUNK: usize = 1024;
 /// Loops, not closures: a closure is a function of its own, maybe compiled without the width's instructions.
 #[inline(always)]
 fn gather3<L: F32s>(v: &[[f32; 3]], base: usize, len: usize) -> V3<L> {
-    let (mut x, mut y, mut z) = ([0.0f32; 16], [0.0f32; 16], [0.0f32; 16]);
-    let lanes = x.iter_mut().zip(&mut y).zip(&mut z).take(L::LANES);
-    for (i, ((x, y), z)) in lanes.enumerate() {
-        [*x, *y, *z] = v[base + i.min(len - 1)];
+    let mut buf = [[0.0f32; 16]; 3];
+    // An index loop: the zipped iterators clippy suggests cost Gouraud's vertex stage 2% of a frame's
+    // instructions.
+    #[allow(clippy::needless_range_loop)]
+    for i in 0..L::LANES {
+        let at = base + i.min(len - 1);
+        for k in 0..3 {
+            buf[k][i] = v[at][k];
+        }
     }
-    [L::from_slice(&x), L::from_slice(&y), L::from_slice(&z)]
+    [
+        L::from_slice(&buf[0]),
+        L::from_slice(&buf[1]),
+        L::from_slice(&buf[2]),
+    ]
 }
 
 /// The first `L::LANES` values of three structure-of-arrays buffers, as lanes.
