@@ -30,7 +30,7 @@ use super::interp::{AttrRow, RowPlanes, vertex_normals};
 use super::pixel::sanitize;
 use super::plan::{FramePlan, Interpolate};
 use super::setup::ShadeRecord;
-use super::shader::SurfaceShader;
+use super::shader::{LaneJob, LaneShader, SurfaceShader};
 use super::shading::Shading;
 use super::width::Lanes;
 use crate::mesh::Mesh;
@@ -442,7 +442,7 @@ fn soa<L: F32s>(v: &[[f32; 16]; 3]) -> V3<L> {
 
 /// The kernel of [`FrameShading::vertex_colors`] on one chunk of vertices: a group of `L::LANES` vertices at
 /// a time, the normals made unit ([`normalize`]) and times the sign (so a masked lane is `±0`, as `sign · 0`),
-/// lit through [`SurfaceShader::shade_lanes`]. A short last group repeats its last vertex; a group with no used
+/// lit through the shader's lanes. A short last group repeats its last vertex; a group with no used
 /// vertex is not lit.
 struct VertexColors<'a, S> {
     shader: &'a S,
@@ -456,8 +456,19 @@ struct VertexColors<'a, S> {
 impl<S: SurfaceShader> Kernel for VertexColors<'_, S> {
     type Output = ();
 
+    /// Through the shader's lanes made ready once ([`SurfaceShader::with_lanes`]).
     #[inline(always)]
     fn run<L: F32s>(self) {
+        let shader = self.shader;
+        shader.with_lanes::<L, _>(self)
+    }
+}
+
+impl<L: F32s, S: SurfaceShader> LaneJob<L> for VertexColors<'_, S> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with<K: LaneShader<L>>(self, lanes: &K) {
         let sign = L::splat(self.sign);
         for (g, out) in self.out.chunks_mut(L::LANES).enumerate() {
             let base = g * L::LANES;
@@ -468,9 +479,7 @@ impl<S: SurfaceShader> Kernel for VertexColors<'_, S> {
             let len = out.len();
             let p = gather3::<L>(self.positions, base, len);
             let m = normalize(gather3::<L>(self.normals, base, len));
-            let c = self
-                .shader
-                .shade_lanes(p, [sign * m[0], sign * m[1], sign * m[2]]);
+            let c = lanes.shade(p, [sign * m[0], sign * m[1], sign * m[2]]);
             let c = [c[0].to_array(), c[1].to_array(), c[2].to_array()];
             for (i, o) in out.iter_mut().enumerate() {
                 if used.is_none_or(|u| u[i]) {
@@ -495,6 +504,8 @@ struct FlatColors<'a, S> {
 impl<S: SurfaceShader> Kernel for FlatColors<'_, S> {
     type Output = ();
 
+    /// Through [`SurfaceShader::shade_lanes`]: through a rig broadcast per band instead (`with_lanes`), it
+    /// measured 2% more instructions a sphere frame.
     #[inline(always)]
     fn run<L: F32s>(self) {
         // The centroid only for a shader that needs the point (the zero point otherwise, as `shade` is then
