@@ -307,7 +307,8 @@ pub struct PreparedLighting {
     needs_position: bool,
     /// [`PreparedLighting::colours_always_finite`], decided once per frame.
     always_finite: bool,
-    /// Every light is [`PreparedLight::DistantHalf`]: [`PreparedLighting::shade4`] runs in SIMD lanes.
+    /// Every light is [`PreparedLight::DistantHalf`]: the point does not matter, and [`PreparedLighting::rig`] can
+    /// broadcast the lights.
     all_distant: bool,
 }
 
