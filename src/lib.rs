@@ -57,7 +57,6 @@ pub mod terms;
 pub mod text;
 pub mod tolerance;
 pub mod vary;
-#[cfg(target_arch = "x86_64")]
 mod wide;
 pub mod wireframe;
 
