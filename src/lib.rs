@@ -89,8 +89,6 @@ pub mod export;
 pub mod framing;
 mod image;
 pub mod import;
-#[cfg(target_arch = "x86_64")]
-mod lanes;
 pub mod limits;
 mod location;
 mod mesh;
@@ -112,6 +110,7 @@ pub mod terms;
 mod text;
 pub mod tolerance;
 pub mod vary;
+mod wide;
 pub mod wireframe;
 
 pub use camera::{Camera, Projection};
