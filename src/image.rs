@@ -236,12 +236,15 @@ pub fn srgb8(c: f32) -> u8 {
 struct Srgb8Table {
     bound: [f32; 256],
     level: Vec<u8>,
-    fast: Vec<u32>,
+    fast: Box<[u32; Srgb8Table::FAST_LEN]>,
 }
 
 impl Srgb8Table {
     /// Bits dropped from an `f32` to name its bucket: 16 leaves the exponent and seven mantissa bits.
     const SHIFT: u32 = 16;
+    /// Buckets of `fast`, from [`Srgb8Table::LOW`] to 1.0 inclusive: a fixed length, so that the clamped index
+    /// of `encode_fast` needs no bounds check.
+    const FAST_LEN: usize = ((Self::ONE - Self::LOW) >> Self::SHIFT) as usize + 1;
 
     fn get() -> &'static Srgb8Table {
         static TABLE: std::sync::OnceLock<Srgb8Table> = std::sync::OnceLock::new();
@@ -290,7 +293,10 @@ impl Srgb8Table {
                 );
                 (offset << 8) | u32::from(k)
             })
-            .collect();
+            .collect::<Vec<u32>>()
+            .into_boxed_slice()
+            .try_into()
+            .expect("FAST_LEN buckets from LOW to 1.0");
         Srgb8Table { bound, level, fast }
     }
 
