@@ -78,11 +78,7 @@ impl Image {
             });
         } else {
             let table = Srgb8Table::get();
-            jobs.for_each(|(out, channels)| {
-                for (o, &c) in out.iter_mut().zip(channels) {
-                    *o = table.encode_fast(c);
-                }
-            });
+            jobs.for_each(|(out, channels)| table.encode_all(channels, out));
         }
         out
     }
@@ -309,17 +305,23 @@ impl Srgb8Table {
     /// as integers (the bits of non-negative `f32`s are in the order of their values; negatives, −0 and
     /// negative NaNs are negative as `i32`, and positive NaNs above +∞ are mapped to 0 first), then one
     /// look-up and one comparison.
+    #[cfg(test)]
     #[inline]
     fn encode_fast(&self, c: f32) -> u8 {
-        let bits = c.to_bits() as i32;
-        let bits = if bits > f32::INFINITY.to_bits() as i32 {
-            0
-        } else {
-            bits
-        };
-        let v = bits.clamp(Self::LOW as i32, Self::ONE as i32) as u32;
-        let e = self.fast[((v - Self::LOW) >> Self::SHIFT) as usize];
-        (e as u8) + u8::from(v & ((1 << Self::SHIFT) - 1) >= e >> 8)
+        crate::wide::encode_bucket(&self.fast[..], Self::LOW, Self::ONE, Self::SHIFT, c)
+    }
+
+    /// [`Srgb8Table::encode_fast`] of every channel into `out`, eight at a time where the CPU has AVX2 (one
+    /// gather of eight buckets: the same integer steps, so the same bytes).
+    fn encode_all(&self, channels: &[f32], out: &mut [u8]) {
+        crate::wide::encode_buckets(
+            &self.fast[..],
+            Self::LOW,
+            Self::ONE,
+            Self::SHIFT,
+            channels,
+            out,
+        );
     }
 
     #[inline]

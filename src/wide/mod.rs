@@ -26,6 +26,7 @@
 //!   ([`F32s::load_unchecked`], each with its `# Safety`). The other `unsafe` of the crate is listed in
 //!   `src/raster/mod.rs`.
 
+mod bucket8;
 mod one;
 mod portable;
 mod vec3;
@@ -35,6 +36,9 @@ mod x8;
 
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
+pub(crate) use bucket8::encode as encode_buckets;
+#[cfg(test)]
+pub(crate) use bucket8::encode_one as encode_bucket;
 pub(crate) use vec3::{
     V3, add3, dot, length, mul3, normalize, normalize_with_length, splat3, sub3,
 };
