@@ -258,6 +258,8 @@ pub(crate) fn bin_all<'a>(
         let mut start = vec![0u32; bands + 1];
         let (triples, _) = indices[3 * range.start..3 * range.end].as_chunks::<3>();
         if batched {
+            // Only x86-64 batches (`batched` is false elsewhere).
+            #[cfg(target_arch = "x86_64")]
             bin_chunk8(
                 &verts,
                 indices,
