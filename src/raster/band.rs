@@ -1,14 +1,12 @@
 //! A band's buffers: the z-buffer, record ids and blended attributes the depth pass writes and the resolve
-//! reads ([`Scratch`]), seen by the depth pass as [`DepthRows`]; Phong's row of surface points
-//! ([`RowBuffer`]); and each thread's scratch kept from frame to frame ([`with_scratch`]).
+//! reads ([`Scratch`]), seen by the depth pass as [`DepthRows`]; and each thread's scratch kept from frame to
+//! frame ([`with_scratch`]).
 //!
 //! Rows are padded ([`PITCH_PAD`]) and the buffers followed by [`STAMP`] values, so that a stamp's or a lane
 //! group's last lanes stay inside them. A pixel is covered exactly when its depth is below [`FAR`]; only the
 //! z-buffer is cleared, and only within the columns the last band touched.
 
 use std::cell::RefCell;
-
-use glam::Vec3;
 
 use super::coverage::STAMP;
 use super::setup::Band;
@@ -42,8 +40,6 @@ pub(crate) struct Scratch {
     pub(crate) width: usize,
     /// Distance between rows in the buffers: `width` + [`PITCH_PAD`].
     pub(crate) pitch: usize,
-    /// Phong: one row's covered pixels, shaded four at a time once the row is walked.
-    pub(crate) row: RowBuffer,
     /// The band's own pieces and shade records.
     pub(crate) band: Band,
     /// Faceted: each record's colour, by record id.
@@ -65,7 +61,6 @@ impl Scratch {
             rows,
             width,
             pitch,
-            row: RowBuffer::new(width),
             band: Band::default(),
             flat: Vec::new(),
             prefilled: false,
@@ -148,52 +143,6 @@ pub(crate) fn with_scratch<R>(width: usize, rows: usize, f: impl FnOnce(&mut Scr
     })
 }
 
-/// A row's covered pixels for Phong with a surface point, structure-of-arrays: columns, points and blended
-/// normals (x, y, z apart; normalised four at a time just before lighting). Sized once for a whole row (plus
-/// padding), so pixels are stored by index.
-pub(crate) struct RowBuffer {
-    pub(crate) len: usize,
-    pub(crate) x: Vec<u32>,
-    pub(crate) p: [Vec<f32>; 3],
-    pub(crate) n: [Vec<f32>; 3],
-}
-
-impl RowBuffer {
-    /// A buffer for rows of `width` pixels (room for a sixteen-wide group starting at the last pixel).
-    fn new(width: usize) -> RowBuffer {
-        let lanes = || vec![0.0; width + 16];
-        RowBuffer {
-            len: 0,
-            x: vec![0; width + 8],
-            p: [lanes(), lanes(), lanes()],
-            n: [lanes(), lanes(), lanes()],
-        }
-    }
-
-    #[inline(always)]
-    pub(crate) fn push(&mut self, x: usize, p: Vec3, n: Vec3) {
-        let i = self.len;
-        self.x[i] = x as u32;
-        for k in 0..3 {
-            self.n[k][i] = n[k];
-            self.p[k][i] = p[k];
-        }
-        self.len = i + 1;
-    }
-
-    /// Pads points and normals to a multiple of `lanes` (1, 4, 8 or 16) with copies of the last pixel (whose colours
-    /// are dropped).
-    pub(crate) fn pad(&mut self, lanes: usize) {
-        let Some(last) = self.len.checked_sub(1) else {
-            return;
-        };
-        for v in self.p.iter_mut().chain(&mut self.n) {
-            let c = v[last];
-            v[self.len..self.len.next_multiple_of(lanes)].fill(c);
-        }
-    }
-}
-
 /// The z-buffer, record ids and column range one band's depth pass writes.
 pub(crate) struct DepthRows<'a> {
     /// Depths, a row every `pitch` values, followed by [`STAMP`] values of padding.
@@ -232,6 +181,8 @@ impl DepthRows<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
+
     use crate::camera::{Camera, Projection};
     use crate::raster::draw::setup_and_depth;
     use crate::raster::test_util::two_sided;

@@ -96,7 +96,8 @@ impl Batch {
         }
     }
 
-    /// Lane `l`'s perspective planes, per vertex `[value, change in x, change in y]`.
+    /// Lane `l`'s perspective planes, per vertex `[value, change in x, change in y]` (for the tests' records).
+    #[cfg(test)]
     #[inline(always)]
     pub(crate) fn perspective(&self, l: usize) -> [[f32; 3]; 3] {
         let p = &self.planes;

@@ -11,10 +11,10 @@ use super::band::{FAR, Scratch, with_scratch};
 use super::bin::Geometry;
 use super::coverage::Piece;
 use super::depth::{self, SinkPass};
-use super::fragment::{FrameShading, Phong};
+use super::fragment::FrameShading;
 use super::pixel::NO_TRIANGLE;
 use super::plan::Resolve;
-use super::resolve::{resolve, resolve_colors, resolve_faceted, resolve_normals, resolve_phong};
+use super::resolve::{resolve_colors, resolve_faceted, resolve_normals, resolve_surface};
 use super::schedule::par_bands;
 use super::setup::{Band, PieceSink};
 use super::shader::SurfaceShader;
@@ -74,10 +74,15 @@ pub(crate) fn render_bands<S: SurfaceShader>(
                     Resolve::FacetedTable => resolve_faceted(s, bg, out, shading),
                     Resolve::GouraudPlanes => resolve_colors(s, bg, out, lanes),
                     Resolve::PhongNormals => resolve_normals(s, bg, out, shading.shader(), lanes),
-                    Resolve::PhongSurface if lanes == Lanes::Scalar => {
-                        resolve(s, y0, bg, out, &Phong(shading))
-                    }
-                    Resolve::PhongSurface => resolve_phong(s, y0, bg, out, &Phong(shading), lanes),
+                    Resolve::PhongSurface => resolve_surface(
+                        s,
+                        y0,
+                        bg,
+                        out,
+                        shading.shader(),
+                        shading.unproject(),
+                        lanes,
+                    ),
                 };
                 (shaded, s.band.drawn)
             })

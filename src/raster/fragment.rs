@@ -22,11 +22,15 @@
 use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use glam::{Vec3, Vec3A};
+use glam::Vec3;
+#[cfg(test)]
+use glam::Vec3A;
 use rayon::prelude::*;
 
 use super::bin::{Facing, Geometry};
-use super::interp::{AttrRow, RowPlanes, vertex_normals};
+#[cfg(test)]
+use super::interp::{AttrRow, RowPlanes};
+use super::interp::{Unproject, vertex_normals};
 use super::pixel::sanitize;
 use super::plan::{FramePlan, Interpolate};
 use super::setup::ShadeRecord;
@@ -50,8 +54,10 @@ pub struct FrameShading<'a, S: SurfaceShader> {
     front: Vec<Vec3>,
     /// Gouraud on an open mesh: vertex colours with the negated normals.
     back: Vec<Vec3>,
-    /// Phong: interpolate positions.
+    /// Phong: the shader needs the surface point.
     position: bool,
+    /// Phong with a surface point: how the resolve recovers each pixel's point from its depth.
+    unproject: Unproject,
     /// The frame's lane width (the plan's): which kernels light vertices and faces.
     lanes: Lanes,
 }
@@ -93,10 +99,12 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         shader: &'a S,
         plan: &FramePlan,
         lanes: Lanes,
+        unproject: Unproject,
         g: &mut Geometry<'a>,
     ) -> FrameShading<'a, S> {
         let mut s = Self::bare(mesh, shader, plan.mode);
         s.position = plan.interpolate == Interpolate::NormalsAndPositions;
+        s.unproject = unproject;
         s.lanes = lanes;
         s.attach(g)
     }
@@ -158,6 +166,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
             front: Vec::new(),
             back: Vec::new(),
             position: shader.needs_position(),
+            unproject: Unproject::ORIGIN,
             lanes: Lanes::cpu(),
         }
     }
@@ -167,12 +176,18 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
         self.mode
     }
 
-    /// Whether the frame needs each triangle's [`AttrPlanes`](super::interp::AttrPlanes) (Phong without a
-    /// surface point): then setup blends the vertex normals once per triangle
-    /// ([`Geometry::interpolate_normals`]), the depth pass writes the winner's normal per pixel, and no pixel
-    /// needs its weights.
+    /// Whether the frame needs each triangle's [`AttrPlanes`](super::interp::AttrPlanes) (Phong): then setup
+    /// blends the vertex normals once per triangle ([`Geometry::interpolate_normals`]), the depth pass writes
+    /// the winner's normal per pixel, and no pixel needs its weights (a surface point comes from the depth:
+    /// [`FrameShading::unproject`]).
     pub(crate) fn normal_planes(&self) -> bool {
-        self.mode == Shading::Phong && !self.position
+        self.mode == Shading::Phong
+    }
+
+    /// How the Phong resolve recovers a pixel's surface point from its depth (set by the plan; every point the
+    /// origin otherwise).
+    pub(crate) fn unproject(&self) -> &Unproject {
+        &self.unproject
     }
 
     /// The shader this stage lights with.
@@ -291,6 +306,7 @@ impl<'a, S: SurfaceShader> FrameShading<'a, S> {
     }
 }
 
+#[cfg(test)]
 /// One shading mode as the resolve pass runs it: a set-up per *run* (consecutive pixels of one row showing the
 /// same triangle), then a colour per pixel of the run. Everything a run shares — the record, the triangle's
 /// vertex data, the row's plane values — is fetched once.
@@ -339,10 +355,12 @@ impl<S: SurfaceShader> Mode for Gouraud<'_, '_, S> {
 /// Phong: with a surface point (the shader needs it), the normals (turned toward the viewer once per run) and
 /// points blended by the perspective-correct weights per pixel; without one, the record's
 /// [`AttrPlanes`](super::interp::AttrPlanes) evaluated per pixel, as the depth pass writes them.
+#[cfg(test)]
 pub(crate) struct Phong<'s, 'a, S: SurfaceShader>(pub &'s FrameShading<'a, S>);
 
 /// What one Phong run shares: the weights' planes and the vertex normals and points (with a surface point), or
 /// the blended normal's planes along the row (without).
+#[cfg(test)]
 pub(crate) enum PhongRun {
     /// The shader needs the point.
     Weighted {
@@ -354,6 +372,7 @@ pub(crate) enum PhongRun {
     Normal(AttrRow),
 }
 
+#[cfg(test)]
 impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     type Run = PhongRun;
 
@@ -382,6 +401,7 @@ impl<S: SurfaceShader> Mode for Phong<'_, '_, S> {
     }
 }
 
+#[cfg(test)]
 impl<S: SurfaceShader> Phong<'_, '_, S> {
     /// The point (zero when the shader does not need it) and the blended normal, *not yet normalised*
     /// ([`normalize`] does that), at column `x` of the run.
@@ -396,12 +416,6 @@ impl<S: SurfaceShader> Phong<'_, '_, S> {
             }
             PhongRun::Normal(row) => (Vec3::ZERO, row.at(x).truncate()),
         }
-    }
-
-    /// The shader, for lighting four surface points at once.
-    #[inline(always)]
-    pub(crate) fn shader(&self) -> &S {
-        self.0.shader
     }
 }
 

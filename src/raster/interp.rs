@@ -12,7 +12,9 @@ use glam::{DVec3, Vec3, Vec3A, Vec4};
 
 use super::coverage::DepthPlane;
 use super::projected::viewport;
+use crate::camera::Camera;
 use crate::mesh::Mesh;
+use crate::wide::F32s;
 
 /// Perspective-correct barycentric weights of one triangle over the image.
 ///
@@ -87,6 +89,114 @@ impl RowPlanes {
         }
     }
 }
+
+/// Surface points recovered from the depth buffer: a covered pixel's point is where its ray meets the visible
+/// triangle's plane, which is what the perspective-correct blend of the vertex positions gives, so Phong with a
+/// surface point needs no weights per pixel, only the depth pass's depth (`z/w`, affine in pixel space).
+///
+/// For `M = viewport · view_projection` (clip to homogeneous pixel coordinates `(X·w, Y·w, z, w)`), the point at
+/// pixel centre `(X, Y)` with depth `z` is `h.xyz / h.w` for `h = M⁻¹ · (X, Y, z, 1)`. `M⁻¹` is made in `f64` and
+/// rounded to `f32`; per pixel the rows are evaluated in `f32`, `(r_k + a_k·X) + c_k·z` with `r_k = b_k·Y + d_k`
+/// made once per row. The point lies on the triangle as drawn, whose depth plane is the snapped vertices':
+/// it differs from the blend of the unsnapped vertices by the snap (at most half a subpixel in x and y, times a
+/// pixel's size at depth `w`) and by rounding, mostly the depth's (an error `δz` in `z` moves the point along
+/// the ray by about `δz · w² / near`); tested in `unprojected_points_are_the_blend`.
+/// Coordinates are clamped to `±`[`Unproject::LIMIT`] (a NaN to `−LIMIT`), so a lighting term of the point
+/// stays finite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Unproject {
+    /// Row `k` of `M⁻¹`: `[a_k, b_k, c_k, d_k]`, the coefficients of `X`, `Y`, `z` and 1.
+    m: [[f32; 4]; 4],
+}
+
+/// [`Unproject`] along one pixel row.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct UnprojectRow {
+    a: [f32; 4],
+    c: [f32; 4],
+    r: [f32; 4],
+}
+
+impl Unproject {
+    /// Bound on a recovered coordinate's magnitude: squared distances from any point of the scene's range
+    /// (`|v| < 10¹⁸`) stay below `f32::MAX`.
+    pub(crate) const LIMIT: f32 = 1e18;
+
+    /// Every point the origin: `h = (0, 0, 0, 1)`.
+    pub(crate) const ORIGIN: Unproject = Unproject {
+        m: [[0.0; 4], [0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, 1.0]],
+    };
+
+    /// The inverse of `camera`'s projection onto a `width`×`height` image; [`Unproject::ORIGIN`] when it is not
+    /// invertible to finite values (a degenerate camera, which projects nothing).
+    pub(crate) fn new(camera: &Camera, width: u32, height: u32) -> Unproject {
+        let aspect = width as f32 / height as f32;
+        // The matrix the vertex stage projects with, inverted in f64.
+        let m = (viewport(width, height) * camera.view_projection(aspect)).as_dmat4();
+        let m = m
+            .inverse()
+            .transpose()
+            .to_cols_array_2d()
+            .map(|row| row.map(|v| v as f32));
+        if m.iter().flatten().all(|v| v.is_finite()) {
+            Unproject { m }
+        } else {
+            Unproject::ORIGIN
+        }
+    }
+
+    /// The rows' constant parts on pixel row `y`.
+    #[inline(always)]
+    pub(crate) fn row(&self, y: i32) -> UnprojectRow {
+        let yc = y as f32 + 0.5;
+        let m = &self.m;
+        UnprojectRow {
+            a: [m[0][0], m[1][0], m[2][0], m[3][0]],
+            c: [m[0][2], m[1][2], m[2][2], m[3][2]],
+            r: [
+                m[0][1] * yc + m[0][3],
+                m[1][1] * yc + m[1][3],
+                m[2][1] * yc + m[2][3],
+                m[3][1] * yc + m[3][3],
+            ],
+        }
+    }
+}
+
+impl UnprojectRow {
+    /// The points at pixels `x, x + 1, …` (lanes) of the row with depths `z`.
+    #[inline(always)]
+    pub(crate) fn at<L: F32s>(&self, x: i32, z: L) -> [L; 3] {
+        // `x + i + ½`, exact: pixel columns are far below 2²⁴.
+        let xc = L::splat(x as f32 + 0.5) + L::from_slice(&IOTA);
+        let inv = L::splat(1.0) / self.h(3, xc, z);
+        [
+            clamped(self.h(0, xc, z) * inv),
+            clamped(self.h(1, xc, z) * inv),
+            clamped(self.h(2, xc, z) * inv),
+        ]
+    }
+
+    /// Homogeneous component `k`: `(r_k + a_k·X) + c_k·z`. A method, not a closure: a closure is a function of
+    /// its own, which might be compiled without the width's instructions.
+    #[inline(always)]
+    fn h<L: F32s>(&self, k: usize, xc: L, z: L) -> L {
+        (L::splat(self.r[k]) + L::splat(self.a[k]) * xc) + L::splat(self.c[k]) * z
+    }
+}
+
+/// `v` clamped to `±`[`Unproject::LIMIT`]; x86's `max` gives its second operand for a NaN, so a NaN becomes
+/// `−LIMIT`.
+#[inline(always)]
+fn clamped<L: F32s>(v: L) -> L {
+    v.max(L::splat(-Unproject::LIMIT))
+        .min(L::splat(Unproject::LIMIT))
+}
+
+/// `0, 1, …, 15`: the lane offsets of a group of pixels.
+const IOTA: [f32; 16] = [
+    0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
+];
 
 /// A blend `Σ_i e_i·A_i` of four-component vertex attributes `A_i` over a triangle (the `e_i = λ_i / w` of its
 /// [`PerspectivePlanes`]): affine in pixel space, so each component is a plane, relative to the perspective

@@ -478,7 +478,8 @@ fn render_planned<'m, S: SurfaceShader>(
     // Never wider than the CPU runs, whatever the plan's fields say (the lane kernels need the instructions).
     let lanes = plan.lanes.min(Lanes::cpu());
     let mut geometry = binned.unwrap_or_else(|| geometry(mesh, camera, width, height, lanes));
-    let shading = FrameShading::for_plan(mesh, shader, plan, lanes, &mut geometry);
+    let unproject = interp::Unproject::new(camera, width, height);
+    let shading = FrameShading::for_plan(mesh, shader, plan, lanes, unproject, &mut geometry);
     (stats.shaded_pixels, stats.triangles_drawn) = draw::render_bands(
         &geometry,
         &shading,

@@ -43,7 +43,7 @@ pub enum Interpolate {
     ColorPlanes,
     /// Normal planes: the vertex normals blended per pixel (Phong without a surface point).
     NormalPlanes,
-    /// Barycentrics from the visible triangle's record, then normals and positions (Phong with a surface point).
+    /// Normal planes, and each pixel's surface point recovered from its depth (Phong with a surface point).
     NormalsAndPositions,
 }
 
@@ -56,7 +56,7 @@ pub enum Resolve {
     GouraudPlanes,
     /// Phong from normal planes: renormalised and lit per pixel.
     PhongNormals,
-    /// Phong with a surface point: each row's points and normals collected, then lit.
+    /// Phong with a surface point: as `PhongNormals`, at each pixel's point recovered from its depth.
     PhongSurface,
 }
 
@@ -449,7 +449,9 @@ impl fmt::Display for FramePlan {
             Interpolate::FaceId => "triangle id per pixel",
             Interpolate::ColorPlanes => "colour planes (vertex colours blended per pixel)",
             Interpolate::NormalPlanes => "normal planes (vertex normals blended per pixel)",
-            Interpolate::NormalsAndPositions => "triangle id, then normals and positions per pixel",
+            Interpolate::NormalsAndPositions => {
+                "normal planes, and positions from the depth per pixel"
+            }
         };
         writeln!(f, "  {:<18} {kept}", "depth keeps:")?;
         let resolve = match self.resolve {

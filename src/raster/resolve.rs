@@ -4,18 +4,23 @@
 //! - faceted ([`resolve_faceted`]): each record's colour looked up in a table lit once per band;
 //! - Gouraud ([`resolve_colors`]): the depth pass's colour planes divided;
 //! - Phong from normal planes ([`resolve_normals`]): renormalised and lit;
-//! - Phong with a surface point ([`resolve_phong`]): each row's points and normals collected run by run, then
-//!   lit; [`resolve`] pixel by pixel through a [`Mode`] (the scalar reference).
+//! - Phong with a surface point ([`resolve_surface`]): the same from the normal planes, each pixel's point
+//!   recovered from its depth ([`Unproject`]);
+//!
+//! and, in the tests, `resolve`: pixel by pixel through a `Mode`, run by run, the reference.
 //!
 //! The last three are each one kernel over the lane layer (`crate::wide`), generic over the lane type and run at
-//! the plan's width (one, four, eight or sixteen pixels at a time) through its trampoline, so every width gives
-//! the same colours bit for bit by construction; outside the band's columns the background is written without a
-//! look at the z-buffer.
+//! the plan's width (one, four, eight or sixteen pixels at a time; the scalar plan is the kernel at width one)
+//! through its trampoline, so every width gives the same colours bit for bit by construction; outside the band's
+//! columns the background is written without a look at the z-buffer.
 
 use glam::Vec3;
 
-use super::band::{FAR, RowBuffer, Scratch};
-use super::fragment::{FrameShading, Mode, Phong};
+use super::band::{FAR, Scratch};
+use super::fragment::FrameShading;
+#[cfg(test)]
+use super::fragment::{Mode, Phong};
+use super::interp::Unproject;
 use super::pixel::{fill_pixels, sanitize};
 use super::shader::{LaneJob, LaneShader, SurfaceShader};
 use super::width::Lanes;
@@ -39,7 +44,9 @@ fn fill_outside(
 
 /// Writes a band: every covered pixel shaded once by `mode`, run by run, `background` elsewhere; returns the
 /// covered count. A run is a maximal stretch of one row showing one record; rows are never split between bands,
-/// so runs (and hence the output) do not depend on the banding.
+/// so runs (and hence the output) do not depend on the banding. The pixel-by-pixel reference of the lane
+/// resolves' tests.
+#[cfg(test)]
 pub(crate) fn resolve<M: Mode>(
     s: &Scratch,
     y0: i32,
@@ -115,6 +122,7 @@ pub(crate) fn resolve_faceted<S: SurfaceShader>(
 /// `run(id, start, end, orow)` is called for every maximal stretch `start..end` of covered pixels showing
 /// record `id`. Covered pixels lie in `columns` (`lo..hi`, the band's); outside them the row is filled
 /// without a look at the z-buffer.
+#[cfg(test)]
 #[inline(always)]
 fn for_each_run(
     zrow: &[f32],
@@ -148,100 +156,64 @@ fn for_each_run(
     }
 }
 
-/// [`resolve`] for Phong with a shader that needs the surface point: each row's runs are walked first,
-/// collecting every covered pixel's surface point and normal, then the row is lit a group of lanes at a time at
-/// the plan's width ([`SurfaceShader::shade_lanes`], whose lanes equal `shade`; a row's last group is padded with
-/// copies of its last pixel). The colours are those `resolve` with [`Phong`] gives, bit for bit when
-/// `shade_lanes` is exact per lane.
-pub(crate) fn resolve_phong<S: SurfaceShader>(
-    s: &mut Scratch,
+/// The Phong resolve with a shader that needs the surface point: as [`resolve_normals`], a group of pixels at a
+/// time from the depth pass's normals, each pixel's point recovered from its depth ([`Unproject`]: where its
+/// ray meets the visible triangle's plane). One kernel at the plan's width, lighting through the shader's
+/// [`SurfaceShader::with_lanes`].
+pub(crate) fn resolve_surface<S: SurfaceShader>(
+    s: &Scratch,
     y0: i32,
     background: [f32; 3],
     out: &mut [[f32; 3]],
-    mode: &Phong<'_, '_, S>,
+    shader: &S,
+    unproject: &Unproject,
     lanes: Lanes,
 ) -> u64 {
-    let mut count = 0;
-    let (w, p) = (s.width, s.pitch);
-    let Scratch {
-        z,
-        id,
-        columns,
-        row,
-        band,
-        prefilled,
-        ..
-    } = s;
-    for (r, orow) in out.chunks_mut(w).enumerate() {
-        let y = y0 + r as i32;
-        let (zrow, irow) = (&z[r * p..r * p + w], &id[r * p..r * p + w]);
-        row.len = 0;
-        for_each_run(
-            zrow,
-            irow,
-            orow,
+    wide::run(
+        lanes.wide(),
+        Surface {
+            s,
+            y0,
             background,
-            *columns,
-            *prefilled,
-            |id, start, end, _| {
-                let run = mode.begin(band.record(id), y);
-                for px in start..end {
-                    let (p, n) = mode.surface(&run, px as i32);
-                    row.push(px, p, n);
-                }
-            },
-        );
-        count += row.len as u64;
-        wide::run(
-            lanes.wide(),
-            LightRow {
-                row,
-                orow,
-                shader: mode.shader(),
-            },
-        );
-    }
-    count
+            out,
+            shader,
+            unproject,
+        },
+    )
 }
 
-/// One collected row of [`resolve_phong`] lit in lanes: the kernel, at every width.
-struct LightRow<'a, S> {
-    row: &'a mut RowBuffer,
-    orow: &'a mut [[f32; 3]],
+/// The kernel of [`resolve_surface`].
+struct Surface<'a, S> {
+    s: &'a Scratch,
+    y0: i32,
+    background: [f32; 3],
+    out: &'a mut [[f32; 3]],
     shader: &'a S,
+    unproject: &'a Unproject,
 }
 
-impl<S: SurfaceShader> Kernel for LightRow<'_, S> {
-    type Output = ();
+impl<S: SurfaceShader> Kernel for Surface<'_, S> {
+    type Output = u64;
 
-    /// The row padded to a whole number of groups, each lit through [`SurfaceShader::shade_lanes`] with its
-    /// normals made unit ([`normalize`]), each colour made finite by [`sanitize`].
     #[inline(always)]
-    fn run<L: F32s>(self) {
-        let LightRow { row, orow, shader } = self;
-        let len = row.len;
-        row.pad(L::LANES);
-        // No closures: each is a function of its own, which might be compiled without the width's instructions.
-        for (g, xs) in row.x[..len].chunks(L::LANES).enumerate() {
-            let at = L::LANES * g;
-            let (rp, rn) = (&row.p, &row.n);
-            let p = [
-                L::from_slice(&rp[0][at..]),
-                L::from_slice(&rp[1][at..]),
-                L::from_slice(&rp[2][at..]),
-            ];
-            let n = [
-                L::from_slice(&rn[0][at..]),
-                L::from_slice(&rn[1][at..]),
-                L::from_slice(&rn[2][at..]),
-            ];
-            let c = shader.shade_lanes(p, normalize(n));
-            let c = [c[0].to_array(), c[1].to_array(), c[2].to_array()];
-            for (i, &px) in xs.iter().enumerate() {
-                let v = Vec3::new(c[0].as_ref()[i], c[1].as_ref()[i], c[2].as_ref()[i]);
-                orow[px as usize] = sanitize(v).to_array();
-            }
-        }
+    fn run<L: F32s>(self) -> u64 {
+        let shader = self.shader;
+        shader.with_lanes::<L, _>(self)
+    }
+}
+
+impl<L: F32s, S: SurfaceShader> LaneJob<L> for Surface<'_, S> {
+    type Output = u64;
+
+    #[inline(always)]
+    fn with<K: LaneShader<L>>(self, shader: &K) -> u64 {
+        let finite = shader.always_finite();
+        let lit = LitAt {
+            shader,
+            unproject: self.unproject,
+            y0: self.y0,
+        };
+        resolve_groups::<L, _>(self.s, self.background, self.out, finite, lit)
     }
 }
 
@@ -306,9 +278,10 @@ impl<L: F32s, S: SurfaceShader> LaneJob<L> for Normals<'_, S> {
 trait GroupColor<L: F32s> {
     /// How many attribute buffers (`Scratch::n`) [`GroupColor::color`] reads, unchecked.
     const READS: usize;
-    /// The colours of the group at `at`, whose `L::LANES` values lie inside the first [`GroupColor::READS`]
-    /// attribute buffers (which `resolve_groups` asserts).
-    fn color(&self, s: &Scratch, at: usize) -> V3<L>;
+    /// The colours of the group at `at` (pixel `x` of the band's row `r` and the `L::LANES − 1` after it), whose
+    /// values lie inside the z-buffer and the first [`GroupColor::READS`] attribute buffers (which
+    /// `resolve_groups` asserts).
+    fn color(&self, s: &Scratch, at: usize, x: usize, r: usize) -> V3<L>;
 }
 
 /// Phong from normal planes: each group's blended normals made unit ([`normalize`]) and lit.
@@ -318,7 +291,7 @@ impl<L: F32s, K: LaneShader<L>> GroupColor<L> for Lit<'_, K> {
     const READS: usize = 3;
 
     #[inline(always)]
-    fn color(&self, s: &Scratch, at: usize) -> V3<L> {
+    fn color(&self, s: &Scratch, at: usize, _: usize, _: usize) -> V3<L> {
         // SAFETY: `at` comes from `resolve_groups`, which asserts the three normal buffers' lengths.
         #[allow(unsafe_code)]
         let n = unsafe {
@@ -333,6 +306,39 @@ impl<L: F32s, K: LaneShader<L>> GroupColor<L> for Lit<'_, K> {
     }
 }
 
+/// Phong with a surface point: each group's blended normals made unit ([`normalize`]) and lit at the points its
+/// depths give ([`Unproject`]).
+struct LitAt<'a, K> {
+    shader: &'a K,
+    unproject: &'a Unproject,
+    /// The band's first row.
+    y0: i32,
+}
+
+impl<L: F32s, K: LaneShader<L>> GroupColor<L> for LitAt<'_, K> {
+    const READS: usize = 3;
+
+    #[inline(always)]
+    fn color(&self, s: &Scratch, at: usize, x: usize, r: usize) -> V3<L> {
+        // SAFETY: `at` comes from `resolve_groups`, which asserts the z-buffer's and the three normal buffers'
+        // lengths.
+        #[allow(unsafe_code)]
+        let (n, z) = unsafe {
+            (
+                [
+                    L::load_unchecked(&s.n[0], at),
+                    L::load_unchecked(&s.n[1], at),
+                    L::load_unchecked(&s.n[2], at),
+                ],
+                L::load_unchecked(&s.z, at),
+            )
+        };
+        // The row's constants once per group: a few multiplies, against the lighting's dozens.
+        let p = self.unproject.row(self.y0 + r as i32).at(x as i32, z);
+        self.shader.shade(p, normalize(n))
+    }
+}
+
 /// Gouraud from colour planes: each channel over the blend's fourth component, black where it is not positive.
 struct Divided;
 
@@ -340,7 +346,7 @@ impl<L: F32s> GroupColor<L> for Divided {
     const READS: usize = 4;
 
     #[inline(always)]
-    fn color(&self, s: &Scratch, at: usize) -> V3<L> {
+    fn color(&self, s: &Scratch, at: usize, _: usize, _: usize) -> V3<L> {
         // SAFETY: `at` comes from `resolve_groups`, which asserts the four buffers' lengths.
         #[allow(unsafe_code)]
         let [r, g, b, w] = unsafe {
@@ -432,7 +438,7 @@ fn resolve_groups<L: F32s, C: GroupColor<L>>(
                 }
                 continue;
             }
-            let c = color.color(s, at);
+            let c = color.color(s, at, lo + g * n, r);
             // Every covered lane finite: `|r + g + b| < ∞` (false for NaN).
             let finite =
                 finite || ((c[0] + c[1] + c[2]).is_finite().bits() | !covered) & all == all;
@@ -500,14 +506,21 @@ mod tests {
     use crate::raster::{bin, vertex};
     use crate::shade::PreparedLighting;
 
-    /// Every band resolved pixel by pixel ([`resolve`] with [`Phong`]) and as the render resolves it: from the
-    /// depth pass's normals ([`resolve_normals`]) when the shader needs no point and lights four at once,
-    /// row-batched ([`resolve_phong`]) otherwise.
-    fn both_ways<S: SurfaceShader>(
-        mesh: &Mesh,
-        camera: &Camera,
-        shader: &S,
-    ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, u64) {
+    /// What [`both_ways`] found: the pixel-by-pixel reference's pixels, the render's, the covered count, and
+    /// the largest distance between a covered pixel's recovered point and its blended point (zero when the
+    /// shader needs no point).
+    struct BothWays {
+        reference: Vec<[f32; 3]>,
+        render: Vec<[f32; 3]>,
+        covered: u64,
+        point_error: f64,
+    }
+
+    /// Every band resolved pixel by pixel ([`resolve`] with [`Phong`]: the weights blended run by run) and as
+    /// the render resolves it from the depth pass's normals, at every width (which must agree bit for bit):
+    /// [`resolve_normals`] when the shader needs no point, [`resolve_surface`] (points from the depths)
+    /// otherwise.
+    fn both_ways<S: SurfaceShader>(mesh: &Mesh, camera: &Camera, shader: &S) -> BothWays {
         let (w, h) = (97u32, 83u32); // not multiples of 4 or of the band height
         let verts = vertex::project_mesh(mesh, camera, w, h, crate::raster::Lanes::cpu());
         let mut g = bin::bin_frame(
@@ -520,9 +533,10 @@ mod tests {
             crate::raster::Lanes::cpu(),
         );
         let shading = FrameShading::new(mesh, shader, Shading::Phong);
-        if shading.normal_planes() {
-            g.interpolate_normals(mesh, true);
-        }
+        assert!(shading.normal_planes());
+        // Records too: the reference blends with their weights.
+        g.interpolate_normals(mesh, true);
+        let unproject = Unproject::new(camera, w, h);
         let wu = w as usize;
         let band_len = wu * 8;
         let bg = [0.25, 0.5, 0.75];
@@ -531,7 +545,7 @@ mod tests {
             vec![[1.0; 3]; wu * h as usize],
         );
         let mut s = Scratch::new(wu, 8);
-        let mut covered = 0;
+        let (mut covered, mut point_error) = (0, 0.0f64);
         for (band, (oa, ob)) in a
             .chunks_mut(band_len)
             .zip(b.chunks_mut(band_len))
@@ -541,47 +555,68 @@ mod tests {
             let y0 = (band * 8) as i32;
             setup_and_depth(&mut s, &g, band, y0);
             let ca = resolve(&s, y0, bg, oa, &Phong(&shading));
-            let cb = if g.has_normals() {
-                // Every width (the CPU's widest among them), each against the render's.
-                let mut widths = Vec::new();
-                for lanes in Lanes::supported() {
-                    let mut px = vec![[2.0; 3]; ob.len()];
-                    assert_eq!(
-                        resolve_normals(&s, bg, &mut px, shader, lanes),
-                        ca,
-                        "{lanes}"
-                    );
-                    widths.push(px);
+            let resolve_at = |lanes: Lanes, out: &mut [[f32; 3]]| {
+                if shader.needs_position() {
+                    resolve_surface(&s, y0, bg, out, shader, &unproject, lanes)
+                } else {
+                    resolve_normals(&s, bg, out, shader, lanes)
                 }
-                let c = resolve_normals(&s, bg, ob, shader, Lanes::cpu());
-                for other in &widths {
-                    for (i, (px, p)) in other.iter().zip(ob.iter()).enumerate() {
-                        let (px, p) = (px.map(f32::to_bits), p.map(f32::to_bits));
-                        assert_eq!(px, p, "band {band} pixel {i}");
-                    }
-                }
-                c
-            } else {
-                let mut widths = Vec::new();
-                for lanes in Lanes::supported() {
-                    let mut px = vec![[2.0; 3]; ob.len()];
-                    let c = resolve_phong(&mut s, y0, bg, &mut px, &Phong(&shading), lanes);
-                    assert_eq!(c, ca, "{lanes}");
-                    widths.push(px);
-                }
-                let c = resolve_phong(&mut s, y0, bg, ob, &Phong(&shading), Lanes::cpu());
-                for other in &widths {
-                    for (i, (px, p)) in other.iter().zip(ob.iter()).enumerate() {
-                        let (px, p) = (px.map(f32::to_bits), p.map(f32::to_bits));
-                        assert_eq!(px, p, "band {band} pixel {i}");
-                    }
-                }
-                c
             };
+            // Every width (the CPU's widest among them), each against the render's.
+            let cb = resolve_at(Lanes::cpu(), ob);
+            for lanes in Lanes::supported() {
+                let mut px = vec![[2.0; 3]; ob.len()];
+                assert_eq!(resolve_at(lanes, &mut px), ca, "{lanes}");
+                for (i, (px, p)) in px.iter().zip(ob.iter()).enumerate() {
+                    let (px, p) = (px.map(f32::to_bits), p.map(f32::to_bits));
+                    assert_eq!(px, p, "{lanes}: band {band} pixel {i}");
+                }
+            }
             assert_eq!(ca, cb);
             covered += ca;
+            if shader.needs_position() {
+                point_error = point_error.max(worst_point(&s, &shading, &unproject, y0));
+            }
         }
-        (a, b, covered)
+        BothWays {
+            reference: a,
+            render: b,
+            covered,
+            point_error,
+        }
+    }
+
+    /// The largest distance, over the band's covered pixels, between the point [`Unproject`] recovers from the
+    /// depth and the perspective-correct blend of the visible triangle's vertex positions.
+    fn worst_point<S: SurfaceShader>(
+        s: &Scratch,
+        shading: &FrameShading<'_, S>,
+        unproject: &Unproject,
+        y0: i32,
+    ) -> f64 {
+        let mut worst = 0.0f64;
+        for r in 0..s.rows {
+            let row = unproject.row(y0 + r as i32);
+            for x in 0..s.width {
+                let at = r * s.pitch + x;
+                if s.z[at] >= FAR {
+                    continue;
+                }
+                let phong = Phong(shading);
+                let run = phong.begin(s.band.record(s.id[at]), y0 + r as i32);
+                let (blend, _) = phong.surface(&run, x as i32);
+                let got = row.at::<f32>(x as i32, s.z[at]);
+                let d = Vec3::from(got).as_dvec3() - blend.as_dvec3();
+                worst = worst.max(d.length());
+            }
+        }
+        worst
+    }
+
+    /// The sRGB 8-bit steps between two linear colours, channel by channel at most.
+    fn steps(a: [f32; 3], b: [f32; 3]) -> u8 {
+        let (a, b) = (a.map(crate::image::srgb8), b.map(crate::image::srgb8));
+        (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap()
     }
 
     /// The Gouraud resolve from the depth pass's colour blends gives, four and eight lanes alike, exactly each
@@ -690,15 +725,50 @@ mod tests {
         let (distant, local) = (distant_lighting(&camera), local_lighting(&camera));
         for lighting in [&distant, &local] {
             let prepared = PreparedLighting::new(lighting);
-            for (a, b, covered) in [
+            for got in [
                 both_ways(&mesh, &camera, &prepared),
                 both_ways(&mesh, &camera, lighting),
             ] {
+                let covered = got.covered;
                 assert!(covered > 2000, "only {covered} pixels covered");
-                for (i, (pa, pb)) in a.iter().zip(&b).enumerate() {
-                    assert_eq!(pa.map(f32::to_bits), pb.map(f32::to_bits), "pixel {i}");
+                for (i, (pa, pb)) in got.reference.iter().zip(&got.render).enumerate() {
+                    if lighting.viewer == distant.viewer {
+                        assert_eq!(pa.map(f32::to_bits), pb.map(f32::to_bits), "pixel {i}");
+                    } else {
+                        assert!(steps(*pa, *pb) <= 1, "pixel {i}: {pa:?} against {pb:?}");
+                    }
                 }
             }
+        }
+    }
+
+    /// Points recovered from the depth are the blended points to within the bound [`Unproject`] states: the
+    /// vertex snap (the depth plane is the snapped triangle's: half a subpixel in x and y, times a pixel's size
+    /// at depth `w`) plus the depth's rounding (`δz · w² / near`, with `δz` a few ulps), from outside a sphere
+    /// and from just inside it at a grazing angle (a near plane 20 times closer than the nearest surface).
+    #[test]
+    fn unprojected_points_are_the_blend() {
+        let mesh = two_sided("sphere", 17, 23);
+        let outside = Camera::framing(Vec3::ZERO, 1.0, Projection::Perspective { fov_y_deg: 40.0 });
+        for camera in [outside, grazing_camera()] {
+            let lighting = local_lighting(&camera);
+            let got = both_ways(&mesh, &camera, &lighting);
+            // The farthest covered point is inside the sphere's far side: w < |eye| + 1.
+            let w = f64::from(camera.eye.length()) + 1.0;
+            let Projection::Perspective { fov_y_deg } = camera.projection else {
+                unreachable!()
+            };
+            let pixel = 2.0 * w * (f64::from(fov_y_deg).to_radians() / 2.0).tan() / 83.0;
+            let snap = 2f64.powi(-(crate::raster::SUBPIXEL_BITS as i32) - 1) * 2f64.sqrt() * pixel;
+            let bound = snap + 8.0 * f64::from(f32::EPSILON) * w * w / f64::from(camera.near);
+            assert!(got.covered > 2000);
+            assert!(
+                got.point_error <= bound,
+                "{:?}: {} > {bound}",
+                camera.eye,
+                got.point_error
+            );
+            eprintln!("{:?}: {} (bound {bound})", camera.eye, got.point_error);
         }
     }
 }

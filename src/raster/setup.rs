@@ -26,7 +26,9 @@ use super::projected::Vertices;
 /// What the resolve stage needs of one drawn triangle.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ShadeRecord {
-    /// Perspective-correct barycentrics over the image.
+    /// Perspective-correct barycentrics over the image (read only by the tests' pixel-by-pixel references:
+    /// every resolve reads the depth pass's planes or the record's colour).
+    #[cfg(test)]
     pub planes: PerspectivePlanes,
     /// Mesh vertex indices, in the mesh's order (the order the planes refer to).
     pub verts: [u32; 3],
@@ -34,7 +36,9 @@ pub(crate) struct ShadeRecord {
     pub tri: u32,
     /// True when the triangle faces away from the viewer (only for two-sided drawing): normals are flipped.
     pub back: bool,
-    /// The blended attributes, when the frame interpolates them ([`Geometry::attrs`]); zero otherwise.
+    /// The blended attributes, when the frame interpolates them ([`Geometry::attrs`]); zero otherwise (tests
+    /// only, as `planes`).
+    #[cfg(test)]
     pub attrs: AttrPlanes,
 }
 
@@ -246,7 +250,7 @@ impl Geometry<'_> {
                         continue;
                     }
                     // What `triangle` does with an unclipped triangle, from the lanes' values.
-                    let [x0, _, y0, _] = batch.pixel_box(l);
+                    let [_, _, y0, _] = batch.pixel_box(l);
                     if (r0..r1).contains(&y0) {
                         out.drawn += 1;
                     }
@@ -257,18 +261,22 @@ impl Geometry<'_> {
                     let blends = !matches!(blend, setup8::Blend::None);
                     sink.draw_small(&batch, l, record, blends);
                     if self.records {
-                        let attrs = blends.then(|| batch.attr_planes(l));
-                        let planes = PerspectivePlanes {
-                            e: batch.perspective(l),
-                            ox: x0,
-                            oy: y0,
-                        };
                         out.records.push(ShadeRecord {
-                            planes,
+                            #[cfg(test)]
+                            planes: PerspectivePlanes {
+                                e: batch.perspective(l),
+                                ox: batch.pixel_box(l)[0],
+                                oy: y0,
+                            },
                             verts: idx,
                             tri: t,
                             back: batch.back & (1 << l) != 0,
-                            attrs: attrs.unwrap_or_default(),
+                            #[cfg(test)]
+                            attrs: if blends {
+                                batch.attr_planes(l)
+                            } else {
+                                AttrPlanes::default()
+                            },
                         });
                     }
                 }
@@ -347,6 +355,8 @@ fn triangle(
     let records = &mut out.records;
     let (v, class) = classify(verts, idx, cull)?;
     let record = records.len() as u32;
+    // The planes and blend go into the record only for the tests' references.
+    #[cfg_attr(not(test), allow(unused_variables))]
     let (back, planes, first_row, blend) = match class {
         Class::Unclipped { s, area, back } => {
             // The box and depth plane first: the hidden test needs only them.
@@ -421,10 +431,12 @@ fn triangle(
         return Some(first_row);
     }
     records.push(ShadeRecord {
+        #[cfg(test)]
         planes,
         verts: idx,
         tri,
         back,
+        #[cfg(test)]
         attrs: blend.unwrap_or_default(),
     });
     Some(first_row)
