@@ -6,6 +6,8 @@ use glam::Vec3;
 use rayon::prelude::*;
 use std::path::Path;
 
+use crate::wide::Buckets;
+
 /// Channels per job of [`Image::to_rgb8`] (64 KiB of output, 256 KiB of input): a 1024² image is 48 jobs.
 const ENCODE_CHUNK: usize = 1 << 16;
 
@@ -227,8 +229,9 @@ pub fn srgb8(c: f32) -> u8 {
 /// the bucket (at most one: a bucket spans 2⁻⁷ in relative size, adjacent boundaries are at least 0.9% apart).
 ///
 /// `fast` holds the same for [`Srgb8Table::encode_fast`], one `u32` per bucket from [`Srgb8Table::LOW`] (every
-/// `f32` below it is level 0) up to 1.0: the bucket's level in the low 8 bits, and above them the offset within
-/// the bucket (its low 16 bits) of the boundary it holds, or 2¹⁶ (never reached) when it holds none.
+/// `f32` below it is level 0) up to 1.0: `((level + 1) << 16) − offset`, with `level` the bucket's and `offset`
+/// the position within the bucket (its low 16 bits) of the boundary it holds, or 2¹⁶ (never reached) when it
+/// holds none ([`Buckets`]).
 struct Srgb8Table {
     bound: [f32; 256],
     level: Vec<u8>,
@@ -287,7 +290,9 @@ impl Srgb8Table {
                     after - start >= 1 << Self::SHIFT,
                     "two sRGB boundaries in bucket {i}"
                 );
-                (offset << 8) | u32::from(k)
+                // `((level + 1) << SHIFT) − offset`: adding the bits within the bucket and shifting gives
+                // `level + 1` exactly from `offset` on (`wide::Buckets`).
+                ((u32::from(k) + 1) << Self::SHIFT) - offset
             })
             .collect::<Vec<u32>>()
             .into_boxed_slice()
@@ -308,20 +313,18 @@ impl Srgb8Table {
     #[cfg(test)]
     #[inline]
     fn encode_fast(&self, c: f32) -> u8 {
-        crate::wide::encode_bucket(&self.fast[..], Self::LOW, Self::ONE, Self::SHIFT, c)
+        self.buckets().one(c)
+    }
+
+    /// `fast` as the lane layer reads it.
+    fn buckets(&self) -> Buckets<'_> {
+        Buckets::new(&self.fast[..], Self::LOW, Self::ONE, Self::SHIFT)
     }
 
     /// [`Srgb8Table::encode_fast`] of every channel into `out`, eight at a time where the CPU has AVX2 (one
     /// gather of eight buckets: the same integer steps, so the same bytes).
     fn encode_all(&self, channels: &[f32], out: &mut [u8]) {
-        crate::wide::encode_buckets(
-            &self.fast[..],
-            Self::LOW,
-            Self::ONE,
-            Self::SHIFT,
-            channels,
-            out,
-        );
+        self.buckets().encode(channels, out);
     }
 
     #[inline]

@@ -36,9 +36,7 @@ mod x8;
 
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
-pub(crate) use bucket8::encode as encode_buckets;
-#[cfg(test)]
-pub(crate) use bucket8::encode_one as encode_bucket;
+pub(crate) use bucket8::Buckets;
 pub(crate) use vec3::{
     V3, add3, dot, length, mul3, normalize, normalize_with_length, splat3, sub3,
 };
