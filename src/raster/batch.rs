@@ -1,12 +1,11 @@
 //! A batch: eight small triangles set up at once in SIMD lanes ([`Batch`], a structure of arrays), as the lane
 //! setup (`lanes/setup8.rs`) writes it and the band's setup, its piece sink and the depth stamp read it, lane
 //! by lane.
-// Elsewhere only `Batch` itself is used (by the default `PieceSink::draw_small`).
 #![cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 
 use glam::Vec4;
 
-use super::coverage::DepthPlane;
+use super::coverage::{DepthPlane, Piece, PixelBox, SmallPiece, StampEdge, StampSource};
 use super::interp::AttrPlanes;
 
 /// Lanes of one batch.
@@ -78,13 +77,15 @@ impl Batch {
     }
 
     /// Plane `k` (value, change in x, change in y) of lane `l`'s blended attributes, four components.
+    #[cfg(test)]
     #[inline(always)]
     pub(crate) fn normal_plane(&self, k: usize, l: usize) -> Vec4 {
         let n = &self.normal[k];
         Vec4::new(n[0][l], n[1][l], n[2][l], n[3][l])
     }
 
-    /// Lane `l`'s blended attribute planes, with its box's corner as their origin.
+    /// Lane `l`'s blended attribute planes, with its box's corner as their origin (for the tests' records).
+    #[cfg(test)]
     #[inline(always)]
     pub(crate) fn attr_planes(&self, l: usize) -> AttrPlanes {
         AttrPlanes {
@@ -116,5 +117,70 @@ impl Batch {
             dzdx: self.depth[1][l],
             dzdy: self.depth[2][l],
         }
+    }
+}
+
+/// Lane `l` of a batch of small triangles, drawn from its first row in the band ([`Batch::rows`]); its
+/// attribute planes' origin is its box's corner.
+pub(crate) struct BatchLane<'a> {
+    pub(crate) batch: &'a Batch,
+    pub(crate) l: usize,
+    pub(crate) record: u32,
+}
+
+impl StampSource for BatchLane<'_> {
+    #[inline(always)]
+    fn columns_row(&self) -> (i32, i32, i32) {
+        let b = &self.batch.bx;
+        (b[0][self.l], b[1][self.l], b[2][self.l])
+    }
+    #[inline(always)]
+    fn depth(&self) -> DepthPlane {
+        self.batch.depth_plane(self.l)
+    }
+    #[inline(always)]
+    fn record(&self) -> u32 {
+        self.record
+    }
+    #[inline(always)]
+    fn edge(&self, i: usize) -> StampEdge {
+        let [_, a, b] = &self.batch.edge[i];
+        let l = self.l;
+        StampEdge {
+            v: self.batch.edge_start[i][l],
+            a: a[l],
+            b: b[l],
+        }
+    }
+    #[inline(always)]
+    fn attr(&self, c: usize) -> (f32, f32, f32) {
+        let n = &self.batch.normal;
+        (n[0][c][self.l], n[1][c][self.l], n[2][c][self.l])
+    }
+    #[inline(always)]
+    fn attr_origin(&self) -> (i32, i32) {
+        let b = &self.batch.bx;
+        (b[0][self.l], b[2][self.l])
+    }
+}
+
+impl SmallPiece for BatchLane<'_> {
+    #[inline(always)]
+    fn piece(&self) -> Piece {
+        let (b, l) = (self.batch, self.l);
+        let s = [0, 1, 2].map(|k| [i64::from(b.s[k][0][l]), i64::from(b.s[k][1][l])]);
+        let [x0, x1, y0, y1] = b.pixel_box(l);
+        let mut piece = Piece::in_box(
+            s,
+            i64::from(b.area[l]),
+            PixelBox { x0, x1, y0, y1 },
+            self.record,
+        );
+        piece.depth = b.depth_plane(l);
+        piece
+    }
+    #[inline(always)]
+    fn rows(&self) -> (i32, i32) {
+        (self.batch.rows[0][self.l], self.batch.rows[1][self.l])
     }
 }

@@ -112,6 +112,35 @@ pub(crate) fn depth_floor(b: &PixelBox, d: &DepthPlane, depth: [f64; 3]) -> f32 
     (depth[0].min(depth[1]).min(depth[2]) - size * DEPTH_FLOOR_MARGIN) as f32
 }
 
+/// What the stamp reads of a piece: its box, depth plane, record id, edges at its first column and row, and the
+/// planes of its blended attributes. Two kinds: a piece set up by the scalar path (`stamp.rs`'s `PieceSource`)
+/// and a lane of a batch ([`BatchLane`](super::batch::BatchLane)), each read where it lies.
+pub(crate) trait StampSource {
+    /// First column of the box, last column + 1 (at most [`STAMP`](super::coverage::STAMP) past it), and first
+    /// row (the depth plane's origin row).
+    fn columns_row(&self) -> (i32, i32, i32);
+    /// Depth plane relative to `(x0, y0)`.
+    fn depth(&self) -> DepthPlane;
+    /// Record id written where the piece wins.
+    fn record(&self) -> u32;
+    /// Edge `i` at the first column of the stamp's first row, exact in `i32`.
+    fn edge(&self, i: usize) -> StampEdge;
+    /// Component `c` of the attribute planes: value at the origin pixel, change per pixel in x and in y.
+    fn attr(&self, c: usize) -> (f32, f32, f32);
+    /// The attribute planes' origin pixel.
+    fn attr_origin(&self) -> (i32, i32);
+}
+
+/// A small triangle set up in a batch's lane, as setup hands it to a [`PieceSink`](super::setup::PieceSink):
+/// what the stamp reads of it where it lies ([`StampSource`]), the rows of the band it is drawn over, and the
+/// whole piece for a sink that draws it another way.
+pub(crate) trait SmallPiece: StampSource {
+    /// The piece, as the scalar setup would have made it.
+    fn piece(&self) -> Piece;
+    /// The rows of its box inside the band: first, last + 1 (never empty).
+    fn rows(&self) -> (i32, i32);
+}
+
 /// One triangle ready for coverage: edge functions, pixel bounding box, depth plane and its shade record.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Piece {

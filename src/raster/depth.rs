@@ -33,12 +33,11 @@
 
 use super::band::DepthRows;
 #[cfg(target_arch = "x86_64")]
-use super::batch::Batch;
-use super::coverage::{Piece, PixelBox};
+use super::coverage::{Piece, PixelBox, SmallPiece};
 use super::interp::AttrPlanes;
 use super::setup::PieceSink;
 #[cfg(target_arch = "x86_64")]
-use super::stamp::{LaneSource, hidden_avx2, stamp_avx2, stamp_piece};
+use super::stamp::{hidden_avx2, stamp_avx2, stamp_piece};
 
 /// True when this CPU can run the stamp (x86-64 with AVX2): what the tests compare against the span pass.
 #[cfg(test)]
@@ -143,15 +142,14 @@ impl PieceSink for DepthSink<'_, true> {
 
     /// The stamp straight from the lanes' values: a small triangle's box fits a stamp and its edges are exact
     /// `i32` over the box (see `lanes/setup8.rs`), so there is nothing to check. The stamp reads the batch itself
-    /// ([`LaneSource`]) rather than a copy of the lane's planes in a piece and attribute planes.
+    /// ([`BatchLane`](super::batch::BatchLane)) rather than a copy of the lane's planes in a piece and attribute
+    /// planes.
     #[inline(always)]
-    fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {
+    fn draw_small<P: SmallPiece>(&mut self, small: &P, blend: bool) {
         // The rows in the band, clipped by the batched setup (never empty).
-        let (ys, ye) = (batch.rows[0][l], batch.rows[1][l]);
-        debug_assert!(self.rows.band_rows(batch.bx[2][l], batch.bx[3][l]) == Some((ys, ye)));
-        let src = LaneSource { batch, l, record };
+        let (ys, ye) = small.rows();
         // SAFETY: as in `hidden`.
-        unsafe { stamp_piece(&src, blend, ys, ye, &mut self.rows) }
+        unsafe { stamp_piece(small, blend, ys, ye, &mut self.rows) }
     }
 }
 

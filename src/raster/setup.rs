@@ -12,12 +12,16 @@
 //! homogeneous vertices. With AVX2 a band's small triangles are set up eight at a time
 //! (`lanes/setup8.rs`), bit for bit the same.
 
+use glam::Vec4;
+
 use super::batch::Batch;
 #[cfg(target_arch = "x86_64")]
-use super::batch::LANES;
+use super::batch::{BatchLane, LANES};
 use super::bin::{Class, Cull, Geometry, classify};
 use super::clip::{self, CLIP_MASK, MAX_POLY};
-use super::coverage::{DepthPlane, Piece, PixelBox, SUBPIXEL_BITS, depth_floor, snap};
+use super::coverage::{
+    DepthPlane, Piece, PixelBox, SUBPIXEL_BITS, SmallPiece, StampSource, depth_floor, snap,
+};
 use super::interp::{AttrPlanes, Attributes, Homogeneous, PerspectivePlanes};
 #[cfg(target_arch = "x86_64")]
 use super::lanes::setup8;
@@ -59,6 +63,20 @@ impl Band {
     }
 }
 
+/// The blended attribute planes a stamp source reads, as one value.
+#[inline(always)]
+fn attr_planes(src: &impl StampSource) -> AttrPlanes {
+    let [a, b, c, d] = [0, 1, 2, 3].map(|k| src.attr(k));
+    let (ox, oy) = src.attr_origin();
+    AttrPlanes {
+        n: Vec4::new(a.0, b.0, c.0, d.0),
+        dx: Vec4::new(a.1, b.1, c.1, d.1),
+        dy: Vec4::new(a.2, b.2, c.2, d.2),
+        ox,
+        oy,
+    }
+}
+
 /// Where a band's pieces go as they are set up, one at a time in input order: the depth pass draws each
 /// straight away, so a later piece can be tested against the depths drawn so far.
 pub(crate) trait PieceSink {
@@ -90,21 +108,12 @@ pub(crate) trait PieceSink {
         false
     }
 
-    /// Takes the piece of the small triangle in lane `l` of `batch` (record id `record`), with its blended
-    /// attributes when `blend` ([`Batch::attr_planes`]), which is what [`PieceSink::draw`] would be given for
-    /// it; the default makes that piece and draws it.
+    /// Takes a small triangle set up in a batch (its record id included), with its blended attributes when
+    /// `blend`, which is what [`PieceSink::draw`] would be given for it; the default makes that piece and
+    /// draws it.
     #[inline(always)]
-    fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {
-        let s = [0, 1, 2].map(|k| [i64::from(batch.s[k][0][l]), i64::from(batch.s[k][1][l])]);
-        let b = PixelBox {
-            x0: batch.bx[0][l],
-            x1: batch.bx[1][l],
-            y0: batch.bx[2][l],
-            y1: batch.bx[3][l],
-        };
-        let mut piece = Piece::in_box(s, i64::from(batch.area[l]), b, record);
-        piece.depth = batch.depth_plane(l);
-        self.draw(&piece, blend.then(|| batch.attr_planes(l)).as_ref());
+    fn draw_small<P: SmallPiece>(&mut self, small: &P, blend: bool) {
+        self.draw(&small.piece(), blend.then(|| attr_planes(small)).as_ref());
     }
 }
 
@@ -259,7 +268,14 @@ impl Geometry<'_> {
                     }
                     let record = out.records.len() as u32;
                     let blends = !matches!(blend, setup8::Blend::None);
-                    sink.draw_small(&batch, l, record, blends);
+                    sink.draw_small(
+                        &BatchLane {
+                            batch: &batch,
+                            l,
+                            record,
+                        },
+                        blends,
+                    );
                     if self.records {
                         out.records.push(ShadeRecord {
                             #[cfg(test)]

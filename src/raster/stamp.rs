@@ -12,8 +12,7 @@
 use std::arch::x86_64::*;
 
 use super::band::DepthRows;
-use super::batch::Batch;
-use super::coverage::{DepthPlane, Piece, PixelBox, StampEdge};
+use super::coverage::{DepthPlane, Piece, PixelBox, StampEdge, StampSource};
 use super::interp::AttrPlanes;
 
 /// [`hidden`](super::depth::hidden) with AVX2: each row of the box eight lanes at a time, lanes past the box counting as hidden.
@@ -76,25 +75,6 @@ pub(crate) fn stamp_avx2(
     true
 }
 
-/// What the stamp reads of a piece: its box, depth plane, record id, edges at its first column and row, and the
-/// planes of its blended attributes. Two kinds: a piece set up by the scalar path ([`PieceSource`]) and a lane
-/// of a batch ([`LaneSource`]), each read where it lies.
-pub(crate) trait StampSource {
-    /// First column of the box, last column + 1 (at most [`STAMP`](super::coverage::STAMP) past it), and first
-    /// row (the depth plane's origin row).
-    fn columns_row(&self) -> (i32, i32, i32);
-    /// Depth plane relative to `(x0, y0)`.
-    fn depth(&self) -> DepthPlane;
-    /// Record id written where the piece wins.
-    fn record(&self) -> u32;
-    /// Edge `i` at the first column of the stamp's first row, exact in `i32`.
-    fn edge(&self, i: usize) -> StampEdge;
-    /// Component `c` of the attribute planes: value at the origin pixel, change per pixel in x and in y.
-    fn attr(&self, c: usize) -> (f32, f32, f32);
-    /// The attribute planes' origin pixel.
-    fn attr_origin(&self) -> (i32, i32);
-}
-
 /// A piece of the scalar setup, its attribute planes (all zero when it has none) and its stamp edges.
 struct PieceSource<'a> {
     p: &'a Piece,
@@ -126,50 +106,6 @@ impl StampSource for PieceSource<'_> {
     #[inline(always)]
     fn attr_origin(&self) -> (i32, i32) {
         (self.attrs.ox, self.attrs.oy)
-    }
-}
-
-/// Lane `l` of a batch of small triangles, drawn from its first row in the band ([`Batch::rows`]); its
-/// attribute planes' origin is its box's corner.
-pub(crate) struct LaneSource<'a> {
-    pub(crate) batch: &'a Batch,
-    pub(crate) l: usize,
-    pub(crate) record: u32,
-}
-
-impl StampSource for LaneSource<'_> {
-    #[inline(always)]
-    fn columns_row(&self) -> (i32, i32, i32) {
-        let b = &self.batch.bx;
-        (b[0][self.l], b[1][self.l], b[2][self.l])
-    }
-    #[inline(always)]
-    fn depth(&self) -> DepthPlane {
-        self.batch.depth_plane(self.l)
-    }
-    #[inline(always)]
-    fn record(&self) -> u32 {
-        self.record
-    }
-    #[inline(always)]
-    fn edge(&self, i: usize) -> StampEdge {
-        let [_, a, b] = &self.batch.edge[i];
-        let l = self.l;
-        StampEdge {
-            v: self.batch.edge_start[i][l],
-            a: a[l],
-            b: b[l],
-        }
-    }
-    #[inline(always)]
-    fn attr(&self, c: usize) -> (f32, f32, f32) {
-        let n = &self.batch.normal;
-        (n[0][c][self.l], n[1][c][self.l], n[2][c][self.l])
-    }
-    #[inline(always)]
-    fn attr_origin(&self) -> (i32, i32) {
-        let b = &self.batch.bx;
-        (b[0][self.l], b[2][self.l])
     }
 }
 

@@ -518,11 +518,10 @@ unsafe fn load_xyz8(base: *const [f32; 3], vi: &[u32; LANES]) -> [__m256; 3] {
 mod tests {
     use glam::Vec3;
 
-    use super::*;
     use crate::camera::{Camera, Projection};
     use crate::mesh::Mesh;
     use crate::raster::bin::{self, Cull};
-    use crate::raster::coverage::Piece;
+    use crate::raster::coverage::{Piece, SmallPiece};
     use crate::raster::interp::AttrPlanes;
     use crate::raster::setup::{Band, PieceSink};
     use crate::raster::vertex;
@@ -544,45 +543,42 @@ mod tests {
             true
         }
 
-        fn draw_small(&mut self, batch: &Batch, l: usize, record: u32, blend: bool) {
-            let attrs = blend.then(|| batch.attr_planes(l));
-            let attrs = attrs.as_ref();
-            let s = [0, 1, 2].map(|k| [i64::from(batch.s[k][0][l]), i64::from(batch.s[k][1][l])]);
-            let b = crate::raster::coverage::PixelBox {
-                x0: batch.bx[0][l],
-                x1: batch.bx[1][l],
-                y0: batch.bx[2][l],
-                y1: batch.bx[3][l],
-            };
-            // The batch's union box holds the lane's box in the band, under a floor at most the lane's; the
-            // stamp's first row's edge values are the edges' at that row.
-            let [ux0, ux1, uy0, uy1] = batch.union;
-            let [ys, ye] = [batch.rows[0][l], batch.rows[1][l]];
+        fn draw_small<P: SmallPiece>(&mut self, small: &P, blend: bool) {
+            let piece = small.piece();
+            let attrs = blend.then(|| {
+                let [a, b, c, d] = [0, 1, 2, 3].map(|k| small.attr(k));
+                let (ox, oy) = small.attr_origin();
+                AttrPlanes {
+                    n: glam::Vec4::new(a.0, b.0, c.0, d.0),
+                    dx: glam::Vec4::new(a.1, b.1, c.1, d.1),
+                    dy: glam::Vec4::new(a.2, b.2, c.2, d.2),
+                    ox,
+                    oy,
+                }
+            });
+            // The rows in the band lie in the box; the stamp's first row's edge values are the edges' at
+            // that row, and its edges are the piece's.
+            let b = (piece.x0, piece.x1, piece.y0, piece.y1);
+            let (ys, ye) = small.rows();
             assert!(
-                b.y0 <= ys && ys < ye && ye <= b.y1,
+                b.2 <= ys && ys < ye && ye <= b.3,
                 "rows {ys}..{ye} outside {b:?}"
             );
-            assert!(
-                ux0 <= b.x0 && b.x1 <= ux1 && uy0 <= ys && ye <= uy1,
-                "union {:?} misses {b:?}",
-                batch.union
-            );
-            for i in 0..3 {
-                let [v, _, db] = batch.edge[i].map(|c| i64::from(c[l]));
-                let start = i64::from(batch.edge_start[i][l]);
-                assert_eq!(start, v + db * i64::from(ys - b.y0), "edge {i} at row {ys}");
-            }
-            assert!(batch.union_floor <= batch.floor[l]);
-            let area = i64::from(batch.area[l]);
-            let mut piece = Piece::in_box(s, area, b, record);
-            piece.depth = batch.depth_plane(l);
-            let want = piece.opposite_edges(area < 0);
-            for (i, want) in want.iter().enumerate() {
-                let got = batch.edge[i].map(|c| i64::from(c[l]));
-                assert_eq!(&got, want, "edge opposite vertex {i} of {s:?}");
-            }
+            assert_eq!(small.columns_row(), (b.0, b.1, b.2));
+            assert_eq!(small.depth(), piece.depth);
+            assert_eq!(small.record(), piece.record);
+            // The same three edges the scalar piece's stamp would use (in either order).
+            let key = |e: crate::raster::coverage::StampEdge| (e.v, e.a, e.b);
+            let mut got = [0, 1, 2].map(|i| key(small.edge(i)));
+            let mut want = piece
+                .stamp_edges(ys, ye)
+                .expect("a small triangle fits a stamp")
+                .map(key);
+            got.sort_unstable();
+            want.sort_unstable();
+            assert_eq!(got, want, "stamp edges of {b:?} from row {ys}");
             self.small += 1;
-            self.pieces.push((piece, attrs.copied()));
+            self.pieces.push((piece, attrs));
         }
     }
 
