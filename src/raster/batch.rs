@@ -3,9 +3,11 @@
 //! by lane.
 #![cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 
+#[cfg(test)]
 use glam::Vec4;
 
 use super::coverage::{DepthPlane, Piece, PixelBox, SmallPiece, StampEdge, StampSource};
+#[cfg(test)]
 use super::interp::AttrPlanes;
 
 /// Lanes of one batch.
