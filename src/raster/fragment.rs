@@ -38,7 +38,7 @@ use super::shader::{LaneJob, LaneShader, SurfaceShader};
 use super::shading::Shading;
 use super::width::Lanes;
 use crate::mesh::Mesh;
-use crate::wide::{self, F32s, Kernel, V3, normalize};
+use crate::wide::{self, F32s, Kernel, Mask, V3, normalize};
 
 /// Vertex counts below this are lit on the calling thread.
 const PARALLEL_MIN: usize = 2048;
@@ -525,15 +525,17 @@ impl<S: SurfaceShader> Kernel for FlatColors<'_, S> {
         // The centroid only for a shader that needs the point (the zero point otherwise, as `shade` is then
         // the same at every point).
         let position = self.shader.needs_position();
+        let all = u32::MAX >> (32 - L::LANES);
+        // Per lane, in scalar: the corners' cross product and centroid, as `face` makes them, and whether seen
+        // from behind (1), in structure-of-arrays buffers (made once: every lane is written per group; the
+        // centroids stay zero for a shader that needs no point).
+        let (mut cross, mut centroid) = ([[0.0f32; 16]; 3], [[0.0f32; 16]; 3]);
+        let mut back = [0.0f32; 16];
         for (group, out) in self
             .records
             .chunks(L::LANES)
             .zip(self.out.chunks_mut(L::LANES))
         {
-            // Per lane, in scalar: the corners' cross product and centroid, as `face` makes them, and whether
-            // seen from behind (1), in structure-of-arrays buffers.
-            let (mut cross, mut centroid) = ([[0.0f32; 16]; 3], [[0.0f32; 16]; 3]);
-            let mut back = [0.0f32; 16];
             let len = group.len().min(16);
             for (i, r) in group[..len].iter().enumerate() {
                 let [a, b, c] = r.verts.map(|i| Vec3::from(self.positions[i as usize]));
@@ -561,8 +563,11 @@ impl<S: SurfaceShader> Kernel for FlatColors<'_, S> {
             ];
             let c = self.shader.shade_lanes(soa::<L>(&centroid), n);
             L::store_rgb(c, out);
-            for o in out.iter_mut() {
-                *o = sanitize(Vec3::from(*o)).to_array();
+            // Made finite only when a lane is not (`|r + g + b| < ∞` is false for an infinity or a NaN).
+            if (c[0] + c[1] + c[2]).is_finite().bits() & all != all {
+                for o in out.iter_mut() {
+                    *o = sanitize(Vec3::from(*o)).to_array();
+                }
             }
         }
     }
