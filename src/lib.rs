@@ -117,7 +117,7 @@ pub use camera::{Camera, Projection};
 pub use compare::{CompareError, CompareOptions, PanelReport, compare, compare_with_report};
 pub use image::{Image, PngCompression, srgb_decode, srgb_encode, srgb8};
 pub use location::Location;
-pub use mesh::Mesh;
+pub use mesh::{ManifoldError, Mesh};
 pub use names::UnknownName;
 pub use profile::{Prepared, Profile, ProfileError, Shape, ShapeError};
 pub use raster::{

@@ -10,6 +10,39 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 
+/// Why a mesh is not a closed, consistently oriented 2-manifold ([`Mesh::check_closed_manifold`]). Vertices are
+/// numbered after welding by position ([`Mesh::weld_by_position`]): each is the first vertex at its position.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ManifoldError {
+    /// Two corners of a triangle are the same vertex once welded: the triangle has an edge of zero length.
+    #[error("triangle {triangle} has a collapsed edge after welding")]
+    CollapsedEdge {
+        /// The triangle's index.
+        triangle: usize,
+    },
+    /// A directed edge is used by more than one triangle: neighbours wind inconsistently, or more than two
+    /// triangles meet at the edge.
+    #[error(
+        "directed edge {from}->{to} is used {count} times (inconsistent winding or non-manifold)"
+    )]
+    RepeatedEdge {
+        /// The edge's first vertex (welded).
+        from: u32,
+        /// The edge's second vertex (welded).
+        to: u32,
+        /// How many triangles use it in this direction.
+        count: u32,
+    },
+    /// An edge without a triangle on its other side: the surface has a hole (or a boundary) there.
+    #[error("edge {from}-{to} has only one triangle: the surface has a hole")]
+    Hole {
+        /// The edge's first vertex (welded), as its one triangle runs along it.
+        from: u32,
+        /// The edge's second vertex (welded).
+        to: u32,
+    },
+}
+
 /// An indexed triangle mesh with per-vertex normals and optional texture coordinates.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Mesh {
@@ -149,7 +182,7 @@ impl Mesh {
         }
         if self.closed {
             if let Err(e) = self.check_closed_manifold() {
-                out.push(e);
+                out.push(e.to_string());
             } else if self.signed_volume() <= 0.0 {
                 out.push(format!(
                     "closed mesh has signed volume {} <= 0: it winds inside out",
@@ -161,29 +194,26 @@ impl Mesh {
     }
 
     /// Checks that the mesh is a closed, consistently oriented 2-manifold once vertices with bitwise-equal
-    /// positions are welded: every directed edge appears exactly once and its reverse exactly once.
-    pub fn check_closed_manifold(&self) -> Result<(), String> {
+    /// positions are welded: every directed edge appears exactly once and its reverse exactly once. The error
+    /// names the first problem found (vertices by their welded index).
+    pub fn check_closed_manifold(&self) -> Result<(), ManifoldError> {
         let weld = self.weld_by_position();
         let mut edges: HashMap<(u32, u32), u32> = HashMap::with_capacity(self.indices.len());
         for t in 0..self.triangle_count() {
             let [a, b, c] = self.triangle(t).map(|i| weld[i as usize]);
             for (p, q) in [(a, b), (b, c), (c, a)] {
                 if p == q {
-                    return Err(format!("triangle {t} has a collapsed edge after welding"));
+                    return Err(ManifoldError::CollapsedEdge { triangle: t });
                 }
                 *edges.entry((p, q)).or_default() += 1;
             }
         }
-        for (&(p, q), &count) in &edges {
+        for (&(from, to), &count) in &edges {
             if count != 1 {
-                return Err(format!(
-                    "directed edge {p}->{q} is used {count} times (inconsistent winding or non-manifold)"
-                ));
+                return Err(ManifoldError::RepeatedEdge { from, to, count });
             }
-            if !edges.contains_key(&(q, p)) {
-                return Err(format!(
-                    "edge {p}-{q} has only one triangle: the surface has a hole"
-                ));
+            if !edges.contains_key(&(to, from)) {
+                return Err(ManifoldError::Hole { from, to });
             }
         }
         Ok(())
@@ -230,5 +260,83 @@ impl Mesh {
                 + a[2] * (b[0] * c[1] - b[1] * c[0]);
         }
         v / 6.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mesh of `triangles` over `positions` (normals and closedness do not matter to the check).
+    fn mesh(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Mesh {
+        Mesh {
+            positions: positions.to_vec(),
+            normals: vec![[0.0, 0.0, 1.0]; positions.len()],
+            indices: triangles.iter().flatten().copied().collect(),
+            closed: true,
+            ..Mesh::default()
+        }
+    }
+
+    const TETRA: [[f32; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+
+    #[test]
+    fn closed_manifold_problems_name_the_triangle_or_edge() {
+        // A tetrahedron, wound outward: sound.
+        let faces = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
+        assert_eq!(mesh(&TETRA, &faces).check_closed_manifold(), Ok(()));
+
+        // A fifth vertex at vertex 1's position welds to it, so triangle 1 [0, 4, 1] collapses.
+        let mut at = TETRA.to_vec();
+        at.push(TETRA[1]);
+        let e = mesh(&at, &[[0, 2, 1], [0, 4, 1]])
+            .check_closed_manifold()
+            .unwrap_err();
+        assert_eq!(e, ManifoldError::CollapsedEdge { triangle: 1 });
+        assert_eq!(
+            e.to_string(),
+            "triangle 1 has a collapsed edge after welding"
+        );
+
+        // The same triangle twice: each of its directed edges is used twice.
+        let e = mesh(&TETRA, &[[0, 1, 2], [0, 1, 2]])
+            .check_closed_manifold()
+            .unwrap_err();
+        let ManifoldError::RepeatedEdge { from, to, count } = e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(count, 2);
+        assert!([(0, 1), (1, 2), (2, 0)].contains(&(from, to)), "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "directed edge {from}->{to} is used 2 times (inconsistent winding or non-manifold)"
+            )
+        );
+
+        // One face missing: its three edges have only one triangle each.
+        let e = mesh(&TETRA, &faces[..3])
+            .check_closed_manifold()
+            .unwrap_err();
+        let ManifoldError::Hole { from, to } = e else {
+            panic!("{e:?}")
+        };
+        assert!([(0, 2), (3, 0), (2, 3)].contains(&(from, to)), "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!("edge {from}-{to} has only one triangle: the surface has a hole")
+        );
+        // `problems` reports the same message.
+        assert!(
+            mesh(&TETRA, &faces[..3])
+                .problems(1.0)
+                .iter()
+                .any(|p| p.ends_with("has only one triangle: the surface has a hole")),
+        );
     }
 }
