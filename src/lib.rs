@@ -37,9 +37,10 @@
 //! [`RevolveOptions`], [`RevolveReport`]), the [`Mesh`], tangent [`Estimator`]s, and the renderer's inputs and
 //! output ([`Scene`], [`Camera`], [`Lighting`], [`Material`], [`Light`], [`render`], [`RenderOptions`],
 //! [`Shading`], [`Image`]) with the side-by-side [`compare`](fn@compare) image. Each step has its own error
-//! type ([`ProfileError`], [`ShapeError`], [`RevolveError`], [`SceneError`], [`RenderError`], [`CompareError`];
-//! a name that is none of a set's is an [`UnknownName`]), and parsers name where a problem is with one
-//! [`Location`].
+//! type ([`ProfileError`], [`ShapeError`], [`RevolveError`], [`SceneError`], [`RenderError`], [`CompareError`],
+//! and [`ManifoldError`] for a mesh that is not a closed manifold; a name that is none of a set's is an
+//! [`UnknownName`], and an SVG chart the plotting backend could not draw a [`PlotError`]), and parsers name
+//! where a problem is with one [`Location`].
 //!
 //! Modules stay public where they are a namespace of their own, whose items read best with the module's name
 //! in front (`export::gltf::write_glb`, `tolerance::chord_error`) or are too specialised for the root:
@@ -96,6 +97,7 @@ pub mod metrics;
 mod names;
 pub mod normals_plot;
 pub mod output;
+mod plot;
 mod profile;
 pub mod raster;
 pub mod reference;
@@ -119,6 +121,7 @@ pub use image::{Image, PngCompression, srgb_decode, srgb_encode, srgb8};
 pub use location::Location;
 pub use mesh::{ManifoldError, Mesh};
 pub use names::UnknownName;
+pub use plot::PlotError;
 pub use profile::{Prepared, Profile, ProfileError, Shape, ShapeError};
 pub use raster::{
     RenderError, RenderOptions, RenderStats, Shading, SurfaceShader, render, render_with,

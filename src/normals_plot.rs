@@ -7,22 +7,33 @@
 use glam::DVec2;
 use plotters::prelude::*;
 
-use crate::profile::Profile;
+use crate::plot::PlotError;
+use crate::profile::{Profile, ProfileError};
 use crate::revolve::RevolveOptions;
 use crate::tangent::{self, PointTangent};
+
+/// Why [`profile_normals_svg`] drew nothing.
+#[derive(Debug, thiserror::Error)]
+pub enum NormalsPlotError {
+    /// The profile cannot be prepared as the options ask (a merge tolerance out of range, or too few points
+    /// left once duplicates merge), as [`profile_normals`] reports it.
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+    /// The plotting backend failed.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
 
 /// Normals are drawn this fraction of the profile's size long (at most 2.5 mean segment lengths).
 pub const NORMAL_LENGTH: f64 = 0.12;
 
 /// The estimated normals of `profile` as `opts` revolves it: per prepared point, one normal (two at a crease,
-/// incoming side first).
+/// incoming side first). Fails as [`Profile::prepare`] does with the options' merge tolerance and flip.
 pub fn profile_normals(
     profile: &Profile,
     opts: &RevolveOptions,
-) -> Result<Vec<(DVec2, Vec<DVec2>)>, String> {
-    let prep = profile
-        .prepare(opts.merge_tolerance, opts.flip)
-        .map_err(|e| e.to_string())?;
+) -> Result<Vec<(DVec2, Vec<DVec2>)>, ProfileError> {
+    let prep = profile.prepare(opts.merge_tolerance, opts.flip)?;
     let tangents = tangent::tangents(
         &prep.points,
         prep.closed,
@@ -75,7 +86,7 @@ pub fn profile_normals_svg(
     profile: &Profile,
     opts: &RevolveOptions,
     title: &str,
-) -> Result<String, String> {
+) -> Result<String, NormalsPlotError> {
     let points = profile_normals(profile, opts)?;
     let exact = match profile.derivatives() {
         Some(_) => Some(profile_normals(
@@ -105,30 +116,28 @@ pub fn profile_normals_svg(
     let half = 0.5 * size + pad;
     let (x0, x1, y0, y1) = (mid.x - half, mid.x + half, mid.y - half, mid.y + half);
     let mut svg = String::new();
-    {
+    // The drawing, whose every step can give the backend's error.
+    let mut draw = || -> Result<(), PlotError> {
         let root = SVGBackend::with_string(&mut svg, (640, 640)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 16))
             .margin(10)
             .x_label_area_size(30)
             .y_label_area_size(40)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
+            .build_cartesian_2d(x0..x1, y0..y1)?;
         chart
             .configure_mesh()
             .x_desc("x (radius)")
             .y_desc("y (axis)")
             .label_style(("sans-serif", 11))
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
         let grey = RGBColor(0x99, 0x99, 0x99);
         chart
             .draw_series(LineSeries::new(
                 [(0.0, y0), (0.0, y1)],
                 grey.stroke_width(1),
-            ))
-            .map_err(|e| e.to_string())?
+            ))?
             .label("axis of revolution")
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], grey));
         let mut line: Vec<(f64, f64)> = points.iter().map(|(p, _)| (p.x, p.y)).collect();
@@ -138,8 +147,7 @@ pub fn profile_normals_svg(
             line.push(first);
         }
         chart
-            .draw_series(LineSeries::new(line, BLACK.stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            .draw_series(LineSeries::new(line, BLACK.stroke_width(2)))?
             .label("profile")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
         let blue = RGBColor(0x1f, 0x77, 0xb4);
@@ -151,8 +159,7 @@ pub fn profile_normals_svg(
                 .draw_series(exact.iter().flat_map(|(p, ns)| {
                     ns.iter()
                         .map(|&n| PathElement::new(segment(*p, n), green.stroke_width(3)))
-                }))
-                .map_err(|e| e.to_string())?
+                }))?
                 .label("exact normal")
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], green));
         }
@@ -162,8 +169,7 @@ pub fn profile_normals_svg(
                     .iter()
                     .filter(|(_, ns)| ns.len() == 1)
                     .map(|(p, ns)| PathElement::new(segment(*p, ns[0]), blue.stroke_width(1))),
-            )
-            .map_err(|e| e.to_string())?
+            )?
             .label(format!("{} estimate", opts.estimator.name()))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], blue));
         chart
@@ -175,8 +181,7 @@ pub fn profile_normals_svg(
                         ns.iter()
                             .map(|&n| PathElement::new(segment(*p, n), red.stroke_width(1)))
                     }),
-            )
-            .map_err(|e| e.to_string())?
+            )?
             .label("crease: one normal per side")
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], red));
         chart
@@ -185,10 +190,11 @@ pub fn profile_normals_svg(
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 11))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())?;
-    }
+            .draw()?;
+        root.present()?;
+        Ok(())
+    };
+    draw()?;
     Ok(svg)
 }
 
@@ -238,5 +244,26 @@ mod tests {
             "{}",
             svg.matches("<polyline").count()
         );
+    }
+
+    /// Options the profile cannot be prepared with are the profile's error, naming the value, from both the
+    /// normals and the picture.
+    #[test]
+    fn a_bad_merge_tolerance_is_the_profiles_error() {
+        let sphere = Shape::parse("sphere").unwrap().profile(7);
+        let opts = RevolveOptions {
+            merge_tolerance: 0.5,
+            ..RevolveOptions::default()
+        };
+        let message = "merge tolerance 0.5 must be a finite number in [0, 0.01]";
+        let e = profile_normals(&sphere, &opts).unwrap_err();
+        assert_eq!(e, ProfileError::BadTolerance(0.5));
+        assert_eq!(e.to_string(), message);
+        let e = profile_normals_svg(&sphere, &opts, "sphere").unwrap_err();
+        assert!(
+            matches!(e, NormalsPlotError::Profile(ProfileError::BadTolerance(t)) if t == 0.5),
+            "{e:?}"
+        );
+        assert_eq!(e.to_string(), message);
     }
 }

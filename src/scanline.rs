@@ -12,6 +12,7 @@
 use plotters::prelude::*;
 
 use crate::image::{Image, srgb_encode};
+use crate::plot::PlotError;
 
 /// Rec. 709 luma weights for red, green and blue (ITU-R BT.709): the intensity of a pixel is
 /// `0.2126 R + 0.7152 G + 0.0722 B`. Applied to the 8-bit levels (sRGB-encoded unless linear output), they
@@ -147,8 +148,9 @@ fn slope_limit(derivatives: &[Vec<f64>]) -> f64 {
 /// intensity of each named curve (from [`scanline`], 0 ..= 255) above and its [`derivative`] below, one colour
 /// per curve with a legend in each. The derivative's axis spans the slopes inside the object (see
 /// `slope_limit`): the silhouette's steps are clipped, and the caption says so. Non-finite values (and the
-/// differences that touch them) leave gaps; empty curves draw only their legend entry. The caller writes the text (atomically, e.g. with [`crate::output::write_atomic`]).
-pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<String, String> {
+/// differences that touch them) leave gaps; empty curves draw only their legend entry. The caller writes the text (atomically, e.g. with
+/// [`crate::output::write_atomic`]). The only error is the plotting backend's ([`PlotError`]).
+pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<String, PlotError> {
     let derivatives: Vec<Vec<f64>> = curves.iter().map(|(_, v)| derivative(v)).collect();
     let columns = curves.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
     let x_max = (columns.max(2) - 1) as f64;
@@ -179,10 +181,8 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let body = root
-            .titled(&format!("{title} (row {row})"), ("sans-serif", 18))
-            .map_err(|e| e.to_string())?;
+        root.fill(&WHITE)?;
+        let body = root.titled(&format!("{title} (row {row})"), ("sans-serif", 18))?;
         let panels = body.split_evenly((2, 1));
         let charts = [
             (
@@ -206,8 +206,7 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
                 .margin(10)
                 .x_label_area_size(34)
                 .y_label_area_size(50)
-                .build_cartesian_2d(0.0..x_max, y0..y1)
-                .map_err(|e| e.to_string())?;
+                .build_cartesian_2d(0.0..x_max, y0..y1)?;
             chart
                 .configure_mesh()
                 .x_labels(10)
@@ -215,8 +214,7 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
                 .x_desc("x, pixel column")
                 .y_desc(y_desc)
                 .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(|e| e.to_string())?;
+                .draw()?;
             for (i, ((name, _), v)) in curves.iter().zip(values).enumerate() {
                 let color = curve_color(name, i);
                 let mut runs = finite_runs(v);
@@ -224,9 +222,7 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
                     runs.push(Vec::new());
                 }
                 for (k, run) in runs.into_iter().enumerate() {
-                    let series = chart
-                        .draw_series(LineSeries::new(run, color.stroke_width(2)))
-                        .map_err(|e| e.to_string())?;
+                    let series = chart.draw_series(LineSeries::new(run, color.stroke_width(2)))?;
                     if k == 0 {
                         series.label(*name).legend(move |(x, y)| {
                             PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
@@ -240,10 +236,9 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 11))
-                .draw()
-                .map_err(|e| e.to_string())?;
+                .draw()?;
         }
-        root.present().map_err(|e| e.to_string())?;
+        root.present()?;
     }
     Ok(svg)
 }

@@ -4,6 +4,7 @@
 use plotters::prelude::*;
 
 use super::{CaseResult, Study};
+use crate::plot::PlotError;
 use crate::raster::Shading;
 
 /// Panel size in the SVG, pixels.
@@ -19,8 +20,9 @@ fn mode_color(mode: Shading) -> RGBColor {
     }
 }
 
-/// The SVG text of the chart, for the study's [`super::StudyOptions::charted_estimator`].
-pub fn error_vs_time_svg(study: &Study) -> Result<String, String> {
+/// The SVG text of the chart, for the study's [`super::StudyOptions::charted_estimator`]. The only error is the
+/// plotting backend's ([`PlotError`]).
+pub fn error_vs_time_svg(study: &Study) -> Result<String, PlotError> {
     let o = &study.options;
     let est = o.charted_estimator();
     let combos: Vec<(String, super::StudyScene)> = o
@@ -38,7 +40,7 @@ pub fn error_vs_time_svg(study: &Study) -> Result<String, String> {
     {
         let size = (PANEL.0 * cols as u32, PANEL.1 * rows as u32);
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE)?;
         let panels = root.split_evenly((rows, cols));
         for ((shape, scene), area) in combos.iter().zip(panels.iter()) {
             let cases: Vec<&CaseResult> = study
@@ -67,8 +69,7 @@ pub fn error_vs_time_svg(study: &Study) -> Result<String, String> {
                 .build_cartesian_2d(
                     (x0 / 1.3..x1 * 1.3).log_scale(),
                     (y0 / 1.5..y1 * 1.5).log_scale(),
-                )
-                .map_err(|e| e.to_string())?;
+                )?;
             chart
                 .configure_mesh()
                 .x_labels(6)
@@ -76,8 +77,7 @@ pub fn error_vs_time_svg(study: &Study) -> Result<String, String> {
                 .x_desc("mesh + render time, ms")
                 .y_desc("RMSE, 8-bit steps")
                 .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(|e| e.to_string())?;
+                .draw()?;
             for &mode in &o.modes {
                 let mut line: Vec<&CaseResult> =
                     cases.iter().copied().filter(|r| r.mode == mode).collect();
@@ -88,25 +88,20 @@ pub fn error_vs_time_svg(study: &Study) -> Result<String, String> {
                     .collect();
                 let color = mode_color(mode);
                 chart
-                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                    .map_err(|e| e.to_string())?
+                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?
                     .label(mode.name())
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
                     });
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                    .map_err(|e| e.to_string())?;
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
                 // The segment count beside every other point, so the curve can be read as "S segments cost t ms".
-                chart
-                    .draw_series(line.iter().zip(&pts).step_by(2).map(|(r, &p)| {
-                        Text::new(
-                            format!("{}", r.segments),
-                            p,
-                            ("sans-serif", 10).into_font().color(&color),
-                        )
-                    }))
-                    .map_err(|e| e.to_string())?;
+                chart.draw_series(line.iter().zip(&pts).step_by(2).map(|(r, &p)| {
+                    Text::new(
+                        format!("{}", r.segments),
+                        p,
+                        ("sans-serif", 10).into_font().color(&color),
+                    )
+                }))?;
             }
             chart
                 .configure_series_labels()
@@ -114,10 +109,9 @@ pub fn error_vs_time_svg(study: &Study) -> Result<String, String> {
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 11))
-                .draw()
-                .map_err(|e| e.to_string())?;
+                .draw()?;
         }
-        root.present().map_err(|e| e.to_string())?;
+        root.present()?;
     }
     Ok(svg)
 }
