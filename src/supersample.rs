@@ -15,6 +15,31 @@ use crate::shade::Lighting;
 /// The sample counts [`render_supersampled`] accepts: square grids of 1, 2, 3 or 4 samples a side.
 pub const SAMPLES: [u32; 4] = [1, 4, 9, 16];
 
+/// Why [`render_supersampled`] refused to render.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SupersampleError {
+    /// The sample count is not one of [`SAMPLES`] (a square grid of 1 to 4 samples a side).
+    #[error("{0} samples per pixel is not supported: expected 1, 4, 9 or 16")]
+    Samples(u32),
+    /// The enlarged frame would have a side above [`MAX_DIMENSION`].
+    #[error(
+        "a {width}x{height} image at {samples} samples per pixel renders at {render_width}x{render_height}, \
+         above the largest side {MAX_DIMENSION}: use a smaller image or fewer samples"
+    )]
+    TooLarge {
+        /// The image's width asked for.
+        width: u32,
+        /// The image's height asked for.
+        height: u32,
+        /// The samples per pixel asked for.
+        samples: u32,
+        /// The enlarged frame's width, `√samples · width`.
+        render_width: u64,
+        /// The enlarged frame's height, `√samples · height`.
+        render_height: u64,
+    },
+}
+
 /// Renders like [`raster::render`], with `samples` (one of [`SAMPLES`]) samples per pixel: the frame is drawn at
 /// `k·width × k·height` (`k = √samples`) with the same camera and lighting, and each `k × k` block is averaged
 /// in linear light into one pixel of a `width × height` image. One sample is exactly [`raster::render`].
@@ -29,28 +54,23 @@ pub fn render_supersampled(
     lighting: &Lighting,
     opts: &RenderOptions,
     samples: u32,
-) -> Result<(Image, RenderStats), String> {
+) -> Result<(Image, RenderStats), SupersampleError> {
     let k = match samples {
         1 => 1,
         4 => 2,
         9 => 3,
         16 => 4,
-        _ => {
-            return Err(format!(
-                "{samples} samples per pixel is not supported: expected 1, 4, 9 or 16"
-            ));
-        }
+        _ => return Err(SupersampleError::Samples(samples)),
     };
     let side = |s: u32| s.checked_mul(k).filter(|&n| n <= MAX_DIMENSION);
     let (Some(width), Some(height)) = (side(opts.width), side(opts.height)) else {
-        return Err(format!(
-            "a {}x{} image at {samples} samples per pixel renders at {}x{}, above the largest side {MAX_DIMENSION}: \
-             use a smaller image or fewer samples",
-            opts.width,
-            opts.height,
-            u64::from(opts.width) * u64::from(k),
-            u64::from(opts.height) * u64::from(k),
-        ));
+        return Err(SupersampleError::TooLarge {
+            width: opts.width,
+            height: opts.height,
+            samples,
+            render_width: u64::from(opts.width) * u64::from(k),
+            render_height: u64::from(opts.height) * u64::from(k),
+        });
     };
     if k == 1 {
         return Ok(raster::render(mesh, camera, lighting, opts));
@@ -140,19 +160,50 @@ mod tests {
         };
         for bad in [0, 2, 3, 8, 25] {
             let err = render_supersampled(&mesh, &camera, &lighting, &opts, bad).unwrap_err();
-            assert!(err.contains(&format!("{bad} samples")), "{err}");
-            assert!(err.contains("1, 4, 9 or 16"), "{err}");
+            assert_eq!(err, SupersampleError::Samples(bad));
+            assert_eq!(
+                err.to_string(),
+                format!("{bad} samples per pixel is not supported: expected 1, 4, 9 or 16")
+            );
         }
         let wide = RenderOptions {
             width: MAX_DIMENSION / 2 + 1,
             ..opts.clone()
         };
         let err = render_supersampled(&mesh, &camera, &lighting, &wide, 4).unwrap_err();
-        assert!(err.contains(&MAX_DIMENSION.to_string()), "{err}");
+        let w = MAX_DIMENSION / 2 + 1;
+        assert_eq!(
+            err,
+            SupersampleError::TooLarge {
+                width: w,
+                height: 8,
+                samples: 4,
+                render_width: 2 * u64::from(w),
+                render_height: 16,
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "a {w}x8 image at 4 samples per pixel renders at {}x16, above the largest side {MAX_DIMENSION}: \
+                 use a smaller image or fewer samples",
+                2 * w
+            )
+        );
+        // A side whose enlargement overflows u32 is named in full.
         let huge = RenderOptions {
             width: u32::MAX,
             ..opts
         };
-        assert!(render_supersampled(&mesh, &camera, &lighting, &huge, 16).is_err());
+        let err = render_supersampled(&mesh, &camera, &lighting, &huge, 16).unwrap_err();
+        assert!(
+            matches!(err, SupersampleError::TooLarge { width: u32::MAX, render_width, .. } if render_width == 4 * u64::from(u32::MAX)),
+            "{err:?}"
+        );
+        assert!(
+            err.to_string()
+                .contains(&format!("renders at {}x32", 4 * u64::from(u32::MAX))),
+            "{err}"
+        );
     }
 }

@@ -6,7 +6,7 @@ use common::image_bits;
 
 use glam::Vec3;
 use revolve::raster::{self, NO_TRIANGLE};
-use revolve::supersample::render_supersampled;
+use revolve::supersample::{SupersampleError, render_supersampled};
 use revolve::{
     Camera, Lighting, Mesh, RenderOptions, RevolveOptions, Scene, Shading, Shape, render, revolve,
 };
@@ -146,13 +146,29 @@ fn flat_regions_keep_their_colour() {
 fn bad_sample_counts_and_oversized_frames_are_refused() {
     let (mesh, camera, lighting, opts) = sphere();
     let err = render_supersampled(&mesh, &camera, &lighting, &opts, 5).unwrap_err();
-    assert!(err.contains('5') && err.contains("1, 4, 9 or 16"), "{err}");
+    assert_eq!(err, SupersampleError::Samples(5));
+    assert_eq!(
+        err.to_string(),
+        "5 samples per pixel is not supported: expected 1, 4, 9 or 16"
+    );
     let tall = RenderOptions {
         height: raster::MAX_DIMENSION / 3 + 1,
         ..opts.clone()
     };
     let err = render_supersampled(&mesh, &camera, &lighting, &tall, 9).unwrap_err();
-    assert!(err.contains("65536"), "{err}");
+    let h = raster::MAX_DIMENSION / 3 + 1;
+    assert!(
+        matches!(err, SupersampleError::TooLarge { height, samples: 9, render_height, .. }
+            if height == h && render_height == 3 * u64::from(h)),
+        "{err:?}"
+    );
+    let err = err.to_string();
+    assert!(
+        err.contains(&format!(
+            "a {W}x{h} image at 9 samples per pixel renders at"
+        )) && err.contains("65536"),
+        "{err}"
+    );
     // At the limit itself it is fine (1-pixel-wide, so the test stays small).
     let edge = RenderOptions {
         width: 1,
