@@ -127,8 +127,7 @@ fn run_accuracy(cmd: &AccuracyCmd) -> Result<()> {
         opts.scenes = s
             .iter()
             .map(|k| StudyScene::parse(k))
-            .collect::<Result<_, _>>()
-            .map_err(anyhow::Error::msg)?;
+            .collect::<Result<_, _>>()?;
     }
     if let Some(m) = &cmd.modes {
         opts.modes = m.clone();
@@ -147,7 +146,7 @@ fn run_accuracy(cmd: &AccuracyCmd) -> Result<()> {
     }
     opts.points = cmd.points;
     opts.heatmap_segments = cmd.heatmap_segments;
-    opts.validate().map_err(anyhow::Error::msg)?;
+    opts.validate()?;
     // Refuse a non-empty folder before the work, not after it.
     if cmd.output.is_dir() && !cmd.force && std::fs::read_dir(&cmd.output)?.next().is_some() {
         bail!(
@@ -171,8 +170,7 @@ fn run_accuracy(cmd: &AccuracyCmd) -> Result<()> {
         indicatif::ProgressBar::hidden()
     };
     let start = Instant::now();
-    let study =
-        run(&opts, &mut |done, _| bar.set_position(done as u64)).map_err(anyhow::Error::msg)?;
+    let study = run(&opts, &mut |done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     let files = write_study(&study, &cmd.output, cmd.force)
         .with_context(|| format!("{}: cannot write the study", cmd.output.display()))?;

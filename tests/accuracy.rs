@@ -480,3 +480,111 @@ fn cli_accuracy_writes_the_study_and_refuses_bad_input() {
     }
     let _ = fs::remove_dir_all(&dir);
 }
+
+/// Unknown scenes and shapes and options out of range are typed errors naming the value, with the messages
+/// the CLI shows; `run` refuses them before any work.
+#[test]
+fn bad_names_and_options_are_typed_errors_naming_the_value() {
+    use accuracy::{SHAPE_NAMES, StudyError, StudyOptionsError, shape_named};
+    use revolve::{ShapeError, UnknownName};
+
+    let e = StudyScene::parse("disco").unwrap_err();
+    assert_eq!(
+        e,
+        UnknownName {
+            what: "scene",
+            name: "disco".into(),
+            expected: "specular, rig or point",
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "unknown scene `disco`: expected specular, rig or point"
+    );
+    assert_eq!(StudyScene::parse(" Point "), Ok(StudyScene::Point));
+
+    let e = shape_named(" @cube").unwrap_err();
+    assert!(
+        matches!(&e, ShapeError::Unknown(u) if u.what == "shape" && u.name == "cube"),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "unknown shape `cube`: expected sphere, ellipsoid, torus, cylinder, cone"
+    );
+    assert!(e.to_string().ends_with(&SHAPE_NAMES.join(", ")), "{e}");
+    for name in SHAPE_NAMES {
+        assert!(shape_named(&format!("@{name}")).is_ok(), "{name}");
+    }
+
+    let quick = StudyOptions::quick;
+    let cases = [
+        (
+            StudyOptions {
+                shapes: vec![],
+                ..quick()
+            },
+            StudyOptionsError::Empty("shapes"),
+            "--shapes needs at least one value",
+        ),
+        (
+            StudyOptions {
+                estimators: vec![],
+                ..quick()
+            },
+            StudyOptionsError::Empty("estimators"),
+            "--estimators needs at least one value",
+        ),
+        (
+            StudyOptions {
+                segments: vec![4, 2],
+                ..quick()
+            },
+            StudyOptionsError::Segments(2),
+            "--segments 2 is out of range: expected 3 to 65536",
+        ),
+        (
+            StudyOptions { size: 5, ..quick() },
+            StudyOptionsError::Size(5),
+            "--size 5 is out of range: expected 16 to 4096 pixels",
+        ),
+        (
+            StudyOptions {
+                repeats: 0,
+                ..quick()
+            },
+            StudyOptionsError::Repeats(0),
+            "--repeats 0 is out of range: expected 1 to 101",
+        ),
+        (
+            StudyOptions {
+                points: Some(2),
+                ..quick()
+            },
+            StudyOptionsError::Points(2),
+            "--points 2 is out of range: expected 3 to 65536",
+        ),
+    ];
+    for (opts, want, message) in cases {
+        let e = opts.validate().unwrap_err();
+        assert_eq!(e, want);
+        assert_eq!(e.to_string(), message);
+        // `run` gives the same error, before any case is run.
+        let mut calls = 0;
+        let e = accuracy::run(&opts, &mut |_, _| calls += 1).unwrap_err();
+        assert_eq!(e, StudyError::Options(want));
+        assert_eq!(e.to_string(), message);
+        assert_eq!(calls, 0);
+    }
+    let e = StudyOptions {
+        shapes: vec!["sphere".into(), "blob".into()],
+        ..quick()
+    }
+    .validate()
+    .unwrap_err();
+    assert!(
+        matches!(&e, StudyOptionsError::Shape(ShapeError::Unknown(u)) if u.name == "blob"),
+        "{e:?}"
+    );
+    assert!(e.to_string().starts_with("unknown shape `blob`"), "{e}");
+}

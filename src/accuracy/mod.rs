@@ -26,10 +26,11 @@ use crate::exact::ExactSurface;
 use crate::framing::default_lights;
 use crate::image::Image;
 use crate::metrics::{self, DEFAULT_SILHOUETTE_MARGIN, ImageError, NormalError};
-use crate::profile::Shape;
+use crate::names::UnknownName;
+use crate::profile::{Shape, ShapeError};
 use crate::raster::{RenderOptions, Shading, render};
 use crate::reference::render_reference;
-use crate::revolve::{RevolveOptions, revolve};
+use crate::revolve::{RevolveError, RevolveOptions, revolve};
 use crate::scene::Scene;
 use crate::shade::{Light, LightKind, Lighting, Viewer};
 use crate::tangent::Estimator;
@@ -70,12 +71,15 @@ impl StudyScene {
         }
     }
 
-    /// Parses a scene name (case-insensitive).
-    pub fn parse(s: &str) -> Result<StudyScene, String> {
-        StudyScene::ALL
-            .into_iter()
-            .find(|k| k.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| format!("unknown scene `{s}`: expected specular, rig or point"))
+    /// Parses a scene name (trimmed, case-insensitive); any other is an [`UnknownName`] naming it.
+    pub fn parse(s: &str) -> Result<StudyScene, UnknownName> {
+        crate::names::find(
+            &StudyScene::ALL,
+            StudyScene::name,
+            s,
+            "scene",
+            "specular, rig or point",
+        )
     }
 
     /// The scene's lighting for `camera`, with the shape's bounding sphere (`center`, `radius`).
@@ -110,6 +114,52 @@ impl StudyScene {
 
 /// The built-in shapes the study knows, by name, with their default parameters.
 pub const SHAPE_NAMES: [&str; 5] = ["sphere", "ellipsoid", "torus", "cylinder", "cone"];
+
+/// [`SHAPE_NAMES`] as [`shape_named`]'s error lists them.
+const SHAPE_LIST: &str = "sphere, ellipsoid, torus, cylinder, cone";
+
+/// Why [`StudyOptions::validate`] refused the options: the first value out of range, named by the
+/// `revolve accuracy` flag that sets it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StudyOptionsError {
+    /// A list to sweep is empty.
+    #[error("--{0} needs at least one value")]
+    Empty(
+        /// The list, by its flag's name (`shapes`, `scenes`, `modes`, `segments`, `estimators`).
+        &'static str,
+    ),
+    /// A shape name that is not one of [`SHAPE_NAMES`] (from [`shape_named`]).
+    #[error(transparent)]
+    Shape(#[from] ShapeError),
+    /// A segment count outside 3 ..= [`StudyOptions::MAX_SEGMENTS`].
+    #[error("--segments {0} is out of range: expected 3 to {max}", max = StudyOptions::MAX_SEGMENTS)]
+    Segments(u32),
+    /// An image side outside 16 ..= [`StudyOptions::MAX_SIZE`].
+    #[error("--size {0} is out of range: expected 16 to {max} pixels", max = StudyOptions::MAX_SIZE)]
+    Size(u32),
+    /// A repeat count outside 1 ..= [`StudyOptions::MAX_REPEATS`].
+    #[error("--repeats {0} is out of range: expected 1 to {max}", max = StudyOptions::MAX_REPEATS)]
+    Repeats(usize),
+    /// A fixed profile point count outside 3 ..= 65536.
+    #[error("--points {0} is out of range: expected 3 to 65536")]
+    Points(usize),
+}
+
+/// Why [`run`] made no study.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StudyError {
+    /// The options are out of range ([`StudyOptions::validate`]).
+    #[error(transparent)]
+    Options(#[from] StudyOptionsError),
+    /// A shape's mesh could not be made (which the built-in shapes never give within the options' limits).
+    #[error("{shape}: {error}")]
+    Revolve {
+        /// The shape's name, as the options give it.
+        shape: String,
+        /// Why (in the message itself, so it is not a `source` that a report would print twice).
+        error: RevolveError,
+    },
+}
 
 /// What to sweep. Every list is swept in full (a cross product); [`StudyOptions::default`] is the full study
 /// and [`StudyOptions::quick`] a reduced one that runs in well under a minute on two cores.
@@ -165,10 +215,10 @@ impl StudyOptions {
     }
 
     /// Checks every list and number, naming the first value out of range.
-    pub fn validate(&self) -> Result<(), String> {
-        let empty = |name: &str, len: usize| {
+    pub fn validate(&self) -> Result<(), StudyOptionsError> {
+        let empty = |name: &'static str, len: usize| {
             if len == 0 {
-                Err(format!("--{name} needs at least one value"))
+                Err(StudyOptionsError::Empty(name))
             } else {
                 Ok(())
             }
@@ -186,29 +236,18 @@ impl StudyOptions {
             .iter()
             .find(|&&s| !(3..=Self::MAX_SEGMENTS).contains(&s))
         {
-            return Err(format!(
-                "--segments {s} is out of range: expected 3 to {}",
-                Self::MAX_SEGMENTS
-            ));
+            return Err(StudyOptionsError::Segments(s));
         }
         if !(16..=Self::MAX_SIZE).contains(&self.size) {
-            return Err(format!(
-                "--size {} is out of range: expected 16 to {} pixels",
-                self.size,
-                Self::MAX_SIZE
-            ));
+            return Err(StudyOptionsError::Size(self.size));
         }
         if !(1..=Self::MAX_REPEATS).contains(&self.repeats) {
-            return Err(format!(
-                "--repeats {} is out of range: expected 1 to {}",
-                self.repeats,
-                Self::MAX_REPEATS
-            ));
+            return Err(StudyOptionsError::Repeats(self.repeats));
         }
         if let Some(p) = self.points
             && !(3..=1 << 16).contains(&p)
         {
-            return Err(format!("--points {p} is out of range: expected 3 to 65536"));
+            return Err(StudyOptionsError::Points(p));
         }
         Ok(())
     }
@@ -266,16 +305,18 @@ impl Default for StudyOptions {
     }
 }
 
-/// The built-in shape called `name` (with or without a leading `@`), at its default parameters.
-pub fn shape_named(name: &str) -> Result<Shape, String> {
+/// The built-in shape called `name` (with or without a leading `@`), at its default parameters. A name that is
+/// not one of [`SHAPE_NAMES`] is a [`ShapeError::Unknown`] naming it (trimmed, without the `@`).
+pub fn shape_named(name: &str) -> Result<Shape, ShapeError> {
     let name = name.trim().trim_start_matches('@');
     if !SHAPE_NAMES.contains(&name) {
-        return Err(format!(
-            "unknown shape `{name}`: expected {}",
-            SHAPE_NAMES.join(", ")
-        ));
+        return Err(ShapeError::Unknown(UnknownName {
+            what: "shape",
+            name: name.to_string(),
+            expected: SHAPE_LIST,
+        }));
     }
-    Shape::parse(name).map_err(|e| e.to_string())
+    Shape::parse(name)
 }
 
 /// One case of the study: a mesh of one shape, rendered in one mode under one scene, against the reference.
@@ -375,7 +416,7 @@ fn timed<T>(repeats: usize, mut f: impl FnMut() -> T) -> (f64, T) {
 pub fn run(
     options: &StudyOptions,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<Study, String> {
+) -> Result<Study, StudyError> {
     options.validate()?;
     let total = options.case_count();
     let mut done = 0;
@@ -384,7 +425,7 @@ pub fn run(
     let heat_segments = options.heatmap_count();
     let size = options.size;
     for name in &options.shapes {
-        let shape = shape_named(name)?;
+        let shape = shape_named(name).map_err(StudyOptionsError::from)?;
         let surface = ExactSurface::new(shape);
         let (center, radius) = surface.bounding_sphere();
         let (center, radius) = (center.as_vec3(), radius as f32);
@@ -414,7 +455,10 @@ pub fn run(
                     .with_segments(segments)
                     .with_estimator(estimator);
                 let (mesh_ms, built) = timed(options.repeats, || revolve(&profile, &ropt));
-                let (mesh, _) = built.map_err(|e| format!("{name}: {e}"))?;
+                let (mesh, _) = built.map_err(|error| StudyError::Revolve {
+                    shape: name.clone(),
+                    error,
+                })?;
                 let normal = metrics::normal_error(&mesh, &surface);
                 let chord_error = metrics::surface_distance(&mesh, &surface);
                 let covered = metrics::mesh_coverage(&mesh, &camera, size, size);
