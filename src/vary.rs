@@ -25,7 +25,7 @@ use crate::compare::{CompareOptions, mode_title};
 use crate::image::Image;
 use crate::profile::Profile;
 use crate::raster::Shading;
-use crate::revolve::{RevolveOptions, revolve};
+use crate::revolve::{RevolveError, RevolveOptions, revolve};
 use crate::shade::{LightKind, Lighting, Viewer};
 use crate::tangent::Estimator;
 
@@ -93,9 +93,90 @@ impl Key {
     pub fn changes_mesh(self) -> bool {
         matches!(self, Key::Segments | Key::Estimator | Key::Crease)
     }
+
+    /// The values the key takes, as [`SweepParseError::BadValue`] says them (`a shininess (a number >= 0)`).
+    fn expected(self) -> String {
+        match self {
+            Key::Shininess => "a shininess (a number >= 0)".into(),
+            Key::Crease => "a crease angle (0 to 180 degrees)".into(),
+            Key::Specular | Key::Diffuse | Key::Ambient | Key::Emission | Key::AmbientLight => {
+                "a colour (a grey level like 0.5, or r:g:b, each >= 0)".into()
+            }
+            Key::LightDirection(_) => "a direction x:y:z (not zero)".into(),
+            Key::LightPosition(_) => "a position x:y:z".into(),
+            Key::Segments => format!("a segment count (3 to {})", RevolveOptions::MAX_SEGMENTS),
+            Key::Estimator => "an estimator (forward, central, weighted or analytic)".into(),
+            Key::Viewer => "a viewer (distant or local)".into(),
+        }
+    }
 }
 
-fn parse_key(k: &str) -> Result<Key, String> {
+/// Why a `--vary` text does not parse as a [`Sweep`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SweepParseError {
+    /// No `=` between the key and the values.
+    #[error("expected KEY=V1,V2,… (keys: {KEYS})")]
+    NoEquals(
+        /// The whole text given.
+        String,
+    ),
+    /// A key that is none of [`KEYS`] (or a light number that is not 1 or more).
+    #[error("unknown key `{}`: expected one of {KEYS} (N counts lights from 1)", crate::echo::text(.0))]
+    UnknownKey(
+        /// The key as written (trimmed).
+        String,
+    ),
+    /// A value that is not one the key takes (not a number, out of range, not a name the key knows).
+    #[error("{name}: `{}` is not {}", crate::echo::text(value), key.expected())]
+    BadValue {
+        /// The key as written (trimmed).
+        name: String,
+        /// The key.
+        key: Key,
+        /// The value as written.
+        value: String,
+    },
+    /// Nothing but commas and spaces after the `=`.
+    #[error("{name}: no values (expected {name}=V1,V2,…)")]
+    NoValues {
+        /// The key as written (trimmed).
+        name: String,
+    },
+}
+
+/// Why a value of a sweep cannot apply to a scene ([`apply`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ApplyError {
+    /// `light.N.…` names a light the scene does not have.
+    #[error("light.{light}: the scene has {lights} light(s)")]
+    NoSuchLight {
+        /// The light's number as written, from 1.
+        light: usize,
+        /// How many lights the scene has.
+        lights: usize,
+    },
+    /// A value of another kind than the key takes (a parsed [`Sweep`] never pairs them so).
+    #[error("internal: a value of the wrong kind")]
+    WrongKind {
+        /// The key.
+        key: Key,
+        /// The value given for it.
+        value: Value,
+    },
+}
+
+/// Why [`sweep_sheet`] drew no sheet.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SweepSheetError {
+    /// A value cannot apply to the scene (a light it does not have).
+    #[error(transparent)]
+    Apply(#[from] ApplyError),
+    /// A column's mesh (or the shared one) could not be made.
+    #[error(transparent)]
+    Revolve(#[from] RevolveError),
+}
+
+fn parse_key(k: &str) -> Result<Key, SweepParseError> {
     Ok(match k {
         "shininess" => Key::Shininess,
         "specular" => Key::Specular,
@@ -116,19 +197,18 @@ fn parse_key(k: &str) -> Result<Key, String> {
             match (parts.as_slice(), n) {
                 (["light", _, "direction"], Some(n)) => Key::LightDirection(n - 1),
                 (["light", _, "position"], Some(n)) => Key::LightPosition(n - 1),
-                _ => {
-                    return Err(format!(
-                        "unknown key `{}`: expected one of {KEYS} (N counts lights from 1)",
-                        crate::echo::text(k)
-                    ));
-                }
+                _ => return Err(SweepParseError::UnknownKey(k.to_string())),
             }
         }
     })
 }
 
-fn parse_value(key: Key, name: &str, v: &str) -> Result<Value, String> {
-    let bad = |what: &str| format!("{name}: `{}` is not {what}", crate::echo::text(v));
+fn parse_value(key: Key, name: &str, v: &str) -> Result<Value, SweepParseError> {
+    let bad = || SweepParseError::BadValue {
+        name: name.to_string(),
+        key,
+        value: v.to_string(),
+    };
     let number = |s: &str| s.trim().parse::<f32>().ok().filter(|x| x.is_finite());
     let vector = |grey_ok: bool| -> Option<Vec3> {
         let parts: Vec<&str> = v.split(':').collect();
@@ -141,66 +221,63 @@ fn parse_value(key: Key, name: &str, v: &str) -> Result<Value, String> {
     Ok(match key {
         Key::Shininess => match number(v) {
             Some(x) if x >= 0.0 => Value::Number(x),
-            _ => return Err(bad("a shininess (a number >= 0)")),
+            _ => return Err(bad()),
         },
         Key::Crease => match number(v) {
             Some(x) if (0.0..=180.0).contains(&x) => Value::Number(x),
-            _ => return Err(bad("a crease angle (0 to 180 degrees)")),
+            _ => return Err(bad()),
         },
         Key::Specular | Key::Diffuse | Key::Ambient | Key::Emission | Key::AmbientLight => {
             match vector(true) {
                 Some(c) if c.min_element() >= 0.0 && c.max_element() <= crate::scene::MAX_COLOR => {
                     Value::Vector(c)
                 }
-                _ => return Err(bad("a colour (a grey level like 0.5, or r:g:b, each >= 0)")),
+                _ => return Err(bad()),
             }
         }
         Key::LightDirection(_) => match vector(false) {
             Some(d) if d.length() > 0.0 => Value::Vector(d.normalize()),
-            _ => return Err(bad("a direction x:y:z (not zero)")),
+            _ => return Err(bad()),
         },
         Key::LightPosition(_) => match vector(false) {
             Some(p) => Value::Vector(p),
-            None => return Err(bad("a position x:y:z")),
+            None => return Err(bad()),
         },
         Key::Segments => match v.trim().parse::<u32>() {
             Ok(n) if (3..=RevolveOptions::MAX_SEGMENTS).contains(&n) => Value::Count(n),
-            _ => {
-                return Err(bad(&format!(
-                    "a segment count (3 to {})",
-                    RevolveOptions::MAX_SEGMENTS
-                )));
-            }
+            _ => return Err(bad()),
         },
         Key::Estimator => match v.trim().parse::<Estimator>() {
             Ok(e) => Value::Estimator(e),
-            Err(_) => return Err(bad("an estimator (forward, central, weighted or analytic)")),
+            Err(_) => return Err(bad()),
         },
         Key::Viewer => match v.trim() {
             "distant" => Value::Local(false),
             "local" => Value::Local(true),
-            _ => return Err(bad("a viewer (distant or local)")),
+            _ => return Err(bad()),
         },
     })
 }
 
 impl FromStr for Sweep {
-    type Err = String;
+    type Err = SweepParseError;
 
     /// Parses `KEY=V1,V2,…` (at least one value).
-    fn from_str(s: &str) -> Result<Sweep, String> {
+    fn from_str(s: &str) -> Result<Sweep, SweepParseError> {
         let (name, list) = s
             .split_once('=')
-            .ok_or_else(|| format!("expected KEY=V1,V2,… (keys: {KEYS})"))?;
+            .ok_or_else(|| SweepParseError::NoEquals(s.to_string()))?;
         let name = name.trim();
         let key = parse_key(name)?;
         let values = list
             .split(',')
             .filter(|v| !v.trim().is_empty())
             .map(|v| Ok((v.trim().to_string(), parse_value(key, name, v)?)))
-            .collect::<Result<Vec<_>, String>>()?;
+            .collect::<Result<Vec<_>, SweepParseError>>()?;
         if values.is_empty() {
-            return Err(format!("{name}: no values (expected {name}=V1,V2,…)"));
+            return Err(SweepParseError::NoValues {
+                name: name.to_string(),
+            });
         }
         Ok(Sweep {
             name: name.to_string(),
@@ -217,24 +294,24 @@ impl fmt::Display for Sweep {
     }
 }
 
-/// Why a value cannot apply to this scene.
+/// Applies one value of a sweep for `key` to `lighting` and `revolve` (a viewer's value placed with `camera`);
+/// an [`ApplyError`] when it cannot apply to this scene.
 pub fn apply(
     key: Key,
     value: Value,
     lighting: &mut Lighting,
     revolve: &mut RevolveOptions,
     camera: &Camera,
-) -> Result<(), String> {
+) -> Result<(), ApplyError> {
     let m = &mut lighting.material;
-    let light = |lighting: &mut Lighting, n: usize| -> Result<usize, String> {
+    let light = |lighting: &mut Lighting, n: usize| -> Result<usize, ApplyError> {
         if n < lighting.lights.len() {
             Ok(n)
         } else {
-            Err(format!(
-                "light.{}: the scene has {} light(s)",
-                n + 1,
-                lighting.lights.len()
-            ))
+            Err(ApplyError::NoSuchLight {
+                light: n + 1,
+                lights: lighting.lights.len(),
+            })
         }
     };
     match (key, value) {
@@ -265,7 +342,7 @@ pub fn apply(
                 attenuation: crate::scene::DEFAULT_ATTENUATION,
             };
         }
-        _ => return Err("internal: a value of the wrong kind".into()),
+        _ => return Err(ApplyError::WrongKind { key, value }),
     }
     Ok(())
 }
@@ -283,14 +360,14 @@ pub fn sweep_sheet(
     lighting: &Lighting,
     background: Vec3,
     opts: &CompareOptions,
-) -> Result<Image, String> {
+) -> Result<Image, SweepSheetError> {
     let layout = opts.layout(sweep.values.len(), modes.len(), 3);
     let mut out = layout.canvas(opts.gutter_color);
     // One mesh for every column unless the key changes it.
     let shared = if sweep.key.changes_mesh() {
         None
     } else {
-        Some(revolve(profile, revolve_opts).map_err(|e| e.to_string())?.0)
+        Some(revolve(profile, revolve_opts)?.0)
     };
     for (c, (text, value)) in sweep.values.iter().enumerate() {
         let (mut l, mut r) = (lighting.clone(), *revolve_opts);
@@ -299,7 +376,7 @@ pub fn sweep_sheet(
         let mesh = match &shared {
             Some(m) => m,
             None => {
-                own = revolve(profile, &r).map_err(|e| e.to_string())?.0;
+                own = revolve(profile, &r)?.0;
                 &own
             }
         };
@@ -345,24 +422,192 @@ mod tests {
             .parse()
             .unwrap();
         assert!(s.key.changes_mesh() && s.values.len() == 4);
-        for (text, needle) in [
+        let bad = |name: &str, key, value: &str| SweepParseError::BadValue {
+            name: name.into(),
+            key,
+            value: value.into(),
+        };
+        let unknown = format!("expected one of {KEYS} (N counts lights from 1)");
+        for (text, want, message) in [
             (
                 "glossiness=1",
-                "unknown key `glossiness`: expected one of shininess",
+                SweepParseError::UnknownKey("glossiness".into()),
+                format!("unknown key `glossiness`: {unknown}"),
             ),
-            ("light.0.direction=0:1:0", "unknown key"),
-            ("shininess=abc", "shininess: `abc` is not a shininess"),
-            ("shininess=-1", "is not a shininess"),
-            ("segments=2", "is not a segment count"),
-            ("estimator=best", "is not an estimator"),
-            ("viewer=near", "is not a viewer"),
-            ("light.1.position=1:2", "is not a position"),
-            ("crease=200", "is not a crease angle"),
-            ("shininess=", "no values"),
-            ("shininess", "expected KEY=V1,V2"),
+            (
+                "light.0.direction=0:1:0",
+                SweepParseError::UnknownKey("light.0.direction".into()),
+                format!("unknown key `light.0.direction`: {unknown}"),
+            ),
+            (
+                "shininess=abc",
+                bad("shininess", Key::Shininess, "abc"),
+                "shininess: `abc` is not a shininess (a number >= 0)".into(),
+            ),
+            (
+                "shininess=-1",
+                bad("shininess", Key::Shininess, "-1"),
+                "shininess: `-1` is not a shininess (a number >= 0)".into(),
+            ),
+            (
+                "segments=2",
+                bad("segments", Key::Segments, "2"),
+                format!(
+                    "segments: `2` is not a segment count (3 to {})",
+                    RevolveOptions::MAX_SEGMENTS
+                ),
+            ),
+            (
+                "estimator=best",
+                bad("estimator", Key::Estimator, "best"),
+                "estimator: `best` is not an estimator (forward, central, weighted or analytic)"
+                    .into(),
+            ),
+            (
+                "viewer=near",
+                bad("viewer", Key::Viewer, "near"),
+                "viewer: `near` is not a viewer (distant or local)".into(),
+            ),
+            (
+                "light.1.position=1:2",
+                bad("light.1.position", Key::LightPosition(0), "1:2"),
+                "light.1.position: `1:2` is not a position x:y:z".into(),
+            ),
+            (
+                "light.2.direction=0:0:0",
+                bad("light.2.direction", Key::LightDirection(1), "0:0:0"),
+                "light.2.direction: `0:0:0` is not a direction x:y:z (not zero)".into(),
+            ),
+            (
+                "diffuse=0.5,red",
+                bad("diffuse", Key::Diffuse, "red"),
+                "diffuse: `red` is not a colour (a grey level like 0.5, or r:g:b, each >= 0)"
+                    .into(),
+            ),
+            (
+                "crease=200",
+                bad("crease", Key::Crease, "200"),
+                "crease: `200` is not a crease angle (0 to 180 degrees)".into(),
+            ),
+            (
+                "shininess=",
+                SweepParseError::NoValues {
+                    name: "shininess".into(),
+                },
+                "shininess: no values (expected shininess=V1,V2,…)".into(),
+            ),
+            (
+                "shininess",
+                SweepParseError::NoEquals("shininess".into()),
+                format!("expected KEY=V1,V2,… (keys: {KEYS})"),
+            ),
         ] {
             let e = text.parse::<Sweep>().unwrap_err();
-            assert!(e.contains(needle), "{text}: {e}");
+            assert_eq!(e, want, "{text}");
+            assert_eq!(e.to_string(), message, "{text}");
         }
+        // Control characters in a key are escaped in the message.
+        let e = "glo\u{1b}ss=1".parse::<Sweep>().unwrap_err();
+        assert_eq!(e, SweepParseError::UnknownKey("glo\u{1b}ss".into()));
+        assert!(
+            e.to_string().starts_with("unknown key `glo\\u{1b}ss`"),
+            "{e}"
+        );
+    }
+
+    fn scene() -> (Profile, Camera, Lighting) {
+        let profile = Profile::parse("0 0\n1 0.5\n0 1\n").unwrap();
+        let camera = Camera::framing(
+            Vec3::ZERO,
+            1.0,
+            crate::camera::Projection::Perspective { fov_y_deg: 35.0 },
+        );
+        let lighting = crate::scene::Scene::default().lighting(&camera);
+        (profile, camera, lighting)
+    }
+
+    /// A light the scene does not have, and a value of the wrong kind, are refused naming them.
+    #[test]
+    fn values_that_cannot_apply_are_named() {
+        let (_, camera, mut lighting) = scene();
+        let lights = lighting.lights.len();
+        let mut r = RevolveOptions::default();
+        let e = apply(
+            Key::LightPosition(8),
+            Value::Vector(Vec3::ONE),
+            &mut lighting,
+            &mut r,
+            &camera,
+        )
+        .unwrap_err();
+        assert_eq!(e, ApplyError::NoSuchLight { light: 9, lights });
+        assert_eq!(
+            e.to_string(),
+            format!("light.9: the scene has {lights} light(s)")
+        );
+        let e = apply(
+            Key::Shininess,
+            Value::Local(true),
+            &mut lighting,
+            &mut r,
+            &camera,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e,
+            ApplyError::WrongKind {
+                key: Key::Shininess,
+                value: Value::Local(true)
+            }
+        );
+        assert_eq!(e.to_string(), "internal: a value of the wrong kind");
+        apply(
+            Key::Shininess,
+            Value::Number(5.0),
+            &mut lighting,
+            &mut r,
+            &camera,
+        )
+        .unwrap();
+        assert_eq!(lighting.material.shininess, 5.0);
+    }
+
+    /// The sheet refuses a light the scene lacks, and passes a column's revolve error on as it is.
+    #[test]
+    fn sweep_sheet_errors_are_the_apply_or_revolve_error() {
+        let (profile, camera, lighting) = scene();
+        let draw = |sweep: &str| {
+            sweep_sheet(
+                &profile,
+                &RevolveOptions::default().with_segments(8),
+                &sweep.parse().unwrap(),
+                &[Shading::Phong],
+                &camera,
+                &lighting,
+                Vec3::ZERO,
+                &CompareOptions::default(),
+            )
+            .unwrap_err()
+        };
+        let e = draw("light.9.direction=0:1:0");
+        let lights = lighting.lights.len();
+        assert_eq!(
+            e,
+            SweepSheetError::Apply(ApplyError::NoSuchLight { light: 9, lights })
+        );
+        assert_eq!(
+            e.to_string(),
+            format!("light.9: the scene has {lights} light(s)")
+        );
+        // The analytic estimator needs a built-in shape's derivatives; these are points.
+        let e = draw("estimator=analytic");
+        let SweepSheetError::Revolve(inner @ RevolveError::AnalyticNeedsDerivatives(_)) = &e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(e.to_string(), inner.to_string());
+        assert!(
+            e.to_string().contains("the analytic estimator needs"),
+            "{e}"
+        );
     }
 }
