@@ -14,6 +14,16 @@ use glam::Vec3;
 /// numbered after welding by position ([`Mesh::weld_by_position`]): each is the first vertex at its position.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ManifoldError {
+    /// A triangle refers to a vertex the mesh does not have.
+    #[error("triangle {triangle}: index {index} out of range (vertex count {vertices})")]
+    IndexOutOfRange {
+        /// The triangle's index.
+        triangle: usize,
+        /// The index it holds.
+        index: u32,
+        /// How many vertices the mesh has.
+        vertices: usize,
+    },
     /// Two corners of a triangle are the same vertex once welded: the triangle has an edge of zero length.
     #[error("triangle {triangle} has a collapsed edge after welding")]
     CollapsedEdge {
@@ -195,12 +205,21 @@ impl Mesh {
 
     /// Checks that the mesh is a closed, consistently oriented 2-manifold once vertices with bitwise-equal
     /// positions are welded: every directed edge appears exactly once and its reverse exactly once. The error
-    /// names the first problem found (vertices by their welded index).
+    /// names the first problem found (vertices by their welded index); an index past the last vertex is one,
+    /// not a panic.
     pub fn check_closed_manifold(&self) -> Result<(), ManifoldError> {
         let weld = self.weld_by_position();
         let mut edges: HashMap<(u32, u32), u32> = HashMap::with_capacity(self.indices.len());
         for t in 0..self.triangle_count() {
-            let [a, b, c] = self.triangle(t).map(|i| weld[i as usize]);
+            let corners = self.triangle(t);
+            if let Some(&index) = corners.iter().find(|&&i| i as usize >= weld.len()) {
+                return Err(ManifoldError::IndexOutOfRange {
+                    triangle: t,
+                    index,
+                    vertices: weld.len(),
+                });
+            }
+            let [a, b, c] = corners.map(|i| weld[i as usize]);
             for (p, q) in [(a, b), (b, c), (c, a)] {
                 if p == q {
                     return Err(ManifoldError::CollapsedEdge { triangle: t });
@@ -317,6 +336,23 @@ mod tests {
             format!(
                 "directed edge {from}->{to} is used 2 times (inconsistent winding or non-manifold)"
             )
+        );
+
+        // An index past the last vertex is refused, not followed.
+        let e = mesh(&TETRA, &[[0, 2, 1], [0, 1, 7]])
+            .check_closed_manifold()
+            .unwrap_err();
+        assert_eq!(
+            e,
+            ManifoldError::IndexOutOfRange {
+                triangle: 1,
+                index: 7,
+                vertices: 4
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "triangle 1: index 7 out of range (vertex count 4)"
         );
 
         // One face missing: its three edges have only one triangle each.
