@@ -109,13 +109,13 @@ fn curve_color(name: &str, index: usize) -> RGBColor {
 }
 
 /// The stretches of consecutive finite values of `v` as `(x, value)` points (`x` the index): a NaN or infinity
-/// breaks the line instead of reaching the SVG as a coordinate.
+/// breaks the line instead of reaching the SVG as a coordinate. Values are clamped to ±[`MAX_DRAWN`].
 fn finite_runs(v: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let mut runs = Vec::new();
     let mut run = Vec::new();
     for (i, &y) in v.iter().enumerate() {
         if y.is_finite() {
-            run.push((i as f64, y));
+            run.push((i as f64, y.clamp(-MAX_DRAWN, MAX_DRAWN)));
         } else if !run.is_empty() {
             runs.push(std::mem::take(&mut run));
         }
@@ -128,7 +128,8 @@ fn finite_runs(v: &[f64]) -> Vec<Vec<(f64, f64)>> {
 
 /// The half-range of the derivative chart: 1.5 × the 98th percentile of the finite `|d|` (at least 1), so the
 /// few huge steps where the row crosses the silhouette (object against background) do not flatten the slopes
-/// inside the object, which are what the chart is for; larger values are drawn clipped at the range.
+/// inside the object, which are what the chart is for; larger values are drawn clipped at the range. At most
+/// [`MAX_DRAWN`].
 fn slope_limit(derivatives: &[Vec<f64>]) -> f64 {
     let mut mags: Vec<f64> = derivatives
         .iter()
@@ -141,8 +142,14 @@ fn slope_limit(derivatives: &[Vec<f64>]) -> f64 {
     }
     mags.sort_by(f64::total_cmp);
     let p98 = mags[(mags.len() - 1) * 98 / 100];
-    (1.5 * p98).max(1.0)
+    (1.5 * p98).clamp(1.0, MAX_DRAWN)
 }
+
+/// The largest magnitude drawn, and the largest half-range of the derivative chart: far beyond any 8-bit level
+/// or step between two (at most 255), so it changes nothing for a [`scanline`], and small enough that the
+/// pixel coordinates of curves built by hand with huge values stay within plotters' `i32` (beyond it, its
+/// coordinate mapping overflows).
+const MAX_DRAWN: f64 = 1e6;
 
 /// The SVG text of a scanline plot of `row`: two stacked charts sharing the x axis (pixel column), the
 /// intensity of each named curve (from [`scanline`], 0 ..= 255) above and its [`derivative`] below, one colour

@@ -588,3 +588,36 @@ fn bad_names_and_options_are_typed_errors_naming_the_value() {
     );
     assert!(e.to_string().starts_with("unknown shape `blob`"), "{e}");
 }
+
+/// The chart of a study built (or edited) by hand leaves out the cases it cannot draw (an infinite time or
+/// error) and draws the rest, without a panic or an unbounded axis.
+#[test]
+fn the_chart_leaves_out_cases_with_infinite_values() {
+    let opts = StudyOptions {
+        shapes: vec!["sphere".into()],
+        scenes: vec![StudyScene::Rig],
+        segments: vec![4, 8],
+        estimators: vec![Estimator::Central],
+        size: 16,
+        repeats: 1,
+        ..StudyOptions::default()
+    };
+    let study = accuracy::run(&opts, &mut |_, _| {}).unwrap();
+    let whole = accuracy::error_vs_time_svg(&study).unwrap();
+    for v in [f64::INFINITY, f64::MAX, f64::NAN] {
+        let mut s = study.clone();
+        s.rows[0].mesh_ms = v;
+        s.rows[1].image.rmse = v;
+        let svg = accuracy::error_vs_time_svg(&s).unwrap_or_else(|e| panic!("{v}: {e}"));
+        assert!(svg.starts_with("<svg") && svg.contains("phong"), "{v}");
+        if v.is_nan() {
+            continue; // drawn on the floors
+        }
+        // Every case infinite: the panel is left empty.
+        for r in &mut s.rows {
+            r.render_ms = v;
+        }
+        let svg = accuracy::error_vs_time_svg(&s).unwrap_or_else(|e| panic!("{v}: {e}"));
+        assert!(svg.starts_with("<svg") && svg.len() <= whole.len(), "{v}");
+    }
+}

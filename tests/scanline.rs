@@ -207,6 +207,13 @@ fn plot_svg_survives_empty_and_non_finite_input() {
             .unwrap()
             .contains("flat")
     );
+    // Huge values (far outside 0 ..= 255, from curves built by hand) are drawn clamped: no panic in the
+    // plotting backend's coordinate mapping or axis labels.
+    for v in [1e7, 1e20, 1e300, f64::MAX] {
+        let svg = plot_svg(&[("huge", vec![0.0, v, -v, 0.0, v])], 0, "huge")
+            .unwrap_or_else(|e| panic!("{v}: {e}"));
+        assert!(svg.contains("huge") && svg.contains("clipped"), "{v}");
+    }
     // Along a row outside the image the scanline is empty, and so is its derivative.
     let img = Image::filled(4, 4, [0.5; 3]);
     assert!(scanline(&img, 4, false).is_empty());

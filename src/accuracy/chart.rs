@@ -12,6 +12,17 @@ const PANEL: (u32, u32) = (420, 320);
 /// The smallest RMSE drawn: a case with no error at all is drawn on this floor (a log axis has no zero).
 pub const RMSE_FLOOR: f64 = 0.01;
 
+/// The largest time (ms) or RMSE drawn: a case beyond it (an infinite one, say, in a [`Study`] built by hand) is
+/// left out, so the axes' ranges stay finite.
+const MAX_DRAWN: f64 = 1e300;
+
+/// A case's point on the chart, `(total ms, RMSE)`, on the floors (a NaN on its floor), or `None` beyond
+/// [`MAX_DRAWN`].
+fn point(r: &CaseResult) -> Option<(f64, f64)> {
+    let (x, y) = (r.total_ms().max(1e-3), r.image.rmse.max(RMSE_FLOOR));
+    (x <= MAX_DRAWN && y <= MAX_DRAWN).then_some((x, y))
+}
+
 fn mode_color(mode: Shading) -> RGBColor {
     match mode {
         Shading::Faceted => RGBColor(0x1f, 0x77, 0xb4),
@@ -21,7 +32,8 @@ fn mode_color(mode: Shading) -> RGBColor {
 }
 
 /// The SVG text of the chart, for the study's [`super::StudyOptions::charted_estimator`]. The only error is the
-/// plotting backend's ([`PlotError`]).
+/// plotting backend's ([`PlotError`]). Cases with an infinite time or error (which [`super::run`] never gives)
+/// are left out.
 pub fn error_vs_time_svg(study: &Study) -> Result<String, PlotError> {
     let o = &study.options;
     let est = o.charted_estimator();
@@ -47,14 +59,14 @@ pub fn error_vs_time_svg(study: &Study) -> Result<String, PlotError> {
                 .rows
                 .iter()
                 .filter(|r| &r.shape == shape && r.scene == *scene && r.estimator == est)
+                .filter(|r| point(r).is_some())
                 .collect();
             if cases.is_empty() {
                 continue;
             }
             let (mut x0, mut x1) = (f64::INFINITY, 0.0f64);
             let (mut y0, mut y1) = (f64::INFINITY, 0.0f64);
-            for r in &cases {
-                let (x, y) = (r.total_ms().max(1e-3), r.image.rmse.max(RMSE_FLOOR));
+            for (x, y) in cases.iter().filter_map(|r| point(r)) {
                 (x0, x1) = (x0.min(x), x1.max(x));
                 (y0, y1) = (y0.min(y), y1.max(y));
             }
@@ -82,10 +94,7 @@ pub fn error_vs_time_svg(study: &Study) -> Result<String, PlotError> {
                 let mut line: Vec<&CaseResult> =
                     cases.iter().copied().filter(|r| r.mode == mode).collect();
                 line.sort_by_key(|r| r.segments);
-                let pts: Vec<(f64, f64)> = line
-                    .iter()
-                    .map(|r| (r.total_ms().max(1e-3), r.image.rmse.max(RMSE_FLOOR)))
-                    .collect();
+                let pts: Vec<(f64, f64)> = line.iter().filter_map(|r| point(r)).collect();
                 let color = mode_color(mode);
                 chart
                     .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?
