@@ -148,10 +148,11 @@ pub enum SweepParseError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ApplyError {
     /// `light.N.…` names a light the scene does not have.
-    #[error("light.{light}: the scene has {lights} light(s)")]
+    #[error("light.{}: the scene has {lights} light(s)", *index as u128 + 1)]
     NoSuchLight {
-        /// The light's number as written, from 1.
-        light: usize,
+        /// The light's index from 0, as [`Key::LightDirection`] and [`Key::LightPosition`] hold it (`N` is one
+        /// more).
+        index: usize,
         /// How many lights the scene has.
         lights: usize,
     },
@@ -309,7 +310,7 @@ pub fn apply(
             Ok(n)
         } else {
             Err(ApplyError::NoSuchLight {
-                light: n + 1,
+                index: n,
                 lights: lighting.lights.len(),
             })
         }
@@ -540,7 +541,7 @@ mod tests {
             &camera,
         )
         .unwrap_err();
-        assert_eq!(e, ApplyError::NoSuchLight { light: 9, lights });
+        assert_eq!(e, ApplyError::NoSuchLight { index: 8, lights });
         assert_eq!(
             e.to_string(),
             format!("light.9: the scene has {lights} light(s)")
@@ -561,6 +562,22 @@ mod tests {
             }
         );
         assert_eq!(e.to_string(), "internal: a value of the wrong kind");
+        // The last index there is is named without overflowing.
+        let e = apply(
+            Key::LightDirection(usize::MAX),
+            Value::Vector(Vec3::Y),
+            &mut lighting,
+            &mut r,
+            &camera,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "light.{}: the scene has {lights} light(s)",
+                usize::MAX as u128 + 1
+            )
+        );
         apply(
             Key::Shininess,
             Value::Number(5.0),
@@ -593,7 +610,7 @@ mod tests {
         let lights = lighting.lights.len();
         assert_eq!(
             e,
-            SweepSheetError::Apply(ApplyError::NoSuchLight { light: 9, lights })
+            SweepSheetError::Apply(ApplyError::NoSuchLight { index: 8, lights })
         );
         assert_eq!(
             e.to_string(),
