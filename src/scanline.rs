@@ -12,6 +12,7 @@
 use plotters::prelude::*;
 
 use crate::image::{Image, srgb_encode};
+use crate::plot::PlotError;
 
 /// Rec. 709 luma weights for red, green and blue (ITU-R BT.709): the intensity of a pixel is
 /// `0.2126 R + 0.7152 G + 0.0722 B`. Applied to the 8-bit levels (sRGB-encoded unless linear output), they
@@ -108,13 +109,13 @@ fn curve_color(name: &str, index: usize) -> RGBColor {
 }
 
 /// The stretches of consecutive finite values of `v` as `(x, value)` points (`x` the index): a NaN or infinity
-/// breaks the line instead of reaching the SVG as a coordinate.
+/// breaks the line instead of reaching the SVG as a coordinate. Values are clamped to ±[`MAX_DRAWN`].
 fn finite_runs(v: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let mut runs = Vec::new();
     let mut run = Vec::new();
     for (i, &y) in v.iter().enumerate() {
         if y.is_finite() {
-            run.push((i as f64, y));
+            run.push((i as f64, y.clamp(-MAX_DRAWN, MAX_DRAWN)));
         } else if !run.is_empty() {
             runs.push(std::mem::take(&mut run));
         }
@@ -127,7 +128,8 @@ fn finite_runs(v: &[f64]) -> Vec<Vec<(f64, f64)>> {
 
 /// The half-range of the derivative chart: 1.5 × the 98th percentile of the finite `|d|` (at least 1), so the
 /// few huge steps where the row crosses the silhouette (object against background) do not flatten the slopes
-/// inside the object, which are what the chart is for; larger values are drawn clipped at the range.
+/// inside the object, which are what the chart is for; larger values are drawn clipped at the range. At most
+/// [`MAX_DRAWN`].
 fn slope_limit(derivatives: &[Vec<f64>]) -> f64 {
     let mut mags: Vec<f64> = derivatives
         .iter()
@@ -140,15 +142,22 @@ fn slope_limit(derivatives: &[Vec<f64>]) -> f64 {
     }
     mags.sort_by(f64::total_cmp);
     let p98 = mags[(mags.len() - 1) * 98 / 100];
-    (1.5 * p98).max(1.0)
+    (1.5 * p98).clamp(1.0, MAX_DRAWN)
 }
+
+/// The largest magnitude drawn, and the largest half-range of the derivative chart: far beyond any 8-bit level
+/// or step between two (at most 255), so it changes nothing for a [`scanline`], and small enough that the
+/// pixel coordinates of curves built by hand with huge values stay within plotters' `i32` (beyond it, its
+/// coordinate mapping overflows).
+const MAX_DRAWN: f64 = 1e6;
 
 /// The SVG text of a scanline plot of `row`: two stacked charts sharing the x axis (pixel column), the
 /// intensity of each named curve (from [`scanline`], 0 ..= 255) above and its [`derivative`] below, one colour
 /// per curve with a legend in each. The derivative's axis spans the slopes inside the object (see
 /// `slope_limit`): the silhouette's steps are clipped, and the caption says so. Non-finite values (and the
-/// differences that touch them) leave gaps; empty curves draw only their legend entry. The caller writes the text (atomically, e.g. with [`crate::output::write_atomic`]).
-pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<String, String> {
+/// differences that touch them) leave gaps; empty curves draw only their legend entry. The caller writes the text (atomically, e.g. with
+/// [`crate::output::write_atomic`]). The only error is the plotting backend's ([`PlotError`]).
+pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<String, PlotError> {
     let derivatives: Vec<Vec<f64>> = curves.iter().map(|(_, v)| derivative(v)).collect();
     let columns = curves.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
     let x_max = (columns.max(2) - 1) as f64;
@@ -179,10 +188,8 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let body = root
-            .titled(&format!("{title} (row {row})"), ("sans-serif", 18))
-            .map_err(|e| e.to_string())?;
+        root.fill(&WHITE)?;
+        let body = root.titled(&format!("{title} (row {row})"), ("sans-serif", 18))?;
         let panels = body.split_evenly((2, 1));
         let charts = [
             (
@@ -206,8 +213,7 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
                 .margin(10)
                 .x_label_area_size(34)
                 .y_label_area_size(50)
-                .build_cartesian_2d(0.0..x_max, y0..y1)
-                .map_err(|e| e.to_string())?;
+                .build_cartesian_2d(0.0..x_max, y0..y1)?;
             chart
                 .configure_mesh()
                 .x_labels(10)
@@ -215,8 +221,7 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
                 .x_desc("x, pixel column")
                 .y_desc(y_desc)
                 .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(|e| e.to_string())?;
+                .draw()?;
             for (i, ((name, _), v)) in curves.iter().zip(values).enumerate() {
                 let color = curve_color(name, i);
                 let mut runs = finite_runs(v);
@@ -224,9 +229,7 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
                     runs.push(Vec::new());
                 }
                 for (k, run) in runs.into_iter().enumerate() {
-                    let series = chart
-                        .draw_series(LineSeries::new(run, color.stroke_width(2)))
-                        .map_err(|e| e.to_string())?;
+                    let series = chart.draw_series(LineSeries::new(run, color.stroke_width(2)))?;
                     if k == 0 {
                         series.label(*name).legend(move |(x, y)| {
                             PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
@@ -240,10 +243,9 @@ pub fn plot_svg(curves: &[(&str, Vec<f64>)], row: u32, title: &str) -> Result<St
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 11))
-                .draw()
-                .map_err(|e| e.to_string())?;
+                .draw()?;
         }
-        root.present().map_err(|e| e.to_string())?;
+        root.present()?;
     }
     Ok(svg)
 }
