@@ -34,11 +34,14 @@ mod x16;
 mod x4;
 mod x8;
 
+use std::mem::MaybeUninit;
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
 pub(crate) use bucket8::encode as encode_buckets;
 #[cfg(test)]
 pub(crate) use bucket8::encode_one as encode_bucket;
+#[cfg(test)]
+pub(crate) use portable::F32xN;
 pub(crate) use vec3::{
     V3, add3, dot, length, mul3, normalize, normalize_with_length, splat3, sub3,
 };
@@ -118,8 +121,10 @@ pub trait F32s:
     type Mask: Mask;
     /// The lanes as an array (`[f32; LANES]`).
     type Array: Copy + AsRef<[f32]> + AsMut<[f32]>;
-    /// The lanes widened to `f64` (for the specular power's large integer exponents).
-    type F64: Copy + Mul<Output = Self::F64>;
+    /// The lanes widened to `f64` (for the specular power's large integer exponents and the vertex depths).
+    type F64: Copy + Mul<Output = Self::F64> + Div<Output = Self::F64>;
+    /// `i32` lanes: what [`F32s::to_i32`] and [`F32s::to_bits`] make, for the vertex stage's fixed point.
+    type I32: Copy;
 
     /// `v` in every lane.
     fn splat(v: f32) -> Self;
@@ -149,6 +154,8 @@ pub trait F32s:
     fn lt(self, o: Self) -> Self::Mask;
     /// `!(self <= o)`: true where `self > o` or either is NaN.
     fn not_le(self, o: Self) -> Self::Mask;
+    /// `self >= o`, ordered (false for a NaN).
+    fn ge(self, o: Self) -> Self::Mask;
     /// `|self| < ∞` (false for an infinity or a NaN).
     fn is_finite(self) -> Self::Mask;
     /// `self` in the lanes of `m`, `+0` in the others.
@@ -160,6 +167,18 @@ pub trait F32s:
     fn to_f64(self) -> Self::F64;
     /// Each `f64` lane rounded to the nearest `f32` (what `as f32` does).
     fn from_f64(v: Self::F64) -> Self;
+    /// Writes `out[i]` = `f64` lane `i` for the first `min(LANES, out.len())` lanes.
+    fn store_f64(v: Self::F64, out: &mut [MaybeUninit<f64>]);
+
+    /// Each lane truncated toward zero to an `i32`, and `i32::MIN` for a NaN or a lane outside the `i32` range
+    /// (x86's `cvttps2dq`, not Rust's saturating `as i32`).
+    fn to_i32(self) -> Self::I32;
+    /// Each `i32` lane rounded to the nearest `f32`, ties to even (what `as f32` does).
+    fn from_i32(v: Self::I32) -> Self;
+    /// Each lane's bits as an `i32` (a bit cast, what `to_bits` does).
+    fn to_bits(self) -> Self::I32;
+    /// Each `i32` lane's bits as an `f32` (a bit cast, what `from_bits` does).
+    fn from_bits(v: Self::I32) -> Self;
 
     /// `f` of each lane, one at a time (for what has no lane form: `powf`).
     #[inline(always)]
@@ -179,6 +198,34 @@ pub trait F32s:
         let (r, g, b) = (r.as_ref(), g.as_ref(), b.as_ref());
         for (i, px) in out.iter_mut().take(Self::LANES).enumerate() {
             *px = [r[i], g[i], b[i]];
+        }
+    }
+
+    /// Lane `i` of the `k`th vector is `s[i][k]`: the first `LANES` records of three values transposed into
+    /// lanes (the inverse of [`F32s::store_rgb`]); panics if `s` is shorter than `LANES`.
+    #[inline(always)]
+    fn load_rows3(s: &[[f32; 3]]) -> [Self; 3] {
+        let mut a = [Self::splat(0.0).to_array(); 3];
+        for (i, p) in s[..Self::LANES].iter().enumerate() {
+            for k in 0..3 {
+                a[k].as_mut()[i] = p[k];
+            }
+        }
+        a.map(Self::from_array)
+    }
+
+    /// Writes `out[i] = [v[0][i], v[1][i], v[2][i], v[3][i]]` for the first `min(LANES, out.len())` lanes: four
+    /// vectors of lanes transposed into records of four values.
+    #[inline(always)]
+    fn store_rows4(v: [Self; 4], out: &mut [MaybeUninit<[f32; 4]>]) {
+        let v = v.map(Self::to_array);
+        for (i, row) in out.iter_mut().take(Self::LANES).enumerate() {
+            row.write([
+                v[0].as_ref()[i],
+                v[1].as_ref()[i],
+                v[2].as_ref()[i],
+                v[3].as_ref()[i],
+            ]);
         }
     }
 }
@@ -326,5 +373,215 @@ mod tests {
         // At the widest the CPU has up to eight, and sixteen.
         check(run(Width::Eight, Every(&a, &b)), "8 lanes");
         check(run(Width::Sixteen, Every(&a, &b)), "16 lanes");
+    }
+}
+
+#[cfg(test)]
+mod conversion_tests {
+    use std::mem::MaybeUninit;
+
+    use super::*;
+    use portable::F32xN;
+
+    /// What [`Ops`] records of one lane: every new operation's result, as bits.
+    const PER_LANE: usize = 14;
+
+    /// A kernel over the conversions, bit casts, `ge`, the `f64` divide and store, and the record loads and
+    /// stores: per lane (element `j` of the inputs), every result as bits, so that every width's records can be
+    /// compared with the scalar kernel's one by one.
+    struct Ops<'a>(&'a [f32], &'a [f32]);
+
+    impl Kernel for Ops<'_> {
+        type Output = Vec<[u64; PER_LANE]>;
+        #[inline(always)]
+        fn run<L: F32s>(self) -> Vec<[u64; PER_LANE]> {
+            let (a, b) = (self.0, self.1);
+            let triples: Vec<[f32; 3]> = a.iter().zip(b).map(|(&x, &y)| [x, y, -x]).collect();
+            let mut out = Vec::new();
+            for c in 0..a.len() / L::LANES {
+                let at = c * L::LANES;
+                let (x, y) = (L::from_slice(&a[at..]), L::from_slice(&b[at..]));
+                let bits = |v: L| {
+                    v.to_array()
+                        .as_ref()
+                        .iter()
+                        .map(|v| u64::from(v.to_bits()))
+                        .collect::<Vec<_>>()
+                };
+                let ti = bits(L::from_bits(x.to_i32()));
+                let fi = bits(L::from_i32(x.to_bits()));
+                let round_trip = bits(L::from_bits(x.to_bits()));
+                let ge = x.ge(y).bits();
+                let mut q = vec![MaybeUninit::uninit(); L::LANES];
+                L::store_f64(x.to_f64() / y.to_f64(), &mut q);
+                let [r0, r1, r2] = L::load_rows3(&triples[at..at + L::LANES]);
+                let mut rows = vec![MaybeUninit::uninit(); L::LANES];
+                L::store_rows4([r2, r1, r0, L::from_bits(x.to_i32())], &mut rows);
+                // A short destination: only its records (values) are written.
+                let short = L::LANES - 1;
+                let mut rows_short = vec![MaybeUninit::uninit(); short];
+                L::store_rows4([r0, r1, r2, y], &mut rows_short);
+                let mut q_short = vec![MaybeUninit::uninit(); short];
+                L::store_f64(y.to_f64(), &mut q_short);
+                for i in 0..L::LANES {
+                    // SAFETY: the stores above wrote their first `LANES` (or `short`) elements.
+                    #[allow(unsafe_code)]
+                    let (q, row) = unsafe { (q[i].assume_init(), rows[i].assume_init()) };
+                    #[allow(unsafe_code)]
+                    let (row_short, q_short) = if i < short {
+                        unsafe { (rows_short[i].assume_init(), q_short[i].assume_init()) }
+                    } else {
+                        (
+                            [a[at + i], b[at + i], -a[at + i], b[at + i]],
+                            f64::from(b[at + i]),
+                        )
+                    };
+                    let row = row.map(|v| u64::from(v.to_bits()));
+                    let row_short = row_short.map(|v| u64::from(v.to_bits()));
+                    out.push([
+                        ti[i],
+                        fi[i],
+                        round_trip[i],
+                        u64::from(ge >> i & 1),
+                        q.to_bits(),
+                        row[0],
+                        row[1],
+                        row[2],
+                        row[3],
+                        row_short[0],
+                        row_short[1],
+                        row_short[2],
+                        row_short[3],
+                        q_short.to_bits(),
+                    ]);
+                }
+            }
+            out
+        }
+    }
+
+    /// Edge values of the conversions: signed zeros, infinities, NaN, halfway fractions, the ends of the `i32`
+    /// range and just past them, and bit patterns that are awkward integers (`2²⁴ + 1`, `i32::MAX`, ...).
+    fn values() -> Vec<f32> {
+        let mut v = vec![
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.499_999_97,
+            -0.499_999_97,
+            8_388_609.0,
+            -8_388_609.0,
+            16_777_217.0,
+            2_147_483_520.0,
+            -2_147_483_520.0,
+            2_147_483_648.0,
+            -2_147_483_648.0,
+            -2_147_483_904.0,
+            f32::MAX,
+            f32::MIN,
+            f32::MIN_POSITIVE,
+            1e-40,
+            -1e-40,
+            3.0,
+            -7.75,
+        ];
+        for i in [
+            16_777_217,
+            16_777_219,
+            -16_777_217,
+            -16_777_219,
+            33_554_435,
+            i32::MAX,
+            i32::MIN,
+            i32::MIN + 1,
+            0x7fff_ffc0,
+            -0x7fff_ffc0,
+            1,
+            -1,
+        ] {
+            v.push(f32::from_bits(i as u32));
+        }
+        v
+    }
+
+    /// Every pair of edge values (`a` against `b`), padded to a multiple of sixteen lanes.
+    fn pairs() -> (Vec<f32>, Vec<f32>) {
+        let v = values();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for &x in &v {
+            for &y in &v {
+                a.push(x);
+                b.push(y);
+            }
+        }
+        while a.len() % 16 != 0 {
+            a.push(0.25);
+            b.push(-0.0);
+        }
+        (a, b)
+    }
+
+    /// The scalar operations are what their docs say: x86's truncation (`i32::MIN` out of range), `as f32`'s
+    /// rounding (ties to even), bit casts.
+    #[test]
+    fn scalar_conversions_are_defined() {
+        let t = <f32 as F32s>::to_i32;
+        assert_eq!(t(2.5), 2);
+        assert_eq!(t(-2.5), -2);
+        assert_eq!(t(-0.0), 0);
+        assert_eq!(t(0.499_999_97), 0);
+        assert_eq!(t(2_147_483_520.0), 2_147_483_520);
+        assert_eq!(t(-2_147_483_648.0), i32::MIN);
+        for v in [
+            2_147_483_648.0,
+            -2_147_483_904.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MAX,
+        ] {
+            assert_eq!(t(v), i32::MIN, "{v}");
+        }
+        let f = <f32 as F32s>::from_i32;
+        assert_eq!(f(16_777_217), 16_777_216.0);
+        assert_eq!(f(16_777_219), 16_777_220.0);
+        assert_eq!(f(-16_777_217), -16_777_216.0);
+        assert_eq!(f(i32::MAX), 2_147_483_648.0);
+        assert_eq!(f(i32::MIN), -2_147_483_648.0);
+        assert_eq!(<f32 as F32s>::to_bits(-0.0), i32::MIN);
+        assert_eq!(
+            <f32 as F32s>::from_bits(0x3f80_0000).to_bits(),
+            1f32.to_bits()
+        );
+        assert!(!F32s::ge(f32::NAN, 0.0) && F32s::ge(-0.0, 0.0) && !F32s::ge(-1.0, 0.0));
+    }
+
+    /// Every width's conversions, bit casts, `ge`, `f64` divides and record loads and stores give the scalar
+    /// bits, lane by lane.
+    #[test]
+    fn conversions_give_the_scalar_bits_at_every_width() {
+        let (a, b) = pairs();
+        let one = Ops(&a, &b).run::<f32>();
+        assert_eq!(one.len(), a.len());
+        let check = |got: Vec<[u64; PER_LANE]>, name: &str| {
+            assert_eq!(got.len(), one.len(), "{name}");
+            for (j, (g, w)) in got.iter().zip(&one).enumerate() {
+                assert_eq!(g, w, "{name}: {:?} against {:?}", a[j], b[j]);
+            }
+        };
+        check(Ops(&a, &b).run::<F32x4>(), "4 lanes");
+        check(Ops(&a, &b).run::<F32xN<8>>(), "8 portable lanes");
+        check(Ops(&a, &b).run::<F32xN<16>>(), "16 portable lanes");
+        check(run(Width::Eight, Ops(&a, &b)), "8 lanes");
+        check(run(Width::Sixteen, Ops(&a, &b)), "16 lanes");
     }
 }

@@ -3,7 +3,21 @@
 
 #![allow(unsafe_code)] // `load_unchecked` only
 
+use std::mem::MaybeUninit;
+
 use super::{F32s, Mask};
+
+/// `v` truncated toward zero to an `i32`, `i32::MIN` for a NaN or a value outside the `i32` range: x86's
+/// `cvttss2si`, the definition of [`F32s::to_i32`] at every width.
+#[inline(always)]
+pub(super) fn trunc_i32(v: f32) -> i32 {
+    // `-2³¹` is an `f32`; every `f32` below `2³¹` truncates into the range.
+    if (-2_147_483_648.0..2_147_483_648.0).contains(&v) {
+        v as i32
+    } else {
+        i32::MIN
+    }
+}
 
 impl Mask for bool {
     #[inline(always)]
@@ -17,6 +31,7 @@ impl F32s for f32 {
     type Mask = bool;
     type Array = [f32; 1];
     type F64 = f64;
+    type I32 = i32;
 
     #[inline(always)]
     fn splat(v: f32) -> f32 {
@@ -66,6 +81,10 @@ impl F32s for f32 {
         self.partial_cmp(&o).is_none_or(|c| c.is_gt())
     }
     #[inline(always)]
+    fn ge(self, o: f32) -> bool {
+        self >= o
+    }
+    #[inline(always)]
     fn is_finite(self) -> bool {
         self.abs() < f32::INFINITY
     }
@@ -84,5 +103,27 @@ impl F32s for f32 {
     #[inline(always)]
     fn from_f64(v: f64) -> f32 {
         v as f32
+    }
+    #[inline(always)]
+    fn store_f64(v: f64, out: &mut [MaybeUninit<f64>]) {
+        if let Some(d) = out.first_mut() {
+            d.write(v);
+        }
+    }
+    #[inline(always)]
+    fn to_i32(self) -> i32 {
+        trunc_i32(self)
+    }
+    #[inline(always)]
+    fn from_i32(v: i32) -> f32 {
+        v as f32
+    }
+    #[inline(always)]
+    fn to_bits(self) -> i32 {
+        f32::to_bits(self) as i32
+    }
+    #[inline(always)]
+    fn from_bits(v: i32) -> f32 {
+        f32::from_bits(v as u32)
     }
 }

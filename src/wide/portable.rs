@@ -6,8 +6,10 @@
 // On x86-64 only the tests use the arrays.
 #![cfg_attr(target_arch = "x86_64", allow(dead_code))]
 
+use std::mem::MaybeUninit;
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
+use super::one::trunc_i32;
 use super::{F32s, Mask};
 
 /// `N` `f32` lanes in an array.
@@ -21,6 +23,10 @@ pub(crate) struct M32xN<const N: usize>([bool; N]);
 /// `N` `f64` lanes.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct F64xN<const N: usize>([f64; N]);
+
+/// `N` `i32` lanes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct I32xN<const N: usize>([i32; N]);
 
 impl<const N: usize> Mask for M32xN<N> {
     #[inline(always)]
@@ -42,6 +48,14 @@ impl<const N: usize> Mul for F64xN<N> {
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
         F64xN(std::array::from_fn(|i| self.0[i] * o.0[i]))
+    }
+}
+
+impl<const N: usize> Div for F64xN<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        F64xN(std::array::from_fn(|i| self.0[i] / o.0[i]))
     }
 }
 
@@ -82,6 +96,7 @@ impl<const N: usize> F32s for F32xN<N> {
     type Mask = M32xN<N>;
     type Array = [f32; N];
     type F64 = F64xN<N>;
+    type I32 = I32xN<N>;
 
     #[inline(always)]
     fn splat(v: f32) -> Self {
@@ -130,6 +145,10 @@ impl<const N: usize> F32s for F32xN<N> {
         M32xN(self.zip(o, |a, b| a.partial_cmp(&b).is_none_or(|c| c.is_gt())))
     }
     #[inline(always)]
+    fn ge(self, o: Self) -> M32xN<N> {
+        M32xN(self.zip(o, |a, b| a >= b))
+    }
+    #[inline(always)]
     fn is_finite(self) -> M32xN<N> {
         M32xN(self.0.map(|v| v.abs() < f32::INFINITY))
     }
@@ -152,5 +171,27 @@ impl<const N: usize> F32s for F32xN<N> {
     #[inline(always)]
     fn from_f64(v: F64xN<N>) -> Self {
         F32xN(v.0.map(|v| v as f32))
+    }
+    #[inline(always)]
+    fn store_f64(v: F64xN<N>, out: &mut [MaybeUninit<f64>]) {
+        for (d, v) in out.iter_mut().zip(v.0) {
+            d.write(v);
+        }
+    }
+    #[inline(always)]
+    fn to_i32(self) -> I32xN<N> {
+        I32xN(self.0.map(trunc_i32))
+    }
+    #[inline(always)]
+    fn from_i32(v: I32xN<N>) -> Self {
+        F32xN(v.0.map(|i| i as f32))
+    }
+    #[inline(always)]
+    fn to_bits(self) -> I32xN<N> {
+        I32xN(self.0.map(|v| v.to_bits() as i32))
+    }
+    #[inline(always)]
+    fn from_bits(v: I32xN<N>) -> Self {
+        F32xN(v.0.map(|i| f32::from_bits(i as u32)))
     }
 }

@@ -15,6 +15,7 @@ pub(crate) use avx512::enter;
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
     use std::arch::x86_64::*;
+    use std::mem::MaybeUninit;
     use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
     use super::super::{F32s, Kernel, Mask};
@@ -27,6 +28,10 @@ mod avx512 {
     /// A mask of sixteen lanes, in a mask register.
     #[derive(Debug, Clone, Copy)]
     pub(crate) struct M32x16(__mmask16);
+
+    /// Sixteen `i32` lanes in an AVX-512 register.
+    #[derive(Debug, Clone, Copy)]
+    pub(crate) struct I32x16(__m512i);
 
     /// `kernel` at sixteen lanes, compiled for AVX-512F.
     #[target_feature(enable = "avx512f")]
@@ -61,6 +66,16 @@ mod avx512 {
             let [c, d] = o.0;
             // SAFETY: made only where the CPU has AVX-512F (see the file's docs), as every call below.
             unsafe { F64x16([_mm512_mul_pd(a, c), _mm512_mul_pd(b, d)]) }
+        }
+    }
+
+    impl Div for F64x16 {
+        type Output = F64x16;
+        #[inline(always)]
+        fn div(self, o: F64x16) -> F64x16 {
+            let [a, b] = self.0;
+            let [c, d] = o.0;
+            unsafe { F64x16([_mm512_div_pd(a, c), _mm512_div_pd(b, d)]) }
         }
     }
 
@@ -100,6 +115,7 @@ mod avx512 {
         type Mask = M32x16;
         type Array = [f32; 16];
         type F64 = F64x16;
+        type I32 = I32x16;
 
         #[inline(always)]
         fn splat(v: f32) -> F32x16 {
@@ -151,6 +167,10 @@ mod avx512 {
             M32x16(unsafe { _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(self.0, o.0) })
         }
         #[inline(always)]
+        fn ge(self, o: F32x16) -> M32x16 {
+            M32x16(unsafe { _mm512_cmp_ps_mask::<_CMP_GE_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
         fn is_finite(self) -> M32x16 {
             let inf = unsafe { _mm512_set1_ps(f32::INFINITY) };
             M32x16(unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(self.0), inf) })
@@ -185,6 +205,35 @@ mod avx512 {
                     _mm256_castps_pd(hi),
                 )))
             }
+        }
+        #[inline(always)]
+        fn store_f64(v: F64x16, out: &mut [MaybeUninit<f64>]) {
+            let [lo, hi] = v.0;
+            let mut a = [0.0; 16];
+            unsafe {
+                _mm512_storeu_pd(a.as_mut_ptr(), lo);
+                _mm512_storeu_pd(a.as_mut_ptr().add(8), hi);
+            }
+            for (d, v) in out.iter_mut().zip(a) {
+                d.write(v);
+            }
+        }
+        #[inline(always)]
+        fn to_i32(self) -> I32x16 {
+            // `cvttps2dq`: out of range and NaN give `i32::MIN`, as `to_i32` is defined.
+            I32x16(unsafe { _mm512_cvttps_epi32(self.0) })
+        }
+        #[inline(always)]
+        fn from_i32(v: I32x16) -> F32x16 {
+            F32x16(unsafe { _mm512_cvtepi32_ps(v.0) })
+        }
+        #[inline(always)]
+        fn to_bits(self) -> I32x16 {
+            I32x16(unsafe { _mm512_castps_si512(self.0) })
+        }
+        #[inline(always)]
+        fn from_bits(v: I32x16) -> F32x16 {
+            F32x16(unsafe { _mm512_castsi512_ps(v.0) })
         }
     }
 }

@@ -1,17 +1,27 @@
 //! Four lanes: glam's `Vec4` (an SSE register on x86-64, four `f32` elsewhere), with `max` and `min` given x86's
 //! operand choice on every target.
 
-#![allow(unsafe_code)] // `load_unchecked`, and SSE's `max` and `min`
+#![allow(unsafe_code)] // `load_unchecked`, and SSE's `max`, `min` and integer conversions
 
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+use std::mem::MaybeUninit;
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
-use glam::{BVec4A, DVec4, Vec4};
+use glam::{BVec4A, DVec4, Mat4, Vec4};
 
 use super::{F32s, Mask};
 
 /// Four `f32` lanes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct F32x4(pub(crate) Vec4);
+
+/// Four `i32` lanes: an SSE2 register on x86-64, an array elsewhere.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct I32x4(
+    #[cfg(target_arch = "x86_64")] __m128i,
+    #[cfg(not(target_arch = "x86_64"))] [i32; 4],
+);
 
 /// A mask of four lanes.
 #[derive(Debug, Clone, Copy)]
@@ -61,6 +71,7 @@ impl F32s for F32x4 {
     type Mask = M32x4;
     type Array = [f32; 4];
     type F64 = DVec4;
+    type I32 = I32x4;
 
     #[inline(always)]
     fn splat(v: f32) -> F32x4 {
@@ -129,6 +140,10 @@ impl F32s for F32x4 {
         M32x4(!self.0.cmple(o.0))
     }
     #[inline(always)]
+    fn ge(self, o: F32x4) -> M32x4 {
+        M32x4(self.0.cmpge(o.0))
+    }
+    #[inline(always)]
     fn is_finite(self) -> M32x4 {
         M32x4(self.0.abs().cmplt(Vec4::INFINITY))
     }
@@ -147,5 +162,68 @@ impl F32s for F32x4 {
     #[inline(always)]
     fn from_f64(v: DVec4) -> F32x4 {
         F32x4(v.as_vec4())
+    }
+    #[inline(always)]
+    fn store_f64(v: DVec4, out: &mut [MaybeUninit<f64>]) {
+        for (d, v) in out.iter_mut().zip(v.to_array()) {
+            d.write(v);
+        }
+    }
+    #[inline(always)]
+    fn to_i32(self) -> I32x4 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // `cvttps2dq`: out of range and NaN give `i32::MIN`, as `to_i32` is defined.
+            // SAFETY: SSE2 is part of every x86-64 CPU, as in every method below.
+            I32x4(unsafe { _mm_cvttps_epi32(self.0.into()) })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            I32x4(self.0.to_array().map(super::one::trunc_i32))
+        }
+    }
+    #[inline(always)]
+    fn from_i32(v: I32x4) -> F32x4 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            F32x4(unsafe { _mm_cvtepi32_ps(v.0) }.into())
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            F32x4(Vec4::from_array(v.0.map(|i| i as f32)))
+        }
+    }
+    #[inline(always)]
+    fn to_bits(self) -> I32x4 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            I32x4(unsafe { _mm_castps_si128(self.0.into()) })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            I32x4(self.0.to_array().map(|v| v.to_bits() as i32))
+        }
+    }
+    #[inline(always)]
+    fn from_bits(v: I32x4) -> F32x4 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            F32x4(unsafe { _mm_castsi128_ps(v.0) }.into())
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            F32x4(Vec4::from_array(v.0.map(|i| f32::from_bits(i as u32))))
+        }
+    }
+
+    /// glam's 4×4 transpose (shuffles): the four vectors as a matrix's columns, each record a column of its
+    /// transpose.
+    #[inline(always)]
+    fn store_rows4(v: [F32x4; 4], out: &mut [MaybeUninit<[f32; 4]>]) {
+        let t = Mat4::from_cols(v[0].0, v[1].0, v[2].0, v[3].0).transpose();
+        let rows = [t.x_axis, t.y_axis, t.z_axis, t.w_axis];
+        for (row, t) in out.iter_mut().zip(rows) {
+            row.write(t.to_array());
+        }
     }
 }

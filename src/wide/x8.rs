@@ -16,6 +16,7 @@ pub(crate) use avx2::enter;
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use std::arch::x86_64::*;
+    use std::mem::MaybeUninit;
     use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
     use super::super::{F32s, Kernel, Mask};
@@ -28,6 +29,10 @@ mod avx2 {
     /// A mask of eight lanes (all bits set or clear per lane).
     #[derive(Debug, Clone, Copy)]
     pub(crate) struct M32x8(__m256);
+
+    /// Eight `i32` lanes in an AVX2 register.
+    #[derive(Debug, Clone, Copy)]
+    pub(crate) struct I32x8(__m256i);
 
     /// `kernel` at eight lanes, compiled for AVX2.
     #[target_feature(enable = "avx2")]
@@ -65,6 +70,16 @@ mod avx2 {
         }
     }
 
+    impl Div for F64x8 {
+        type Output = F64x8;
+        #[inline(always)]
+        fn div(self, o: F64x8) -> F64x8 {
+            let [a, b] = self.0;
+            let [c, d] = o.0;
+            unsafe { F64x8([_mm256_div_pd(a, c), _mm256_div_pd(b, d)]) }
+        }
+    }
+
     macro_rules! op {
         ($tr:ident, $f:ident, $i:ident) => {
             impl $tr for F32x8 {
@@ -89,11 +104,25 @@ mod avx2 {
         }
     }
 
+    /// The even 64-bit halves of `a` and `b`, interleaved (`unpacklo_pd` on `f32` pairs). A function, not a
+    /// closure, so that it is always inlined into the AVX2 caller.
+    #[inline(always)]
+    fn unpack_lo64(a: __m256, b: __m256) -> __m256 {
+        unsafe { _mm256_castpd_ps(_mm256_unpacklo_pd(_mm256_castps_pd(a), _mm256_castps_pd(b))) }
+    }
+
+    /// The odd 64-bit halves of `a` and `b`, interleaved (`unpackhi_pd` on `f32` pairs).
+    #[inline(always)]
+    fn unpack_hi64(a: __m256, b: __m256) -> __m256 {
+        unsafe { _mm256_castpd_ps(_mm256_unpackhi_pd(_mm256_castps_pd(a), _mm256_castps_pd(b))) }
+    }
+
     impl F32s for F32x8 {
         const LANES: usize = 8;
         type Mask = M32x8;
         type Array = [f32; 8];
         type F64 = F64x8;
+        type I32 = I32x8;
 
         #[inline(always)]
         fn splat(v: f32) -> F32x8 {
@@ -145,6 +174,10 @@ mod avx2 {
             M32x8(unsafe { _mm256_cmp_ps::<_CMP_NLE_UQ>(self.0, o.0) })
         }
         #[inline(always)]
+        fn ge(self, o: F32x8) -> M32x8 {
+            M32x8(unsafe { _mm256_cmp_ps::<_CMP_GE_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
         fn is_finite(self) -> M32x8 {
             unsafe {
                 let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), self.0);
@@ -175,6 +208,125 @@ mod avx2 {
         fn from_f64(v: F64x8) -> F32x8 {
             let [lo, hi] = v.0;
             F32x8(unsafe { _mm256_set_m128(_mm256_cvtpd_ps(hi), _mm256_cvtpd_ps(lo)) })
+        }
+        #[inline(always)]
+        fn store_f64(v: F64x8, out: &mut [MaybeUninit<f64>]) {
+            if out.len() < 8 {
+                let mut a = [0.0; 8];
+                let [lo, hi] = v.0;
+                unsafe {
+                    _mm256_storeu_pd(a.as_mut_ptr(), lo);
+                    _mm256_storeu_pd(a.as_mut_ptr().add(4), hi);
+                }
+                for (d, v) in out.iter_mut().zip(a) {
+                    d.write(v);
+                }
+                return;
+            }
+            let [lo, hi] = v.0;
+            // `out` holds at least eight values (checked above).
+            let p = out.as_mut_ptr().cast::<f64>();
+            unsafe {
+                _mm256_storeu_pd(p, lo);
+                _mm256_storeu_pd(p.add(4), hi);
+            }
+        }
+        #[inline(always)]
+        fn to_i32(self) -> I32x8 {
+            // `cvttps2dq`: out of range and NaN give `i32::MIN`, as `to_i32` is defined.
+            I32x8(unsafe { _mm256_cvttps_epi32(self.0) })
+        }
+        #[inline(always)]
+        fn from_i32(v: I32x8) -> F32x8 {
+            F32x8(unsafe { _mm256_cvtepi32_ps(v.0) })
+        }
+        #[inline(always)]
+        fn to_bits(self) -> I32x8 {
+            I32x8(unsafe { _mm256_castps_si256(self.0) })
+        }
+        #[inline(always)]
+        fn from_bits(v: I32x8) -> F32x8 {
+            F32x8(unsafe { _mm256_castsi256_ps(v.0) })
+        }
+
+        /// Three loads and, per vector, two blends and a permute: the inverse of [`F32s::store_rgb`]'s
+        /// shuffles (channel `k` of record `i` is value `3i + k` of the 24, so the first channel's lanes lie on
+        /// 0, 3, 6 of the first third, 1, 4, 7 of the second and 2, 5 of the third).
+        #[inline(always)]
+        fn load_rows3(s: &[[f32; 3]]) -> [F32x8; 3] {
+            let s = s[..8].as_flattened();
+            unsafe {
+                // `s` holds the 24 values (sliced above).
+                let p = s.as_ptr();
+                let t = [
+                    _mm256_loadu_ps(p),
+                    _mm256_loadu_ps(p.add(8)),
+                    _mm256_loadu_ps(p.add(16)),
+                ];
+                // `blend_ps::<M>(a, c)` takes lane `i` from `c` where bit `i` of `M` is set.
+                let x = _mm256_blend_ps::<0b0010_0100>(
+                    _mm256_blend_ps::<0b1001_0010>(t[0], t[1]),
+                    t[2],
+                );
+                let y = _mm256_blend_ps::<0b0100_1001>(
+                    _mm256_blend_ps::<0b0010_0100>(t[0], t[1]),
+                    t[2],
+                );
+                let z = _mm256_blend_ps::<0b1001_0010>(
+                    _mm256_blend_ps::<0b0100_1001>(t[0], t[1]),
+                    t[2],
+                );
+                [
+                    F32x8(_mm256_permutevar8x32_ps(
+                        x,
+                        _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5),
+                    )),
+                    F32x8(_mm256_permutevar8x32_ps(
+                        y,
+                        _mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6),
+                    )),
+                    F32x8(_mm256_permutevar8x32_ps(
+                        z,
+                        _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7),
+                    )),
+                ]
+            }
+        }
+
+        /// Two rounds of unpacks, then each 128-bit half stored as one record: rows `l` and `l + 4` come out
+        /// of the same vector.
+        #[inline(always)]
+        fn store_rows4(v: [F32x8; 4], out: &mut [MaybeUninit<[f32; 4]>]) {
+            if out.len() < 8 {
+                let v = v.map(F32x8::to_array);
+                for (i, row) in out.iter_mut().enumerate() {
+                    row.write([v[0][i], v[1][i], v[2][i], v[3][i]]);
+                }
+                return;
+            }
+            unsafe {
+                let (t0, t1) = (
+                    _mm256_unpacklo_ps(v[0].0, v[1].0),
+                    _mm256_unpacklo_ps(v[2].0, v[3].0),
+                );
+                let (t2, t3) = (
+                    _mm256_unpackhi_ps(v[0].0, v[1].0),
+                    _mm256_unpackhi_ps(v[2].0, v[3].0),
+                );
+                // Rows (0, 4), (1, 5), (2, 6), (3, 7) in the two halves.
+                let rows = [
+                    unpack_lo64(t0, t1),
+                    unpack_hi64(t0, t1),
+                    unpack_lo64(t2, t3),
+                    unpack_hi64(t2, t3),
+                ];
+                // `out` holds at least eight records (checked above), 16 bytes each.
+                let p = out.as_mut_ptr().cast::<f32>();
+                for (l, r) in rows.into_iter().enumerate() {
+                    _mm_storeu_ps(p.add(4 * l), _mm256_castps256_ps128(r));
+                    _mm_storeu_ps(p.add(4 * (l + 4)), _mm256_extractf128_ps::<1>(r));
+                }
+            }
         }
 
         /// One permute per channel and two blends per 256-bit third of the 24 values, instead of eight
