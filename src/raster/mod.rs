@@ -12,8 +12,8 @@
 //!    homogeneous *pixel* coordinates `(X·w, Y·w, z, w)` with one matrix (glam's `view_projection` followed by the
 //!    viewport), gets an outcode against the clip planes and, when it is inside all of them, its snapped
 //!    fixed-point position (shared by the ~6 triangles around it), stored as a structure of arrays so that binning
-//!    reads only the 16-byte heads (snapped position, `1/w`, outcode). With AVX2, eight vertices at a time
-//!    (`lanes/vertex8.rs`), bit for bit the scalar stage.
+//!    reads only the 16-byte heads (snapped position, `1/w`, outcode). One kernel over the lane layer, at the
+//!    plan's width (one, four, eight or sixteen vertices at a time), bit for bit the scalar stage.
 //! 2. **bin** (`bin.rs`): per triangle, in parallel chunks, the cheap tests on the vertex stage's exact values —
 //!    a non-finite vertex or an out-of-range index, wholly outside one clip plane, zero snapped area, a culled
 //!    back face, a pixel box with no pixel centre — and the triangle's index, with its three vertex indices, is
@@ -87,7 +87,7 @@
 //! Besides the stages: `plan.rs` decides everything a frame simulates and runs ([`FramePlan`]) from the mode
 //! (`shading.rs`, [`Shading`]), the lighting (`shader.rs`, [`SurfaceShader`]) and the lane width (`width.rs`,
 //! [`Lanes`], [`LaneChoice`]); `draw.rs` drives the stages band by band; `lanes/` holds the AVX2 lane kernels
-//! of the vertex stage, binning and setup (hand-written eight-lane copies, not yet on the lane layer). This file
+//! of binning and setup (hand-written eight-lane copies, not yet on the lane layer). This file
 //! keeps the entry points, the options and the re-exports.
 //! The rules (the first two checked by `.ci/raster-imports.sh`):
 //!
@@ -97,7 +97,7 @@
 //! - a lane kernel is called only by the stage that dispatches to it after the run-time check, and imports
 //!   only the types it shares with that stage (`projected.rs`, `batch.rs`, `bin.rs`'s band lists,
 //!   `coverage.rs`, `clip.rs`), never the stage;
-//! - a kernel with lanes (the resolves, the faceted table, the vertex colours, and the lighting they call) is
+//! - a kernel with lanes (the vertex stage, the resolves, the faceted table, the vertex colours, and the lighting they call) is
 //!   written once, generic over the lane layer's [`F32s`], and entered through `wide::run` at the plan's width:
 //!   the scalar path is the same kernel at width 1;
 //! - every lane width gives the same image bit for bit, and a unit test lives in the file whose code it tests
@@ -105,15 +105,16 @@
 //!
 //! # Unsafe code
 //!
-//! The crate's `unsafe` code is in: the lane layer `src/wide/` (every AVX2 and AVX-512 intrinsic of the lighting,
-//! the resolves, the vertex colours and the faceted table; its trampolines' calls after the run-time check; the
-//! unchecked loads, each with its `# Safety`), and the calls to those loads in the group resolve (`resolve.rs`,
-//! once the band's buffer lengths are asserted); and, not yet written over the lane layer, the AVX2 kernels of the
-//! vertex stage, binning and setup (`lanes/vertex8.rs`, `lanes/classify8.rs`, `lanes/bin8.rs`, `lanes/setup8.rs`:
-//! intrinsics, and loads at indices checked first), the stamp's and the hidden test's unaligned loads and stores
-//! (`stamp.rs`), and the calls into them after the run-time checks (`vertex.rs`, `bin.rs`, `setup.rs`,
-//! `depth.rs`), with the `set_len` of the vertex arrays (`vertex.rs`) and of the band lists (`bin.rs`) once every
-//! slot is written. Each `unsafe` block says why it is sound (`// SAFETY:`).
+//! The crate's `unsafe` code is in: the lane layer `src/wide/` (every AVX2 and AVX-512 intrinsic of the vertex
+//! stage, the lighting, the resolves, the vertex colours and the faceted table; its trampolines' calls after the
+//! run-time check; the unchecked loads, each with its `# Safety`), and the calls to those loads in the group resolve
+//! (`resolve.rs`, once the band's buffer lengths are asserted); the vertex arrays' uninitialised slots seen as
+//! records of four `f32` (the layout asserted), and their `set_len` once every slot is written (`vertex.rs`); and,
+//! not yet written over the lane layer, the AVX2 kernels of binning and setup (`lanes/classify8.rs`,
+//! `lanes/bin8.rs`, `lanes/setup8.rs`: intrinsics, and loads at indices checked first), the stamp's and the hidden
+//! test's unaligned loads and stores (`stamp.rs`), and the calls into them after the run-time checks (`bin.rs`,
+//! `setup.rs`, `depth.rs`), with the `set_len` of the band lists (`bin.rs`) once every slot is written. Each
+//! `unsafe` block says why it is sound (`// SAFETY:`).
 //!
 //! # Plugging in
 //!
