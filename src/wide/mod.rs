@@ -551,6 +551,10 @@ mod conversion_tests {
         ] {
             assert_eq!(t(v), i32::MIN, "{v}");
         }
+        // x86's instruction (on x86-64) and the portable definition agree.
+        for v in values() {
+            assert_eq!(t(v), one::trunc_i32(v), "{v}");
+        }
         let f = <f32 as F32s>::from_i32;
         assert_eq!(f(16_777_217), 16_777_216.0);
         assert_eq!(f(16_777_219), 16_777_220.0);

@@ -1,7 +1,7 @@
 //! Width 1: a plain `f32` is one lane, so the scalar path is every kernel at width 1, not a second copy. Each
 //! method is the IEEE operation it names (`max` and `min` written out with x86's choice of operand).
 
-#![allow(unsafe_code)] // `load_unchecked` only
+#![allow(unsafe_code)] // `load_unchecked`, and x86's `cvttss2si`
 
 use std::mem::MaybeUninit;
 
@@ -112,7 +112,16 @@ impl F32s for f32 {
     }
     #[inline(always)]
     fn to_i32(self) -> i32 {
-        trunc_i32(self)
+        #[cfg(target_arch = "x86_64")]
+        {
+            // `cvttss2si` itself: `trunc_i32` without its range test.
+            // SAFETY: SSE is part of every x86-64 CPU.
+            unsafe { std::arch::x86_64::_mm_cvtt_ss2si(std::arch::x86_64::_mm_set_ss(self)) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            trunc_i32(self)
+        }
     }
     #[inline(always)]
     fn from_i32(v: i32) -> f32 {
