@@ -312,8 +312,9 @@ fn outcode<L: F32s>(hx: L, hy: L, hz: L, hw: L, (w, h): (L, L), (wg, hg): (L, L)
 /// not NaN: `r = clamp(v)·2⁸`, rounded half away from zero.
 ///
 /// `snap` rounds `r` in `f64`, as `trunc(r ± 0.5)` (exact there). Here, in `f32`: `r` is exact (a power-of-two
-/// scale of a value below `2²⁰`), its truncation `t` and `frac = r − t` are exact, and `t ± 1` is exact
-/// whenever `frac` is not zero (then `|r| < 2²³`), so `t + [frac >= ½] − [frac <= −½]` is the same integer.
+/// scale of a value below `2²⁰`), and so are its truncation `t`, `frac = r − t` (`|frac| < 1`) and `2·frac`,
+/// whose truncation is `1` where `frac >= ½`, `−1` where `frac <= −½` and `0` elsewhere; `t ± 1` is exact
+/// whenever `frac` is not zero (then `|r| < 2²³`). So `t + trunc(2·frac)` is the same integer.
 #[inline(always)]
 fn snap<L: F32s>(v: L) -> L {
     // `clamp`'s result for every `v` but NaN (x86's `max` then `min`).
@@ -321,8 +322,7 @@ fn snap<L: F32s>(v: L) -> L {
     let r = c * L::splat((1u32 << SUBPIXEL_BITS) as f32);
     let t = L::from_i32(r.to_i32());
     let frac = r - t;
-    let (one, half) = (L::splat(1.0), L::splat(0.5));
-    (t + one.keep(frac.ge(half))) - one.keep((-half).ge(frac))
+    t + L::from_i32((frac + frac).to_i32())
 }
 
 /// Screen-space triangles (pixel units) as vertices `(X, Y, 0.5, 1)`, three per triangle.

@@ -154,8 +154,6 @@ pub trait F32s:
     fn lt(self, o: Self) -> Self::Mask;
     /// `!(self <= o)`: true where `self > o` or either is NaN.
     fn not_le(self, o: Self) -> Self::Mask;
-    /// `self >= o`, ordered (false for a NaN).
-    fn ge(self, o: Self) -> Self::Mask;
     /// `|self| < ∞` (false for an infinity or a NaN).
     fn is_finite(self) -> Self::Mask;
     /// `self` in the lanes of `m`, `+0` in the others.
@@ -386,7 +384,7 @@ mod conversion_tests {
     /// What [`Ops`] records of one lane: every new operation's result, as bits.
     const PER_LANE: usize = 14;
 
-    /// A kernel over the conversions, bit casts, `ge`, the `f64` divide and store, and the record loads and
+    /// A kernel over the conversions, bit casts, the `f64` divide and store, and the record loads and
     /// stores: per lane (element `j` of the inputs), every result as bits, so that every width's records can be
     /// compared with the scalar kernel's one by one.
     struct Ops<'a>(&'a [f32], &'a [f32]);
@@ -411,7 +409,7 @@ mod conversion_tests {
                 let ti = bits(L::from_bits(x.to_i32()));
                 let fi = bits(L::from_i32(x.to_bits()));
                 let round_trip = bits(L::from_bits(x.to_bits()));
-                let ge = x.ge(y).bits();
+                let trunc = bits(L::from_i32(x.to_i32()));
                 let mut q = vec![MaybeUninit::uninit(); L::LANES];
                 L::store_f64(x.to_f64() / y.to_f64(), &mut q);
                 let [r0, r1, r2] = L::load_rows3(&triples[at..at + L::LANES]);
@@ -442,7 +440,7 @@ mod conversion_tests {
                         ti[i],
                         fi[i],
                         round_trip[i],
-                        u64::from(ge >> i & 1),
+                        trunc[i],
                         q.to_bits(),
                         row[0],
                         row[1],
@@ -566,10 +564,9 @@ mod conversion_tests {
             <f32 as F32s>::from_bits(0x3f80_0000).to_bits(),
             1f32.to_bits()
         );
-        assert!(!F32s::ge(f32::NAN, 0.0) && F32s::ge(-0.0, 0.0) && !F32s::ge(-1.0, 0.0));
     }
 
-    /// Every width's conversions, bit casts, `ge`, `f64` divides and record loads and stores give the scalar
+    /// Every width's conversions, bit casts, `f64` divides and record loads and stores give the scalar
     /// bits, lane by lane.
     #[test]
     fn conversions_give_the_scalar_bits_at_every_width() {

@@ -81,10 +81,6 @@ impl F32s for f32 {
         self.partial_cmp(&o).is_none_or(|c| c.is_gt())
     }
     #[inline(always)]
-    fn ge(self, o: f32) -> bool {
-        self >= o
-    }
-    #[inline(always)]
     fn is_finite(self) -> bool {
         self.abs() < f32::INFINITY
     }

@@ -145,10 +145,6 @@ impl<const N: usize> F32s for F32xN<N> {
         M32xN(self.zip(o, |a, b| a.partial_cmp(&b).is_none_or(|c| c.is_gt())))
     }
     #[inline(always)]
-    fn ge(self, o: Self) -> M32xN<N> {
-        M32xN(self.zip(o, |a, b| a >= b))
-    }
-    #[inline(always)]
     fn is_finite(self) -> M32xN<N> {
         M32xN(self.0.map(|v| v.abs() < f32::INFINITY))
     }

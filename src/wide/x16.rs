@@ -167,10 +167,6 @@ mod avx512 {
             M32x16(unsafe { _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(self.0, o.0) })
         }
         #[inline(always)]
-        fn ge(self, o: F32x16) -> M32x16 {
-            M32x16(unsafe { _mm512_cmp_ps_mask::<_CMP_GE_OQ>(self.0, o.0) })
-        }
-        #[inline(always)]
         fn is_finite(self) -> M32x16 {
             let inf = unsafe { _mm512_set1_ps(f32::INFINITY) };
             M32x16(unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(self.0), inf) })

@@ -140,10 +140,6 @@ impl F32s for F32x4 {
         M32x4(!self.0.cmple(o.0))
     }
     #[inline(always)]
-    fn ge(self, o: F32x4) -> M32x4 {
-        M32x4(self.0.cmpge(o.0))
-    }
-    #[inline(always)]
     fn is_finite(self) -> M32x4 {
         M32x4(self.0.abs().cmplt(Vec4::INFINITY))
     }

@@ -174,10 +174,6 @@ mod avx2 {
             M32x8(unsafe { _mm256_cmp_ps::<_CMP_NLE_UQ>(self.0, o.0) })
         }
         #[inline(always)]
-        fn ge(self, o: F32x8) -> M32x8 {
-            M32x8(unsafe { _mm256_cmp_ps::<_CMP_GE_OQ>(self.0, o.0) })
-        }
-        #[inline(always)]
         fn is_finite(self) -> M32x8 {
             unsafe {
                 let magnitude = _mm256_andnot_ps(_mm256_set1_ps(-0.0), self.0);
