@@ -118,12 +118,16 @@ fn project(
 
 /// The vertex stage's kernel: `src` projected by `m` for a `size` image into `head`, `depth` and `pos` (as
 /// many of each), a group of `L::LANES` vertices at a time, the last `len % LANES` one at a time.
-pub(crate) struct Project<'a> {
+struct Project<'a> {
+    /// The world-to-homogeneous-pixel matrix.
     m: &'a Mat4,
+    /// The image's width and height.
     size: (f32, f32),
+    /// The positions.
     src: &'a [[f32; 3]],
     /// The heads, as records of four 32-bit values.
     head: &'a mut [MaybeUninit<[f32; 4]>],
+    /// The depths.
     depth: &'a mut [MaybeUninit<f64>],
     /// The positions, as records of four `f32`.
     pos: &'a mut [MaybeUninit<[f32; 4]>],

@@ -14,8 +14,9 @@
 //! - **One IEEE operation per method, the same at every width.** `+ − × ÷` and `sqrt` are correctly rounded at
 //!   every width, no width fuses a multiply-add, and the few operations IEEE leaves open are defined here and
 //!   implemented alike: [`F32s::max`] and [`F32s::min`] are x86's (`a > b ? a : b`, so a NaN or an equal zero
-//!   gives the *second* operand), a failed [`F32s::keep`] lane is `+0`. So a kernel gives the same bits at every
-//!   width, by construction.
+//!   gives the *second* operand), a failed [`F32s::keep`] lane is `+0`, and [`F32s::to_i32`] of a NaN or of a
+//!   value outside the `i32` range is `i32::MIN` (x86's truncating conversion). So a kernel gives the same bits
+//!   at every width, by construction.
 //! - **Entered through a trampoline.** A kernel is a [`Kernel`]; [`run`] calls it at a [`Width`] through one
 //!   `#[target_feature]` function per width (after checking the CPU once more), so everything the kernel inlines
 //!   is compiled for that instruction set. Every method and every generic kernel is `#[inline(always)]` for that
