@@ -1,9 +1,23 @@
 //! Width 1: a plain `f32` is one lane, so the scalar path is every kernel at width 1, not a second copy. Each
 //! method is the IEEE operation it names (`max` and `min` written out with x86's choice of operand).
 
-#![allow(unsafe_code)] // `load_unchecked` only
+#![allow(unsafe_code)] // `load_unchecked`, and x86's `cvttss2si`
+
+use std::mem::MaybeUninit;
 
 use super::{F32s, Mask};
+
+/// `v` truncated toward zero to an `i32`, `i32::MIN` for a NaN or a value outside the `i32` range: x86's
+/// `cvttss2si`, the definition of [`F32s::to_i32`] at every width.
+#[inline(always)]
+pub(super) fn trunc_i32(v: f32) -> i32 {
+    // `-2³¹` is an `f32`; every `f32` below `2³¹` truncates into the range.
+    if (-2_147_483_648.0..2_147_483_648.0).contains(&v) {
+        v as i32
+    } else {
+        i32::MIN
+    }
+}
 
 impl Mask for bool {
     #[inline(always)]
@@ -17,6 +31,7 @@ impl F32s for f32 {
     type Mask = bool;
     type Array = [f32; 1];
     type F64 = f64;
+    type I32 = i32;
 
     #[inline(always)]
     fn splat(v: f32) -> f32 {
@@ -84,5 +99,36 @@ impl F32s for f32 {
     #[inline(always)]
     fn from_f64(v: f64) -> f32 {
         v as f32
+    }
+    #[inline(always)]
+    fn store_f64(v: f64, out: &mut [MaybeUninit<f64>]) {
+        if let Some(d) = out.first_mut() {
+            d.write(v);
+        }
+    }
+    #[inline(always)]
+    fn to_i32(self) -> i32 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // `cvttss2si` itself: `trunc_i32` without its range test.
+            // SAFETY: SSE is part of every x86-64 CPU.
+            unsafe { std::arch::x86_64::_mm_cvtt_ss2si(std::arch::x86_64::_mm_set_ss(self)) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            trunc_i32(self)
+        }
+    }
+    #[inline(always)]
+    fn from_i32(v: i32) -> f32 {
+        v as f32
+    }
+    #[inline(always)]
+    fn to_bits(self) -> i32 {
+        f32::to_bits(self) as i32
+    }
+    #[inline(always)]
+    fn from_bits(v: i32) -> f32 {
+        f32::from_bits(v as u32)
     }
 }
