@@ -106,8 +106,10 @@
 //! # Unsafe code
 //!
 //! The crate's `unsafe` code is in: the lane layer `src/wide/` (every AVX2 and AVX-512 intrinsic of the vertex
-//! stage, the lighting, the resolves, the vertex colours and the faceted table; its trampolines' calls after the
-//! run-time check; the unchecked loads, each with its `# Safety`), and the calls to those loads in the group resolve
+//! stage, the lighting, the resolves, the vertex colours, the faceted table and the 8-bit encode's gather in
+//! `bucket8.rs`; its trampolines' calls after the run-time check; the unchecked loads, each with its `# Safety`);
+//! outside the renderer, the GLB writer's view of `f32`/`u32` slices as their bytes (`export/gltf.rs`,
+//! `memory_of`); and the calls to those loads in the group resolve
 //! (`resolve.rs`, once the band's buffer lengths are asserted); the vertex arrays' uninitialised slots seen as
 //! records of four `f32` (the layout asserted), and their `set_len` once every slot is written (`vertex.rs`); and,
 //! not yet written over the lane layer, the AVX2 kernels of binning and setup (`lanes/classify8.rs`,
