@@ -187,6 +187,18 @@ pub struct Profile {
 
 impl Profile {
     /// Parses the profile text format (see the module docs); errors name `<input>` and the line.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use revolve::Profile;
+    ///
+    /// let profile = Profile::parse("# radius height\n0 0\n1 0\n1 1\n")?;
+    /// assert_eq!(profile.points().len(), 3);
+    /// let error = Profile::parse("0 0\n1 zero\n").unwrap_err();
+    /// assert!(error.to_string().starts_with("<input>:2:"), "{error}"); // the line it is on
+    /// # Ok::<(), revolve::ProfileError>(())
+    /// ```
     pub fn parse(text: &str) -> Result<Profile, ProfileError> {
         parse(text)
     }

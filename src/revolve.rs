@@ -465,6 +465,20 @@ struct Column {
 }
 
 /// Revolves `profile` with `opts` into a mesh, and reports what was merged, split or reversed.
+///
+/// # Examples
+///
+/// A cone: the profile runs from the axis out to radius 1 at height 0, then up to the apex on the axis.
+///
+/// ```
+/// use revolve::{Profile, RevolveOptions, revolve};
+///
+/// let profile = Profile::parse("0 0\n1 0\n0 2\n")?;
+/// let (mesh, report) = revolve(&profile, &RevolveOptions::default().with_segments(32))?;
+/// assert_eq!(report.segments, 32);
+/// assert!(mesh.normals.iter().all(|n| (n[0] * n[0] + n[1] * n[1] + n[2] * n[2] - 1.0).abs() < 1e-6));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn revolve(
     profile: &Profile,
     opts: &RevolveOptions,

@@ -147,6 +147,19 @@ impl ExportError {
 /// `.gltf`, under a lock on the folder, so two runs writing the same pair cannot leave one's `.gltf` beside the
 /// other's `.bin`; if the `.gltf`'s rename fails, the old `.bin` is put back. A reader that opens the pair
 /// between the two renames can still see the new `.bin` beside the old `.gltf`.
+///
+/// # Examples
+///
+/// ```
+/// use revolve::{Profile, RevolveOptions, revolve};
+///
+/// let (mesh, _) = revolve(&Profile::parse("0 0\n1 0\n0 1\n")?, &RevolveOptions::default())?;
+/// let path = std::env::temp_dir().join(format!("revolve-doc-{}.glb", std::process::id()));
+/// revolve::export::save(&mesh, &path)?; // the format from the extension: .glb, .gltf (+ .bin) or .obj
+/// assert_eq!(&std::fs::read(&path)?[..4], b"glTF");
+/// std::fs::remove_file(&path)?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn save(mesh: &Mesh, path: &Path) -> Result<(), ExportError> {
     match Format::from_path(path)? {
         Format::Glb => write_atomic(path, |w| gltf::write_glb(mesh, w)).map_err(|e| e.at(path)),

@@ -328,6 +328,22 @@ pub struct RenderStats {
 /// Culls back faces when `mesh.closed`, otherwise draws two-sided with the normal flipped toward the viewer.
 /// Never panics and never writes NaN. A camera inside a closed mesh sees only back faces, so it sees the
 /// background. Sizes above [`MAX_DIMENSION`] are clamped; a zero size gives an empty image.
+///
+/// # Examples
+///
+/// ```
+/// use revolve::{Profile, RevolveOptions, Scene, Shading, render, revolve};
+///
+/// let (mesh, _) = revolve(&Profile::parse("0 0\n1 0.5\n0 1\n")?, &RevolveOptions::default())?;
+/// let mut scene = Scene::default();
+/// (scene.image.width, scene.image.height) = (48, 32);
+/// let (camera, lighting, mut options) = scene.resolve_mesh(&mesh); // framed on the mesh, default lights
+/// options.shading = Shading::Gouraud;
+/// let (image, stats) = render(&mesh, &camera, &lighting, &options);
+/// assert_eq!(image.pixels.len(), 48 * 32);
+/// assert!(stats.shaded_pixels > 0 && image.pixels.iter().flatten().all(|c| c.is_finite()));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn render(
     mesh: &Mesh,
     camera: &Camera,
