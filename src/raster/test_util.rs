@@ -123,3 +123,14 @@ pub(crate) fn local_lighting(camera: &Camera) -> Lighting {
     }));
     local
 }
+
+/// A xorshift generator of uniform values in `[0, 1)` from `seed`: the tests' reproducible random inputs.
+pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

@@ -435,13 +435,7 @@ mod tests {
     /// over.
     #[test]
     fn every_width_equals_the_scalar_stage() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut rand = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rand = crate::raster::test_util::uniform(0x2545_f491_4f6c_dd1du64);
         let special = [
             f32::NAN,
             f32::INFINITY,

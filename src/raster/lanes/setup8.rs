@@ -593,13 +593,7 @@ mod tests {
         if !std::arch::is_x86_feature_detected!("avx2") {
             return;
         }
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rand = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rand = crate::raster::test_util::uniform(0x9e37_79b9_7f4a_7c15u64);
         let mut positions = Vec::new();
         let mut normals = Vec::new();
         let mut indices = Vec::new();
