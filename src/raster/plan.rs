@@ -450,7 +450,7 @@ impl fmt::Display for FramePlan {
             Interpolate::ColorPlanes => "colour planes (vertex colours blended per pixel)",
             Interpolate::NormalPlanes => "normal planes (vertex normals blended per pixel)",
             Interpolate::NormalsAndPositions => {
-                "normal planes, and positions from the depth per pixel"
+                "normal planes (each pixel's point recovered from its depth)"
             }
         };
         writeln!(f, "  {:<18} {kept}", "depth keeps:")?;
