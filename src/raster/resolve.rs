@@ -20,7 +20,7 @@ use super::band::{FAR, Scratch};
 use super::fragment::FrameShading;
 #[cfg(test)]
 use super::fragment::{Mode, Phong};
-use super::interp::Unproject;
+use super::interp::{Unproject, UnprojectRow};
 use super::pixel::{fill_pixels, sanitize};
 use super::shader::{LaneJob, LaneShader, SurfaceShader};
 use super::width::Lanes;
@@ -278,10 +278,14 @@ impl<L: F32s, S: SurfaceShader> LaneJob<L> for Normals<'_, S> {
 trait GroupColor<L: F32s> {
     /// How many attribute buffers (`Scratch::n`) [`GroupColor::color`] reads, unchecked.
     const READS: usize;
-    /// The colours of the group at `at` (pixel `x` of the band's row `r` and the `L::LANES − 1` after it), whose
-    /// values lie inside the z-buffer and the first [`GroupColor::READS`] attribute buffers (which
+    /// What every group of one row shares, made once per row ([`GroupColor::row`]).
+    type Row;
+    /// The constants of the band's row `r`.
+    fn row(&self, r: usize) -> Self::Row;
+    /// The colours of the group at `at` (pixel `x` of the row `row` was made for, and the `L::LANES − 1` after
+    /// it), whose values lie inside the z-buffer and the first [`GroupColor::READS`] attribute buffers (which
     /// `resolve_groups` asserts).
-    fn color(&self, s: &Scratch, at: usize, x: usize, r: usize) -> V3<L>;
+    fn color(&self, row: &Self::Row, s: &Scratch, at: usize, x: usize) -> V3<L>;
 }
 
 /// Phong from normal planes: each group's blended normals made unit ([`normalize`]) and lit.
@@ -289,9 +293,13 @@ struct Lit<'a, K>(&'a K);
 
 impl<L: F32s, K: LaneShader<L>> GroupColor<L> for Lit<'_, K> {
     const READS: usize = 3;
+    type Row = ();
 
     #[inline(always)]
-    fn color(&self, s: &Scratch, at: usize, _: usize, _: usize) -> V3<L> {
+    fn row(&self, _: usize) {}
+
+    #[inline(always)]
+    fn color(&self, _: &(), s: &Scratch, at: usize, _: usize) -> V3<L> {
         // SAFETY: `at` comes from `resolve_groups`, which asserts the three normal buffers' lengths.
         #[allow(unsafe_code)]
         let n = unsafe {
@@ -317,9 +325,15 @@ struct LitAt<'a, K> {
 
 impl<L: F32s, K: LaneShader<L>> GroupColor<L> for LitAt<'_, K> {
     const READS: usize = 3;
+    type Row = UnprojectRow;
 
     #[inline(always)]
-    fn color(&self, s: &Scratch, at: usize, x: usize, r: usize) -> V3<L> {
+    fn row(&self, r: usize) -> UnprojectRow {
+        self.unproject.row(self.y0 + r as i32)
+    }
+
+    #[inline(always)]
+    fn color(&self, row: &UnprojectRow, s: &Scratch, at: usize, x: usize) -> V3<L> {
         // SAFETY: `at` comes from `resolve_groups`, which asserts the z-buffer's and the three normal buffers'
         // lengths.
         #[allow(unsafe_code)]
@@ -333,8 +347,7 @@ impl<L: F32s, K: LaneShader<L>> GroupColor<L> for LitAt<'_, K> {
                 L::load_unchecked(&s.z, at),
             )
         };
-        // The row's constants once per group: a few multiplies, against the lighting's dozens.
-        let p = self.unproject.row(self.y0 + r as i32).at(x as i32, z);
+        let p = row.at(x as i32, z);
         self.shader.shade(p, normalize(n))
     }
 }
@@ -344,9 +357,13 @@ struct Divided;
 
 impl<L: F32s> GroupColor<L> for Divided {
     const READS: usize = 4;
+    type Row = ();
 
     #[inline(always)]
-    fn color(&self, s: &Scratch, at: usize, _: usize, _: usize) -> V3<L> {
+    fn row(&self, _: usize) {}
+
+    #[inline(always)]
+    fn color(&self, _: &(), s: &Scratch, at: usize, _: usize) -> V3<L> {
         // SAFETY: `at` comes from `resolve_groups`, which asserts the four buffers' lengths.
         #[allow(unsafe_code)]
         let [r, g, b, w] = unsafe {
@@ -424,6 +441,7 @@ fn resolve_groups<L: F32s, C: GroupColor<L>>(
         // is `FAR`), so a group writes the background there.
         let end = (lo + (hi - lo).div_ceil(n) * n).min(w);
         fill_outside(orow, lo, end, background, s.prefilled);
+        let row = color.row(r);
         // Chunks, not `orow[x..end.min(x + n)]` per group: that slicing and its checks (a division by the
         // pixel's 12 bytes among them) would run for every group.
         for (g, o) in orow[lo..end].chunks_mut(n).enumerate() {
@@ -438,7 +456,7 @@ fn resolve_groups<L: F32s, C: GroupColor<L>>(
                 }
                 continue;
             }
-            let c = color.color(s, at, lo + g * n, r);
+            let c = color.color(&row, s, at, lo + g * n);
             // Every covered lane finite: `|r + g + b| < ∞` (false for NaN).
             let finite =
                 finite || ((c[0] + c[1] + c[2]).is_finite().bits() | !covered) & all == all;
